@@ -1,1 +1,4 @@
-//! Closed-loop scenarios.
+//! celltwin's scenario tests: one binary, one module per topic.
+
+mod layering;
+mod urdf_reference;

@@ -34,9 +34,8 @@ fn yes() -> bool {
     true
 }
 
-/// One light.
+/// One light. (World files spell it out field by field; see `ct-scene`.)
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct Light {
     /// Name, unique in the world.
     pub name: String,
@@ -58,7 +57,6 @@ pub struct Light {
 
 /// All the light of a cell.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct Lighting {
     /// Uniform ambient irradiance, in the same units as [`Light::intensity`].
     #[serde(default)]

@@ -1,1 +1,58 @@
-//! (being written)
+//! celltwin's physics: a cell's Rapier world built from a checked [`ct_scene::WorldSpec`].
+//!
+//! Robots are Rapier multibodies (reduced coordinates) built from their URDF with
+//! `rapier3d-urdf`, with joint limits, effort limits and mimic couplings applied and every
+//! moving joint driven by a [`JointServo`] (velocity- and acceleration-limited setpoints, PI
+//! control on Rapier's implicit motor). Parts are dynamic bodies made of exact convex pieces;
+//! bins, tables, floors and conveyors are fixed bodies; conveyor belts move what rests on them
+//! through a contact-modification hook ([`ConveyorHooks`]). Heaps are dropped from seeded poses
+//! and settled; spawners put objects on belts at seeded times.
+//!
+//! Nothing of Rapier leaves this crate: callers read a [`ct_types::SceneSnapshot`] (plain data,
+//! ground truth), joint states, and [`Contact`] reports.
+//!
+//! # Brief overview
+//! - [`SimWorld::build`], [`SimWorld::step`], [`SimWorld::settle`], [`SimWorld::snapshot`],
+//!   [`SimWorld::state_digest`].
+//! - [`SimWorld::command_joint`] with a [`JointCommand`] (a position, or a force-limited push
+//!   for grippers), [`SimWorld::joint_state`], [`SimWorld::link_poses`].
+//!
+//! # Example
+//! ```
+//! use std::sync::Arc;
+//! let source = ct_scene::embedded::source();
+//! let spec = ct_scene::load_world(&source, "worlds/bin_picking.toml".as_ref()).expect("valid world");
+//! let mut world = ct_physics::SimWorld::build(Arc::new(spec), 1).expect("builds");
+//! let report = world.settle();
+//! assert_eq!(report.parts, 30);
+//! ```
+//!
+//! # Determinism
+//! A world is a function of its spec and seed: every random draw comes from a named
+//! [`ct_types::stream_rng`] stream, Rapier runs single-threaded, and nothing reads the clock.
+//! [`SimWorld::state_digest`] hashes the exact bits of the dynamic state.
+//!
+//! # Limitations
+//! - URDF `<dynamics damping>` is not applied to the multibody (the servo's damping dominates).
+//! - A mesh collision shape is its convex hull.
+//! - Self-collisions within a robot are disabled.
+
+mod conveyor;
+mod convert;
+mod error;
+mod fixtures;
+mod heap;
+mod robot;
+mod servo;
+mod shapes;
+mod spawner;
+mod world;
+
+pub use conveyor::ConveyorHooks;
+pub use convert::{from_pose, to_pose};
+pub use error::PhysicsError;
+pub use heap::SettleReport;
+pub use robot::RobotInstance;
+pub use servo::{JointCommand, JointServo, VELOCITY_MARGIN};
+pub use spawner::Spawner;
+pub use world::{Contact, SimWorld};

@@ -253,6 +253,10 @@ pub struct PartModel {
     pub mesh: TriMesh,
     /// Convex pieces whose hulls together form the collider, in the part frame.
     pub convex_pieces: Vec<Vec<[f64; 3]>>,
+    /// Primitive collider shapes (pose in the part frame) that replace the hulls where a
+    /// part is a solid of revolution: a round cylinder rolls and rides a belt smoothly, a
+    /// 48-sided hull does not.
+    pub primitives: Vec<(crate::math::Iso3, crate::shape::Shape)>,
     /// Mass, kg.
     pub mass_kg: f64,
     /// Surface material.
@@ -578,9 +582,16 @@ fn build_model(kind: PartKind) -> PartModel {
     };
     let aabb = mesh.aabb();
     let size = aabb.size();
+    let cylinder = |r: f64, z0: f64, z1: f64| (crate::math::Iso3::translation(0.0, 0.0, (z0 + z1) / 2.0), crate::shape::Shape::Cylinder { radius: r, half_length: (z1 - z0) / 2.0 });
+    let primitives = match kind {
+        PartKind::Cylinder => vec![cylinder(0.03, 0.0, 0.12)],
+        PartKind::Bottle => vec![cylinder(0.034, 0.0, 0.14), cylinder(0.013, 0.14, 0.2)],
+        _ => vec![],
+    };
     PartModel {
         kind,
         convex_pieces: pieces,
+        primitives,
         mass_kg,
         material,
         friction,

@@ -35,6 +35,72 @@ impl RobotModel {
         root_from_link
     }
 
+    /// `uᵀ M(q) u`: twice the kinetic energy of the robot moving with joint velocities `u`
+    /// (one per joint, URDF order; mimic entries are taken as given) at positions `values`.
+    pub fn joint_space_inertia(&self, values: &[f64], u: &[f64]) -> f64 {
+        let poses = self.forward_kinematics(values);
+        let q = self.complete_positions(values);
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); self.links.len()];
+        for j in &self.joints {
+            children[j.parent].push(j.child);
+        }
+        // Twist (angular velocity, linear velocity of the root origin point) of every link.
+        let mut omega = vec![ct_types::Vec3::zeros(); self.links.len()];
+        let mut v0 = vec![ct_types::Vec3::zeros(); self.links.len()];
+        for (k, joint) in self.joints.iter().enumerate() {
+            let uk = u.get(k).copied().unwrap_or(0.0);
+            if uk == 0.0 || !joint.kind.is_moving() {
+                continue;
+            }
+            let root_from_joint = poses[joint.parent] * joint.parent_from_child(q[k]);
+            let axis = root_from_joint.rotation * joint.axis;
+            let origin = root_from_joint.translation.vector;
+            let mut stack = vec![joint.child];
+            while let Some(l) = stack.pop() {
+                stack.extend(children[l].iter().copied());
+                if joint.kind == super::JointKind::Prismatic {
+                    v0[l] += axis * uk;
+                } else {
+                    // Velocity of the point at the root origin rigidly attached to link l.
+                    omega[l] += axis * uk;
+                    v0[l] += (axis * uk).cross(&(-origin));
+                }
+            }
+        }
+        let mut total = 0.0;
+        for (l, link) in self.links.iter().enumerate() {
+            let Some(inertial) = link.inertial else { continue };
+            let root_from_com = poses[l] * inertial.link_from_com;
+            let c = root_from_com.translation.vector;
+            let v = v0[l] + omega[l].cross(&c);
+            let [ixx, ixy, ixz, iyy, iyz, izz] = inertial.inertia;
+            let i_com = ct_types::Mat3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
+            let w = root_from_com.rotation.inverse() * omega[l];
+            total += inertial.mass_kg * v.norm_squared() + w.dot(&(i_com * w));
+        }
+        total
+    }
+
+    /// For every actuated joint, the inertia its drive accelerates with every other actuated
+    /// joint held and its mimic followers moving with it (kg·m² or kg); zero for fixed and
+    /// mimic joints.
+    pub fn drive_inertias(&self, values: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.joints.len()];
+        for j in self.actuated_joints() {
+            let mut u = vec![0.0; self.joints.len()];
+            u[j] = 1.0;
+            for (f, follower) in self.joints.iter().enumerate() {
+                if let Some(m) = follower.mimic
+                    && m.joint == j
+                {
+                    u[f] = m.multiplier;
+                }
+            }
+            out[j] = self.joint_space_inertia(values, &u);
+        }
+        out
+    }
+
     /// The pose of link `link` in the root frame for joint positions `values`.
     pub fn link_pose(&self, values: &[f64], link: usize) -> Iso3 {
         self.forward_kinematics(values)[link]

@@ -33,6 +33,7 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
         return Err(SceneError::file(&file, format!("root element is <{}>, expected <robot>", root.tag_name().name())));
     }
     let friction_by_link = gazebo_friction(&doc, &file)?;
+    let accelerations = limit_accelerations(&doc, &file)?;
     let mut warnings = ignored_elements(&doc, &file);
     let (cleaned, duplicates) = drop_duplicate_singletons(&doc, text, &file);
     warnings.extend(duplicates);
@@ -204,7 +205,7 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
                 upper,
                 velocity: l.velocity,
                 effort: (l.effort > 0.0 && l.effort.is_finite()).then_some(l.effort),
-                acceleration: (l.acceleration.is_finite() && l.acceleration > 0.0).then_some(l.acceleration),
+                acceleration: accelerations.get(&j.name).copied(),
             })
         } else {
             None
@@ -444,6 +445,21 @@ fn gazebo_friction(doc: &roxmltree::Document, file: &str) -> Result<BTreeMap<Str
                 .ok_or_else(|| SceneError::field(file, format!("<gazebo reference={link:?}><mu1>"), format!("must be a friction coefficient >= 0, got {text:?}")).at_line(Some(line)))?;
             out.insert(link.to_string(), value);
         }
+    }
+    Ok(out)
+}
+
+/// `<limit acceleration="…">` (URDF 1.2), which urdf-rs 0.9 does not read.
+fn limit_accelerations(doc: &roxmltree::Document, file: &str) -> Result<BTreeMap<String, f64>, SceneError> {
+    let mut out = BTreeMap::new();
+    for joint in doc.root_element().children().filter(|n| n.has_tag_name("joint")) {
+        let name = joint.attribute("name").unwrap_or_default();
+        let Some(limit) = joint.children().find(|n| n.has_tag_name("limit")) else { continue };
+        let Some(text) = limit.attribute("acceleration") else { continue };
+        let value: f64 = text.trim().parse().ok().filter(|v: &f64| v.is_finite() && *v > 0.0).ok_or_else(|| {
+            SceneError::field(file, format!("joint {name:?}: <limit acceleration>"), format!("must be a number > 0, got {text:?}")).at_line(Some(doc.text_pos_at(limit.range().start).row))
+        })?;
+        out.insert(name.to_string(), value);
     }
     Ok(out)
 }

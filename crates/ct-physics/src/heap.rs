@@ -1,0 +1,77 @@
+//! Heaps: parts dropped into a bin from seeded random poses, then settled.
+
+use ct_scene::HeapSpec;
+use ct_types::{Iso3, UnitQuat, na, stream_rng};
+use rand::RngExt;
+
+use crate::error::PhysicsError;
+use crate::world::SimWorld;
+
+/// How settling went.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SettleReport {
+    /// Whether every part came below the speed threshold.
+    pub settled: bool,
+    /// Simulated time spent settling, seconds.
+    pub time_s: f64,
+    /// Fastest part at the end (linear speed, or angular speed × 3 cm for tumbling), m/s.
+    pub max_speed_mps: f64,
+    /// Parts considered.
+    pub parts: usize,
+}
+
+/// A uniformly random rotation (Shoemake's method).
+fn random_rotation(rng: &mut ct_types::SimRng) -> UnitQuat {
+    let (u1, u2, u3): (f64, f64, f64) = (rng.random(), rng.random(), rng.random());
+    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+    let tau = std::f64::consts::TAU;
+    UnitQuat::from_quaternion(na::Quaternion::new(b * (tau * u3).cos(), a * (tau * u2).sin(), a * (tau * u2).cos(), b * (tau * u3).sin()))
+}
+
+/// Adds the heap's parts above its bin: a jittered grid of about 12 × 10 cm cells per layer,
+/// layers `layer_spacing_m` apart from `drop_height_m` above the bin floor, uniformly random
+/// orientations. Draws come from the run's "heap" stream.
+pub(crate) fn drop_heap(world: &mut SimWorld, heap: &HeapSpec) -> Result<(), PhysicsError> {
+    let bin = world.spec.bins[heap.bin].clone();
+    let [x, y, _] = bin.inner_size_m;
+    let nx = ((x / 0.12).floor() as usize).max(1);
+    let ny = ((y / 0.10).floor() as usize).max(1);
+    let (dx, dy) = (x / nx as f64, y / ny as f64);
+    let mut rng = stream_rng(world.seed(), "heap");
+    for i in 0..heap.count {
+        let (layer, cell) = (i / (nx * ny), i % (nx * ny));
+        let (gx, gy) = (cell / ny, cell % ny);
+        let jitter = (0.25 * dx.min(dy)).min(0.01);
+        let px = -x / 2.0 + dx * (gx as f64 + 0.5) + rng.random_range(-jitter..=jitter);
+        let py = -y / 2.0 + dy * (gy as f64 + 0.5) + rng.random_range(-jitter..=jitter);
+        let pz = heap.drop_height_m + heap.layer_spacing_m * layer as f64 + rng.random_range(0.0..0.01);
+        let rotation = random_rotation(&mut rng);
+        let pose = bin.world_from_floor * Iso3::from_parts(na::Translation3::new(px, py, pz), rotation);
+        let kind = heap.kinds[i % heap.kinds.len()];
+        world.add_part(kind, &pose, &format!("{}_{i:02}", kind.name()))?;
+    }
+    Ok(())
+}
+
+impl SimWorld {
+    /// Steps until every part moves slower than the heap's settle speed (1 cm/s by default),
+    /// or the heap's longest settling time (3 s by default) has passed.
+    pub fn settle(&mut self) -> SettleReport {
+        let (speed, max_s) = self.spec.heap.as_ref().map(|h| (h.settle_speed_mps, h.settle_max_s)).unwrap_or((0.01, 3.0));
+        let start = self.time_s();
+        let fastest = |w: &SimWorld| {
+            w.parts().iter().filter_map(|(id, ..)| w.body_speed(*id)).map(|(v, omega)| v.max(omega * 0.03)).fold(0.0, f64::max)
+        };
+        loop {
+            self.step();
+            let elapsed = self.time_s() - start;
+            let max = fastest(self);
+            if elapsed >= 0.1 && max < speed {
+                return SettleReport { settled: true, time_s: elapsed, max_speed_mps: max, parts: self.parts().len() };
+            }
+            if elapsed >= max_s {
+                return SettleReport { settled: false, time_s: elapsed, max_speed_mps: max, parts: self.parts().len() };
+            }
+        }
+    }
+}

@@ -99,19 +99,19 @@ impl JointServo {
             return true;
         }
         let a = self.max_acceleration;
-        // Fastest velocity from which the joint can still stop at the goal.
-        let stop = (2.0 * a * d.abs()).sqrt();
-        let v_des = d.signum() * self.max_velocity.min(stop);
-        let dv = (v_des - v).clamp(-a * dt, a * dt);
-        let v_new = v + dv;
-        let p_new = p + v_new * dt;
-        if (goal - p_new) * d <= 0.0 || (d.abs() < a * dt * dt && v_new.abs() < a * dt) {
+        // Close enough to stop on the goal this step without braking harder than a·dt.
+        if d.abs() <= v.abs() * dt + 1e-12 && v.abs() <= a * dt + 1e-12 && v * d >= 0.0 {
             self.setpoint = goal;
             self.setpoint_velocity = 0.0;
-        } else {
-            self.setpoint = p_new;
-            self.setpoint_velocity = v_new;
+            return true;
         }
+        // Fastest velocity from which the joint can still stop at the goal decelerating by
+        // a·dt per step: v²/(2a) + v·dt/2 = |d|.
+        let stop = a * (-dt / 2.0 + (dt * dt / 4.0 + 2.0 * d.abs() / a).sqrt());
+        let v_des = d.signum() * self.max_velocity.min(stop);
+        let v_new = v + (v_des - v).clamp(-a * dt, a * dt);
+        self.setpoint = p + v_new * dt;
+        self.setpoint_velocity = v_new;
         false
     }
 

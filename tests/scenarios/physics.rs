@@ -12,6 +12,13 @@ fn build(name: &str, seed: u64) -> SimWorld {
     SimWorld::build(Arc::new(world(name)), seed).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The world without its conveyor spawner, for tests of the robot alone.
+fn build_robot_only(name: &str, seed: u64) -> SimWorld {
+    let mut spec = world(name);
+    spec.spawner = None;
+    SimWorld::build(Arc::new(spec), seed).unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// Runs `f` for every seed on two threads and returns the results in seed order.
 fn for_seeds<T: Send>(seeds: std::ops::Range<u64>, f: impl Fn(u64) -> T + Sync) -> Vec<T> {
     let seeds: Vec<u64> = seeds.collect();
@@ -124,7 +131,7 @@ fn each_robot_holds_a_commanded_pose_under_gravity() {
     let (err, joint) = hold_error_deg(&mut w, "kr16", 3.0);
     assert!(err < 0.5, "KR16 {joint} sagged {err:.3}° under gravity");
 
-    let mut w = build("meka_conveyor.toml", 1);
+    let mut w = build_robot_only("meka_conveyor.toml", 1);
     let model = w.robot("meka").expect("meka").model.clone();
     // Torso pitched forward, arm swung back and out with the elbow bent: clear of the belt.
     let q = model.positions_from_names([("m3joint_ma10_j0", -0.5), ("m3joint_ma10_j1", 0.4), ("m3joint_ma10_j3", 0.6), ("m3joint_mt3_j1", 0.25)]).expect("joints");
@@ -136,7 +143,7 @@ fn each_robot_holds_a_commanded_pose_under_gravity() {
 #[test]
 fn each_robot_follows_a_joint_step_within_its_velocity_limits() {
     for (world_name, robot, joint, step_rad) in [("kr16_stereo.toml", "kr16", "joint_a1", 2.0), ("kr16_stereo.toml", "kr16", "joint_a3", -1.5), ("meka_conveyor.toml", "meka", "m3joint_ma10_j0", 0.8), ("meka_conveyor.toml", "meka", "m3joint_mt3_j1", 0.25)] {
-        let mut w = build(world_name, 2);
+        let mut w = build_robot_only(world_name, 2);
         let model = w.robot(robot).expect("robot").model.clone();
         let j = model.joint_index(joint).expect("joint");
         let limit = model.joints[j].limits.expect("limits").velocity;

@@ -1,2 +1,40 @@
-//! (being written)
-fn main() {}
+//! `celltwin`: the command line of the celltwin digital twin.
+//!
+//! Glue only: it parses arguments, finds world files (on disk, or the copies embedded in the
+//! binary), calls the library crates and prints or writes their results. Errors are reported
+//! once, as `celltwin: <what went wrong>` with their causes, and exit with status 2.
+
+mod cmd;
+mod input;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// A physics-simulated digital twin of three robotic grasping cells.
+#[derive(Debug, Parser)]
+#[command(name = "celltwin", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Build a world, let it settle, and print what it holds.
+    World(cmd::world::WorldArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::World(args) => cmd::world::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("celltwin: {err:#}");
+            ExitCode::from(2)
+        }
+    }
+}

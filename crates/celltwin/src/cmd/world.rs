@@ -1,0 +1,83 @@
+//! `celltwin world [WORLD]`: build a world, settle it, print what it holds.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use ct_physics::SimWorld;
+use ct_types::{BodyClass, rpy_from_rotation};
+
+/// Arguments of `celltwin world`.
+#[derive(Debug, Args)]
+pub struct WorldArgs {
+    /// World file (default: the embedded worlds/kr16_stereo.toml).
+    pub world: Option<PathBuf>,
+    /// Run seed (default: the world's own seed).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Print the settled scene snapshot as JSON instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `celltwin world`.
+pub fn run(args: &WorldArgs) -> Result<()> {
+    let (spec, origin) = crate::input::load_world(args.world.as_deref())?;
+    let seed = args.seed.unwrap_or(spec.seed);
+    let spec = Arc::new(spec);
+    let mut world = SimWorld::build(spec.clone(), seed).with_context(|| format!("{origin}: cannot build the world"))?;
+    let report = world.settle();
+    let snapshot = world.snapshot();
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&snapshot)?);
+        return Ok(());
+    }
+    println!("world     {} — {}", spec.name, spec.description);
+    println!("file      {origin}");
+    println!("seed      {seed}");
+    println!("physics   {:.0} Hz, {} solver iterations, gravity {:?} m/s²", 1.0 / spec.physics.timestep_s, spec.physics.solver_iterations, spec.physics.gravity);
+    println!(
+        "settled   {} after {:.3} s simulated ({} steps), fastest part {:.4} m/s",
+        if report.settled { "yes" } else { "NO" },
+        report.time_s,
+        world.steps(),
+        report.max_speed_mps
+    );
+    for r in &spec.robots {
+        let (q, _) = world.joint_state(&r.name)?;
+        let model = &r.model;
+        let joints: Vec<String> = model
+            .actuated_joints()
+            .iter()
+            .map(|&j| match model.joints[j].kind {
+                ct_scene::JointKind::Prismatic => format!("{} {:.1} mm", model.joints[j].name, q[j] * 1000.0),
+                _ => format!("{} {:.1}°", model.joints[j].name, q[j].to_degrees()),
+            })
+            .collect();
+        println!("robot     {} ({}): {} links, {} actuated joints, {:.1} kg", r.name, model.file, model.links.len(), joints.len(), model.total_mass_kg());
+        println!("          {}", joints.join(", "));
+        for w in &model.warnings {
+            println!("          warning: {w}");
+        }
+    }
+    let fixtures: Vec<&str> = snapshot.bodies.iter().filter(|b| matches!(b.class, BodyClass::Fixture { .. })).map(|b| b.name.as_str()).collect();
+    println!("fixtures  {}", fixtures.join(", "));
+    let parts: Vec<_> = snapshot.parts().collect();
+    println!("parts     {}", parts.len());
+    for (body, kind) in parts {
+        let t = body.world_from_body.translation.vector;
+        let rpy = rpy_from_rotation(&body.world_from_body.rotation).map(f64::to_degrees);
+        println!("          #{:<3} {:<20} {:<20} at ({:+.3}, {:+.3}, {:+.3}) m, rpy ({:+.1}, {:+.1}, {:+.1})°", body.id.0, body.name, kind.name(), t.x, t.y, t.z, rpy[0], rpy[1], rpy[2]);
+    }
+    for s in &spec.sensors {
+        let pose = snapshot.sensor_pose(&s.name).copied().unwrap_or_default();
+        let t = pose.translation.vector;
+        println!("sensor    {} ({}) at ({:+.3}, {:+.3}, {:+.3}) m", s.name, s.model.kind_name(), t.x, t.y, t.z);
+    }
+    for l in &snapshot.lighting.lights {
+        println!("light     {} at {:?}, intensity {} × dimmer {}", l.name, l.position, l.intensity, l.dimmer);
+    }
+    println!("digest    {:016x}", world.state_digest());
+    Ok(())
+}

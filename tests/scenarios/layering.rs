@@ -18,6 +18,8 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
     ("ct-scene", &["ct-physics", "ct-render", "ct-vision", "rapier3d", "rerun"]),
     // Physics knows nothing of rendering, vision or recording.
     ("ct-physics", &["ct-render", "ct-vision", "rerun"]),
+    // Control plans from models and measurements, never from the simulator's bodies.
+    ("ct-control", &["ct-physics", "ct-render", "ct-vision", "rapier3d", "parry3d", "rerun"]),
 ];
 
 /// Normal (non-dev) dependency edges of every package in the workspace's resolve graph.

@@ -12,6 +12,7 @@
   <material name="black"><color rgba="0.12 0.12 0.12 1"/></material>
   <material name="grey"><color rgba="0.55 0.55 0.58 1"/></material>
   <material name="pad"><color rgba="0.2 0.2 0.25 1"/></material>
+  <material name="white"><color rgba="0.95 0.95 0.95 1"/></material>
   <link name="base_link">
     <inertial>
       <origin xyz="-0.06 0 0.1985" rpy="0 0 0"/>
@@ -254,6 +255,50 @@
   </gazebo>
   <!-- tool centre point between the pads -->
   <link name="tcp"/>
+  <!-- Hand-eye calibration marker: a matte white 12 mm ball on a bracket 9 cm out along the
+       tool's -x, above the fingers, where a camera above the table sees it. -->
+  <link name="calib_bracket">
+    <inertial>
+      <origin xyz="-0.06 0 0.035" rpy="0 0 0"/>
+      <mass value="0.05"/>
+      <inertia ixx="0.000001" ixy="0" ixz="0" iyy="0.000016" iyz="0" izz="0.000016"/>
+    </inertial>
+    <visual>
+      <origin xyz="-0.06 0 0.035" rpy="0 0 0"/>
+      <geometry><box size="0.06 0.012 0.012"/></geometry>
+      <material name="grey"/>
+    </visual>
+    <collision>
+      <origin xyz="-0.06 0 0.035" rpy="0 0 0"/>
+      <geometry><box size="0.06 0.012 0.012"/></geometry>
+    </collision>
+  </link>
+  <link name="calib_marker">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0.02"/>
+      <inertia ixx="0.000001" ixy="0" ixz="0" iyy="0.000001" iyz="0" izz="0.000001"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.012"/></geometry>
+      <material name="white"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.012"/></geometry>
+    </collision>
+  </link>
+  <joint name="gripper_base-calib_bracket" type="fixed">
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <parent link="gripper_base"/>
+    <child link="calib_bracket"/>
+  </joint>
+  <joint name="calib_bracket-calib_marker" type="fixed">
+    <origin xyz="-0.09 0 0.035" rpy="0 0 0"/>
+    <parent link="calib_bracket"/>
+    <child link="calib_marker"/>
+  </joint>
   <joint name="tool0-gripper_base" type="fixed">
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <parent link="tool0"/>

@@ -1,5 +1,6 @@
 //! celltwin's scenario tests: one binary, one module per topic.
 
+mod kr16_episodes;
 mod layering;
 mod physics;
 mod urdf_reference;

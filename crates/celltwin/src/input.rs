@@ -27,7 +27,6 @@ pub fn load_world(world: Option<&Path>) -> Result<(WorldSpec, String)> {
 }
 
 /// An output directory, created if needed, that can be written to.
-#[allow(dead_code)]
 pub fn output_dir(dir: &Path) -> Result<PathBuf> {
     std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the output directory", dir.display()))?;
     let probe = dir.join(".celltwin-write-test");

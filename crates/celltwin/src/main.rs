@@ -21,6 +21,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Run a batch of closed-loop episodes, score them, and record them for Rerun.
+    Run(cmd::run::RunArgs),
     /// Build a world, let it settle, and print what it holds.
     World(cmd::world::WorldArgs),
 }
@@ -28,6 +30,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Run(args) => cmd::run::run(&args),
         Command::World(args) => cmd::world::run(&args),
     };
     match result {

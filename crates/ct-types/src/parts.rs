@@ -60,6 +60,8 @@ pub enum PartFamily {
     BinPart,
     /// Conveyor objects of the Meka cell.
     ConveyorObject,
+    /// Calibration artefacts.
+    Calibration,
 }
 
 /// Every part celltwin knows. The string form (`"rounded_square"`) is what world files use.
@@ -100,11 +102,14 @@ pub enum PartKind {
     Bottle,
     /// A cup look-alike (open top).
     Cup,
+    /// A matte white 8 cm ball: the calibration artefact that fixes the light direction for
+    /// shape from shading.
+    CalibrationSphere,
 }
 
 impl PartKind {
     /// Every kind, in catalog order.
-    pub const ALL: [PartKind; 17] = [
+    pub const ALL: [PartKind; 18] = [
         PartKind::RoundedSquare,
         PartKind::PyramidalSquare,
         PartKind::RoundedTriangle,
@@ -122,6 +127,7 @@ impl PartKind {
         PartKind::Block,
         PartKind::Bottle,
         PartKind::Cup,
+        PartKind::CalibrationSphere,
     ];
 
     /// The eight KR16 workpieces in the paper's table order (RSq, PSq, RT, PT, RC, PC, RSt, PSt).
@@ -156,6 +162,7 @@ impl PartKind {
             PartKind::Block => "block",
             PartKind::Bottle => "bottle",
             PartKind::Cup => "cup",
+            PartKind::CalibrationSphere => "calibration_sphere",
         }
     }
 
@@ -189,6 +196,7 @@ impl PartKind {
                 PartFamily::BinPart
             }
             PartKind::Cylinder | PartKind::Block | PartKind::Bottle | PartKind::Cup => PartFamily::ConveyorObject,
+            PartKind::CalibrationSphere => PartFamily::Calibration,
         }
     }
 
@@ -556,6 +564,12 @@ fn build_model(kind: PartKind) -> PartModel {
                 (mesh, pieces, 0.05, Material::matte(0.78).with_rgb([200, 200, 190]), 0.5)
             }
         }
+        PartFamily::Calibration => {
+            let r = 0.04;
+            let mesh = TriMesh::sphere(r, 33, 64).transformed(&crate::math::Iso3::translation(0.0, 0.0, r));
+            let pieces = all_points(&mesh);
+            (mesh, pieces, 0.2, Material::matte(0.9).with_rgb([245, 245, 245]), 0.6)
+        }
         PartFamily::ConveyorObject => {
             let mesh = match kind {
                 PartKind::Cylinder => lathe(&[[0.0, 0.0], [0.03, 0.0], [0.03, 0.12], [0.0, 0.12]], 48),
@@ -586,6 +600,7 @@ fn build_model(kind: PartKind) -> PartModel {
     let primitives = match kind {
         PartKind::Cylinder => vec![cylinder(0.03, 0.0, 0.12)],
         PartKind::Bottle => vec![cylinder(0.034, 0.0, 0.14), cylinder(0.013, 0.14, 0.2)],
+        PartKind::CalibrationSphere => vec![(crate::math::Iso3::translation(0.0, 0.0, 0.04), crate::shape::Shape::Sphere { radius: 0.04 })],
         _ => vec![],
     };
     PartModel {

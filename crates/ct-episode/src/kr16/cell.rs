@@ -1,0 +1,272 @@
+//! Setting up the KR16 cell before its episodes, as the real cell would be set up: calibrate
+//! the light for shape from shading (a white sphere on the table), calibrate the camera to the
+//! robot (hand–eye: the robot shows its marker ball to the camera at several poses), and
+//! train the Fuzzy ARTMAP on three views of each workpiece at random places.
+//!
+//! Episodes then use the estimated camera pose and the trained network, never the true ones.
+
+use std::sync::Arc;
+
+use ct_control::{Chain, Kr16Ik};
+use ct_physics::SimWorld;
+use ct_render::{Renderer, SensorOutput, StereoImages};
+use ct_scene::WorldSpec;
+use ct_types::sensor::{SensorConfig, SensorModel};
+use ct_types::{Iso3, PartKind, Point3, UnitQuat, Vec3, stream_rng};
+use ct_vision::artmap::{FuzzyArtmap, FuzzyArtmapConfig};
+use ct_vision::descriptor::{FeatureSet, PairConfig, describe_pair};
+use ct_vision::sfs::LightCalibration;
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+
+use crate::calibration::{RigidFit, fit_rigid};
+use crate::error::EpisodeError;
+use crate::placement::{PartSet, place};
+
+/// Robot links the episode needs.
+pub const BASE_LINK: &str = "base_link";
+/// The tool centre point between the gripper pads.
+pub const TCP_LINK: &str = "tcp";
+/// The calibration marker ball.
+pub const MARKER_LINK: &str = "calib_marker";
+/// The gripper's driven finger joint.
+pub const FINGER_JOINT: &str = "gripper_finger_left";
+
+/// How the cell was prepared, for reports.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PreparationReport {
+    /// Hand–eye fit: RMS and largest residual of the marker points, metres.
+    pub hand_eye_rms_m: f64,
+    /// Largest marker residual, metres.
+    pub hand_eye_max_m: f64,
+    /// Marker views used.
+    pub hand_eye_views: usize,
+    /// Error of the estimated camera position against the truth, metres (scored, not used).
+    pub hand_eye_position_error_m: f64,
+    /// Error of the estimated camera rotation against the truth, degrees (scored, not used).
+    pub hand_eye_rotation_error_deg: f64,
+    /// Light direction found from the calibration sphere, camera frame.
+    pub light_direction_in_camera: [f64; 3],
+    /// Training samples (views) used.
+    pub training_samples: usize,
+    /// Fuzzy ARTMAP categories after training.
+    pub categories: usize,
+}
+
+/// A prepared KR16 cell: what every episode of a batch shares.
+#[derive(Clone, Debug)]
+pub struct Kr16Cell {
+    /// The world (its parts are replaced by each episode's placement).
+    pub world: Arc<WorldSpec>,
+    /// Name of the robot.
+    pub robot: String,
+    /// The stereo sensor.
+    pub sensor: SensorConfig,
+    /// The robot's chain from base to TCP, and its closed-form IK.
+    pub ik: Kr16Ik,
+    /// Estimated pose of the (left) camera in the robot base frame.
+    pub base_from_camera: Iso3,
+    /// World pose of the robot base (from the cell layout).
+    pub world_from_base: Iso3,
+    /// Light calibration for shape from shading.
+    pub light: LightCalibration,
+    /// The trained network and the features it was trained on.
+    pub classifier: FuzzyArtmap,
+    /// Features of the descriptor the classifier uses.
+    pub features: FeatureSet,
+    /// Class index → part kind.
+    pub classes: Vec<PartKind>,
+    /// Recognition settings.
+    pub pair_config: PairConfig,
+    /// The robot's start posture.
+    pub home: Vec<f64>,
+    /// How preparation went.
+    pub report: PreparationReport,
+}
+
+/// The world with no parts: what calibration and training start from.
+pub(crate) fn empty_world(world: &WorldSpec) -> WorldSpec {
+    let mut w = world.clone();
+    w.parts.clear();
+    w.heap = None;
+    w.spawner = None;
+    w
+}
+
+/// The stereo pair of `sensor` rendered from `world` now.
+pub(crate) fn render_pair(renderer: &mut Renderer, world: &SimWorld, sensor: &SensorConfig, seed: u64, frame: u64) -> Result<(ct_render::SensorFrame, StereoImages), EpisodeError> {
+    let snapshot = world.snapshot();
+    let f = renderer.render_sensor(&snapshot, sensor, seed, frame).map_err(|e| EpisodeError::Render(e.to_string()))?;
+    match &f.output {
+        SensorOutput::Stereo(pair) => {
+            let pair = pair.clone();
+            Ok((f, pair))
+        }
+        other => Err(EpisodeError::Render(format!("sensor {:?} is a {} sensor, not stereo", sensor.name, other.kind_name()))),
+    }
+}
+
+impl Kr16Cell {
+    /// Prepares the cell of `world` (calibrations and training), drawing from `seed`.
+    pub fn prepare(world: Arc<WorldSpec>, seed: u64) -> Result<Self, EpisodeError> {
+        let fail = |m: &str| EpisodeError::World { world: world.name.clone(), message: m.to_string() };
+        let robot = world.robots.first().ok_or_else(|| fail("no robot"))?;
+        let sensor = world.sensors.iter().find(|s| matches!(s.model, SensorModel::Stereo(_))).cloned().ok_or_else(|| fail("no stereo sensor"))?;
+        if world.tables.is_empty() {
+            return Err(fail("no table"));
+        }
+        let chain = Chain::new(&robot.model, BASE_LINK, TCP_LINK)?;
+        let ik = Kr16Ik::new(&chain)?;
+        let empty = Arc::new(empty_world(&world));
+        let mut renderer = Renderer::new();
+        let light = calibrate_light(&empty, &sensor, &mut renderer, seed)?;
+        let (fit, views) = calibrate_hand_eye(&empty, &robot.name, &chain, &ik, &sensor, &mut renderer, seed)?;
+        let features = FeatureSet::ALL;
+        let classes: Vec<PartKind> = PartKind::WORKPIECES.to_vec();
+        let pair_config = pair_config(&sensor);
+        let (classifier, samples) = train(&empty, &sensor, &mut renderer, &light, &pair_config, features, &classes, seed)?;
+        // Scored only: how far the estimate is from the truth.
+        let world_from_camera = match &sensor.mount {
+            ct_types::sensor::Mount::World => sensor.mount_from_sensor,
+            _ => return Err(fail("the stereo camera must be mounted on the world for eye-to-hand calibration")),
+        };
+        let true_base_from_camera = robot.world_from_base.inverse() * world_from_camera;
+        let report = PreparationReport {
+            hand_eye_rms_m: fit.rms_m,
+            hand_eye_max_m: fit.max_m,
+            hand_eye_views: views,
+            hand_eye_position_error_m: (fit.a_from_b.translation.vector - true_base_from_camera.translation.vector).norm(),
+            hand_eye_rotation_error_deg: fit.a_from_b.rotation.angle_to(&true_base_from_camera.rotation).to_degrees(),
+            light_direction_in_camera: light.direction_in_camera,
+            training_samples: samples,
+            categories: classifier.categories(),
+        };
+        Ok(Self {
+            robot: robot.name.clone(),
+            ik,
+            base_from_camera: fit.a_from_b,
+            world_from_base: robot.world_from_base,
+            light,
+            classifier,
+            features,
+            classes,
+            pair_config,
+            home: robot.initial_positions.clone(),
+            report,
+            sensor,
+            world,
+        })
+    }
+
+    /// The class index of `kind`.
+    pub fn class_of(&self, kind: PartKind) -> Option<usize> {
+        self.classes.iter().position(|k| *k == kind)
+    }
+}
+
+/// Recognition settings for this camera: block matching over the depth range of the table.
+pub fn pair_config(sensor: &SensorConfig) -> PairConfig {
+    let mut config = PairConfig::default();
+    if let SensorModel::Stereo(s) = &sensor.model {
+        config.stereo = ct_vision::stereo::StereoMatchConfig::for_depth_range(&s.calibration(), 0.45, 1.2);
+    }
+    config
+}
+
+/// The light direction from an image of the calibration sphere at the table centre.
+fn calibrate_light(empty: &Arc<WorldSpec>, sensor: &SensorConfig, renderer: &mut Renderer, seed: u64) -> Result<LightCalibration, EpisodeError> {
+    let mut world = SimWorld::build(empty.clone(), seed)?;
+    let table = &empty.tables[0];
+    world.add_part(PartKind::CalibrationSphere, &(table.world_from_top * Iso3::translation(0.0, 0.0, 0.0005)), "calibration_sphere")?;
+    world.step_for(0.2);
+    let (_, pair) = render_pair(renderer, &world, sensor, seed, 1_000_000)?;
+    ct_vision::light::estimate_from_sphere(&pair.left, &ct_vision::segment::SegmentConfig::default()).map_err(|e| EpisodeError::Calibration(format!("light from the calibration sphere: {e}")))
+}
+
+/// Hand–eye calibration: the marker shown at `MARKER_VIEWS` poses over the table.
+fn calibrate_hand_eye(empty: &Arc<WorldSpec>, robot: &str, chain: &Chain, ik: &Kr16Ik, sensor: &SensorConfig, renderer: &mut Renderer, seed: u64) -> Result<(RigidFit, usize), EpisodeError> {
+    const MARKER_VIEWS: usize = 12;
+    let mut world = SimWorld::build(empty.clone(), seed)?;
+    let model = world.robot(robot)?.model.clone();
+    let marker = model.link_index(MARKER_LINK).ok_or_else(|| EpisodeError::Calibration(format!("robot {robot:?} has no {MARKER_LINK} link")))?;
+    let calibration = match &sensor.model {
+        SensorModel::Stereo(s) => s.calibration(),
+        _ => return Err(EpisodeError::Calibration("not a stereo sensor".into())),
+    };
+    let table = empty.tables[0].clone();
+    let world_from_base = empty.robots[0].world_from_base;
+    let mut rng = stream_rng(seed, "hand-eye");
+    let (mut in_base, mut in_camera) = (Vec::new(), Vec::new());
+    let home = empty.robots[0].initial_positions.clone();
+    for view in 0..MARKER_VIEWS * 3 {
+        if in_base.len() >= MARKER_VIEWS {
+            break;
+        }
+        // Nominal targets: over the table, 10–30 cm above it, tool down, a random turn.
+        let x = rng.random_range(-0.2..0.2);
+        let y = rng.random_range(-0.3..0.3);
+        let h = rng.random_range(0.10..0.30);
+        let yaw = rng.random_range(-0.8..0.8);
+        let target_world = table.world_from_top * Iso3::translation(x, y, h);
+        let closing = UnitQuat::from_axis_angle(&Vec3::z_axis(), yaw) * Vec3::y();
+        let target = world_from_base.inverse() * crate::kr16::grasp::top_down_grasp(&Point3::from(target_world.translation.vector), &closing);
+        let start = chain.from_full(&home);
+        let Ok(q) = ik.solve_nearest(&target, &start) else { continue };
+        let mut full = home.clone();
+        chain.into_full(&q, &mut full);
+        world.set_robot_positions(robot, &full)?;
+        world.command_positions(robot, &full)?;
+        world.step_for(0.05);
+        let (q_measured, _) = world.joint_state(robot)?;
+        let marker_in_base = model.forward_kinematics(&q_measured)[marker].translation.vector;
+        let (_, pair) = render_pair(renderer, &world, sensor, seed, 1_000_100 + view as u64)?;
+        let Some(point) = ct_vision::marker::locate_ball(&pair.left, &pair.right, &calibration, &ct_vision::marker::BallConfig::default()) else { continue };
+        in_base.push(Point3::from(marker_in_base));
+        in_camera.push(Point3::from(point));
+    }
+    let n = in_base.len();
+    if n < 6 {
+        return Err(EpisodeError::Calibration(format!("the marker was found in only {n} of the calibration views (need 6)")));
+    }
+    let fit = fit_rigid(&in_base, &in_camera).ok_or_else(|| EpisodeError::Calibration("the marker positions are degenerate".into()))?;
+    Ok((fit, n))
+}
+
+/// Trains the classifier on three views of each workpiece, alone, at random places.
+#[allow(clippy::too_many_arguments)]
+fn train(
+    empty: &Arc<WorldSpec>,
+    sensor: &SensorConfig,
+    renderer: &mut Renderer,
+    light: &LightCalibration,
+    config: &PairConfig,
+    features: FeatureSet,
+    classes: &[PartKind],
+    seed: u64,
+) -> Result<(FuzzyArtmap, usize), EpisodeError> {
+    const VIEWS_PER_PART: usize = 3;
+    let mut samples: Vec<(Vec<f32>, usize)> = Vec::new();
+    for (class, kind) in classes.iter().enumerate() {
+        for view in 0..VIEWS_PER_PART {
+            let view_seed = crate::batch::episode_seed(seed ^ 0x7472_6169_6e00, class * VIEWS_PER_PART + view);
+            let mut world = SimWorld::build(empty.clone(), view_seed)?;
+            // One part at a random place: the first placement of a square-pair layout.
+            let spot = place(empty, PartSet::SquarePair, view_seed).map_err(|m| EpisodeError::World { world: empty.name.clone(), message: m })?;
+            world.add_part(*kind, &spot[0].world_from_part, &format!("train_{}", kind.name()))?;
+            world.step_for(0.2);
+            let (_, pair) = render_pair(renderer, &world, sensor, view_seed, 2_000_000 + (class * VIEWS_PER_PART + view) as u64)?;
+            let (_, observations) = describe_pair(&pair.left, &pair.right, &pair.calibration, light, config).map_err(|e| EpisodeError::Vision(e.to_string()))?;
+            // The training view holds one part: take the largest object.
+            let Some(obs) = observations.iter().max_by_key(|o| o.blob.area_px) else { continue };
+            if let Ok(d) = &obs.descriptor {
+                samples.push((d.vector(features), class));
+            }
+        }
+    }
+    if samples.len() < classes.len() {
+        return Err(EpisodeError::Vision(format!("only {} training views gave a descriptor", samples.len())));
+    }
+    let mut net = FuzzyArtmap::new(FuzzyArtmapConfig::paper(), features.len()).map_err(|e| EpisodeError::Vision(e.to_string()))?;
+    net.train(&samples).map_err(|e| EpisodeError::Vision(e.to_string()))?;
+    Ok((net, samples.len()))
+}

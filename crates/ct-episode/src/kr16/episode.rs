@@ -1,0 +1,372 @@
+//! One KR16 episode: lay out look-alike parts, look at them with the stereo pair, recognise
+//! them, pick the asked-for one, lift it and hold it — all in physics — and score it.
+//!
+//! Perception gets the rendered pair and the calibrations only; the ground truth (the parts'
+//! true poses, the world's contacts) is read by the scoring code in this module and nowhere
+//! else.
+
+use std::collections::BTreeSet;
+
+use ct_control::{JointTrajectory, WaypointTrajectory, cartesian_line};
+use ct_physics::{JointCommand, SimWorld};
+use ct_render::Renderer;
+use ct_types::{BodyClass, InstanceId, Iso3, PartKind, Point3, Vec3, stream_rng};
+use ct_vision::descriptor::{classify, describe_pair};
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+
+use super::cell::{FINGER_JOINT, Kr16Cell, TCP_LINK, empty_world, render_pair};
+use super::grasp::{GRASP_BELOW_TOP_M, min_width, top_down_grasp};
+use crate::observer::{Observer, SeenObject};
+use crate::placement::{PartSet, place};
+use crate::score::{EpisodeRecord, Outcome};
+
+/// What an episode does.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Kr16EpisodeConfig {
+    /// Which parts are laid out.
+    pub parts: PartSet,
+    /// The part to pick; `None` draws one of the laid-out kinds.
+    pub target: Option<PartKind>,
+}
+
+impl Default for Kr16EpisodeConfig {
+    fn default() -> Self {
+        Self { parts: PartSet::SquarePair, target: None }
+    }
+}
+
+/// Height above the grasp of the approach point, metres.
+const APPROACH_M: f64 = 0.12;
+/// Lift after the grasp, metres.
+const LIFT_M: f64 = 0.15;
+/// A part counts as lifted this high above where it lay, metres.
+const LIFTED_M: f64 = 0.10;
+/// Holding time, seconds.
+const HOLD_S: f64 = 2.0;
+/// Gripper closing speed and force per finger.
+const CLOSE_SPEED_MPS: f64 = 0.05;
+const GRIP_FORCE_N: f64 = 40.0;
+/// Tool speed and acceleration of straight moves.
+const LINE_SPEED_MPS: f64 = 0.15;
+const LINE_ACCEL_MPS2: f64 = 0.6;
+/// Scene snapshots reported to the observer per simulated second.
+const OBSERVE_HZ: f64 = 30.0;
+
+/// Runs episode `index` of a batch seeded with `seed`.
+pub fn run_episode(cell: &Kr16Cell, config: &Kr16EpisodeConfig, index: usize, seed: u64, observer: &mut dyn Observer) -> EpisodeRecord {
+    let wall = std::time::Instant::now();
+    let episode_seed = crate::batch::episode_seed(seed, index);
+    let mut record = EpisodeRecord {
+        episode: index,
+        seed: episode_seed,
+        world: cell.world.name.clone(),
+        task: String::new(),
+        target: String::new(),
+        success: false,
+        outcome: Outcome::Error,
+        failure_reason: None,
+        collisions: 0,
+        collision_pairs: Vec::new(),
+        picked: None,
+        recognized: None,
+        recognition_confidence: None,
+        objects_seen: 0,
+        grasp_position_error_m: None,
+        lift_height_m: 0.0,
+        held_s: 0.0,
+        sim_time_s: 0.0,
+        wall_time_s: 0.0,
+    };
+    if let Err(reason) = run(cell, config, episode_seed, observer, &mut record) {
+        record.outcome = Outcome::Error;
+        record.failure_reason = Some(reason);
+    }
+    record.success = record.outcome == Outcome::Success;
+    record.wall_time_s = wall.elapsed().as_secs_f64();
+    record
+}
+
+/// Ground truth of the laid-out parts: what the scorer compares with.
+struct Truth {
+    ids: Vec<(InstanceId, PartKind)>,
+    start: Vec<Iso3>,
+}
+
+/// Contact bookkeeping: robot links against the table or parts other than the grasped one.
+struct Collisions {
+    robot: String,
+    active: BTreeSet<(InstanceId, InstanceId)>,
+    events: usize,
+    names: BTreeSet<String>,
+}
+
+impl Collisions {
+    fn update(&mut self, world: &SimWorld, target: InstanceId) {
+        let mut now = BTreeSet::new();
+        for c in world.contacts() {
+            let info = |id| world.body_info(id);
+            let (Some((na, ca)), Some((nb, cb))) = (info(c.a), info(c.b)) else { continue };
+            let link_of = |class: &BodyClass| match class {
+                BodyClass::RobotLink { robot, link } if *robot == self.robot => Some(link.clone()),
+                _ => None,
+            };
+            let (link, other, other_id, other_name) = match (link_of(ca), link_of(cb)) {
+                (Some(l), None) => (l, cb, c.b, nb),
+                (None, Some(l)) => (l, ca, c.a, na),
+                _ => continue,
+            };
+            let finger = link.starts_with("finger_");
+            // The fingers on the intended part are the grasp, not a collision.
+            if other_id == target && finger {
+                continue;
+            }
+            let _ = other;
+            let key = if c.a < c.b { (c.a, c.b) } else { (c.b, c.a) };
+            now.insert(key);
+            if !self.active.contains(&key) {
+                self.events += 1;
+                self.names.insert(format!("{}/{link} - {other_name}", self.robot));
+            }
+        }
+        self.active = now;
+    }
+}
+
+/// The episode body; `Err` is a set-up failure (the record says `error`).
+fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dyn Observer, record: &mut EpisodeRecord) -> Result<(), String> {
+    let spec = std::sync::Arc::new(empty_world(&cell.world));
+    let mut world = SimWorld::build(spec.clone(), seed).map_err(|e| e.to_string())?;
+    let robot = cell.robot.clone();
+    let model = world.robot(&robot).map_err(|e| e.to_string())?.model.clone();
+    let tcp_link = model.link_index(TCP_LINK).ok_or("no tcp link")?;
+    let chain = cell.ik.chain().clone();
+
+    // Lay out the parts and choose the task.
+    let placements = place(&cell.world, config.parts, seed)?;
+    let mut truth = Truth { ids: Vec::new(), start: Vec::new() };
+    for (k, p) in placements.iter().enumerate() {
+        let id = world.add_part(p.kind, &p.world_from_part, &format!("{}_{k}", p.kind.short_name())).map_err(|e| e.to_string())?;
+        truth.ids.push((id, p.kind));
+    }
+    let mut rng = stream_rng(seed, "task");
+    let target_kind = match config.target {
+        Some(k) => k,
+        None => placements[rng.random_range(0..placements.len())].kind,
+    };
+    record.target = target_kind.name().to_string();
+    record.task = format!("pick {}", target_kind.name());
+    let target_id = truth.ids.iter().find(|(_, k)| *k == target_kind).map(|(id, _)| *id).ok_or_else(|| format!("{target_kind} is not among the laid-out parts"))?;
+    world.command_positions(&robot, &cell.home).map_err(|e| e.to_string())?;
+    world.step_for(0.25);
+    truth.start = truth.ids.iter().map(|(id, _)| world.parts().into_iter().find(|p| p.0 == *id).map(|p| p.2).unwrap_or_default()).collect();
+    observer.time(world.time_s());
+    observer.scene(&world.snapshot());
+    observer.note(&record.task);
+
+    // Look.
+    let mut renderer = Renderer::new();
+    let (frame, pair) = render_pair(&mut renderer, &world, &cell.sensor, seed, 0).map_err(|e| e.to_string())?;
+    let (disparity, observations) = describe_pair(&pair.left, &pair.right, &pair.calibration, &cell.light, &cell.pair_config).map_err(|e| format!("recognition: {e}"))?;
+    record.objects_seen = observations.len();
+    let predictions = classify(&observations, &cell.classifier, cell.features).map_err(|e| format!("classification: {e}"))?;
+    let class = cell.class_of(target_kind).ok_or("target is not a trained class")?;
+    let chosen = predictions
+        .iter()
+        .enumerate()
+        .filter_map(|(i, p)| p.as_ref().filter(|p| p.class == class).map(|p| (i, p.confidence)))
+        .fold(None, |best: Option<(usize, f32)>, cur| if best.is_some_and(|b| b.1 >= cur.1) { best } else { Some(cur) });
+    let seen: Vec<SeenObject> = observations
+        .iter()
+        .zip(&predictions)
+        .enumerate()
+        .map(|(i, (o, p))| SeenObject {
+            contour_px: o.blob.boundary.iter().map(|b| [b[0] as f32, b[1] as f32]).collect(),
+            centroid_px: [o.blob.centroid_px[0] as f32, o.blob.centroid_px[1] as f32],
+            class: p.as_ref().and_then(|p| cell.classes.get(p.class)).map(|k| k.short_name().to_string()),
+            confidence: p.as_ref().map(|p| f64::from(p.confidence)),
+            chosen: chosen.is_some_and(|c| c.0 == i),
+        })
+        .collect();
+    observer.stereo(&cell.sensor.name, &frame, Some(&disparity.disparity), &seen);
+    let Some((chosen, confidence)) = chosen else {
+        record.outcome = Outcome::NotFound;
+        record.failure_reason = Some(format!("no object recognised as {target_kind} among {}", observations.len()));
+        record.sim_time_s = world.time_s();
+        return Ok(());
+    };
+    record.recognized = Some(target_kind.name().to_string());
+    record.recognition_confidence = Some(f64::from(confidence));
+    let obs = &observations[chosen];
+    let depth = obs.depth.as_ref().ok_or("the chosen object has no stereo depth")?;
+
+    // Where to grasp, in the robot base frame (through the hand–eye estimate).
+    let to_base = |p: [f64; 3]| cell.base_from_camera * Point3::new(p[0], p[1], p[2]);
+    let top = to_base(depth.highest_point_in_camera);
+    let centre = to_base(depth.centroid_in_camera);
+    let grasp_point = Point3::new(centre.x, centre.y, top.z - GRASP_BELOW_TOP_M);
+    let boundary: Vec<[f64; 2]> = obs.blob.boundary.iter().map(|b| [f64::from(b[0]), f64::from(b[1])]).collect();
+    let (width_px, dir_px) = min_width(&boundary).ok_or("degenerate contour")?;
+    let fx = pair.calibration.intrinsics.fx;
+    let width_m = width_px * depth.median_depth_m / fx;
+    let closing_in_camera = Vec3::new(dir_px[0], dir_px[1], 0.0);
+    let closing = cell.base_from_camera.rotation * closing_in_camera;
+    let opening = (width_m / 2.0 + 0.015).min(0.05);
+    // Score the grasp point against the truth (the part's centroid, its top minus the offset).
+    let part_index = truth.ids.iter().position(|(id, _)| *id == target_id).unwrap_or(0);
+    let true_pose = cell.world_from_base.inverse() * truth.start[part_index];
+    let true_top = true_pose * Point3::new(0.0, 0.0, target_kind.model().height_m);
+    let true_grasp = Point3::new(true_top.x, true_top.y, true_top.z - GRASP_BELOW_TOP_M);
+    record.grasp_position_error_m = Some((grasp_point - true_grasp).norm());
+
+    // Plan: approach above the part (both finger orientations; keep the nearer IK branch).
+    let (q_now, _) = world.joint_state(&robot).map_err(|e| e.to_string())?;
+    let start = chain.from_full(&q_now);
+    let mut best: Option<(Iso3, [f64; 6], f64)> = None;
+    for sign in [1.0, -1.0] {
+        let grasp = top_down_grasp(&grasp_point, &(closing * sign));
+        let above = Iso3::translation(0.0, 0.0, APPROACH_M) * grasp;
+        if let Ok(q) = cell.ik.solve_nearest(&above, &start) {
+            let cost: f64 = q.iter().zip(&start).map(|(a, b)| (a - b).powi(2)).sum();
+            if best.as_ref().is_none_or(|b| cost < b.2) {
+                best = Some((grasp, q, cost));
+            }
+        }
+    }
+    let Some((grasp, q_above, _)) = best else {
+        record.outcome = Outcome::Unreachable;
+        record.failure_reason = Some("no IK solution above the part".into());
+        record.sim_time_s = world.time_s();
+        return Ok(());
+    };
+    let above = Iso3::translation(0.0, 0.0, APPROACH_M) * grasp;
+    let lifted = Iso3::translation(0.0, 0.0, LIFT_M) * grasp;
+    let vmax: Vec<f64> = chain.joints.iter().map(|j| 0.8 * j.velocity).collect();
+    let amax: Vec<f64> = chain.joints.iter().map(|j| 0.8 * j.acceleration).collect();
+    let approach = JointTrajectory::plan(&start, &q_above, &vmax, &amax);
+    let solve = |pose: &Iso3, prev: &[f64]| cell.ik.solve_nearest(pose, prev).map(|q| q.to_vec());
+    let descend = cartesian_line(&chain, &above, &grasp, &q_above, 0.005, LINE_SPEED_MPS, LINE_ACCEL_MPS2, solve);
+    let Ok(descend) = descend else {
+        record.outcome = Outcome::Unreachable;
+        record.failure_reason = Some("the straight descent onto the part is not reachable".into());
+        record.sim_time_s = world.time_s();
+        return Ok(());
+    };
+    let q_grasp: Vec<f64> = descend.trajectory.end().map(<[f64]>::to_vec).unwrap_or_default();
+    let Ok(lift) = cartesian_line(&chain, &grasp, &lifted, &q_grasp, 0.005, LINE_SPEED_MPS, LINE_ACCEL_MPS2, solve) else {
+        record.outcome = Outcome::Unreachable;
+        record.failure_reason = Some("the straight lift is not reachable".into());
+        record.sim_time_s = world.time_s();
+        return Ok(());
+    };
+    let world_path: Vec<Point3> = std::iter::once(cell.world_from_base * Point3::from(chain.forward(&start).translation.vector))
+        .chain(descend.poses.iter().chain(&lift.poses).map(|p| cell.world_from_base * Point3::from(p.translation.vector)))
+        .collect();
+    observer.plan(&world_path, &(cell.world_from_base * grasp));
+
+    // Execute.
+    world.command_joint(&robot, FINGER_JOINT, JointCommand::Position(opening)).map_err(|e| e.to_string())?;
+    let mut collisions = Collisions { robot: robot.clone(), active: BTreeSet::new(), events: 0, names: BTreeSet::new() };
+    let finger = model.joint_index(FINGER_JOINT).ok_or("no finger joint")?;
+    let dt = world.timestep_s();
+    let observe_every = ((1.0 / OBSERVE_HZ) / dt).round().max(1.0) as u64;
+    let mut step = |world: &mut SimWorld, q_chain: Option<&[f64]>, collisions: &mut Collisions, observer: &mut dyn Observer| -> Result<(), String> {
+        if let Some(q) = q_chain {
+            let mut full = world.joint_state(&robot).map_err(|e| e.to_string())?.0;
+            // Keep the current finger command: only the arm's joints are set here.
+            let keep = full[finger];
+            chain.into_full(q, &mut full);
+            full[finger] = keep;
+            for j in &chain.joints {
+                world.command_joint(&robot, &j.name, JointCommand::Position(full[j.urdf_index])).map_err(|e| e.to_string())?;
+            }
+        }
+        world.step();
+        collisions.update(world, target_id);
+        if world.steps() % observe_every == 0 {
+            observer.time(world.time_s());
+            let snap = world.snapshot();
+            observer.scene(&snap);
+            if let Ok(poses) = world.link_poses(&robot) {
+                observer.tool(&poses[tcp_link]);
+            }
+        }
+        Ok(())
+    };
+    let run_traj = |world: &mut SimWorld, duration: f64, sample: &dyn Fn(f64) -> Vec<f64>, collisions: &mut Collisions, observer: &mut dyn Observer, step: &mut dyn FnMut(&mut SimWorld, Option<&[f64]>, &mut Collisions, &mut dyn Observer) -> Result<(), String>| -> Result<(), String> {
+        let t0 = world.time_s();
+        loop {
+            let t = world.time_s() - t0 + dt;
+            let q = sample(t.min(duration));
+            step(world, Some(&q), collisions, observer)?;
+            if t >= duration + 0.15 {
+                return Ok(());
+            }
+        }
+    };
+    run_traj(&mut world, approach.duration_s(), &|t| approach.sample(t).0, &mut collisions, observer, &mut step)?;
+    let traj: &WaypointTrajectory = &descend.trajectory;
+    run_traj(&mut world, traj.duration_s(), &|t| traj.sample(t).0, &mut collisions, observer, &mut step)?;
+    // Close on the part with the force limit; wait until the fingers stop.
+    world.command_joint(&robot, FINGER_JOINT, JointCommand::Push { velocity: -CLOSE_SPEED_MPS, effort: GRIP_FORCE_N }).map_err(|e| e.to_string())?;
+    let t_close = world.time_s();
+    let mut still = 0.0;
+    while world.time_s() - t_close < 2.0 {
+        step(&mut world, None, &mut collisions, observer)?;
+        let (_, v) = world.joint_state(&robot).map_err(|e| e.to_string())?;
+        still = if v[finger].abs() < 2e-3 { still + dt } else { 0.0 };
+        if world.time_s() - t_close > 0.2 && still > 0.15 {
+            break;
+        }
+    }
+    let traj = &lift.trajectory;
+    run_traj(&mut world, traj.duration_s(), &|t| traj.sample(t).0, &mut collisions, observer, &mut step)?;
+    // Hold and watch the intended part.
+    let z0 = truth.start[part_index].translation.vector.z;
+    let target_z = |world: &SimWorld| world.parts().into_iter().find(|p| p.0 == target_id).map(|p| p.2.translation.vector.z).unwrap_or(f64::NEG_INFINITY);
+    let mut max_lift: f64 = target_z(&world) - z0;
+    let mut held = 0.0;
+    let t_hold = world.time_s();
+    while world.time_s() - t_hold < HOLD_S {
+        step(&mut world, None, &mut collisions, observer)?;
+        let lift_now = target_z(&world) - z0;
+        max_lift = max_lift.max(lift_now);
+        if lift_now >= LIFTED_M {
+            held += dt;
+        }
+    }
+    let final_lift = target_z(&world) - z0;
+    record.lift_height_m = max_lift.max(0.0);
+    record.held_s = held;
+    // What is in the gripper: any part raised well above where it lay.
+    let raised: Vec<PartKind> = truth
+        .ids
+        .iter()
+        .zip(&truth.start)
+        .filter(|((id, _), start)| world.parts().into_iter().find(|p| p.0 == *id).is_some_and(|p| p.2.translation.vector.z - start.translation.vector.z >= 0.05))
+        .map(|((_, k), _)| *k)
+        .collect();
+    record.picked = raised.first().map(|k| k.name().to_string());
+    record.collisions = collisions.events;
+    record.collision_pairs = collisions.names.into_iter().collect();
+    record.sim_time_s = world.time_s();
+    let (outcome, reason) = if final_lift >= LIFTED_M && held >= HOLD_S - 2.0 * dt {
+        (Outcome::Success, None)
+    } else if raised.iter().any(|k| *k != target_kind) {
+        (Outcome::WrongPart, Some(format!("picked {} instead of {target_kind}", raised.iter().find(|k| **k != target_kind).map(|k| k.name()).unwrap_or("?"))))
+    } else if max_lift >= LIFTED_M {
+        (Outcome::Dropped, Some(format!("lifted {:.0} mm, then dropped during the hold", max_lift * 1000.0)))
+    } else {
+        (Outcome::Missed, Some(format!("the part rose only {:.0} mm", max_lift.max(0.0) * 1000.0)))
+    };
+    record.outcome = outcome;
+    record.failure_reason = reason;
+    observer.time(world.time_s());
+    observer.score("success", if outcome == Outcome::Success { 1.0 } else { 0.0 });
+    observer.score("collisions", record.collisions as f64);
+    if let Some(e) = record.grasp_position_error_m {
+        observer.score("grasp_position_error_m", e);
+    }
+    observer.note(&format!("{:?}{}", outcome, record.failure_reason.as_ref().map(|r| format!(": {r}")).unwrap_or_default()));
+    Ok(())
+}

@@ -1,0 +1,217 @@
+//! celltwin's Rerun recorder: it turns what an episode produces — scene snapshots, sensor
+//! frames, recognition overlays, planned and executed tool paths, scores — into a Rerun
+//! recording, kept in memory and written as an `.rrd` file, or streamed to a viewer.
+//!
+//! Only this crate (and the binary) depends on `rerun`.
+//!
+//! # Brief overview
+//! - [`Recorder::in_memory`] / [`Recorder::connect`]: one recording per episode.
+//! - [`Recorder::set_time`]: the `sim_time` timeline (seconds of simulated time).
+//! - [`Recorder::log_scene`]: every body's mesh (once) and pose (every call), under `world/`.
+//! - [`Recorder::log_camera`], [`Recorder::log_gray`], [`Recorder::log_depth`]: cameras with
+//!   their pinhole models and images; [`Recorder::log_contours`], [`Recorder::log_path3d`],
+//!   [`Recorder::log_scalar`], [`Recorder::log_text`] for the rest.
+//! - [`write_rrd`]: several in-memory recordings into one `.rrd` file, in the given order.
+//!
+//! # Entity layout
+//! `world/bodies/<body name>` (robot links are `world/bodies/<robot>/<link>`) carry a
+//! `Transform3D` over time and a static `Mesh3D` child per visual; cameras live at
+//! `world/sensors/<sensor>/<camera>` with a `Pinhole` and their images; 2-D overlays are
+//! children of the image they annotate; scores are `scores/<name>` scalars.
+
+use std::collections::BTreeSet;
+
+use ct_types::{CameraIntrinsics, DepthImage, GrayImage, Iso3, Point3, SceneSnapshot, Shape};
+use rerun::RecordingStream;
+use thiserror::Error;
+
+/// A recording that could not be made or written.
+#[derive(Debug, Error)]
+pub enum RecorderError {
+    /// Rerun refused to create or stream the recording.
+    #[error("rerun: {0}")]
+    Rerun(String),
+    /// The `.rrd` file could not be written.
+    #[error("{path}: cannot write the recording: {message}")]
+    Write {
+        /// The file.
+        path: String,
+        /// Why.
+        message: String,
+    },
+}
+
+fn rr_err(e: impl std::fmt::Display) -> RecorderError {
+    RecorderError::Rerun(e.to_string())
+}
+
+/// Name of the simulated-time timeline.
+pub const SIM_TIME: &str = "sim_time";
+
+/// One episode's recording.
+pub struct Recorder {
+    rec: RecordingStream,
+    memory: Option<rerun::sink::MemorySinkStorage>,
+    meshes_logged: BTreeSet<String>,
+}
+
+impl std::fmt::Debug for Recorder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Recorder").field("in_memory", &self.memory.is_some()).finish()
+    }
+}
+
+fn position(iso: &Iso3) -> [f32; 3] {
+    let t = iso.translation.vector;
+    [t.x as f32, t.y as f32, t.z as f32]
+}
+
+fn transform(iso: &Iso3) -> rerun::Transform3D {
+    let q = iso.rotation.quaternion();
+    rerun::Transform3D::from_translation_rotation(position(iso), rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]))
+}
+
+/// Entity path of a body (names may contain `/` for robot links).
+pub fn body_path(name: &str) -> String {
+    format!("world/bodies/{name}")
+}
+
+impl Recorder {
+    /// A recording kept in memory (write it with [`write_rrd`]). `recording_id` names it in
+    /// the viewer's recording list.
+    pub fn in_memory(application: &str, recording_id: &str) -> Result<Self, RecorderError> {
+        let (rec, storage) = rerun::RecordingStreamBuilder::new(application).recording_id(recording_id).memory().map_err(rr_err)?;
+        let r = Self { rec, memory: Some(storage), meshes_logged: BTreeSet::new() };
+        r.log_world_frame()?;
+        Ok(r)
+    }
+
+    /// A recording streamed to a running viewer at `url` (e.g. `rerun+http://127.0.0.1:9876/proxy`).
+    pub fn connect(application: &str, recording_id: &str, url: &str) -> Result<Self, RecorderError> {
+        let rec = rerun::RecordingStreamBuilder::new(application).recording_id(recording_id).connect_grpc_opts(url).map_err(rr_err)?;
+        let r = Self { rec, memory: None, meshes_logged: BTreeSet::new() };
+        r.log_world_frame()?;
+        Ok(r)
+    }
+
+    fn log_world_frame(&self) -> Result<(), RecorderError> {
+        self.rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP()).map_err(rr_err)
+    }
+
+    /// Moves the `sim_time` timeline to `t` seconds.
+    pub fn set_time(&self, sim_time_s: f64) {
+        self.rec.set_duration_secs(SIM_TIME, sim_time_s);
+    }
+
+    /// Logs every body of `snapshot`: its meshes the first time a body is seen (static), its
+    /// pose at the current time.
+    pub fn log_scene(&mut self, snapshot: &SceneSnapshot) -> Result<(), RecorderError> {
+        for body in &snapshot.bodies {
+            let path = body_path(&body.name);
+            if self.meshes_logged.insert(body.name.clone()) {
+                for (k, visual) in body.visuals.iter().enumerate() {
+                    let mesh = match &visual.shape {
+                        Shape::Mesh(m) => m.clone(),
+                        other => other.to_trimesh(),
+                    };
+                    let local = mesh.transformed(&visual.body_from_shape);
+                    let [r, g, b] = visual.material.display_rgb;
+                    let m = rerun::Mesh3D::new(local.positions.clone())
+                        .with_triangle_indices(local.triangles.iter().map(|t| rerun::datatypes::UVec3D::new(t[0], t[1], t[2])))
+                        .with_albedo_factor(rerun::Rgba32::from_rgb(r, g, b));
+                    self.rec.log_static(format!("{path}/visual_{k}"), &m).map_err(rr_err)?;
+                }
+            }
+            self.rec.log(path, &transform(&body.world_from_body)).map_err(rr_err)?;
+        }
+        Ok(())
+    }
+
+    /// A camera at `path` (e.g. `world/sensors/bumblebee2/left`): its pose and pinhole model
+    /// (OpenCV axes: right, down, forward).
+    pub fn log_camera(&self, path: &str, intrinsics: &CameraIntrinsics, world_from_camera: &Iso3) -> Result<(), RecorderError> {
+        self.rec.log(path, &transform(world_from_camera)).map_err(rr_err)?;
+        let pinhole = rerun::Pinhole::from_focal_length_and_resolution([intrinsics.fx as f32, intrinsics.fy as f32], [intrinsics.width as f32, intrinsics.height as f32])
+            .with_principal_point([intrinsics.cx as f32 + 0.5, intrinsics.cy as f32 + 0.5])
+            .with_camera_xyz(rerun::components::ViewCoordinates::RDF)
+            .with_image_plane_distance(0.2);
+        self.rec.log(path, &pinhole).map_err(rr_err)
+    }
+
+    /// An 8-bit grey image.
+    pub fn log_gray(&self, path: &str, image: &GrayImage) -> Result<(), RecorderError> {
+        let img = rerun::Image::from_l8(image.as_slice().to_vec(), [image.width() as u32, image.height() as u32]);
+        self.rec.log(path, &img).map_err(rr_err)
+    }
+
+    /// A depth image in metres (0 = no data).
+    pub fn log_depth(&self, path: &str, depth: &DepthImage) -> Result<(), RecorderError> {
+        let bytes: Vec<u8> = depth.as_slice().iter().flat_map(|v| v.to_le_bytes()).collect();
+        let img = rerun::DepthImage::from_data_type_and_bytes(bytes, [depth.width() as u32, depth.height() as u32], rerun::datatypes::ChannelDatatype::F32).with_meter(1.0);
+        self.rec.log(path, &img).map_err(rr_err)
+    }
+
+    /// Closed 2-D contours (pixel coordinates of the image at the parent path), with labels.
+    pub fn log_contours(&self, path: &str, contours: &[Vec<[f32; 2]>], labels: &[String], rgb: [u8; 3]) -> Result<(), RecorderError> {
+        let strips: Vec<Vec<[f32; 2]>> = contours
+            .iter()
+            .map(|c| {
+                let mut c = c.clone();
+                if let Some(first) = c.first().copied() {
+                    c.push(first);
+                }
+                c
+            })
+            .collect();
+        let s = rerun::LineStrips2D::new(strips).with_colors([rerun::Color::from_rgb(rgb[0], rgb[1], rgb[2])]).with_labels(labels.iter().map(String::as_str));
+        self.rec.log(path, &s).map_err(rr_err)
+    }
+
+    /// 2-D points with labels (centroids on an image).
+    pub fn log_points2d(&self, path: &str, points: &[[f32; 2]], labels: &[String], rgb: [u8; 3]) -> Result<(), RecorderError> {
+        let p = rerun::Points2D::new(points.iter().copied()).with_radii([4.0]).with_colors([rerun::Color::from_rgb(rgb[0], rgb[1], rgb[2])]).with_labels(labels.iter().map(String::as_str));
+        self.rec.log(path, &p).map_err(rr_err)
+    }
+
+    /// A 3-D polyline in the world frame (a tool path).
+    pub fn log_path3d(&self, path: &str, points: &[Point3], rgb: [u8; 3]) -> Result<(), RecorderError> {
+        let strip: Vec<[f32; 3]> = points.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
+        let s = rerun::LineStrips3D::new([strip]).with_radii([0.003]).with_colors([rerun::Color::from_rgb(rgb[0], rgb[1], rgb[2])]);
+        self.rec.log(path, &s).map_err(rr_err)
+    }
+
+    /// 3-D points in the world frame (grasp targets, ground truth).
+    pub fn log_points3d(&self, path: &str, points: &[Point3], labels: &[String], rgb: [u8; 3]) -> Result<(), RecorderError> {
+        let p = rerun::Points3D::new(points.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]))
+            .with_radii([0.008])
+            .with_colors([rerun::Color::from_rgb(rgb[0], rgb[1], rgb[2])])
+            .with_labels(labels.iter().map(String::as_str));
+        self.rec.log(path, &p).map_err(rr_err)
+    }
+
+    /// A scalar time series sample at the current time.
+    pub fn log_scalar(&self, path: &str, value: f64) -> Result<(), RecorderError> {
+        self.rec.log(path, &rerun::Scalars::single(value)).map_err(rr_err)
+    }
+
+    /// A line of text at the current time.
+    pub fn log_text(&self, path: &str, text: &str) -> Result<(), RecorderError> {
+        self.rec.log(path, &rerun::TextLog::new(text)).map_err(rr_err)
+    }
+
+    /// Flushes and closes the recording; returns the in-memory storage, if any.
+    pub fn finish(self) -> Result<Option<rerun::sink::MemorySinkStorage>, RecorderError> {
+        self.rec.flush_blocking().map_err(rr_err)?;
+        Ok(self.memory)
+    }
+}
+
+/// Writes in-memory recordings to `path` as one `.rrd` file, in the order given.
+pub fn write_rrd(path: &std::path::Path, recordings: &[rerun::sink::MemorySinkStorage]) -> Result<(), RecorderError> {
+    let refs: Vec<&rerun::sink::MemorySinkStorage> = recordings.iter().collect();
+    let bytes = rerun::sink::MemorySinkStorage::concat_memory_sinks_as_bytes(&refs).map_err(rr_err)?;
+    std::fs::write(path, bytes).map_err(|e| RecorderError::Write { path: path.display().to_string(), message: e.to_string() })
+}
+
+/// Re-export of the storage type, so callers need not depend on `rerun`.
+pub use rerun::sink::MemorySinkStorage;

@@ -1,0 +1,191 @@
+"""Writes robots/kr16/kr16.urdf and robots/meka/meka.urdf (and their package.xml) from the
+kinematic facts in shared/reference/robots_and_sensors.md: joint origins, axes and limits as
+published; collision and visual boxes enveloping each link's bounding box (+5 mm); inertias of
+those boxes. Run from robots/: python3 generate_urdfs.py. The URDFs are the source of truth;
+this script records how they were made."""
+import math
+def f(x): return ('%.6f' % x).rstrip('0').rstrip('.') if abs(x) > 1e-12 else '0'
+def v(*a): return ' '.join(f(x) for x in a)
+def inertia(m, s):
+    if len(s) == 2:  # cylinder along x (after its rpy)
+        r, L = s; return (m*r*r/2, m*(3*r*r+L*L)/12, m*(3*r*r+L*L)/12)
+    sx, sy, sz = s
+    return (m/12*(sy*sy+sz*sz), m/12*(sx*sx+sz*sz), m/12*(sx*sx+sy*sy))
+def box_link(name, m, boxes, mu=None, com=None, material='orange'):
+    (c, s, _) = boxes[0]
+    com = com or c
+    ixx, iyy, izz = inertia(m, s)
+    out = [f'  <link name="{name}">',
+           f'    <inertial>', f'      <origin xyz="{v(*com)}" rpy="0 0 0"/>', f'      <mass value="{f(m)}"/>',
+           f'      <inertia ixx="{f(ixx)}" ixy="0" ixz="0" iyy="{f(iyy)}" iyz="0" izz="{f(izz)}"/>', '    </inertial>']
+    for (c, s, rpy) in boxes:
+        geo = f'<box size="{v(*s)}"/>' if len(s) == 3 else f'<cylinder radius="{f(s[0])}" length="{f(s[1])}"/>'
+        for tag in ('visual', 'collision'):
+            out += [f'    <{tag}>', f'      <origin xyz="{v(*c)}" rpy="{v(*rpy)}"/>', f'      <geometry>{geo}</geometry>']
+            if tag == 'visual': out.append(f'      <material name="{material}"/>')
+            out.append(f'    </{tag}>')
+    out.append('  </link>')
+    if mu is not None:
+        out += [f'  <gazebo reference="{name}">', f'    <mu1>{f(mu)}</mu1>', f'    <mu2>{f(mu)}</mu2>', '  </gazebo>']
+    return '\n'.join(out)
+def sphere_link(name, m, r, material='white'):
+    i = 2/5*m*r*r
+    out = [f'  <link name="{name}">', '    <inertial>', '      <origin xyz="0 0 0" rpy="0 0 0"/>', f'      <mass value="{f(m)}"/>',
+           f'      <inertia ixx="{f(i)}" ixy="0" ixz="0" iyy="{f(i)}" iyz="0" izz="{f(i)}"/>', '    </inertial>']
+    for tag in ('visual', 'collision'):
+        out += [f'    <{tag}>', '      <origin xyz="0 0 0" rpy="0 0 0"/>', f'      <geometry><sphere radius="{f(r)}"/></geometry>']
+        if tag == 'visual': out.append(f'      <material name="{material}"/>')
+        out.append(f'    </{tag}>')
+    out.append('  </link>')
+    return '\n'.join(out)
+def empty_link(name, comment=''):
+    return (f'  <!-- {comment} -->\n' if comment else '') + f'  <link name="{name}"/>'
+def joint(name, typ, parent, child, xyz=(0,0,0), rpy=(0,0,0), axis=None, lim=None, damping=None, mimic=None):
+    out = [f'  <joint name="{name}" type="{typ}">', f'    <origin xyz="{v(*xyz)}" rpy="{v(*rpy)}"/>',
+           f'    <parent link="{parent}"/>', f'    <child link="{child}"/>']
+    if axis: out.append(f'    <axis xyz="{v(*axis)}"/>')
+    if lim:
+        lo, hi, vel, eff, acc = lim
+        out.append(f'    <limit lower="{lo!r}" upper="{hi!r}" velocity="{vel!r}" effort="{f(eff)}" acceleration="{f(acc)}"/>')
+    if damping is not None: out.append(f'    <dynamics damping="{f(damping)}" friction="0"/>')
+    if mimic: out.append(f'    <mimic joint="{mimic}" multiplier="1" offset="0"/>')
+    out.append('  </joint>')
+    return '\n'.join(out)
+def env(lo, hi, pad=0.005):
+    c = tuple((a+b)/2 for a, b in zip(lo, hi)); s = tuple(b-a+2*pad for a, b in zip(lo, hi)); return (c, s, (0,0,0))
+d2r = math.pi/180
+vel156 = 156*d2r; vel330 = 330*d2r; vel615 = 615*d2r
+kr = ['<?xml version="1.0"?>',
+'<!-- KUKA KR 16-2 with a parallel-jaw gripper, written for celltwin from the facts in',
+'     shared/reference/robots_and_sensors.md §1 (not derived from any vendor mesh or file).',
+'     Kinematic chain, joint names, axes, position and velocity limits and the flange/tool0',
+'     frames are exactly those of ros-industrial kuka_kr16_support (kr16_2_macro.xacro).',
+'     Geometry: boxes enveloping each link\'s real collision mesh (bounding boxes of §1.1, plus',
+'     5 mm). Masses: our estimates summing to about 233 kg (KUKA quotes about 235 kg);',
+'     inertias are those of the envelope boxes. Efforts and accelerations are plausible',
+'     values for a 16 kg-payload arm, not datasheet figures (none was available). -->',
+'<robot name="kr16">',
+'  <material name="orange"><color rgba="1 0.4 0 1"/></material>',
+'  <material name="black"><color rgba="0.12 0.12 0.12 1"/></material>',
+'  <material name="grey"><color rgba="0.55 0.55 0.58 1"/></material>',
+'  <material name="pad"><color rgba="0.2 0.2 0.25 1"/></material>',
+'  <material name="white"><color rgba="0.95 0.95 0.95 1"/></material>',
+box_link('base_link', 72.0, [env((-0.402,-0.268,0),(0.282,0.268,0.397))], material='black'),
+box_link('link_1', 60.0, [env((-0.27,-0.27,-0.291),(0.393,0.27,0.171))]),
+box_link('link_2', 42.0, [env((-0.091,-0.277,-0.110),(0.773,-0.077,0.110))]),
+box_link('link_3', 38.0, [env((-0.356,-0.117,-0.173),(0.403,0.213,0.115))]),
+box_link('link_4', 12.0, [env((-0.268,-0.077,-0.077),(0.063,0.077,0.077))]),
+box_link('link_5', 6.5, [env((-0.059,-0.094,-0.06),(0.148,0.106,0.06))]),
+box_link('link_6', 0.8, [((0.152,0,0),(0.044,0.022),(0,math.pi/2,0))], com=(0.152,0,0), material='grey'),
+empty_link('base', 'KUKA $ROBROOT frame (identity)'),
+empty_link('flange', 'REP-199 attachment frame: x out of the flange'),
+empty_link('tool0', 'KUKA $TOOL frame: z out of the flange'),
+joint('base_link-base', 'fixed', 'base_link', 'base'),
+joint('joint_a1', 'revolute', 'base_link', 'link_1', (0,0,0.675), axis=(0,0,-1), lim=(-3.22885911619, 3.22885911619, vel156, 3400, 8), damping=20),
+joint('joint_a2', 'revolute', 'link_1', 'link_2', (0.26,0,0), axis=(0,1,0), lim=(-2.70526034059, 0.610865238198, vel156, 3400, 8), damping=20),
+joint('joint_a3', 'revolute', 'link_2', 'link_3', (0.68,0,0), axis=(0,1,0), lim=(-2.26892802759, 2.68780704807, vel156, 1800, 8), damping=10),
+joint('joint_a4', 'revolute', 'link_3', 'link_4', (0.67,0,-0.035), axis=(-1,0,0), lim=(-6.10865238198, 6.10865238198, vel330, 420, 16), damping=2),
+joint('joint_a5', 'revolute', 'link_4', 'link_5', axis=(0,1,0), lim=(-2.26892802759, 2.26892802759, vel330, 420, 16), damping=2),
+joint('joint_a6', 'revolute', 'link_5', 'link_6', axis=(-1,0,0), lim=(-6.10865238198, 6.10865238198, vel615, 220, 30), damping=1),
+joint('joint_a6-flange', 'fixed', 'link_6', 'flange', (0.158,0,0)),
+joint('flange-tool0', 'fixed', 'flange', 'tool0', rpy=(0,math.pi/2,0)),
+'  <!-- Parallel-jaw gripper on tool0: two fingers sliding along ±y, 0–100 mm opening,',
+'       80 N per finger, rubber pads (friction 1.2). `tcp` lies between the pads, 10 mm',
+'       above the finger tips. -->',
+box_link('gripper_base', 1.8, [((0,0,0.035),(0.07,0.14,0.07),(0,0,0))], material='grey'),
+box_link('finger_left', 0.15, [((0,0.008,0.045),(0.024,0.016,0.09),(0,0,0))], mu=1.2, material='pad'),
+box_link('finger_right', 0.15, [((0,-0.008,0.045),(0.024,0.016,0.09),(0,0,0))], mu=1.2, material='pad'),
+empty_link('tcp', 'tool centre point between the pads'),
+'  <!-- Hand-eye calibration marker: a matte white 12 mm ball on a bracket 9 cm out along the',
+'       tool\'s -x, above the fingers, where a camera above the table sees it. -->',
+box_link('calib_bracket', 0.05, [((-0.06,0,0.035),(0.06,0.012,0.012),(0,0,0))], material='grey'),
+sphere_link('calib_marker', 0.02, 0.012, material='white'),
+joint('gripper_base-calib_bracket', 'fixed', 'gripper_base', 'calib_bracket'),
+joint('calib_bracket-calib_marker', 'fixed', 'calib_bracket', 'calib_marker', (-0.09,0,0.035)),
+joint('tool0-gripper_base', 'fixed', 'tool0', 'gripper_base'),
+joint('gripper_finger_left', 'prismatic', 'gripper_base', 'finger_left', (0,0,0.07), axis=(0,1,0), lim=(0.0, 0.05, 0.15, 80, 1.5), damping=5),
+joint('gripper_finger_right', 'prismatic', 'gripper_base', 'finger_right', (0,0,0.07), axis=(0,-1,0), lim=(0.0, 0.05, 0.15, 80, 1.5), damping=5, mimic='gripper_finger_left'),
+joint('gripper_base-tcp', 'fixed', 'gripper_base', 'tcp', (0,0,0.15)),
+'</robot>', '']
+open('kr16/kr16.urdf','w').write('\n'.join(kr))
+mk = ['<?xml version="1.0"?>',
+'<!-- Meka T2 torso + A2 7-DOF right arm + S2 head, with a SwissRanger SR4000 on the trunk and a',
+'     simple two-finger hand at the palm, written for celltwin from the facts in',
+'     shared/reference/robots_and_sensors.md §2. Joint names, origins, axes and limits are those',
+'     of meka_description uta.urdf (T2R3 + A2R3 right + S2R1); the arm keeps its link names',
+'     (upper … handmount_RIGHT, palm). Torso j2 is a mechanical slave of j1 (mimic, ratio 1).',
+'     The torso joints, continuous in uta.urdf with limits attached, are revolute here so the',
+'     limits hold. Geometry: boxes enveloping each link\'s collision mesh (+5 mm); the pan plate',
+'     sits on a 1 m pedestal, as uta.urdf places it 1 m above the world. Link masses are',
+'     uta.urdf\'s (the 1000 kg pan-plate placeholder replaced by 8 kg); inertias are those of',
+'     our envelope boxes. The SR4000 (65 × 65 × 68 mm, 470 g) looks forward and 55° down. -->',
+'<robot name="meka">',
+'  <material name="silver"><color rgba="0.75 0.75 0.78 1"/></material>',
+'  <material name="dark"><color rgba="0.2 0.2 0.22 1"/></material>',
+'  <material name="pad"><color rgba="0.2 0.2 0.25 1"/></material>',
+box_link('base_link', 60.0, [((0,0,0.5),(0.35,0.35,1.0),(0,0,0))], material='dark'),
+box_link('panplate', 8.0, [env((-0.22,-0.095,0),(0.095,0.095,0.103))], material='silver'),
+box_link('torso', 4.411, [env((-0.088,-0.114,-0.069),(0.088,0.114,0.051))], material='silver'),
+box_link('mid', 4.934, [env((-0.057,-0.12,-0.057),(0.057,0.12,0.197))], material='silver'),
+box_link('upper', 6.534, [env((-0.073,-0.109,-0.051),(0.073,0.109,0.297))], material='silver'),
+joint('base_joint', 'fixed', 'base_link', 'panplate', (0,0,1)),
+joint('m3joint_mt3_j0', 'revolute', 'panplate', 'torso', (0,0,0.1678), axis=(0,0,1), lim=(-2.09439510239, 2.09439510239, 0.436332312999, 25, 1), damping=2),
+joint('m3joint_mt3_j1', 'revolute', 'torso', 'mid', axis=(0,1,0), lim=(-0.205835230801, 0.930146870379, 0.174532925199, 200, 0.5), damping=5),
+joint('m3joint_slave_mt3_j2', 'revolute', 'mid', 'upper', (0,0,0.1397), axis=(0,1,0), lim=(-0.205835230801, 0.930146870379, 0.174532925199, 200, 0.5), damping=5, mimic='m3joint_mt3_j1'),
+'  <!-- A2R3 right arm -->',
+box_link('shoulderupper_RIGHT', 2.031, [env((-0.086,-0.035,-0.035),(0.064,0.093,0.035))], material='silver'),
+box_link('shoulderpitch_RIGHT', 0.566, [env((-0.044,-0.071,-0.075),(0.044,0.035,0.035))], material='silver'),
+box_link('bicep_RIGHT', 2.296, [env((-0.065,-0.051,-0.035),(0.035,0.038,0.22))], material='silver'),
+box_link('elbowclevis_RIGHT', 0.223, [env((-0.038,-0.059,-0.055),(0.039,0.044,0.035))], material='silver'),
+box_link('wrist_RIGHT', 1.468, [env((-0.044,-0.042,-0.024),(0.041,0.042,0.232))], material='silver'),
+box_link('w_differential_RIGHT', 0.278, [((0,0,0),(0.03,0.03,0.03),(0,0,0))], material='dark'),
+box_link('handmount_RIGHT', 0.093, [env((-0.034,-0.02,-0.046),(0.034,0.02,0.02))], material='dark'),
+box_link('palm', 0.663, [env((-0.029,-0.049,-0.112),(0.031,0.048,0))], material='silver'),
+joint('m3joint_ma10_j0', 'revolute', 'upper', 'shoulderupper_RIGHT', (0,-0.18465,0.2337), axis=(0,-1,0), lim=(-1.3962634016, 3.49065850399, 0.523598775598, 40, 2), damping=0.5),
+joint('m3joint_ma10_j1', 'revolute', 'shoulderupper_RIGHT', 'shoulderpitch_RIGHT', axis=(-1,0,0), lim=(-0.418879020479, 2.61799387799, 0.523598775598, 40, 2), damping=0.5),
+joint('m3joint_ma10_j2', 'revolute', 'shoulderpitch_RIGHT', 'bicep_RIGHT', (0,-0.03175,-0.27857), axis=(0,0,-1), lim=(-1.4835298642, 1.4835298642, 0.872664625997, 20, 3), damping=0.3),
+joint('m3joint_ma10_j3', 'revolute', 'bicep_RIGHT', 'elbowclevis_RIGHT', (0.00502,0,0), axis=(0,-1,0), lim=(-0.00486908464063, 2.31810267927, 0.872664625997, 20, 3), damping=0.3),
+joint('m3joint_ma10_j4', 'revolute', 'elbowclevis_RIGHT', 'wrist_RIGHT', (0,0,-0.27747), axis=(0,0,-1), lim=(-0.862192650485, 4.00378530407, 2.61799387799, 4, 8), damping=0.05),
+joint('m3joint_ma10_j5', 'revolute', 'wrist_RIGHT', 'w_differential_RIGHT', axis=(0,-1,0), lim=(-1.02677719895, 1.02677719895, 0.698131700798, 8, 3), damping=0.05),
+joint('m3joint_ma10_j6', 'revolute', 'w_differential_RIGHT', 'handmount_RIGHT', axis=(-1,0,0), lim=(-1.0471975512, 1.0471975512, 0.698131700798, 8, 3), damping=0.05),
+joint('palm_joint', 'fixed', 'handmount_RIGHT', 'palm', (0,0,-0.04414)),
+'  <!-- Simple hand: two fingers below the palm sliding along ±y, 0–100 mm opening. -->',
+box_link('hand_finger_left', 0.05, [((0,0.006,-0.035),(0.02,0.012,0.07),(0,0,0))], mu=1.0, material='pad'),
+box_link('hand_finger_right', 0.05, [((0,-0.006,-0.035),(0.02,0.012,0.07),(0,0,0))], mu=1.0, material='pad'),
+empty_link('hand_tcp', 'between the finger pads, 15 mm above their tips'),
+joint('hand_finger_left_joint', 'prismatic', 'palm', 'hand_finger_left', (0,0,-0.117), axis=(0,1,0), lim=(0.0, 0.05, 0.1, 20, 1), damping=1),
+joint('hand_finger_right_joint', 'prismatic', 'palm', 'hand_finger_right', (0,0,-0.117), axis=(0,-1,0), lim=(0.0, 0.05, 0.1, 20, 1), damping=1, mimic='hand_finger_left_joint'),
+joint('palm-hand_tcp', 'fixed', 'palm', 'hand_tcp', (0,0,-0.172)),
+'  <!-- S2R1 head -->',
+box_link('neck_tilt', 0.94, [env((-0.036,-0.033,-0.032),(0.032,0.033,0.102))], material='dark'),
+box_link('neck_roll', 0.409, [((0,0,0),(0.03,0.03,0.03),(0,0,0))], material='dark'),
+box_link('neck_yaw', 0.496, [((0,0,0),(0.03,0.03,0.03),(0,0,0))], material='dark'),
+box_link('head_shell', 3.178, [env((-0.134,-0.142,-0.1),(0.17,0.144,0.166))], material='silver'),
+box_link('eye_tilt', 0.05, [((0,0,0),(0.02,0.02,0.02),(0,0,0))], material='dark'),
+box_link('right_eye', 0.05, [env((-0.006,-0.024,-0.022),(0.022,0.024,0.025))], material='dark'),
+box_link('left_eye', 0.05, [env((-0.006,-0.024,-0.022),(0.022,0.024,0.025))], material='dark'),
+joint('m3joint_ms2_j0', 'revolute', 'upper', 'neck_tilt', (0,0,0.31155), axis=(0,-1,0), lim=(-0.698131700798, 0.261799387799, 0.349065850399, 100, 1), damping=1),
+joint('m3joint_ms2_j1', 'revolute', 'neck_tilt', 'neck_roll', (0,0,0.13849), axis=(0,0,1), lim=(-1.41230297742, 1.41214589779, 1.308996939, 100, 4), damping=0.5),
+joint('m3joint_ms2_j2', 'revolute', 'neck_roll', 'neck_yaw', axis=(-1,0,0), lim=(-0.260752190248, 0.260752190248, 0.872664625997, 100, 3), damping=0.5),
+joint('m3joint_ms2_j3', 'revolute', 'neck_yaw', 'head_shell', axis=(0,-1,0), lim=(-0.123429684701, 0.647028460299, 0.872664625997, 100, 3), damping=0.5),
+joint('m3joint_ms2_j4', 'revolute', 'head_shell', 'eye_tilt', (0.12508,0,0), axis=(0,-1,0), lim=(-0.610690705273, 0.610690705273, 27.9252680319, 100, 100), damping=0.01),
+joint('m3joint_ms2_j5', 'revolute', 'eye_tilt', 'right_eye', (0,-0.053,0), axis=(0,0,1), lim=(-0.597077137107, 0.597129496985, 27.9252680319, 100, 100), damping=0.01),
+joint('m3joint_ms2_j6', 'revolute', 'eye_tilt', 'left_eye', (0,0.053,0), axis=(0,0,1), lim=(-0.6129596333, 0.613046899763, 27.9252680319, 100, 100), damping=0.01),
+'  <!-- SwissRanger SR4000 on the front of the trunk; the optical frame follows the OpenCV',
+'       convention (z along the optical axis, x right, y down). -->',
+box_link('sr4000_link', 0.47, [((0,0,0),(0.068,0.065,0.065),(0,0,0))], material='dark'),
+empty_link('sr4000_optical_frame'),
+joint('upper-sr4000', 'fixed', 'upper', 'sr4000_link', (0.115,0,0.25), rpy=(0,55*d2r,0)),
+joint('sr4000-optical', 'fixed', 'sr4000_link', 'sr4000_optical_frame', (0.034,0,0), rpy=(-math.pi/2,0,-math.pi/2)),
+'</robot>', '']
+open('meka/meka.urdf','w').write('\n'.join(mk))
+for name, desc in (('kr16','KUKA KR 16-2 with a parallel-jaw gripper, for celltwin'),('meka','Meka T2/A2/S2 humanoid torso with an SR4000, for celltwin')):
+    open(f'{name}/package.xml','w').write(f'''<?xml version="1.0"?>
+<package format="3">
+  <name>celltwin_{name}</name>
+  <version>0.0.0</version>
+  <description>{desc}: written from published kinematic facts, geometry of our own.</description>
+  <maintainer email="dev@celltwin.invalid">celltwin</maintainer>
+  <license>MIT OR Apache-2.0</license>
+</package>
+''')

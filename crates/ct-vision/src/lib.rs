@@ -1,1 +1,7 @@
-//! (being written)
+//! (crate doc is written at the end)
+pub mod bof;
+pub mod error;
+pub mod segment;
+pub mod synth;
+
+pub use error::{Result, VisionError};

@@ -2,6 +2,7 @@
 pub mod bof;
 pub mod error;
 pub mod segment;
+pub mod stereo;
 pub mod synth;
 
 pub use error::{Result, VisionError};

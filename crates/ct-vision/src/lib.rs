@@ -1,4 +1,5 @@
 //! (crate doc is written at the end)
+pub mod artmap;
 pub mod bof;
 pub mod error;
 pub mod segment;

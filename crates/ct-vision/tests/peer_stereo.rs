@@ -1,7 +1,8 @@
 //! Our block matcher on the peer benchmark's pair, scored like `opencv_stereo.py`.
 //! Skips (passing, with a message) when the shared folder is absent.
 
-mod peer_data;
+mod common;
+use common as peer_data;
 
 use ct_vision::stereo::{StereoMatchConfig, block_match, score};
 

@@ -3,6 +3,8 @@ pub mod artmap;
 pub mod bof;
 pub mod error;
 pub mod segment;
+pub mod sfs;
+pub mod shape_index;
 pub mod stereo;
 pub mod synth;
 

@@ -76,15 +76,15 @@ pub struct StereoMatchConfig {
 
 impl StereoMatchConfig {
     /// The settings benchmarked against OpenCV on the peer pair: 64 disparities from 0,
-    /// 9×9 SAD on raw grey, 10 % uniqueness, left-right check at 1 px, equiangular subpixel,
+    /// 5×5 SAD on raw grey, 25 % uniqueness, left-right check at 1 px, equiangular subpixel,
     /// parallel.
     pub fn peer_default() -> Self {
         Self {
             min_disparity: 0,
             num_disparities: 64,
-            block_size: 9,
+            block_size: 5,
             prefilter: Prefilter::None,
-            uniqueness_percent: 10,
+            uniqueness_percent: 25,
             left_right_max_diff: Some(1),
             subpixel: Subpixel::Equiangular,
             parallel: true,

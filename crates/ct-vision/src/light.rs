@@ -1,0 +1,105 @@
+//! Light calibration from an image of a matte sphere (the classic "light probe"): the
+//! direction and strength of a distant light, and the ambient level, for [`crate::sfs`].
+//!
+//! The sphere's silhouette (segmented as one blob, so it must stand out from the
+//! background on its dark side too, e.g. thanks to ambient light) gives its centre and
+//! radius; every lit pixel then has a known normal `n` (orthographic approximation) and
+//! obeys `I = a + L·n` with `L = gain · s`. Linear least squares on the lit pixels gives
+//! `a` and `L`; pixels that the first fit predicts to be in attached shadow are dropped and
+//! the fit repeated.
+
+use ct_types::GrayImage;
+use ct_types::na::{Matrix4, Vector4};
+
+use crate::error::{Result, VisionError};
+use crate::segment::{SegmentConfig, segment_objects};
+use crate::sfs::LightCalibration;
+
+/// Estimates the light from `image` showing one matte sphere, segmented with `segment`.
+/// The largest blob is taken as the sphere.
+pub fn estimate_from_sphere(image: &GrayImage, segment: &SegmentConfig) -> Result<LightCalibration> {
+    let blobs = segment_objects(image, segment)?;
+    let sphere = blobs
+        .iter()
+        .max_by_key(|b| b.area_px)
+        .ok_or(VisionError::TooFewPixels { what: "light calibration sphere", got: 0, need: 100 })?;
+    if sphere.area_px < 100 {
+        return Err(VisionError::TooFewPixels { what: "light calibration sphere", got: sphere.area_px, need: 100 });
+    }
+    let [cx, cy] = sphere.centroid_px;
+    // Area of a digital disc of radius R, pixel centres inside: ≈ πR².
+    let radius = (sphere.area_px as f64 / std::f64::consts::PI).sqrt();
+    let samples: Vec<([f64; 3], f64)> = sphere
+        .pixels()
+        .filter_map(|(x, y)| {
+            let (u, v) = ((x as f64 - cx) / radius, (y as f64 - cy) / radius);
+            let rho2 = u * u + v * v;
+            (rho2 < 0.9 * 0.9).then(|| ([u, v, (1.0 - rho2).sqrt()], f64::from(*image.get(x, y))))
+        })
+        .collect();
+    let fit = |keep: &dyn Fn(&[f64; 3], f64) -> bool| -> Option<Vector4<f64>> {
+        let mut ata = Matrix4::<f64>::zeros();
+        let mut atb = Vector4::<f64>::zeros();
+        let mut n = 0usize;
+        for (normal, grey) in &samples {
+            if keep(normal, *grey) {
+                let row = Vector4::new(1.0, normal[0], normal[1], normal[2]);
+                ata += row * row.transpose();
+                atb += row * *grey;
+                n += 1;
+            }
+        }
+        if n < 20 { None } else { ata.lu().solve(&atb) }
+    };
+    let max_grey = samples.iter().map(|s| s.1).fold(0.0, f64::max);
+    let min_grey = samples.iter().map(|s| s.1).fold(255.0, f64::min);
+    let first = fit(&|_, g| g > min_grey + 0.2 * (max_grey - min_grey))
+        .ok_or(VisionError::TooFewPixels { what: "lit sphere pixels", got: 0, need: 20 })?;
+    let refined = {
+        let l = [first[1], first[2], first[3]];
+        let norm = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
+        fit(&|n, _| (n[0] * l[0] + n[1] * l[1] + n[2] * l[2]) > 0.1 * norm).unwrap_or(first)
+    };
+    let (ambient, l) = (refined[0], [refined[1], refined[2], refined[3]]);
+    let gain = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
+    if !(gain.is_finite() && gain > 1.0) {
+        return Err(VisionError::TooFewPixels { what: "light calibration (no shading on the sphere)", got: 0, need: 1 });
+    }
+    // Height frame (x right, y down, toward the camera) → camera frame: flip z.
+    let calib = LightCalibration {
+        direction_in_camera: [l[0] / gain, l[1] / gain, -l[2] / gain],
+        albedo_grey: Some((ambient + gain) as f32),
+        ambient_grey: ambient as f32,
+    };
+    calib.validate()?;
+    Ok(calib)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::segment::{Polarity, Threshold};
+    use crate::synth;
+
+    #[test]
+    fn recovers_a_known_light() {
+        for light in [[0.0, 0.0, -1.0], [0.4, -0.2, -0.89], [-0.6, 0.3, -0.74]] {
+            let n = (light[0] * light[0] + light[1] * light[1] + light[2] * light[2] as f64).sqrt();
+            let truth = [light[0] / n, light[1] / n, light[2] / n];
+            let img = synth::lambertian(200, 200, &synth::sphere(100.0, 95.0, 70.0), truth, 200.0, 25.0, 5);
+            let seg = SegmentConfig { threshold: Threshold::Fixed(15), polarity: Polarity::Bright, ..SegmentConfig::default() };
+            let cal = estimate_from_sphere(&img, &seg).expect("calibrates");
+            let d = cal.direction_in_camera;
+            let angle = (d[0] * truth[0] + d[1] * truth[1] + d[2] * truth[2]).clamp(-1.0, 1.0).acos().to_degrees();
+            assert!(angle < 1.5, "light {truth:?}: estimated {d:?}, {angle:.2}° off");
+            assert!((cal.ambient_grey - 25.0).abs() < 3.0, "ambient {}", cal.ambient_grey);
+            assert!((cal.albedo_grey.expect("set") - 225.0).abs() < 5.0, "albedo {:?}", cal.albedo_grey);
+        }
+    }
+
+    #[test]
+    fn no_sphere_is_an_error() {
+        let img = GrayImage::filled(50, 50, 0);
+        assert!(estimate_from_sphere(&img, &SegmentConfig::default()).is_err());
+    }
+}

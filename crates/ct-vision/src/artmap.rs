@@ -316,7 +316,7 @@ mod tests {
         // "3 patterns per piece" regime; then 50 fresh samples per cluster.
         let mut rng = SplitMix64(5);
         let centres: Vec<Vec<f32>> = (0..4).map(|_| (0..20).map(|_| 0.15 + 0.7 * rng.unit() as f32).collect()).collect();
-        let mut draw = |c: usize, rng: &mut SplitMix64| -> Vec<f32> {
+        let draw = |c: usize, rng: &mut SplitMix64| -> Vec<f32> {
             centres[c].iter().map(|&m| (m + 0.02 * rng.normal() as f32).clamp(0.0, 1.0)).collect()
         };
         let train: Vec<(Vec<f32>, ClassId)> = (0..20).map(|k| (draw(k % 4, &mut rng), k % 4)).collect();

@@ -115,11 +115,3 @@ pub(crate) fn check_size<T>(
     }
     Ok(())
 }
-
-/// `Err(BadValue)` at the first non-finite element of `values`.
-pub(crate) fn check_finite(what: &'static str, values: &[f32]) -> Result<()> {
-    match values.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(VisionError::BadValue { what, index, value: f64::from(values[index]), expected: "a finite number" }),
-        None => Ok(()),
-    }
-}

@@ -344,7 +344,7 @@ pub fn trace_boundary(mask: &Image<bool>, start: (usize, usize)) -> Vec<[u32; 2]
     let mut boundary = vec![[start.0 as u32, start.1 as u32]];
     // Pretend we arrived moving East: West, North-West, North and North-East are background.
     let next = |p: (isize, isize), dir: usize| -> Option<(usize, (isize, isize))> {
-        let first = if dir % 2 == 0 { (dir + 7) % 8 } else { (dir + 6) % 8 };
+        let first = if dir.is_multiple_of(2) { (dir + 7) % 8 } else { (dir + 6) % 8 };
         (0..8).map(|k| (first + k) % 8).find_map(|d| {
             let q = (p.0 + DIRS[d].0, p.1 + DIRS[d].1);
             at(q.0, q.1).then_some((d, q))

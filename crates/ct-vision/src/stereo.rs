@@ -104,10 +104,10 @@ impl StereoMatchConfig {
         let bad = |field: &'static str, value: u32, expected: &'static str| {
             Err(VisionError::Config { field, value: value.to_string(), expected })
         };
-        if self.num_disparities == 0 || self.num_disparities % 16 != 0 || self.num_disparities > 256 {
+        if self.num_disparities == 0 || !self.num_disparities.is_multiple_of(16) || self.num_disparities > 256 {
             return bad("num_disparities", self.num_disparities, "a multiple of 16 in 16..=256");
         }
-        if self.block_size % 2 == 0 || !(3..=15).contains(&self.block_size) {
+        if self.block_size.is_multiple_of(2) || !(3..=15).contains(&self.block_size) {
             return bad("block_size", self.block_size, "odd, 3..=15");
         }
         if self.min_disparity > 4096 {
@@ -179,7 +179,7 @@ pub fn score(map: &DisparityMap, truth: &Image<f32>) -> Result<StereoScore> {
     check_size("ground truth", truth, "the disparity map", map.width(), map.height())?;
     let (mut mask, mut valid, mut b1, mut b2, mut sum) = (0usize, 0usize, 0usize, 0usize, 0f64);
     for (&d, &t) in map.disparity.as_slice().iter().zip(truth.as_slice()) {
-        if !(t > 0.0) {
+        if t.is_nan() || t <= 0.0 {
             continue;
         }
         mask += 1;

@@ -1,0 +1,308 @@
+//! The paper's 531-element descriptor (§8): BOF (180) + SFS (175) + Depth (176), any subset.
+//!
+//! # Scaling into [0, 1] (for Fuzzy ARTMAP's complement coding)
+//! - **BOF**: distances divided by their maximum (paper §3.2), so in `[0, 1]` with at least
+//!   one 1.
+//! - **SFS**: fraction of the region's analysed pixels in each of the 7 shape-index classes
+//!   (they sum to `1 − plane fraction`), each repeated 25 times.
+//! - **Depth**: fraction of the region's valid disparities in each of the 16 bins (they sum
+//!   to 1), each repeated 11 times.
+//!
+//! No further rescaling is applied: every element is already a ratio in `[0, 1]`, and the
+//! repetitions (×25, ×11) weight the short histograms against the 180 BOF samples as the
+//! paper does.
+
+use ct_types::{GrayImage, StereoCalibration};
+use serde::{Deserialize, Serialize};
+
+use crate::bof::{BOF_LEN, CrossingRule, bof_with};
+use crate::depth::{DEPTH_LEN, DepthConfig, ObjectDepth, depth_vector, disparity_histogram, object_depth};
+use crate::error::{Result, VisionError, check_nonempty, check_size};
+use crate::segment::{Blob, SegmentConfig, segment_objects};
+use crate::sfs::{LightCalibration, SFS_LEN, SfsConfig, analyse_blob};
+use crate::stereo::{DisparityMap, StereoMatchConfig, block_match};
+
+/// Full descriptor length.
+pub const DESCRIPTOR_LEN: usize = BOF_LEN + SFS_LEN + DEPTH_LEN;
+
+/// Which parts of the descriptor to use (the paper's four experiments and the pairs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct FeatureSet {
+    /// Boundary object function, 180 values.
+    pub bof: bool,
+    /// Shape-index histogram, 175 values.
+    pub sfs: bool,
+    /// Disparity histogram, 176 values.
+    pub depth: bool,
+}
+
+impl FeatureSet {
+    /// BOF only.
+    pub const BOF: Self = Self { bof: true, sfs: false, depth: false };
+    /// SFS only.
+    pub const SFS: Self = Self { bof: false, sfs: true, depth: false };
+    /// Depth only.
+    pub const DEPTH: Self = Self { bof: false, sfs: false, depth: true };
+    /// BOF + SFS + Depth.
+    pub const ALL: Self = Self { bof: true, sfs: true, depth: true };
+    /// The combinations of the paper's Fig. 14: BOF, SFS, Depth, BOF+SFS, BOF+Depth, all.
+    pub const PAPER: [Self; 6] = [
+        Self::BOF,
+        Self::SFS,
+        Self::DEPTH,
+        Self { bof: true, sfs: true, depth: false },
+        Self { bof: true, sfs: false, depth: true },
+        Self::ALL,
+    ];
+
+    /// Vector length of this selection.
+    pub fn len(&self) -> usize {
+        usize::from(self.bof) * BOF_LEN + usize::from(self.sfs) * SFS_LEN + usize::from(self.depth) * DEPTH_LEN
+    }
+
+    /// Whether nothing is selected.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// "BOF+SFS+Depth"-style name.
+    pub fn name(&self) -> String {
+        let parts: Vec<&str> = [(self.bof, "BOF"), (self.sfs, "SFS"), (self.depth, "Depth")]
+            .iter()
+            .filter_map(|&(on, n)| on.then_some(n))
+            .collect();
+        if parts.is_empty() { "none".to_string() } else { parts.join("+") }
+    }
+}
+
+impl std::ops::BitOr for FeatureSet {
+    type Output = Self;
+    fn bitor(self, o: Self) -> Self {
+        Self { bof: self.bof || o.bof, sfs: self.sfs || o.sfs, depth: self.depth || o.depth }
+    }
+}
+
+/// The three parts of one object's descriptor, each already in `[0, 1]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Kr16Descriptor {
+    /// 180 BOF samples.
+    pub bof: Vec<f32>,
+    /// 175 SFS values (7 × 25).
+    pub sfs: Vec<f32>,
+    /// 176 depth values (16 × 11).
+    pub depth: Vec<f32>,
+}
+
+impl Kr16Descriptor {
+    /// The concatenation of the selected parts, in the order BOF, SFS, Depth.
+    pub fn vector(&self, features: FeatureSet) -> Vec<f32> {
+        let mut v = Vec::with_capacity(features.len());
+        if features.bof {
+            v.extend_from_slice(&self.bof);
+        }
+        if features.sfs {
+            v.extend_from_slice(&self.sfs);
+        }
+        if features.depth {
+            v.extend_from_slice(&self.depth);
+        }
+        v
+    }
+}
+
+/// Parameters of the descriptor.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DescriptorConfig {
+    /// BOF crossing rule on concave contours.
+    pub bof_rule: CrossingRule,
+    /// Shape from shading.
+    pub sfs: SfsConfig,
+    /// Depth histogram and 3-D facts.
+    pub depth: DepthConfig,
+}
+
+/// Where the depth comes from.
+#[derive(Clone, Copy, Debug)]
+pub enum StereoInput<'a> {
+    /// The right image of the rectified pair: matched with these settings.
+    Right(&'a GrayImage, &'a StereoMatchConfig),
+    /// A left-referenced disparity map computed beforehand.
+    Disparity(&'a DisparityMap),
+}
+
+fn check_pair_inputs(left: &GrayImage, calibration: &StereoCalibration, light: &LightCalibration) -> Result<()> {
+    calibration.validate()?;
+    light.validate()?;
+    check_nonempty("left image", left)?;
+    let (w, h) = (calibration.intrinsics.width as usize, calibration.intrinsics.height as usize);
+    check_size("left image", left, "the calibration", w, h)
+}
+
+/// Describes `blob` (segmented in `left`, the reference image of the rectified pair).
+pub fn describe(
+    blob: &Blob,
+    left: &GrayImage,
+    stereo: StereoInput<'_>,
+    calibration: &StereoCalibration,
+    light: &LightCalibration,
+    config: &DescriptorConfig,
+) -> Result<Kr16Descriptor> {
+    check_pair_inputs(left, calibration, light)?;
+    let computed;
+    let disparity = match stereo {
+        StereoInput::Disparity(d) => d,
+        StereoInput::Right(right, cfg) => {
+            check_size("right image", right, "the left image", left.width(), left.height())?;
+            computed = block_match(left, right, cfg)?;
+            &computed
+        }
+    };
+    describe_with_disparity(blob, left, disparity, calibration, light, config).map(|(d, _)| d)
+}
+
+fn describe_with_disparity(
+    blob: &Blob,
+    left: &GrayImage,
+    disparity: &DisparityMap,
+    calibration: &StereoCalibration,
+    light: &LightCalibration,
+    config: &DescriptorConfig,
+) -> Result<(Kr16Descriptor, ObjectDepth)> {
+    if blob.bbox.x1 >= left.width() || blob.bbox.y1 >= left.height() {
+        return Err(VisionError::Config { field: "blob.bbox", value: format!("{:?}", blob.bbox), expected: "inside the image" });
+    }
+    let bof = bof_with(blob, config.bof_rule)?.to_vec();
+    let sfs = analyse_blob(left, blob, light, &config.sfs)?.vector().to_vec();
+    let hist = disparity_histogram(blob, disparity, calibration, &config.depth)?;
+    let depth = depth_vector(&hist).to_vec();
+    let facts = object_depth(blob, disparity, calibration, &config.depth)?;
+    Ok((Kr16Descriptor { bof, sfs, depth }, facts))
+}
+
+/// Everything the cell needs about one object of a pair.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Observation {
+    /// The segmented object (paper order is `blob.index`).
+    pub blob: Blob,
+    /// Its descriptor, or why it could not be computed (e.g. too few valid disparities).
+    pub descriptor: std::result::Result<Kr16Descriptor, VisionError>,
+    /// Its 3-D facts, if the disparity allowed.
+    pub depth: Option<ObjectDepth>,
+}
+
+/// Parameters of [`describe_pair`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PairConfig {
+    /// Segmentation of the left image.
+    pub segment: SegmentConfig,
+    /// Block matching.
+    pub stereo: StereoMatchConfig,
+    /// Descriptor.
+    pub descriptor: DescriptorConfig,
+}
+
+impl Default for PairConfig {
+    fn default() -> Self {
+        Self { segment: SegmentConfig::default(), stereo: StereoMatchConfig::peer_default(), descriptor: DescriptorConfig::default() }
+    }
+}
+
+/// The disparity map and the observations of every object in a rectified pair, objects in
+/// the paper's order. A failure on one object does not stop the others: it is recorded in
+/// its [`Observation::descriptor`].
+pub fn describe_pair(
+    left: &GrayImage,
+    right: &GrayImage,
+    calibration: &StereoCalibration,
+    light: &LightCalibration,
+    config: &PairConfig,
+) -> Result<(DisparityMap, Vec<Observation>)> {
+    check_pair_inputs(left, calibration, light)?;
+    check_size("right image", right, "the left image", left.width(), left.height())?;
+    let disparity = block_match(left, right, &config.stereo)?;
+    let blobs = segment_objects(left, &config.segment)?;
+    let observations = blobs
+        .into_iter()
+        .map(|blob| {
+            let res = describe_with_disparity(&blob, left, &disparity, calibration, light, &config.descriptor);
+            let depth = object_depth(&blob, &disparity, calibration, &config.descriptor.depth).ok();
+            Observation { descriptor: res.map(|(d, _)| d), depth, blob }
+        })
+        .collect();
+    Ok((disparity, observations))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth;
+    use ct_types::{CameraIntrinsics, Image};
+
+    #[test]
+    fn feature_sets_select_parts() {
+        assert_eq!(DESCRIPTOR_LEN, 531);
+        assert_eq!(FeatureSet::ALL.len(), 531);
+        assert_eq!((FeatureSet::BOF | FeatureSet::DEPTH).len(), 356);
+        assert_eq!(FeatureSet::PAPER[3].name(), "BOF+SFS");
+        let d = Kr16Descriptor { bof: vec![0.1; 180], sfs: vec![0.2; 175], depth: vec![0.3; 176] };
+        let v = d.vector(FeatureSet::SFS | FeatureSet::DEPTH);
+        assert_eq!(v.len(), 351);
+        assert_eq!((v[0], v[175]), (0.2, 0.3));
+    }
+
+    /// A textured, shaded disc (a dome) on a textured table, as a rectified pair.
+    pub(crate) fn dome_pair() -> (GrayImage, GrayImage, StereoCalibration) {
+        let cal = StereoCalibration { intrinsics: CameraIntrinsics::ideal(200, 160, 500.0), baseline_m: 0.1 };
+        let (d_table, d_top) = (50.0, 53.0);
+        let tex = synth::Texture::new(400, 160, 7, 10.0);
+        let surf = synth::sphere(0.0, 0.0, 40.0);
+        let render = |shift: f64| {
+            Image::from_fn(200, 160, |x, y| {
+                let xf = x as f64;
+                // Where the dome would be in this view: centre at 100 in the left image.
+                let (dx, dy) = (xf + shift * d_top - 100.0, y as f64 - 80.0);
+                match surf(dx, dy) {
+                    Some((_, hx, hy)) => {
+                        let e = 1.0 / (hx * hx + hy * hy + 1.0).sqrt();
+                        (40.0 + 180.0 * e + 0.2 * (tex.sample(xf + shift * d_top, y as f64) - 128.0)).round().clamp(0.0, 255.0) as u8
+                    }
+                    None => (0.3 * (tex.sample(xf + shift * d_table, y as f64) - 128.0) + 20.0).round().clamp(0.0, 255.0) as u8,
+                }
+            })
+        };
+        (render(0.0), render(1.0), cal)
+    }
+
+    #[test]
+    fn describes_every_object_of_a_pair() {
+        let (left, right, cal) = dome_pair();
+        let cfg = PairConfig { stereo: StereoMatchConfig { num_disparities: 64, ..StereoMatchConfig::peer_default() }, ..PairConfig::default() };
+        let (disp, obs) = describe_pair(&left, &right, &cal, &LightCalibration::from_camera(), &cfg).expect("pair");
+        assert!(disp.density() > 0.5, "density {}", disp.density());
+        assert_eq!(obs.len(), 1);
+        let d = obs[0].descriptor.as_ref().expect("descriptor");
+        let v = d.vector(FeatureSet::ALL);
+        assert_eq!(v.len(), 531);
+        assert!(v.iter().all(|x| x.is_finite() && (0.0..=1.0).contains(x)));
+        // BOF of a disc is flat.
+        assert!(d.bof.iter().all(|&b| b > 0.9));
+        // SFS: mostly dome.
+        assert!(d.sfs[6 * 25] > 0.5, "dome fraction {}", d.sfs[150]);
+        let depth = obs[0].depth.expect("depth");
+        // Table at fb/50 = 1 m; the dome top at fb/53.
+        assert!((depth.surround_depth_m.expect("surround") - 1.0).abs() < 0.01, "{depth:?}");
+        assert!(depth.height_m.expect("height") > 0.03, "{depth:?}");
+    }
+
+    #[test]
+    fn bad_inputs_are_errors() {
+        let (left, right, cal) = dome_pair();
+        let small = GrayImage::filled(100, 80, 0);
+        let light = LightCalibration::from_camera();
+        assert!(matches!(describe_pair(&small, &small, &cal, &light, &PairConfig::default()), Err(VisionError::SizeMismatch { .. })));
+        assert!(matches!(describe_pair(&left, &small, &cal, &light, &PairConfig::default()), Err(VisionError::SizeMismatch { .. })));
+        let mut bad = cal;
+        bad.baseline_m = f64::NAN;
+        assert!(matches!(describe_pair(&left, &right, &bad, &light, &PairConfig::default()), Err(VisionError::Calibration(_))));
+    }
+}

@@ -205,3 +205,95 @@ pub fn random_dot_pair(
     });
     (left, right, truth)
 }
+
+/// A KR16 workpiece lying upright on the table of [`table_scene`].
+#[derive(Clone, Debug)]
+pub struct TablePart {
+    /// Cross-section (counter-clockwise, centroid at the origin), metres.
+    pub section: Vec<[f64; 2]>,
+    /// Rounded (dome) or pyramidal (planar facets) top.
+    pub rounded: bool,
+    /// Position of the centroid on the table, metres, in the camera's `x`/`y` axes.
+    pub centre_m: [f64; 2],
+    /// Rotation about the vertical, radians.
+    pub yaw_rad: f64,
+}
+
+impl TablePart {
+    /// A catalog workpiece (`ct_types::PartKind::WORKPIECES`) at a pose.
+    pub fn workpiece(kind: ct_types::PartKind, centre_m: [f64; 2], yaw_rad: f64) -> Option<Self> {
+        let (section, top) = kind.section_and_top()?;
+        Some(Self {
+            section: ct_types::parts::section_polygon(section, false).0,
+            rounded: top == ct_types::Top::Rounded,
+            centre_m,
+            yaw_rad,
+        })
+    }
+
+    /// Height above the table at table point `(x, y)`, or `None` off the part.
+    pub fn height_at(&self, x: f64, y: f64) -> Option<f64> {
+        let (dx, dy) = (x - self.centre_m[0], y - self.centre_m[1]);
+        let reach2 = self.section.iter().map(|p| p[0] * p[0] + p[1] * p[1]).fold(0.0, f64::max);
+        if dx * dx + dy * dy > reach2 {
+            return None;
+        }
+        let (s, c) = self.yaw_rad.sin_cos();
+        let local = [c * dx + s * dy, -s * dx + c * dy];
+        let g = ct_types::parts::gauge(&self.section, local);
+        (g < 1.0).then(|| {
+            let profile = if self.rounded { (1.0 - g * g).max(0.0).sqrt() } else { 1.0 - g };
+            ct_types::parts::WORKPIECE_WALL_M + ct_types::parts::WORKPIECE_TOP_M * profile
+        })
+    }
+}
+
+/// A rectified pair of a camera looking straight down from `camera_height_m` onto a
+/// textured dark table (grey 35 ± 12) with the given parts (grey `70 + 160·max(0, n·s)`,
+/// lightly textured, lit by a distant light `light_in_camera`), with σ = 1 grey-level noise. A stand-in for the
+/// renderer, for tests and benchmarks.
+pub fn table_scene(
+    calibration: &ct_types::StereoCalibration,
+    camera_height_m: f64,
+    parts: &[TablePart],
+    light_in_camera: [f64; 3],
+    seed: u64,
+) -> (GrayImage, GrayImage) {
+    let cam = calibration.intrinsics;
+    let (w, h) = (cam.width as usize, cam.height as usize);
+    let ln = (light_in_camera[0].powi(2) + light_in_camera[1].powi(2) + light_in_camera[2].powi(2)).sqrt();
+    let s = [light_in_camera[0] / ln, light_in_camera[1] / ln, -light_in_camera[2] / ln];
+    let table_tex = Texture::new(1024, 1024, seed ^ 0x7AB1E, 12.0);
+    let part_tex = Texture::new(1024, 1024, seed ^ 0x9A27, 5.0);
+    let texel_per_m = 1500.0;
+    let height_of = |x: f64, y: f64| parts.iter().filter_map(|p| p.height_at(x, y)).fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.max(v))));
+    let render = |camera_x: f64, noise_seed: u64| {
+        let mut rng = SplitMix64(noise_seed);
+        Image::from_fn(w, h, |u, v| {
+            let (rx, ry) = ((u as f64 - cam.cx) / cam.fx, (v as f64 - cam.cy) / cam.fy);
+            // Fixed-point search for the depth of the first surface along the ray.
+            let mut z = camera_height_m;
+            let mut hit = None;
+            for _ in 0..6 {
+                let (x, y) = (camera_x + rx * z, ry * z);
+                hit = height_of(x, y);
+                z = camera_height_m - hit.unwrap_or(0.0);
+            }
+            let (x, y) = (camera_x + rx * z, ry * z);
+            let grey = match hit {
+                None => 35.0 + table_tex.sample(x * texel_per_m + 512.0, (y * texel_per_m + 512.0).rem_euclid(1000.0)) - 128.0,
+                Some(hz) => {
+                    let e = 1e-4;
+                    let hx = (height_of(x + e, y).unwrap_or(hz) - height_of(x - e, y).unwrap_or(hz)) / (2.0 * e);
+                    let hy = (height_of(x, y + e).unwrap_or(hz) - height_of(x, y - e).unwrap_or(hz)) / (2.0 * e);
+                    let n = (hx * hx + hy * hy + 1.0).sqrt();
+                    let shade = ((-hx * s[0] - hy * s[1] + s[2]) / n).max(0.0);
+                    let t = part_tex.sample(x * texel_per_m + 512.0, (y * texel_per_m + 512.0).rem_euclid(1000.0)) - 128.0;
+                    70.0 + 160.0 * shade + t
+                }
+            };
+            (grey + rng.normal()).round().clamp(0.0, 255.0) as u8
+        })
+    };
+    (render(0.0, seed.wrapping_mul(3) + 1), render(calibration.baseline_m, seed.wrapping_mul(5) + 2))
+}

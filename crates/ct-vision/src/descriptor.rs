@@ -15,6 +15,7 @@
 use ct_types::{GrayImage, StereoCalibration};
 use serde::{Deserialize, Serialize};
 
+use crate::artmap::{ClassId, FuzzyArtmap, Prediction};
 use crate::bof::{BOF_LEN, CrossingRule, bof_with};
 use crate::depth::{DEPTH_LEN, DepthConfig, ObjectDepth, depth_vector, disparity_histogram, object_depth};
 use crate::error::{Result, VisionError, check_nonempty, check_size};
@@ -232,6 +233,33 @@ pub fn describe_pair(
     Ok((disparity, observations))
 }
 
+/// Classifies every described observation with `net` on `features`; `None` for objects
+/// without a descriptor (or that nothing in the network matches).
+pub fn classify(observations: &[Observation], net: &FuzzyArtmap, features: FeatureSet) -> Result<Vec<Option<Prediction>>> {
+    observations
+        .iter()
+        .map(|o| match &o.descriptor {
+            Ok(d) => net.predict(&d.vector(features)),
+            Err(_) => Ok(None),
+        })
+        .collect()
+}
+
+/// The object to pick when the robot is asked for `class`: among the observations predicted
+/// as `class`, the one with the highest confidence (ties: first in the paper's order).
+/// Returns its index in `observations` and the prediction.
+pub fn find_part(observations: &[Observation], net: &FuzzyArtmap, features: FeatureSet, class: ClassId) -> Result<Option<(usize, Prediction)>> {
+    let predictions = classify(observations, net, features)?;
+    Ok(predictions
+        .into_iter()
+        .enumerate()
+        .filter_map(|(i, p)| p.filter(|p| p.class == class).map(|p| (i, p)))
+        .fold(None, |best: Option<(usize, Prediction)>, cur| match best {
+            Some(b) if b.1.confidence >= cur.1.confidence => Some(b),
+            _ => Some(cur),
+        }))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -292,6 +320,25 @@ mod tests {
         // Table at fb/50 = 1 m; the dome top at fb/53.
         assert!((depth.surround_depth_m.expect("surround") - 1.0).abs() < 0.01, "{depth:?}");
         assert!(depth.height_m.expect("height") > 0.03, "{depth:?}");
+    }
+
+    #[test]
+    fn find_part_picks_the_requested_class() {
+        let (left, right, cal) = dome_pair();
+        let cfg = PairConfig { stereo: StereoMatchConfig { num_disparities: 64, ..StereoMatchConfig::peer_default() }, ..PairConfig::default() };
+        let (_, mut obs) = describe_pair(&left, &right, &cal, &LightCalibration::from_camera(), &cfg).expect("pair");
+        let d = obs[0].descriptor.clone().expect("descriptor");
+        let mut net = FuzzyArtmap::new(crate::artmap::FuzzyArtmapConfig::paper(), 531).expect("net");
+        net.train(&[(d.vector(FeatureSet::ALL), 3)]).expect("train");
+        // A second, undescribable object is skipped.
+        let mut second = obs[0].clone();
+        second.descriptor = Err(VisionError::TooFewPixels { what: "test", got: 0, need: 1 });
+        obs.push(second);
+        let found = find_part(&obs, &net, FeatureSet::ALL, 3).expect("ok").expect("found");
+        assert_eq!(found.0, 0);
+        assert!((found.1.confidence - 1.0).abs() < 1e-6);
+        assert_eq!(find_part(&obs, &net, FeatureSet::ALL, 2).expect("ok"), None);
+        assert_eq!(classify(&obs, &net, FeatureSet::ALL).expect("ok")[1], None);
     }
 
     #[test]

@@ -116,6 +116,28 @@ pub struct SfsConfig {
     pub plane_curvedness: f32,
 }
 
+impl SfsConfig {
+    /// Checks every parameter's range.
+    pub fn validate(&self) -> Result<()> {
+        let check = |field: &'static str, v: f32, ok: bool, expected: &'static str| {
+            if v.is_finite() && ok { Ok(()) } else { Err(VisionError::Config { field, value: v.to_string(), expected }) }
+        };
+        check("SfsConfig.cone_step", self.cone_step, self.cone_step > 0.0 && self.cone_step <= 1.0, "in (0, 1]")?;
+        check("SfsConfig.integrability_weight", self.integrability_weight, (0.0..=1.0).contains(&self.integrability_weight), "in [0, 1]")?;
+        check("SfsConfig.gradient_gain", self.gradient_gain, self.gradient_gain >= 0.0, ">= 0")?;
+        check("SfsConfig.hessian_sigma", self.hessian_sigma, (0.0..=20.0).contains(&self.hessian_sigma), "in [0, 20] px")?;
+        check("SfsConfig.plane_curvedness", self.plane_curvedness, self.plane_curvedness >= 0.0, ">= 0")?;
+        if self.iterations > 10_000 || self.integrability_sweeps > 1000 {
+            return Err(VisionError::Config {
+                field: "SfsConfig.iterations",
+                value: format!("{} × {} sweeps", self.iterations, self.integrability_sweeps),
+                expected: "at most 10000 iterations of at most 1000 sweeps",
+            });
+        }
+        Ok(())
+    }
+}
+
 impl Default for SfsConfig {
     fn default() -> Self {
         Self { iterations: 100, integrability_sweeps: 10, integrability_weight: 0.3, cone_step: 1.0, gradient_gain: 1.0, border_erosion_px: 2, hessian_sigma: 1.0, plane_curvedness: 0.004 }
@@ -188,6 +210,7 @@ pub fn needle_map(
 ) -> Result<NeedleMap> {
     check_nonempty("image", image)?;
     light.validate()?;
+    config.validate()?;
     if window.x1 >= image.width() || window.y1 >= image.height() || window.x0 > window.x1 || window.y0 > window.y1 {
         return Err(VisionError::Config { field: "window", value: format!("{window:?}"), expected: "inside the image" });
     }
@@ -513,6 +536,17 @@ mod tests {
                 assert!((dot - e).abs() < 1e-5 && (len - 1.0).abs() < 1e-5);
             }
         }
+    }
+
+    #[test]
+    fn bad_config_is_an_error() {
+        let img = GrayImage::filled(20, 20, 100);
+        let window = BBox { x0: 0, y0: 0, x1: 19, y1: 19 };
+        let cfg = SfsConfig { hessian_sigma: f32::NAN, ..SfsConfig::default() };
+        let err = needle_map(&img, &|_, _| true, window, &LightCalibration::from_camera(), &cfg);
+        assert!(matches!(err, Err(VisionError::Config { field: "SfsConfig.hessian_sigma", .. })));
+        let outside = BBox { x0: 0, y0: 0, x1: 20, y1: 19 };
+        assert!(needle_map(&img, &|_, _| true, outside, &LightCalibration::from_camera(), &SfsConfig::default()).is_err());
     }
 
     #[test]

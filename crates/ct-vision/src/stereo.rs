@@ -206,13 +206,17 @@ pub fn block_match(left: &GrayImage, right: &GrayImage, config: &StereoMatchConf
     if w < 2 * r + 2 || h < 2 * r + 1 {
         return Ok(DisparityMap { disparity: out });
     }
+    let filtered;
     let (l, rr) = match config.prefilter {
-        Prefilter::None => (left.clone(), right.clone()),
-        Prefilter::XSobel { cap } => (xsobel(left, cap), xsobel(right, cap)),
+        Prefilter::None => (left, right),
+        Prefilter::XSobel { cap } => {
+            filtered = (xsobel(left, cap), xsobel(right, cap));
+            (&filtered.0, &filtered.1)
+        }
     };
     let rows: Vec<usize> = (r..h - r).collect();
     let band = if config.parallel { (rows.len() / (4 * rayon::current_num_threads().max(1))).max(16) } else { rows.len() };
-    let ctx = Ctx { l: &l, r: &rr, cfg: config, radius: r, d_count: config.num_disparities as usize, lanes: (0..256).collect() };
+    let ctx = Ctx { l, r: rr, cfg: config, radius: r, d_count: config.num_disparities as usize, lanes: (0..256).collect() };
     let bands: Vec<&[usize]> = rows.chunks(band).collect();
     let results: Vec<Vec<f32>> = if config.parallel {
         bands.par_iter().map(|b| ctx.band(b[0], b[b.len() - 1] + 1)).collect()

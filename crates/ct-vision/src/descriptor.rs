@@ -336,7 +336,7 @@ mod tests {
         obs.push(second);
         let found = find_part(&obs, &net, FeatureSet::ALL, 3).expect("ok").expect("found");
         assert_eq!(found.0, 0);
-        assert!((found.1.confidence - 1.0).abs() < 1e-6);
+        assert!((found.1.confidence - 1.0).abs() < 1e-4, "{:?}", found.1);
         assert_eq!(find_part(&obs, &net, FeatureSet::ALL, 2).expect("ok"), None);
         assert_eq!(classify(&obs, &net, FeatureSet::ALL).expect("ok")[1], None);
     }

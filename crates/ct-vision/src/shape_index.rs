@@ -116,24 +116,33 @@ pub fn gaussian_blur(image: &Image<f32>, sigma: f32, border: Border) -> Image<f3
             }
         }
     };
-    let horiz = Image::from_fn(image.width(), image.height(), |x, y| {
-        let mut acc = 0.0f32;
-        for (k, &kv) in kernel.iter().enumerate() {
-            if let Some(xx) = index(x as isize + k as isize - radius, w) {
-                acc += kv * *image.get(xx, y);
-            }
+    let (wu, hu) = (image.width(), image.height());
+    // Horizontal pass: a padded copy of each row, then a plain dot product per pixel.
+    let rad = radius as usize;
+    let mut horiz = Image::filled(wu, hu, 0f32);
+    let mut padded = vec![0f32; wu + 2 * rad];
+    for y in 0..hu {
+        let row = image.row(y);
+        for (k, p) in padded.iter_mut().enumerate() {
+            *p = index(k as isize - radius, w).map_or(0.0, |i| row[i]);
         }
-        acc
-    });
-    Image::from_fn(image.width(), image.height(), |x, y| {
-        let mut acc = 0.0f32;
+        for (x, out) in horiz.row_mut(y).iter_mut().enumerate() {
+            *out = padded[x..x + kernel.len()].iter().zip(&kernel).map(|(a, b)| a * b).sum();
+        }
+    }
+    // Vertical pass: accumulate whole rows.
+    let mut out = Image::filled(wu, hu, 0f32);
+    for y in 0..hu {
+        let acc = out.row_mut(y);
         for (k, &kv) in kernel.iter().enumerate() {
             if let Some(yy) = index(y as isize + k as isize - radius, h) {
-                acc += kv * *horiz.get(x, yy);
+                for (a, &v) in acc.iter_mut().zip(horiz.row(yy)) {
+                    *a += kv * v;
+                }
             }
         }
-        acc
-    })
+    }
+    out
 }
 
 /// Central-difference derivative along x (`axis = 0`) or y (`axis = 1`), one-sided at the

@@ -83,7 +83,7 @@ mod tests {
 
     #[test]
     fn recovers_a_known_light() {
-        for light in [[0.0, 0.0, -1.0], [0.4, -0.2, -0.89], [-0.6, 0.3, -0.74]] {
+        for light in [[0.0f64, 0.0, -1.0], [0.4, -0.2, -0.89], [-0.6, 0.3, -0.74]] {
             let n: f64 = (light[0] * light[0] + light[1] * light[1] + light[2] * light[2]).sqrt();
             let truth = [light[0] / n, light[1] / n, light[2] / n];
             let img = synth::lambertian(200, 200, &synth::sphere(100.0, 95.0, 70.0), truth, 200.0, 25.0, 5);

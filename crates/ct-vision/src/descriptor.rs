@@ -13,6 +13,7 @@
 //! paper does.
 
 use ct_types::{GrayImage, StereoCalibration};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::artmap::{ClassId, FuzzyArtmap, Prediction};
@@ -222,8 +223,9 @@ pub fn describe_pair(
     check_size("right image", right, "the left image", left.width(), left.height())?;
     let disparity = block_match(left, right, &config.stereo)?;
     let blobs = segment_objects(left, &config.segment)?;
+    // Objects are independent: described in parallel, collected in the paper's order.
     let observations = blobs
-        .into_iter()
+        .into_par_iter()
         .map(|blob| {
             let res = describe_with_disparity(&blob, left, &disparity, calibration, light, &config.descriptor);
             let depth = object_depth(&blob, &disparity, calibration, &config.descriptor.depth).ok();

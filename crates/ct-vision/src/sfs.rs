@@ -259,17 +259,20 @@ pub fn needle_map(
         if config.integrability_sweeps > 0 {
             fit_surface(&normals, &mask, &mut height, config.integrability_sweeps);
         }
+        let m = mask.as_slice();
+        let nm = normals.as_slice();
         for y in 0..h {
             for x in 0..w {
-                if !*mask.get(x, y) {
+                let i = y * w + x;
+                if !m[i] {
                     continue;
                 }
                 let mut acc = [0f32; 3];
-                for dy in -1isize..=1 {
-                    for dx in -1isize..=1 {
-                        let (xx, yy) = (x as isize + dx, y as isize + dy);
-                        if matches!(mask.try_get(xx, yy), Some(true)) {
-                            let n = normals.get(xx as usize, yy as usize);
+                for yy in y.saturating_sub(1)..(y + 2).min(h) {
+                    for xx in x.saturating_sub(1)..(x + 2).min(w) {
+                        let j = yy * w + xx;
+                        if m[j] {
+                            let n = nm[j];
                             acc = [acc[0] + n[0], acc[1] + n[1], acc[2] + n[2]];
                         }
                     }
@@ -283,16 +286,16 @@ pub fn needle_map(
                 } else {
                     acc
                 };
-                let on = onto_cone(smooth, s, *e.get(x, y), *normals.get(x, y));
+                let on = onto_cone(smooth, s, *e.get(x, y), nm[i]);
                 let k = config.cone_step;
                 let len = (smooth[0] * smooth[0] + smooth[1] * smooth[1] + smooth[2] * smooth[2]).sqrt().max(1e-9);
-                let m = [
+                let mv = [
                     (1.0 - k) * smooth[0] / len + k * on[0],
                     (1.0 - k) * smooth[1] / len + k * on[1],
                     (1.0 - k) * smooth[2] / len + k * on[2],
                 ];
-                let ml = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt().max(1e-9);
-                next.set(x, y, [m[0] / ml, m[1] / ml, m[2] / ml]);
+                let ml = (mv[0] * mv[0] + mv[1] * mv[1] + mv[2] * mv[2]).sqrt().max(1e-9);
+                next.set(x, y, [mv[0] / ml, mv[1] / ml, mv[2] / ml]);
             }
         }
         std::mem::swap(&mut normals, &mut next);
@@ -316,44 +319,61 @@ fn slope_of(n: &[f32; 3]) -> (f32, f32) {
 fn fit_surface(normals: &Image<[f32; 3]>, mask: &Image<bool>, height: &mut Image<f32>, sweeps: usize) {
     const OMEGA: f32 = 1.7;
     let (w, h) = (mask.width(), mask.height());
-    let slopes = normals.map(slope_of);
+    let slopes: Vec<(f32, f32)> = normals.as_slice().iter().map(slope_of).collect();
     // Steep normals (the limb of a sphere) carry unreliable, huge slopes: edges are weighted
     // by the product of their pixels' cos(slant).
-    let weight = normals.map(|n| n[2].max(0.0));
+    let weight: Vec<f32> = normals.as_slice().iter().map(|n| n[2].max(0.0)).collect();
+    let m = mask.as_slice();
+    // Per region pixel, in raster order: its index, 4 neighbours (weight 0 when absent), the
+    // constant part of its update and 1/Σw. The sweep is then h_i ← h_i + ω((Σ w_ij h_j + c_i)/Σw − h_i).
+    struct Row {
+        i: usize,
+        j: [usize; 4],
+        wj: [f32; 4],
+        c: f32,
+        inv: f32,
+    }
+    let mut rows: [Vec<Row>; 2] = [Vec::new(), Vec::new()];
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            if !m[i] {
+                continue;
+            }
+            let (px, qy) = slopes[i];
+            let mut r = Row { i, j: [i; 4], wj: [0.0; 4], c: 0.0, inv: 0.0 };
+            let mut deg = 0f32;
+            let neighbours = [
+                (x + 1 < w, i + 1, true, 1.0f32),
+                (x > 0, i.wrapping_sub(1), true, -1.0),
+                (y + 1 < h, i + w, false, 1.0),
+                (y > 0, i.wrapping_sub(w), false, -1.0),
+            ];
+            for (k, &(ok, j, along_x, sign)) in neighbours.iter().enumerate() {
+                if ok && m[j] {
+                    let g = if along_x { 0.5 * (px + slopes[j].0) } else { 0.5 * (qy + slopes[j].1) };
+                    let wij = weight[i] * weight[j] + 1e-4;
+                    r.j[k] = j;
+                    r.wj[k] = wij;
+                    r.c -= wij * sign * g;
+                    deg += wij;
+                }
+            }
+            if deg > 0.0 {
+                r.inv = 1.0 / deg;
+                rows[(x + y) % 2].push(r);
+            }
+        }
+    }
+    // Red-black ordering: pixels of one colour only read the other's, so each half-sweep has
+    // no dependency chain.
+    let hs = height.as_mut_slice();
     for _ in 0..sweeps {
-        for y in 0..h {
-            for x in 0..w {
-                if !*mask.get(x, y) {
-                    continue;
-                }
-                let (px, qy) = *slopes.get(x, y);
-                let wi = *weight.get(x, y);
-                let (mut acc, mut deg) = (0f32, 0f32);
-                let mut edge = |xx: usize, yy: usize, along_x: bool, sign: f32| {
-                    if *mask.get(xx, yy) {
-                        let (pj, qj) = *slopes.get(xx, yy);
-                        let g = if along_x { 0.5 * (px + pj) } else { 0.5 * (qy + qj) };
-                        let wij = wi * *weight.get(xx, yy) + 1e-4;
-                        acc += wij * (*height.get(xx, yy) - sign * g);
-                        deg += wij;
-                    }
-                };
-                if x + 1 < w {
-                    edge(x + 1, y, true, 1.0);
-                }
-                if x > 0 {
-                    edge(x - 1, y, true, -1.0);
-                }
-                if y + 1 < h {
-                    edge(x, y + 1, false, 1.0);
-                }
-                if y > 0 {
-                    edge(x, y - 1, false, -1.0);
-                }
-                if deg > 0.0 {
-                    let old = *height.get(x, y);
-                    height.set(x, y, old + OMEGA * (acc / deg - old));
-                }
+        for colour in &rows {
+            for r in colour {
+                let sum = r.wj[0] * hs[r.j[0]] + r.wj[1] * hs[r.j[1]] + r.wj[2] * hs[r.j[2]] + r.wj[3] * hs[r.j[3]] + r.c;
+                let old = hs[r.i];
+                hs[r.i] = old + OMEGA * (sum * r.inv - old);
             }
         }
     }

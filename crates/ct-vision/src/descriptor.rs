@@ -112,9 +112,33 @@ impl Kr16Descriptor {
     }
 }
 
+/// How the SFS and depth histograms are scaled into `[0, 1]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum HistogramScaling {
+    /// Fraction of the region's pixels per bin (sums to ≤ 1).
+    Fraction,
+    /// Divided by the largest bin, as the BOF is by its largest distance (peak = 1), which
+    /// gives the histograms the same dynamic range as the BOF in Fuzzy ARTMAP's L1 matching.
+    #[default]
+    Peak,
+}
+
+impl HistogramScaling {
+    fn apply(self, v: &mut [f32]) {
+        if self == HistogramScaling::Peak {
+            let max = v.iter().copied().fold(0.0f32, f32::max);
+            if max > 0.0 {
+                v.iter_mut().for_each(|x| *x /= max);
+            }
+        }
+    }
+}
+
 /// Parameters of the descriptor.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct DescriptorConfig {
+    /// Scaling of the SFS and depth histograms.
+    pub histogram_scaling: HistogramScaling,
     /// BOF crossing rule on concave contours.
     pub bof_rule: CrossingRule,
     /// Shape from shading.
@@ -174,9 +198,11 @@ fn describe_with_disparity(
         return Err(VisionError::Config { field: "blob.bbox", value: format!("{:?}", blob.bbox), expected: "inside the image" });
     }
     let bof = bof_with(blob, config.bof_rule)?.to_vec();
-    let sfs = analyse_blob(left, blob, light, &config.sfs)?.vector().to_vec();
+    let mut sfs = analyse_blob(left, blob, light, &config.sfs)?.vector().to_vec();
+    config.histogram_scaling.apply(&mut sfs);
     let hist = disparity_histogram(blob, disparity, calibration, &config.depth)?;
-    let depth = depth_vector(&hist).to_vec();
+    let mut depth = depth_vector(&hist).to_vec();
+    config.histogram_scaling.apply(&mut depth);
     let facts = object_depth(blob, disparity, calibration, &config.depth)?;
     Ok((Kr16Descriptor { bof, sfs, depth }, facts))
 }

@@ -24,7 +24,8 @@
 //!    (no integration needed), whose eigenvalues give the shape index and curvedness.
 //! 5. The histogram over the seven classes of Table 2, each value the fraction of the
 //!    region's pixels in that class (planar pixels, curvedness below
-//!    [`SfsConfig::plane_curvedness`], are in no class), each repeated 25 times.
+//!    [`SfsConfig::plane_threshold`] relative to the region's size, are in no class), each
+//!    repeated 25 times.
 //!
 //! # Limitations
 //! One distant light and Lambertian reflectance are assumed (a point lamp near the parts
@@ -112,8 +113,11 @@ pub struct SfsConfig {
     pub border_erosion_px: usize,
     /// Gaussian σ (px) applied to the recovered gradient field before differentiating.
     pub hessian_sigma: f32,
-    /// Curvedness (1/px) below which a pixel is planar.
-    pub plane_curvedness: f32,
+    /// Scale-free plane threshold: a pixel is planar when its curvedness (1/px) times the
+    /// region's equivalent radius `√(area/π)` (px) is below this. A sphere filling the
+    /// region scores 1; 0.7 is tuned on the synthetic KR16 scenes (the pyramidal facets'
+    /// recovered curvature is not exactly zero).
+    pub plane_threshold: f32,
 }
 
 impl SfsConfig {
@@ -126,7 +130,7 @@ impl SfsConfig {
         check("SfsConfig.integrability_weight", self.integrability_weight, (0.0..=1.0).contains(&self.integrability_weight), "in [0, 1]")?;
         check("SfsConfig.gradient_gain", self.gradient_gain, self.gradient_gain >= 0.0, ">= 0")?;
         check("SfsConfig.hessian_sigma", self.hessian_sigma, (0.0..=20.0).contains(&self.hessian_sigma), "in [0, 20] px")?;
-        check("SfsConfig.plane_curvedness", self.plane_curvedness, self.plane_curvedness >= 0.0, ">= 0")?;
+        check("SfsConfig.plane_threshold", self.plane_threshold, self.plane_threshold >= 0.0, ">= 0")?;
         if self.iterations > 10_000 || self.integrability_sweeps > 1000 {
             return Err(VisionError::Config {
                 field: "SfsConfig.iterations",
@@ -140,7 +144,7 @@ impl SfsConfig {
 
 impl Default for SfsConfig {
     fn default() -> Self {
-        Self { iterations: 100, integrability_sweeps: 10, integrability_weight: 0.3, cone_step: 1.0, gradient_gain: 1.0, border_erosion_px: 2, hessian_sigma: 1.0, plane_curvedness: 0.004 }
+        Self { iterations: 100, integrability_sweeps: 10, integrability_weight: 0.3, cone_step: 1.0, gradient_gain: 1.0, border_erosion_px: 2, hessian_sigma: 1.0, plane_threshold: 0.7 }
     }
 }
 
@@ -440,12 +444,13 @@ pub fn analyse_blob(image: &GrayImage, blob: &Blob, light: &LightCalibration, co
     let (si, cv) = shape_index_map(&map, &analysed, config);
     let mut counts = [0usize; 7];
     let (mut plane, mut total) = (0usize, 0usize);
+    let equivalent_radius = (blob.area_px as f32 / std::f32::consts::PI).sqrt();
     for (&s, &c) in si.as_slice().iter().zip(cv.as_slice()) {
         if s.is_nan() {
             continue;
         }
         total += 1;
-        if c < config.plane_curvedness {
+        if c * equivalent_radius < config.plane_threshold {
             plane += 1;
         } else if let Some(class) = ShapeClass::of(s) {
             counts[class.index()] += 1;
@@ -480,7 +485,9 @@ mod tests {
         let blobs = segment_objects(img, &seg).expect("segments");
         assert_eq!(blobs.len(), 1);
         let cal = LightCalibration { direction_in_camera: light, albedo_grey, ambient_grey: 10.0 };
-        analyse_blob(img, &blobs[0], &cal, &SfsConfig::default()).expect("sfs")
+        // A low plane threshold: these tests check the shape-index classes, and the mild
+        // saddle (curvedness × radius ≈ 0.37) must not count as planar.
+        analyse_blob(img, &blobs[0], &cal, &SfsConfig { plane_threshold: 0.1, ..SfsConfig::default() }).expect("sfs")
     }
 
     fn dominant(r: &SfsResult) -> (ShapeClass, f32) {

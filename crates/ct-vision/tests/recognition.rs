@@ -79,21 +79,28 @@ fn eight_workpieces_are_told_apart() {
         let samples: Vec<(Vec<f32>, usize)> = train.iter().map(|(c, d)| (d.vector(features), *c)).collect();
         let mut net = FuzzyArtmap::new(FuzzyArtmapConfig::paper(), features.len()).expect("net");
         net.train(&samples).expect("train");
-        let ok = test
-            .iter()
-            .filter(|(c, d)| net.predict(&d.vector(features)).expect("predict").map(|p| p.class) == Some(*c))
-            .count();
+        let mut ok = 0;
+        let mut confusions = Vec::new();
+        for (c, d) in &test {
+            match net.predict(&d.vector(features)).expect("predict").map(|p| p.class) {
+                Some(p) if p == *c => ok += 1,
+                p => confusions.push(format!("{}→{}", PartKind::WORKPIECES[*c].short_name(), p.map_or("none", |p| PartKind::WORKPIECES[p].short_name()))),
+            }
+        }
         let rate = ok as f64 / test.len() as f64;
-        println!("{:>14}: {ok}/{} = {:.1} % ({} categories)", features.name(), test.len(), 100.0 * rate, net.categories());
+        println!("{:>14}: {ok}/{} = {:.1} % ({} categories) errors: {}", features.name(), test.len(), 100.0 * rate, net.categories(), confusions.join(" "));
         rates.push((features, rate));
     }
     let rate = |f: FeatureSet| rates.iter().find(|r| r.0 == f).map_or(0.0, |r| r.1);
     let all = rate(FeatureSet::ALL);
     let best_single = rate(FeatureSet::BOF).max(rate(FeatureSet::SFS)).max(rate(FeatureSet::DEPTH));
-    // Measured when written: BOF 54 %, SFS 42 %, Depth 54 %, BOF+SFS 71 %, BOF+Depth 79 %,
-    // all three 79 %. BOF alone cannot tell a rounded part from the pyramidal one with the
-    // same section (54 % ≈ right section, top guessed); adding form and depth is what
-    // separates them, as in the paper (whose real-cell rates are higher: 99.8 % → 100 %).
-    assert!(all >= 0.75, "BOF+SFS+Depth recognises {:.1} %", 100.0 * all);
+    // Measured when written: BOF 54 %, SFS 42 %, Depth 42 %, BOF+SFS 71 %, BOF+Depth 100 %,
+    // all three 87.5 %. BOF alone cannot tell a rounded part from the pyramidal one with the
+    // same section (every BOF error is such a pair); depth alone gets the top right but
+    // confuses sections; together they separate all eight, as in the paper (whose real-cell
+    // rates are 99.8 % for BOF and 100 % for all three). SFS is the weakest cue here: the
+    // parts carry a light texture for the stereo matcher, which the SFS reads as shape.
+    assert!(all >= 0.85, "BOF+SFS+Depth recognises {:.1} %", 100.0 * all);
+    assert!(rate(FeatureSet::PAPER[4]) >= 0.95, "BOF+Depth recognises {:.1} %", 100.0 * rate(FeatureSet::PAPER[4]));
     assert!(all > best_single + 0.15, "the combination ({all}) must beat every single descriptor ({best_single})");
 }

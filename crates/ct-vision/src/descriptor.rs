@@ -3,14 +3,18 @@
 //! # Scaling into [0, 1] (for Fuzzy ARTMAP's complement coding)
 //! - **BOF**: distances divided by their maximum (paper §3.2), so in `[0, 1]` with at least
 //!   one 1.
-//! - **SFS**: fraction of the region's analysed pixels in each of the 7 shape-index classes
-//!   (they sum to `1 − plane fraction`), each repeated 25 times.
-//! - **Depth**: fraction of the region's valid disparities in each of the 16 bins (they sum
-//!   to 1), each repeated 11 times.
+//! - **SFS**: per class of Table 2, the fraction of the region's analysed pixels in it
+//!   (planar pixels are in none), each value repeated 25 times.
+//! - **Depth**: per bin, the fraction of the region's valid disparities in it, each value
+//!   repeated 11 times.
+//! - Both histograms are then divided by their largest bin ([`HistogramScaling::Peak`], the
+//!   default), exactly as the BOF is divided by its largest distance, so that all three
+//!   parts span `[0, 1]` and weigh alike in ARTMAP's L1 matching; with plain fractions
+//!   ([`HistogramScaling::Fraction`]) the BOF's pose noise swamped the histograms on the
+//!   synthetic experiment (87.5 % vs 79 % for all three, 100 % vs 79 % for BOF+Depth).
 //!
-//! No further rescaling is applied: every element is already a ratio in `[0, 1]`, and the
-//! repetitions (×25, ×11) weight the short histograms against the 180 BOF samples as the
-//! paper does.
+//! The repetitions (×25, ×11) are the paper's: they weight the short histograms against the
+//! 180 BOF samples.
 
 use ct_types::{GrayImage, StereoCalibration};
 use rayon::prelude::*;

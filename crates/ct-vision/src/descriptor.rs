@@ -355,6 +355,20 @@ mod tests {
     }
 
     #[test]
+    fn describe_pair_is_deterministic_and_parallel_equals_serial() {
+        let (left, right, cal) = dome_pair();
+        let light = LightCalibration::from_camera();
+        let par = PairConfig { stereo: StereoMatchConfig { num_disparities: 64, ..StereoMatchConfig::peer_default() }, ..PairConfig::default() };
+        let ser = PairConfig { stereo: StereoMatchConfig { parallel: false, ..par.stereo }, ..par };
+        let (d1, o1) = describe_pair(&left, &right, &cal, &light, &par).expect("pair");
+        let (d2, o2) = describe_pair(&left, &right, &cal, &light, &ser).expect("pair");
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(d1.disparity.as_slice()), bits(d2.disparity.as_slice()));
+        let (a, b) = (o1[0].descriptor.as_ref().expect("d"), o2[0].descriptor.as_ref().expect("d"));
+        assert_eq!(bits(&a.vector(FeatureSet::ALL)), bits(&b.vector(FeatureSet::ALL)));
+    }
+
+    #[test]
     fn find_part_picks_the_requested_class() {
         let (left, right, cal) = dome_pair();
         let cfg = PairConfig { stereo: StereoMatchConfig { num_disparities: 64, ..StereoMatchConfig::peer_default() }, ..PairConfig::default() };

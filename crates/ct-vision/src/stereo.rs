@@ -290,11 +290,10 @@ impl Ctx<'_> {
             let base = w - 1 - x + dmin;
             let (a, b) = (l_in[x], l_out[x]);
             let (ri, ro) = (&rev_in[base..base + dd], &rev_out[base..base + dd]);
-            let n = c.len().min(ri.len()).min(ro.len());
-            for j in 0..n {
-                let add = u16::from(a.saturating_sub(ri[j]) | ri[j].saturating_sub(a));
-                let sub = u16::from(b.saturating_sub(ro[j]) | ro[j].saturating_sub(b));
-                c[j] = c[j].wrapping_add(add).wrapping_sub(sub);
+            for ((ci, &p), &q) in c.iter_mut().zip(ri).zip(ro) {
+                let add = u16::from(a.saturating_sub(p) | p.saturating_sub(a));
+                let sub = u16::from(b.saturating_sub(q) | q.saturating_sub(b));
+                *ci = ci.wrapping_add(add).wrapping_sub(sub);
             }
         }
     }
@@ -361,8 +360,10 @@ impl Ctx<'_> {
             let s = &mut sum[..nd];
             // Right-image winners: right pixel xr = x − dmin − d collects S[x][d]; indexed
             // reversed, k = w − 1 − xr = (w − 1 − x + dmin) + d, contiguous in d.
-            let base = w - 1 - x + dmin;
-            update_min(&mut rmin[base..base + nd], &mut rarg[base..base + nd], s, &lanes[..nd]);
+            if self.cfg.left_right_max_diff.is_some() {
+                let base = w - 1 - x + dmin;
+                update_min(&mut rmin[base..base + nd], &mut rarg[base..base + nd], s, &lanes[..nd]);
+            }
             // Left winner.
             let (best_b, d) = argmin(s);
             let (cm_b, cp_b) = (if d > 0 { s[d - 1] } else { i16::MAX }, s.get(d + 1).copied().unwrap_or(i16::MAX));
@@ -447,13 +448,13 @@ fn min_outside(s: &mut [i16], d: usize) -> i16 {
 }
 
 /// `rm = min(rm, s)` elementwise, and `ra = lanes` where `s` was strictly smaller.
-#[inline(always)]
 fn update_min(rm: &mut [i16], ra: &mut [i16], s: &[i16], lanes: &[i16]) {
     let n = s.len().min(rm.len()).min(ra.len()).min(lanes.len());
     let (rm, ra, s, lanes) = (&mut rm[..n], &mut ra[..n], &s[..n], &lanes[..n]);
     for j in 0..n {
         let (c, m) = (s[j], rm[j]);
-        let mask = i16::from(c < m).wrapping_neg();
+        // All-ones where c < m: the sign of the saturating difference (SSE2 psubsw, psraw).
+        let mask = c.saturating_sub(m) >> 15;
         rm[j] = c.min(m);
         ra[j] = (lanes[j] & mask) | (ra[j] & !mask);
     }

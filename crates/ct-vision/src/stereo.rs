@@ -214,9 +214,12 @@ pub fn block_match(left: &GrayImage, right: &GrayImage, config: &StereoMatchConf
             (&filtered.0, &filtered.1)
         }
     };
+    let dd = config.num_disparities as usize;
+    let guards: Vec<i16> =
+        (0..dd * dd).map(|k| if (k % dd).abs_diff(k / dd) <= 1 { i16::MAX } else { i16::MIN }).collect();
     let rows: Vec<usize> = (r..h - r).collect();
     let band = if config.parallel { (rows.len() / (4 * rayon::current_num_threads().max(1))).max(16) } else { rows.len() };
-    let ctx = Ctx { l, r: rr, cfg: config, radius: r, d_count: config.num_disparities as usize, lanes: (0..256).collect() };
+    let ctx = Ctx { l, r: rr, cfg: config, radius: r, d_count: dd, lanes: (0..256).collect(), guards };
     let bands: Vec<&[usize]> = rows.chunks(band).collect();
     let results: Vec<Vec<f32>> = if config.parallel {
         bands.par_iter().map(|b| ctx.band(b[0], b[b.len() - 1] + 1)).collect()
@@ -251,6 +254,8 @@ struct Ctx<'a> {
     d_count: usize,
     /// `0, 1, …, 255`: the disparity index of each lane.
     lanes: Vec<i16>,
+    /// Row `d` (of `D` lanes): `i16::MAX` at lanes `d − 1, d, d + 1`, `i16::MIN` elsewhere.
+    guards: Vec<i16>,
 }
 
 impl Ctx<'_> {
@@ -357,7 +362,7 @@ impl Ctx<'_> {
             }
             // Searchable disparities: the window at x − dmin − d must start at column ≥ 0.
             let nd = (x - r - dmin + 1).min(dd);
-            let s = &mut sum[..nd];
+            let s = &sum[..nd];
             // Right-image winners: right pixel xr = x − dmin − d collects S[x][d]; indexed
             // reversed, k = w − 1 − xr = (w − 1 − x + dmin) + d, contiguous in d.
             if self.cfg.left_right_max_diff.is_some() {
@@ -368,7 +373,7 @@ impl Ctx<'_> {
             let (best_b, d) = argmin(s);
             let (cm_b, cp_b) = (if d > 0 { s[d - 1] } else { i16::MAX }, s.get(d + 1).copied().unwrap_or(i16::MAX));
             if uniq > 0 {
-                let second_b = min_outside(s, d);
+                let second_b = min_outside(s, &self.guards[d * dd..d * dd + nd]);
                 // With no alternative outside d ± 1 the match cannot be called unique.
                 let (best, second) = (i32::from(best_b) + 32768, i32::from(second_b) + 32768);
                 if (d < 2 && d + 2 >= nd) || second * 100 <= best * (100 + uniq) {
@@ -433,18 +438,12 @@ fn slide(sum: &mut [i16], add: &[u16], sub: &[u16]) {
     }
 }
 
-/// The smallest of `s[j]` over `j ∉ {d − 1, d, d + 1}` (`i16::MAX` if none): the three
-/// lanes are masked in place, the vectorised minimum taken, and they are restored.
+/// The smallest of `s[j]` over `j ∉ {d − 1, d, d + 1}` (`i16::MAX` if none): `guard` is
+/// `i16::MAX` on those three lanes and `i16::MIN` elsewhere, so `max(s, guard)` hides them
+/// (two vector operations per lane group, no stores).
 #[inline(always)]
-fn min_outside(s: &mut [i16], d: usize) -> i16 {
-    let lo = d.saturating_sub(1);
-    let hi = (d + 2).min(s.len());
-    let mut saved = [i16::MAX; 3];
-    saved[..hi - lo].copy_from_slice(&s[lo..hi]);
-    s[lo..hi].fill(i16::MAX);
-    let m = s.iter().copied().fold(i16::MAX, i16::min);
-    s[lo..hi].copy_from_slice(&saved[..hi - lo]);
-    m
+fn min_outside(s: &[i16], guard: &[i16]) -> i16 {
+    s.iter().zip(guard).map(|(&c, &g)| c.max(g)).fold(i16::MAX, i16::min)
 }
 
 /// `rm = min(rm, s)` elementwise, and `ra = lanes` where `s` was strictly smaller.

@@ -111,6 +111,9 @@ pub struct SfsConfig {
     pub gradient_gain: f32,
     /// Pixels of the region's rim left out (the silhouette edge has meaningless gradients).
     pub border_erosion_px: usize,
+    /// Gaussian σ (px) applied to the irradiance inside the region before anything else
+    /// (0 = none): suppresses noise and fine texture, which SFS would read as shape.
+    pub image_sigma: f32,
     /// Gaussian σ (px) applied to the recovered gradient field before differentiating.
     pub hessian_sigma: f32,
     /// Scale-free plane threshold: a pixel is planar when its curvedness (1/px) times the
@@ -129,6 +132,7 @@ impl SfsConfig {
         check("SfsConfig.cone_step", self.cone_step, self.cone_step > 0.0 && self.cone_step <= 1.0, "in (0, 1]")?;
         check("SfsConfig.integrability_weight", self.integrability_weight, (0.0..=1.0).contains(&self.integrability_weight), "in [0, 1]")?;
         check("SfsConfig.gradient_gain", self.gradient_gain, self.gradient_gain >= 0.0, ">= 0")?;
+        check("SfsConfig.image_sigma", self.image_sigma, (0.0..=20.0).contains(&self.image_sigma), "in [0, 20] px")?;
         check("SfsConfig.hessian_sigma", self.hessian_sigma, (0.0..=20.0).contains(&self.hessian_sigma), "in [0, 20] px")?;
         check("SfsConfig.plane_threshold", self.plane_threshold, self.plane_threshold >= 0.0, ">= 0")?;
         if self.iterations > 10_000 || self.integrability_sweeps > 1000 {
@@ -144,7 +148,7 @@ impl SfsConfig {
 
 impl Default for SfsConfig {
     fn default() -> Self {
-        Self { iterations: 100, integrability_sweeps: 10, integrability_weight: 0.3, cone_step: 1.0, gradient_gain: 1.0, border_erosion_px: 2, hessian_sigma: 1.0, plane_threshold: 0.7 }
+        Self { iterations: 100, integrability_sweeps: 10, integrability_weight: 0.3, cone_step: 1.0, gradient_gain: 1.0, border_erosion_px: 2, image_sigma: 0.0, hessian_sigma: 1.0, plane_threshold: 0.7 }
     }
 }
 
@@ -236,6 +240,17 @@ pub fn needle_map(
     };
     let span = albedo - light.ambient_grey;
     let e = Image::from_fn(w, h, |x, y| ((grey(x, y) - light.ambient_grey) / span).clamp(0.0, 1.0));
+    // Optional pre-smoothing against sensor noise and fine albedo texture, inside the region
+    // only (normalised convolution, so the dark background does not bleed in).
+    let e = if config.image_sigma > 0.0 {
+        let weight = mask.map(|&m| if m { 1.0f32 } else { 0.0 });
+        let masked = Image::from_fn(w, h, |x, y| if *mask.get(x, y) { *e.get(x, y) } else { 0.0 });
+        let num = gaussian_blur(&masked, config.image_sigma, Border::Zero);
+        let den = gaussian_blur(&weight, config.image_sigma, Border::Zero);
+        Image::from_fn(w, h, |x, y| if *den.get(x, y) > 1e-6 { (*num.get(x, y) / *den.get(x, y)).clamp(0.0, 1.0) } else { *e.get(x, y) })
+    } else {
+        e
+    };
     // Sobel of E (÷8: a unit ramp has gradient 1), replicated borders.
     let at = |x: isize, y: isize| *e.get(x.clamp(0, w as isize - 1) as usize, y.clamp(0, h as isize - 1) as usize);
     let g = config.gradient_gain;

@@ -354,23 +354,41 @@ impl Ctx<'_> {
             add_u16(sum, &col[xc * dd..(xc + 1) * dd]);
         }
         for x in r..w - r {
-            if x > r {
-                slide(sum, &col[(x + r) * dd..(x + r + 1) * dd], &col[(x - r - 1) * dd..(x - r) * dd]);
-            }
-            if x < r + dmin {
+            // Searchable disparities: the window at x − dmin − d must start at column ≥ 0.
+            let nd = if x < r + dmin { 0 } else { (x - r - dmin + 1).min(dd) };
+            let lr = self.cfg.left_right_max_diff.is_some();
+            let base = (w - 1 - x + dmin).min(rmin.len() - dd);
+            let fused_min = if x > r && nd == dd && lr {
+                // The common case in one pass: slide the window sums, update the right-image
+                // winners, and take the minimum.
+                Some(slide_update_min(
+                    sum,
+                    &col[(x + r) * dd..(x + r + 1) * dd],
+                    &col[(x - r - 1) * dd..(x - r) * dd],
+                    &mut rmin[base..base + dd],
+                    &mut rarg[base..base + dd],
+                    lanes,
+                ))
+            } else {
+                if x > r {
+                    slide(sum, &col[(x + r) * dd..(x + r + 1) * dd], &col[(x - r - 1) * dd..(x - r) * dd]);
+                }
+                None
+            };
+            if nd == 0 {
                 continue;
             }
-            // Searchable disparities: the window at x − dmin − d must start at column ≥ 0.
-            let nd = (x - r - dmin + 1).min(dd);
             let s = &sum[..nd];
             // Right-image winners: right pixel xr = x − dmin − d collects S[x][d]; indexed
             // reversed, k = w − 1 − xr = (w − 1 − x + dmin) + d, contiguous in d.
-            if self.cfg.left_right_max_diff.is_some() {
-                let base = w - 1 - x + dmin;
+            if lr && fused_min.is_none() {
                 update_min(&mut rmin[base..base + nd], &mut rarg[base..base + nd], s, &lanes[..nd]);
             }
             // Left winner.
-            let (best_b, d) = argmin(s);
+            let (best_b, d) = match fused_min {
+                Some(m) => (m, first_index_of(s, m)),
+                None => argmin(s),
+            };
             let (cm_b, cp_b) = (if d > 0 { s[d - 1] } else { i16::MAX }, s.get(d + 1).copied().unwrap_or(i16::MAX));
             if uniq > 0 {
                 let second_b = min_outside(s, &self.guards[d * dd..d * dd + nd]);
@@ -444,6 +462,37 @@ fn slide(sum: &mut [i16], add: &[u16], sub: &[u16]) {
 #[inline(always)]
 fn min_outside(s: &[i16], guard: &[i16]) -> i16 {
     s.iter().zip(guard).map(|(&c, &g)| c.max(g)).fold(i16::MAX, i16::min)
+}
+
+/// [`slide`], then [`update_min`] with the new sums, returning their minimum: one pass.
+#[inline(always)]
+fn slide_update_min(sum: &mut [i16], add: &[u16], sub: &[u16], rm: &mut [i16], ra: &mut [i16], lanes: &[i16]) -> i16 {
+    let n = sum.len().min(add.len()).min(sub.len()).min(rm.len()).min(ra.len()).min(lanes.len());
+    let (sum, add, sub, rm, ra, lanes) = (&mut sum[..n], &add[..n], &sub[..n], &mut rm[..n], &mut ra[..n], &lanes[..n]);
+    let mut best = i16::MAX;
+    for j in 0..n {
+        let c = sum[j].wrapping_add(add[j] as i16).wrapping_sub(sub[j] as i16);
+        sum[j] = c;
+        best = best.min(c);
+        let m = rm[j];
+        let mask = c.saturating_sub(m) >> 15;
+        rm[j] = c.min(m);
+        ra[j] = (lanes[j] & mask) | (ra[j] & !mask);
+    }
+    best
+}
+
+/// The first index of `m` in `s` (0 if absent), searched 16 lanes at a time.
+#[inline(always)]
+fn first_index_of(s: &[i16], m: i16) -> usize {
+    let mut base = 0;
+    for chunk in s.chunks(16) {
+        if chunk.iter().fold(false, |acc, &c| acc | (c == m)) {
+            return base + chunk.iter().position(|&c| c == m).unwrap_or(0);
+        }
+        base += chunk.len();
+    }
+    0
 }
 
 /// `rm = min(rm, s)` elementwise, and `ra = lanes` where `s` was strictly smaller.

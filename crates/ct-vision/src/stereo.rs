@@ -318,6 +318,9 @@ impl Ctx<'_> {
             rarg: vec![-1i16; w + dmin + dd],
             best_d: vec![-1i16; w],
             frac: vec![0f32; w],
+            c_minus: vec![0f32; w],
+            c_best: vec![0f32; w],
+            c_plus: vec![0f32; w],
         };
         let mut out = vec![DisparityMap::INVALID; (y1 - y0) * w];
         for yy in y0 - r..=y0 + r {
@@ -344,10 +347,13 @@ impl Ctx<'_> {
         let dmin = self.cfg.min_disparity as usize;
         let uniq = i32::from(self.cfg.uniqueness_percent.min(1000) as u16);
         let lanes = &self.lanes[..dd];
-        let RowScratch { sum, rmin, rarg, best_d, frac } = scratch;
+        let RowScratch { sum, rmin, rarg, best_d, frac, c_minus, c_best, c_plus } = scratch;
         rmin.fill(i16::MAX);
         rarg.fill(-1);
         best_d.fill(-1);
+        c_minus.fill(0.0);
+        c_best.fill(0.0);
+        c_plus.fill(0.0);
         // Window sum at x = r.
         sum.fill(i16::MIN);
         for xc in 0..=2 * r {
@@ -398,19 +404,22 @@ impl Ctx<'_> {
                     continue;
                 }
             }
-            let mut f = 0.0f32;
-            if self.cfg.subpixel != Subpixel::Off && d > 0 && d + 1 < nd {
-                let (cm, c0, cp) = (f32::from(cm_b), f32::from(best_b), f32::from(cp_b));
-                let den = match self.cfg.subpixel {
-                    Subpixel::Parabola => 2.0 * (cm - 2.0 * c0 + cp),
-                    _ => 2.0 * (cm.max(cp) - c0),
-                };
-                if den > 0.0 {
-                    f = ((cm - cp) / den).clamp(-0.5, 0.5);
-                }
-            }
+            // Subpixel refinement needs the neighbours inside the searched range; the
+            // arithmetic is done for the whole row at once below.
+            let refine = self.cfg.subpixel != Subpixel::Off && d > 0 && d + 1 < nd;
             best_d[x] = d as i16;
-            frac[x] = f;
+            let (cm, cp) = if refine { (f32::from(cm_b), f32::from(cp_b)) } else { (0.0, 0.0) };
+            c_minus[x] = cm;
+            c_best[x] = if refine { f32::from(best_b) } else { 0.0 };
+            c_plus[x] = cp;
+        }
+        // Subpixel offsets, branch-free over the row (vectorises). Where `refine` was false
+        // all three costs are 0, so the offset is 0.
+        let parabola = self.cfg.subpixel == Subpixel::Parabola;
+        for (((f, &cm), &c0), &cp) in frac.iter_mut().zip(c_minus.iter()).zip(c_best.iter()).zip(c_plus.iter()) {
+            let den = if parabola { 2.0 * (cm - 2.0 * c0 + cp) } else { 2.0 * (cm.max(cp) - c0) };
+            let off = (cm - cp) / den;
+            *f = if den > 0.0 { off.clamp(-0.5, 0.5) } else { 0.0 };
         }
         // Left-right check, now that every right winner is final.
         for x in r + dmin..w - r {
@@ -436,6 +445,9 @@ struct RowScratch {
     rarg: Vec<i16>,
     best_d: Vec<i16>,
     frac: Vec<f32>,
+    c_minus: Vec<f32>,
+    c_best: Vec<f32>,
+    c_plus: Vec<f32>,
 }
 
 /// `sum += col` (wrapping).

@@ -1,1 +1,92 @@
-//! (being written)
+//! celltwin's renderer: a CPU software rasterizer and the three sensor models of the cells
+//! (Bumblebee2 stereo, active depth from defocus with a stripe projector, SR4000 time of
+//! flight), each a pure function of a scene snapshot, a sensor config, a seed and a frame
+//! index.
+//!
+//! **Architecture invariant:** this crate depends on `ct-types` only among celltwin's crates.
+//! It knows nothing of physics, worlds or files: it renders whatever poses a
+//! [`ct_types::SceneSnapshot`] holds, and [`export`] hands back bytes for the caller to write.
+//!
+//! # Brief overview
+//! - [`Renderer`] keeps tessellated meshes between frames; [`Renderer::render_sensor`] (or the
+//!   free [`render_sensor`]) renders one [`SensorFrame`]: the sensor's images
+//!   ([`SensorOutput`]: [`StereoImages`], [`DefocusImages`], [`TofImages`]) plus
+//!   [`GroundTruth`] (depth, instance mask, normals, per-instance poses, intrinsics and
+//!   extrinsics, and disparity, blur diameters or true range).
+//! - [`Renderer::render_view`] renders a plain [`View`] of a [`Camera`]: shaded intensity,
+//!   metric depth, normals, instance ids, without a sensor model.
+//! - [`export::export_frame`] turns a frame into named PNG and JSON files in memory.
+//! - [`fixtures`] builds hand-made snapshots (planes, boxes, the benchmark bin).
+//!
+//! The pipeline stages are small modules: [`camera`] (posed pinholes, distortion plan),
+//! `scene` (mesh cache, crease-angle normals), `raster` (setup, clipping, fixed-point
+//! edge functions, bands), `gbuffer` (perspective-correct resolve), [`shading`] (lights,
+//! projectors), `shadow` (shadow maps), [`psf`] (defocus blur), [`noise`] (seeded sensor
+//! noise), [`sensor`] (`stereo`, `defocus`, `tof`) and [`export`].
+//!
+//! # Example
+//! ```
+//! use ct_render::{fixtures, render_sensor, SensorOutput};
+//! use ct_types::{SensorModel, StereoConfig};
+//!
+//! let snapshot = fixtures::bin_scene(5, 7);
+//! let bb2 = fixtures::sensor("top", SensorModel::Stereo(StereoConfig::default()));
+//! let frame = render_sensor(&snapshot, &bb2, 42, 0).expect("renders");
+//! let SensorOutput::Stereo(pair) = &frame.output else { unreachable!() };
+//! assert_eq!((pair.left.width(), pair.left.height()), (640, 480));
+//! // The floor of the bin is 0.9 m below the camera: its disparity is f·b/z.
+//! let centre = 240 * 640 + 320;
+//! let z = frame.ground_truth.depth.as_slice()[centre];
+//! let d = frame.ground_truth.disparity_px.as_ref().unwrap().as_slice()[centre];
+//! assert!((d - 61.62 / z).abs() < 0.01);
+//! let files = ct_render::export::export_frame(&frame).expect("encodes");
+//! assert!(files.iter().any(|(name, _)| name == "top_left.png"));
+//! ```
+//!
+//! # Design decisions
+//! - **Exact, deterministic coverage.** Vertices snap to 1/256 px and coverage uses integer
+//!   edge functions with a tie rule, so shared edges never crack or double-draw. The image is
+//!   rasterized in bands of 16 rows in parallel; each pixel sees the same triangles in the
+//!   same order whatever the thread count, and noise rows seek to fixed offsets of their
+//!   stream, so any number of threads gives the bytes of one thread.
+//! - **Attributes along the true ray.** Each triangle stores `1/z` and `n/z` as planes over
+//!   normalised image coordinates; depth and normals are evaluated exactly along each output
+//!   pixel's ray. That makes depth perspective-correct, and lets a distorted camera be drawn
+//!   as an undistorted cover and resolved along its distorted rays.
+//! - **Physical units end to end.** Lights are irradiances at 1 m, surfaces Lambertian with a
+//!   per-part albedo; sensors turn shading into electrons (shot and read noise, full well,
+//!   ADC) or, for time of flight, into 4-phase samples with shot noise calibrated on the
+//!   SR4000's measured 4 mm at 1.3 m.
+//! - **Occlusion-aware defocus.** The depth-dependent disc PSF is a normalised gather in which
+//!   a source farther than the receiving surface is hidden by it (see [`psf`]).
+//!
+//! # Limitations
+//! - No transparency, textures, interreflections (except the ToF multipath option) or
+//!   anti-aliasing of the camera images (pixels are point-sampled; the ToF camera
+//!   supersamples to mix phasors).
+//! - Distorted cameras decide visibility at the resolution of their undistorted cover.
+//! - The defocus projector's own blur, diffraction and lens scattering are not modelled.
+//! - Geometry nearer than [`RenderOptions::near_m`] (1 cm) is clipped.
+
+pub mod camera;
+mod error;
+pub mod export;
+pub mod fixtures;
+mod gbuffer;
+pub mod noise;
+pub mod psf;
+mod raster;
+mod renderer;
+mod scene;
+pub mod sensor;
+pub mod shading;
+mod shadow;
+mod simplify;
+mod view;
+
+pub use camera::Camera;
+pub use error::RenderError;
+pub use renderer::{RenderOptions, Renderer, render_sensor};
+pub use scene::{CREASE_ANGLE_DEG, MeshCache};
+pub use sensor::{DefocusImages, GroundTruth, InstancePose, SensorFrame, SensorOutput, StereoImages, TofImages};
+pub use view::View;

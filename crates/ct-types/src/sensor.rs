@@ -308,11 +308,21 @@ pub struct TofNoiseReference {
     /// Measured distance σ, metres.
     #[serde(default = "d_tof_ref_sigma")]
     pub sigma_m: f64,
+    /// Modulation frequency of the reference measurement, Hz (the SR4000's default 30 MHz):
+    /// the phase noise it implies scales to other frequencies as `σ_d = L/(2π)·σ_φ`.
+    #[serde(default = "d_tof_fmod")]
+    pub modulation_hz: f64,
 }
 
 impl Default for TofNoiseReference {
     fn default() -> Self {
-        Self { distance_m: d_tof_ref_distance(), albedo: d_tof_ref_albedo(), integration_time_s: d_tof_ref_integration(), sigma_m: d_tof_ref_sigma() }
+        Self {
+            distance_m: d_tof_ref_distance(),
+            albedo: d_tof_ref_albedo(),
+            integration_time_s: d_tof_ref_integration(),
+            sigma_m: d_tof_ref_sigma(),
+            modulation_hz: d_tof_fmod(),
+        }
     }
 }
 
@@ -346,6 +356,13 @@ pub struct TofConfig {
     /// Amplitude at which a pixel saturates, as a multiple of the reference wall's amplitude.
     #[serde(default = "d_tof_saturation")]
     pub saturation_rel: f64,
+    /// Background of the 4-phase samples that does not come from the received modulated
+    /// light (ambient light through the filter, dark signal), as a multiple of the reference
+    /// wall's amplitude at the reference integration time. The offset `B` of the shot-noise
+    /// model is this background plus the received light's own DC, so with a large value the
+    /// distance noise falls as `1/amplitude`, with zero as `1/√amplitude`.
+    #[serde(default = "d_tof_background")]
+    pub background_rel: f64,
     /// Strength of the multipath bias (0 = off; 1 = a single diffuse bounce at full albedo).
     #[serde(default)]
     pub multipath: f64,
@@ -393,6 +410,7 @@ impl Default for TofConfig {
             integration_time_s: d_tof_ref_integration(),
             noise_reference: TofNoiseReference::default(),
             saturation_rel: d_tof_saturation(),
+            background_rel: d_tof_background(),
             multipath: 0.0,
             supersample: d_tof_supersample(),
             noise_enabled: true,
@@ -485,6 +503,9 @@ fn d_tof_fmod() -> f64 {
 }
 fn d_tof_saturation() -> f64 {
     40.0
+}
+fn d_tof_background() -> f64 {
+    1.0
 }
 fn d_tof_supersample() -> u32 {
     3

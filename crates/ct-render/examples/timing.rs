@@ -36,6 +36,7 @@ fn main() {
             sensor => {
                 let model = match sensor {
                     "tof" => SensorModel::Tof(TofConfig::default()),
+                    "tof-noiseless" => SensorModel::Tof(TofConfig { noise_enabled: false, ..TofConfig::default() }),
                     "stereo" => SensorModel::Stereo(StereoConfig::default()),
                     _ => SensorModel::Defocus(DefocusConfig::default()),
                 };

@@ -69,10 +69,33 @@ impl Pinhole {
         [(u - self.cx) / self.fx, (v - self.cy) / self.fy]
     }
 
+    /// The normalised rays of its pixel grid, for hot loops.
+    #[inline]
+    pub fn rays(&self) -> RayGrid {
+        RayGrid { ax: (1.0 / self.fx) as f32, bx: (-self.cx / self.fx) as f32, ay: (1.0 / self.fy) as f32, by: (-self.cy / self.fy) as f32 }
+    }
+
     /// Pixel coordinates of normalised image coordinates.
     #[inline]
     pub fn pixel(&self, x: f64, y: f64) -> [f64; 2] {
         [self.fx * x + self.cx, self.fy * y + self.cy]
+    }
+}
+
+/// Normalised rays of a pixel grid: pixel `(u, v)` looks along `(u·ax + bx, v·ay + by, 1)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct RayGrid {
+    pub ax: f32,
+    pub bx: f32,
+    pub ay: f32,
+    pub by: f32,
+}
+
+impl RayGrid {
+    /// The ray of pixel `(u, v)`.
+    #[inline]
+    pub fn at(&self, u: usize, v: usize) -> [f32; 2] {
+        [u as u32 as f32 * self.ax + self.bx, v as u32 as f32 * self.ay + self.by]
     }
 }
 
@@ -106,7 +129,7 @@ pub(crate) struct ViewPlan {
 
 impl ViewPlan {
     /// The normalised ray of output pixel `(x, y)`.
-    #[inline]
+    #[cfg(test)]
     pub fn ray(&self, x: usize, y: usize) -> [f32; 2] {
         match &self.map {
             PixelMap::Identity => {
@@ -188,26 +211,6 @@ pub(crate) fn plan_view(name: &str, k: &CameraIntrinsics) -> Result<ViewPlan, Re
     Ok(ViewPlan { width, height, raster, map: PixelMap::Table { source, ray } })
 }
 
-/// A plan that rasterizes `k` supersampled `factor`× per side and resolves each output pixel
-/// along its own centre ray from the sub-sample nearest that centre (exactly the centre when
-/// `factor` is odd).
-pub(crate) fn plan_supersampled(k: &CameraIntrinsics, factor: usize) -> ViewPlan {
-    let out = Pinhole::of(k);
-    let raster = Pinhole::of(&k.scaled(factor as f64));
-    let (width, height) = (out.width, out.height);
-    let mut source = Vec::with_capacity(width * height);
-    let mut ray = Vec::with_capacity(width * height);
-    let centre = (factor / 2) as usize;
-    for y in 0..height {
-        for x in 0..width {
-            source.push(((y * factor + centre) * raster.width + x * factor + centre) as u32);
-            let r = out.normalized(x as f64, y as f64);
-            ray.push([r[0] as f32, r[1] as f32]);
-        }
-    }
-    ViewPlan { width, height, raster, map: PixelMap::Table { source, ray } }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -240,16 +243,5 @@ mod tests {
         k.distortion.k1 = 9.0;
         k.distortion.k2 = -9.0;
         assert!(matches!(plan_view("cam", &k), Err(RenderError::DistortionTooStrong { .. })));
-    }
-
-    #[test]
-    fn supersampled_centre_subsample_sits_on_the_pixel_centre() {
-        let k = CameraIntrinsics::ideal(20, 10, 30.0);
-        let plan = plan_supersampled(&k, 3);
-        let s = plan.source(7, 4).expect("inside");
-        let (sx, sy) = (s % plan.raster.width, s / plan.raster.width);
-        let sub = plan.raster.normalized(sx as f64, sy as f64);
-        let [x, y] = plan.ray(7, 4);
-        assert!((sub[0] - f64::from(x)).abs() < 1e-6 && (sub[1] - f64::from(y)).abs() < 1e-6);
     }
 }

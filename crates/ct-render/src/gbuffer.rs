@@ -28,14 +28,6 @@ pub(crate) struct GBuffer {
     pub intensity: Vec<f32>,
 }
 
-impl GBuffer {
-    /// The material index of pixel `i`, if it shows a surface.
-    #[inline]
-    pub fn material_at(&self, i: usize) -> Option<usize> {
-        self.material[i].checked_sub(1).map(|m| m as usize)
-    }
-}
-
 /// Which optional per-pixel attributes to keep (depth and instance always are).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Keep {
@@ -67,27 +59,45 @@ struct BandOut<'a> {
 }
 
 impl BandOut<'_> {
-    /// Finishes the row starting at band pixel `j0`: writes every output pixel of the row
-    /// (zeros where there is no surface), with depth from `1/z`, and shades it.
+    /// Finishes the row starting at band pixel `j0`: shades its samples and writes every
+    /// output pixel of the row (zeros where there is no surface).
     fn finish_row(&mut self, samples: &mut Samples, j0: usize, shader: Option<&Shader<'_>>, keep: Keep) {
         samples.invert_depth();
-        let n = samples.len;
-        let r = j0..j0 + n;
-        let m = &samples.material[..n];
-        for ((d, &z), &m) in self.depth[r.clone()].iter_mut().zip(&samples.z[..n]).zip(m) {
-            *d = if m != 0 { z } else { 0.0 };
-        }
-        self.instance[r.clone()].copy_from_slice(&samples.instance[..n]);
-        if keep.normal {
-            for (k, (o, &m)) in self.normal[r.clone()].iter_mut().zip(m).enumerate() {
-                *o = if m != 0 { [samples.nx[k], samples.ny[k], samples.nz[k]] } else { [0.0; 3] };
-            }
-        }
-        if keep.material {
-            self.material[r.clone()].copy_from_slice(m);
-        }
         if let Some(shader) = shader {
-            shader.shade_row(samples, &mut self.intensity[r]);
+            shader.shade_row(samples);
+        }
+        let mut k = 0;
+        for run in &samples.runs {
+            let (col, len) = (j0 + run.col as usize, run.len as usize);
+            let (out, src) = (col..col + len, k..k + len);
+            if run.surface {
+                self.depth[out.clone()].copy_from_slice(&samples.z[src.clone()]);
+                self.instance[out.clone()].copy_from_slice(&samples.instance[src.clone()]);
+                if keep.normal {
+                    for (o, i) in self.normal[out.clone()].iter_mut().zip(src.clone()) {
+                        *o = [samples.nx[i], samples.ny[i], samples.nz[i]];
+                    }
+                }
+                if keep.material {
+                    self.material[out.clone()].copy_from_slice(&samples.material[src.clone()]);
+                }
+                if shader.is_some() {
+                    self.intensity[out].copy_from_slice(&samples.shaded[src]);
+                }
+                k += len;
+            } else {
+                self.depth[out.clone()].fill(0.0);
+                self.instance[out.clone()].fill(0);
+                if keep.normal {
+                    self.normal[out.clone()].fill([0.0; 3]);
+                }
+                if keep.material {
+                    self.material[out.clone()].fill(0);
+                }
+                if shader.is_some() {
+                    self.intensity[out].fill(0.0);
+                }
+            }
         }
     }
 }
@@ -144,22 +154,20 @@ pub(crate) fn draw(scratch: &mut Scratch, plan: &ViewPlan, materials: &[ShadeMat
             scratch.rasterize_bands(&raster, BAND_ROWS, outs, |band, samples, mut out| {
                 for (r, (ids, izs)) in band.tri.chunks(width).zip(band.inv_z.chunks(width)).enumerate() {
                     let ry = (band.y0 + r) as f32 * inv_fy + y_off;
-                    samples.reset(width);
+                    samples.reset();
                     // Runs of one triangle (or of background) are gathered together.
-                    let id = |x: usize| if izs[x] > 0.0 { ids[x] } else { NO_TRIANGLE };
                     let mut x = 0;
                     while x < width {
-                        let t = id(x);
-                        let mut end = x + 1;
-                        while end < width && id(end) == t {
-                            end += 1;
-                        }
-                        if t == NO_TRIANGLE {
-                            samples.background(x..end);
+                        if izs[x] <= 0.0 {
+                            let end = x + izs[x..].iter().position(|&z| z > 0.0).unwrap_or(width - x);
+                            samples.background(x, end - x);
+                            x = end;
                         } else {
-                            samples.surface_run(x..end, &shade_tris[t as usize], materials, x as f32 * inv_fx + x_off, inv_fx, ry, &izs[x..end]);
+                            let t = ids[x];
+                            let end = x + 1 + ids[x + 1..].iter().zip(&izs[x + 1..]).position(|(&i, &z)| i != t || z <= 0.0).unwrap_or(width - x - 1);
+                            samples.surface_run(x, &shade_tris[t as usize], materials, x as f32 * inv_fx + x_off, inv_fx, ry, &izs[x..end]);
+                            x = end;
                         }
-                        x = end;
                     }
                     out.finish_row(samples, r * width, shader, keep);
                 }
@@ -172,12 +180,12 @@ pub(crate) fn draw(scratch: &mut Scratch, plan: &ViewPlan, materials: &[ShadeMat
             outs.into_par_iter().for_each(|mut out| {
                 let mut samples = Samples::default();
                 for r in 0..out.depth.len() / width.max(1) {
-                    samples.reset(width);
+                    samples.reset();
                     for x in 0..width {
                         let i = out.y0 * width + r * width + x;
                         let src = source[i];
                         if src == u32::MAX || vis.tri[src as usize] == NO_TRIANGLE {
-                            samples.background(x..x + 1);
+                            samples.background(x, 1);
                             continue;
                         }
                         let tri = &geometry.shade[vis.tri[src as usize] as usize];

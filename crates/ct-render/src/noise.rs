@@ -25,15 +25,15 @@ pub(crate) fn row_rng(seed: u64, name: &str, row: usize, words_per_row: usize) -
     rng
 }
 
-/// A standard normal deviate from one uniform 32-bit word.
-#[inline]
+/// A standard normal deviate from one uniform 32-bit word: `Φ⁻¹((word + ½)/2³²)`, the
+/// tails cut at about ±6.2σ.
+#[inline(always)]
 pub(crate) fn normal_from_word(word: u32) -> f32 {
-    // p in (0, 1), never 0 or 1: the tails are cut at about ±6.2σ.
-    let p = (f64::from(word) + 0.5) * (1.0 / 4_294_967_296.0);
-    inverse_normal_cdf(p) as f32
+    inverse_normal_cdf((f64::from(word) + 0.5) * (1.0 / 4_294_967_296.0)) as f32
 }
 
 /// The standard normal quantile (Acklam 2003), `p` in `(0, 1)`.
+#[inline(always)]
 pub(crate) fn inverse_normal_cdf(p: f64) -> f64 {
     const A: [f64; 6] = [-3.969_683_028_665_376e1, 2.209_460_984_245_205e2, -2.759_285_104_469_687e2, 1.383_577_518_672_690e2, -3.066_479_806_614_716e1, 2.506_628_277_459_239];
     const B: [f64; 5] = [-5.447_609_879_822_406e1, 1.615_858_368_580_409e2, -1.556_989_798_598_866e2, 6.680_131_188_771_972e1, -1.328_068_155_288_572e1];
@@ -101,6 +101,13 @@ mod tests {
         assert!(mean.abs() < 0.01 && (var - 1.0).abs() < 0.01 && (kurt - 3.0).abs() < 0.05, "{mean} {var} {kurt}");
         assert!((inverse_normal_cdf(0.975) - 1.959_964).abs() < 1e-6);
         assert!((inverse_normal_cdf(0.001) + 3.090_232).abs() < 1e-5);
+        // The deviate is monotonic in the word, across the switch between centre and tails.
+        let mut last = f32::NEG_INFINITY;
+        for k in 0..=65536u64 {
+            let v = normal_from_word(((k * 65535) as u32).min(u32::MAX));
+            assert!(v >= last, "not monotonic at {k}");
+            last = v;
+        }
     }
 
     #[test]

@@ -462,9 +462,10 @@ fn raster_triangle(rt: &RasterTri, id: u32, y_band: i32, rows: i32, width: usize
         let zs = &mut z_band[row + lo as usize..=row + hi as usize];
         let ids = &mut id_band[row + lo as usize..=row + hi as usize];
         // Branch-free so that the loop vectorizes.
-        let x0 = lo as f32;
-        for (k, (zp, ip)) in zs.iter_mut().zip(ids.iter_mut()).enumerate() {
-            let z = rt.z[0] * (x0 + k as f32) + z_row;
+        // An i32 counter converts to f32 in packed instructions (a usize would not).
+        let x0 = lo as i32;
+        for (k, (zp, ip)) in (0i32..).zip(zs.iter_mut().zip(ids.iter_mut())) {
+            let z = rt.z[0] * (x0 + k) as f32 + z_row;
             let nearer = z > *zp;
             *zp = if nearer { z } else { *zp };
             *ip = if nearer { id } else { *ip };

@@ -195,13 +195,26 @@ pub(crate) enum ProjectorMount<'a> {
     },
 }
 
-/// One row of surface samples to shade, as a structure of arrays of `len` entries. Every
-/// entry must be written for each row: [`Samples::surface_run`] for surfaces,
-/// [`Samples::background`] for the rest.
+/// A stretch of one output row: `len` pixels from column `col`, either all background or
+/// all surface samples (taken in order from [`Samples`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Run {
+    /// First column.
+    pub col: u32,
+    /// Number of pixels.
+    pub len: u32,
+    /// Whether the pixels show a surface.
+    pub surface: bool,
+}
+
+/// The surface samples of one output row, packed (background pixels take no room), as a
+/// structure of arrays, plus the runs that place them in the row.
 #[derive(Debug, Default)]
 pub(crate) struct Samples {
-    /// Number of samples.
+    /// Number of surface samples.
     pub len: usize,
+    /// The row as runs, left to right.
+    pub runs: Vec<Run>,
     /// Normalised ray `x/z`.
     pub x: Vec<f32>,
     /// Normalised ray `y/z`.
@@ -214,49 +227,58 @@ pub(crate) struct Samples {
     pub ny: Vec<f32>,
     /// Unit normal, camera frame.
     pub nz: Vec<f32>,
-    /// Albedo (`0` where there is no surface).
+    /// Albedo.
     pub albedo: Vec<f32>,
-    /// Material index plus one; `0` where there is no surface.
+    /// Material index plus one.
     pub material: Vec<u32>,
-    /// Instance id (`0` where there is no surface).
+    /// Instance id.
     pub instance: Vec<u32>,
     /// Irradiance scratch.
     e: Vec<f32>,
+    /// Shaded values.
+    pub shaded: Vec<f32>,
 }
 
 impl Samples {
-    /// Makes room for `len` samples (contents unspecified until written).
-    pub fn reset(&mut self, len: usize) {
-        self.len = len;
-        if self.x.len() != len {
-            for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.nx, &mut self.ny, &mut self.nz, &mut self.albedo, &mut self.e] {
-                v.clear();
+    /// Empties the row, keeping the memory.
+    pub fn reset(&mut self) {
+        self.len = 0;
+        self.runs.clear();
+    }
+
+    /// Grows every array to hold `len` samples.
+    fn grow(&mut self, len: usize) {
+        if self.x.len() < len {
+            for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.nx, &mut self.ny, &mut self.nz, &mut self.albedo, &mut self.e, &mut self.shaded] {
                 v.resize(len, 0.0);
             }
             for v in [&mut self.material, &mut self.instance] {
-                v.clear();
                 v.resize(len, 0);
             }
         }
     }
 
-    /// Marks samples `range` as showing no surface.
+    /// Appends `len` background pixels from column `col`.
     #[inline]
-    pub fn background(&mut self, range: std::ops::Range<usize>) {
-        self.z[range.clone()].fill(1.0);
-        self.albedo[range.clone()].fill(0.0);
-        self.material[range.clone()].fill(0);
-        self.instance[range].fill(0);
+    pub fn background(&mut self, col: usize, len: usize) {
+        match self.runs.last_mut() {
+            Some(r) if !r.surface && (r.col + r.len) as usize == col => r.len += len as u32,
+            _ => self.runs.push(Run { col: col as u32, len: len as u32, surface: false }),
+        }
     }
 
-    /// Fills samples `range` from triangle `tri` along rays `x = x0 + i·dx` (sample `i` of
-    /// the range) and `y`, with `inv_z` the rasterized `1/z` of each sample (the fallback
-    /// for rays grazing the triangle's plane).
+    /// Appends `len` surface pixels from column `col` on triangle `tri`, along rays
+    /// `x = x0 + i·dx` (pixel `i` of the run) and `y`, with `inv_z` the rasterized `1/z` of
+    /// each pixel (the fallback for rays grazing the triangle's plane).
     #[inline]
-    pub fn surface_run(&mut self, range: std::ops::Range<usize>, tri: &crate::raster::ShadeTri, materials: &[ShadeMaterial], x0: f32, dx: f32, y: f32, inv_z: &[f32]) {
+    #[expect(clippy::too_many_arguments, reason = "one run of one row, unpacked for speed")]
+    pub fn surface_run(&mut self, col: usize, tri: &crate::raster::ShadeTri, materials: &[ShadeMaterial], x0: f32, dx: f32, y: f32, inv_z: &[f32]) {
+        let len = inv_z.len();
+        let range = self.len..self.len + len;
+        self.grow(range.end);
         let [a, b, c] = tri.iz;
         let row_c = b * y + c;
-        for (k, ((xs, zs), &iz_r)) in self.x[range.clone()].iter_mut().zip(&mut self.z[range.clone()]).zip(inv_z).enumerate() {
+        for (k, ((xs, zs), &iz_r)) in (0i32..).zip(self.x[range.clone()].iter_mut().zip(&mut self.z[range.clone()]).zip(inv_z)) {
             let x = x0 + k as f32 * dx;
             *xs = x;
             let iz = a * x + row_c;
@@ -264,16 +286,28 @@ impl Samples {
         }
         self.y[range.clone()].fill(y);
         self.fill_attributes(range, tri, materials);
+        self.push_run(col, len);
     }
 
-    /// Fills sample `i` from triangle `tri` along ray `(x, y)`.
+    /// Appends one surface pixel at column `col` on triangle `tri` along ray `(x, y)`.
     #[inline]
-    pub fn surface_at(&mut self, i: usize, tri: &crate::raster::ShadeTri, materials: &[ShadeMaterial], x: f32, y: f32, inv_z: f32) {
+    pub fn surface_at(&mut self, col: usize, tri: &crate::raster::ShadeTri, materials: &[ShadeMaterial], x: f32, y: f32, inv_z: f32) {
+        let i = self.len;
+        self.grow(i + 1);
         let iz = tri.iz[0] * x + tri.iz[1] * y + tri.iz[2];
         self.x[i] = x;
         self.y[i] = y;
         self.z[i] = if iz > 0.0 && iz < f32::INFINITY { iz } else { inv_z };
         self.fill_attributes(i..i + 1, tri, materials);
+        self.push_run(col, 1);
+    }
+
+    fn push_run(&mut self, col: usize, len: usize) {
+        self.len += len;
+        match self.runs.last_mut() {
+            Some(r) if r.surface && (r.col + r.len) as usize == col => r.len += len as u32,
+            _ => self.runs.push(Run { col: col as u32, len: len as u32, surface: true }),
+        }
     }
 
     #[inline]
@@ -363,13 +397,14 @@ impl<'a> Shader<'a> {
         self.projector.is_some() || self.lights.iter().any(|l| l.shadow.is_some())
     }
 
-    /// Shades one row of samples into `out` (`0` for samples without a surface).
+    /// Shades the samples of one row into `r.shaded`.
     ///
     /// Ambient light and the diffuse light of unshadowed lights are computed for the whole
     /// row at once in a loop the compiler vectorizes; shadowed lights, projectors and
     /// specular lobes then go pixel by pixel.
-    pub fn shade_row(&self, r: &mut Samples, out: &mut [f32]) {
+    pub fn shade_row(&self, r: &mut Samples) {
         let n = r.len;
+        let out = &mut r.shaded[..n];
         let (xs, ys, zs) = (&r.x[..n], &r.y[..n], &r.z[..n]);
         let (nx, ny, nz) = (&r.nx[..n], &r.ny[..n], &r.nz[..n]);
         let e = &mut r.e[..n];
@@ -396,7 +431,6 @@ impl<'a> Shader<'a> {
                 e[i] += intensity * cos * inv * (t * t * (3.0 - 2.0 * t));
             }
         }
-        let out = &mut out[..n];
         for ((o, &a), &e) in out.iter_mut().zip(&r.albedo[..n]).zip(e.iter()) {
             *o = a * e;
         }
@@ -405,7 +439,7 @@ impl<'a> Shader<'a> {
             return;
         }
         for i in 0..n {
-            let Some(m) = r.material[i].checked_sub(1).map(|m| &self.materials[m as usize]) else { continue };
+            let m = &self.materials[r.material[i] as usize - 1];
             if per_pixel || m.specular > 0.0 {
                 let z = zs[i];
                 let (pe, ps) = self.parts([xs[i] * z, ys[i] * z, z], [nx[i], ny[i], nz[i]], m, [xs[i], ys[i]], false);

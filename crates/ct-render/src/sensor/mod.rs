@@ -136,15 +136,18 @@ pub struct InstancePose {
 
 /// The ground-truth poses of every body of `snapshot` seen from `world_from_camera`.
 pub(crate) fn instance_poses(snapshot: &SceneSnapshot, world_from_camera: &Iso3, instance: &Image<u32>) -> Vec<InstancePose> {
-    let mut counts: Vec<(u32, u64)> = snapshot.bodies.iter().map(|b| (b.id.0, 0)).collect();
-    counts.sort_unstable();
+    // Count pixels per id with a direct table (ids are small and dense in practice).
+    let max_id = snapshot.bodies.iter().map(|b| b.id.0).max().unwrap_or(0) as usize;
+    let mut table = vec![0u64; (max_id + 1).min(1 << 20)];
+    let mut others: Vec<u32> = Vec::new();
     for &id in instance.as_slice() {
-        if id != 0
-            && let Ok(k) = counts.binary_search_by_key(&id, |c| c.0)
-        {
-            counts[k].1 += 1;
+        match table.get_mut(id as usize) {
+            Some(c) => *c += 1,
+            None => others.push(id),
         }
     }
+    others.sort_unstable();
+    let count = |id: u32| table.get(id as usize).copied().unwrap_or_else(|| others.iter().filter(|&&o| o == id).count() as u64);
     let camera_from_world = world_from_camera.inverse();
     snapshot
         .bodies
@@ -155,7 +158,7 @@ pub(crate) fn instance_poses(snapshot: &SceneSnapshot, world_from_camera: &Iso3,
             class: b.class.clone(),
             world_from_body: b.world_from_body,
             camera_from_body: camera_from_world * b.world_from_body,
-            visible_pixels: counts.binary_search_by_key(&b.id.0, |c| c.0).map_or(0, |k| counts[k].1),
+            visible_pixels: if b.id.0 == 0 { 0 } else { count(b.id.0) },
         })
         .collect()
 }

@@ -6,10 +6,11 @@
 //!
 //! The rasterizer only draws ideal pinholes, where straight lines stay straight. A distorted
 //! camera is rendered as a larger undistorted view that covers every ray of the distorted
-//! image, and each distorted pixel then looks up the triangle its ray hits there and
-//! evaluates that triangle's plane exactly along its own ray (see [`PixelMap`]). Depth and
-//! normals are therefore exact along every distorted ray; only which triangle a ray hits is
-//! decided at the resolution of the undistorted view.
+//! image. Each distorted pixel's ray crosses that view at a fractional position; of the
+//! triangles drawn at the four samples around it, the nearest whose edge functions contain
+//! the crossing is the surface, evaluated exactly along the pixel's own ray (see
+//! [`PixelMap`]). Silhouettes, depth and normals are therefore exact for distorted cameras
+//! too; only a sliver narrower than a sample spacing can slip between the four samples.
 
 use ct_types::{CameraIntrinsics, Iso3};
 
@@ -104,11 +105,12 @@ impl RayGrid {
 pub(crate) enum PixelMap {
     /// Output pixel `(x, y)` is raster pixel `(x, y)`, along the pinhole's own ray.
     Identity,
-    /// Output pixel `i` looks up raster pixel `source[i]` (`u32::MAX`: outside the raster)
-    /// and is evaluated along normalised ray `ray[i]`.
+    /// Output pixel `i` looks along normalised ray `ray[i]`, which crosses the raster at
+    /// `position[i]`; the triangles drawn at the raster pixels around that point are
+    /// candidates, and the nearest one containing it wins.
     Table {
-        /// Raster pixel index per output pixel.
-        source: Vec<u32>,
+        /// Continuous raster coordinates per output pixel (outside the raster: negative).
+        position: Vec<[f32; 2]>,
         /// Normalised ray (`x/z`, `y/z`) per output pixel.
         ray: Vec<[f32; 2]>,
     },
@@ -145,9 +147,9 @@ impl ViewPlan {
     pub fn source(&self, x: usize, y: usize) -> Option<usize> {
         match &self.map {
             PixelMap::Identity => Some(y * self.raster.width + x),
-            PixelMap::Table { source, .. } => {
-                let s = source[y * self.width + x];
-                (s != u32::MAX).then_some(s as usize)
+            PixelMap::Table { position, .. } => {
+                let [u, v] = position[y * self.width + x];
+                (u >= 0.0 && v >= 0.0).then(|| (v.round() as usize) * self.raster.width + u.round() as usize)
             }
         }
     }
@@ -195,20 +197,16 @@ pub(crate) fn plan_view(name: &str, k: &CameraIntrinsics) -> Result<ViewPlan, Re
         cx: 1.0 - x_min * k.fx,
         cy: 1.0 - y_min * k.fy,
     };
-    let source = ray
+    let position = ray
         .iter()
         .map(|&[x, y]| {
             let [u, v] = raster.pixel(x, y);
-            let (u, v) = (u.round(), v.round());
-            if u >= 0.0 && v >= 0.0 && (u as usize) < raster.width && (v as usize) < raster.height {
-                (v as usize * raster.width + u as usize) as u32
-            } else {
-                u32::MAX
-            }
+            // One pixel of margin keeps every 2×2 neighbourhood inside the raster.
+            if u >= 0.0 && v >= 0.0 && u <= raster.width as f64 - 2.0 && v <= raster.height as f64 - 2.0 { [u as f32, v as f32] } else { [-1.0, -1.0] }
         })
         .collect();
     let ray = ray.into_iter().map(|[x, y]| [x as f32, y as f32]).collect();
-    Ok(ViewPlan { width, height, raster, map: PixelMap::Table { source, ray } })
+    Ok(ViewPlan { width, height, raster, map: PixelMap::Table { position, ray } })
 }
 
 #[cfg(test)]

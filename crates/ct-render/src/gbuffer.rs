@@ -174,22 +174,49 @@ pub(crate) fn draw(scratch: &mut Scratch, plan: &ViewPlan, materials: &[ShadeMat
             });
             scratch.geometry.shade = shade_tris;
         }
-        PixelMap::Table { source, ray } => {
+        PixelMap::Table { position, ray } => {
             scratch.rasterize(&raster);
             let (vis, geometry) = (&scratch.vis, &scratch.geometry);
+            let rw = raster.width;
             outs.into_par_iter().for_each(|mut out| {
                 let mut samples = Samples::default();
                 for r in 0..out.depth.len() / width.max(1) {
                     samples.reset();
                     for x in 0..width {
                         let i = out.y0 * width + r * width + x;
-                        let src = source[i];
-                        if src == u32::MAX || vis.tri[src as usize] == NO_TRIANGLE {
+                        let [u, v] = position[i];
+                        let [rx, ry] = ray[i];
+                        // Of the triangles drawn around the ray's crossing, the nearest that
+                        // contains it. If none does, the crossing is background when some
+                        // neighbour is, else (a sliver between samples) the nearest sample's.
+                        let mut best: Option<(u32, f32)> = None;
+                        let mut background_near = false;
+                        if u >= 0.0 {
+                            let (u0, v0) = (u as usize, v as usize);
+                            for src in [v0 * rw + u0, v0 * rw + u0 + 1, (v0 + 1) * rw + u0, (v0 + 1) * rw + u0 + 1] {
+                                let t = vis.tri[src];
+                                background_near |= t == NO_TRIANGLE;
+                                if t == NO_TRIANGLE || best.is_some_and(|b| b.0 == t) || !geometry.raster_tri(t).contains(f64::from(u), f64::from(v)) {
+                                    continue;
+                                }
+                                let p = geometry.shade[t as usize].iz;
+                                let iz = p[0] * rx + p[1] * ry + p[2];
+                                if best.is_none_or(|b| iz > b.1) {
+                                    best = Some((t, iz));
+                                }
+                            }
+                            if best.is_none() && !background_near {
+                                let src = (v.round() as usize) * rw + u.round() as usize;
+                                if vis.tri[src] != NO_TRIANGLE {
+                                    best = Some((vis.tri[src], vis.inv_z[src]));
+                                }
+                            }
+                        }
+                        let Some((t, iz)) = best else {
                             samples.background(x, 1);
                             continue;
-                        }
-                        let tri = &geometry.shade[vis.tri[src as usize] as usize];
-                        samples.surface_at(x, tri, materials, ray[i][0], ray[i][1], vis.inv_z[src as usize]);
+                        };
+                        samples.surface_at(x, &geometry.shade[t as usize], materials, rx, ry, iz);
                     }
                     out.finish_row(&mut samples, r * width, shader, keep);
                 }

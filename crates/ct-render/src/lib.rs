@@ -64,7 +64,8 @@
 //! - No transparency, textures, interreflections (except the ToF multipath option) or
 //!   anti-aliasing of the camera images (pixels are point-sampled; the ToF camera
 //!   supersamples to mix phasors).
-//! - Distorted cameras decide visibility at the resolution of their undistorted cover.
+//! - A distorted camera can miss a sliver of geometry narrower than one pixel of its
+//!   undistorted cover.
 //! - The defocus projector's own blur, diffraction and lens scattering are not modelled.
 //! - Geometry nearer than [`RenderOptions::near_m`] (1 cm) is clipped.
 

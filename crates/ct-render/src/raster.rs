@@ -69,6 +69,22 @@ pub(crate) struct ShadeTri {
     pub material: u32,
 }
 
+impl RasterTri {
+    /// Whether continuous raster coordinates `(u, v)` lie inside the triangle.
+    #[inline]
+    pub fn contains(&self, u: f64, v: f64) -> bool {
+        (0..3).all(|k| self.a[k] as f64 * u + self.b[k] as f64 * v + self.c[k] as f64 >= 0.0)
+    }
+}
+
+impl Geometry {
+    /// The rasterizer's data of triangle `t`.
+    #[inline]
+    pub fn raster_tri(&self, t: u32) -> &RasterTri {
+        &self.raster[t as usize]
+    }
+}
+
 impl ShadeTri {
     /// Depth along `+z` where the ray `(x, y, 1)` meets the triangle's plane.
     #[cfg(test)]

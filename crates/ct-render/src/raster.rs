@@ -86,12 +86,6 @@ impl Geometry {
 }
 
 impl ShadeTri {
-    /// Depth along `+z` where the ray `(x, y, 1)` meets the triangle's plane.
-    #[cfg(test)]
-    pub fn depth_at(&self, x: f32, y: f32) -> f32 {
-        1.0 / (self.iz[0] * x + self.iz[1] * y + self.iz[2])
-    }
-
     /// Unit shading normal along ray `(x, y, 1)`, camera frame.
     #[inline]
     pub fn normal_at(&self, x: f32, y: f32) -> [f32; 3] {

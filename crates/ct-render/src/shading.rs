@@ -532,6 +532,52 @@ impl<'a> Shader<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ct_types::{Light, LightKind, Lighting};
+
+    #[test]
+    fn row_shading_matches_the_per_pixel_reference() {
+        let lighting = Lighting {
+            ambient: 0.15,
+            lights: vec![
+                Light { name: "bulb".into(), position: [0.3, -0.2, 0.9], kind: LightKind::Point, intensity: 1.3, dimmer: 0.7, shadows: false },
+                Light {
+                    name: "spot".into(),
+                    position: [-0.5, 0.4, 1.2],
+                    kind: LightKind::Spot { target: [0.0, 0.0, 0.0], cone_half_angle_deg: 20.0, penumbra_deg: 15.0 },
+                    intensity: 2.0,
+                    dimmer: 1.0,
+                    shadows: false,
+                },
+            ],
+        };
+        let materials = [ShadeMaterial { albedo: 0.7, specular: 0.0, shininess: 20.0 }, ShadeMaterial { albedo: 0.4, specular: 0.3, shininess: 12.0 }];
+        // A camera 1.5 m above the origin looking down.
+        let world_from_camera = ct_types::math::look_at_opencv(ct_types::Point3::new(0.0, 0.0, 1.5), ct_types::Point3::origin(), ct_types::Vec3::y());
+        let shader = Shader::new(&lighting, &world_from_camera, &[], &materials, None);
+        let mut r = Samples::default();
+        r.reset();
+        let n = 500;
+        r.grow(n);
+        r.len = n;
+        r.runs.push(Run { col: 0, len: n as u32, surface: true });
+        let mut rng = ct_types::stream_rng(1, "test/shade");
+        let mut uniform = || f64::from(rand::Rng::next_u32(&mut rng)) as f32 / 4_294_967_296.0;
+        for i in 0..n {
+            (r.x[i], r.y[i], r.z[i]) = (uniform() - 0.5, uniform() - 0.5, 1.0 + uniform());
+            let nrm = [uniform() - 0.5, uniform() - 0.5, -1.0];
+            let len = dot(nrm, nrm).sqrt();
+            (r.nx[i], r.ny[i], r.nz[i]) = (nrm[0] / len, nrm[1] / len, nrm[2] / len);
+            r.material[i] = 1 + (i % 2) as u32;
+            r.albedo[i] = materials[i % 2].albedo;
+        }
+        shader.shade_row(&mut r);
+        for i in 0..n {
+            let z = r.z[i];
+            let reference = shader.shade([r.x[i] * z, r.y[i] * z, z], [r.nx[i], r.ny[i], r.nz[i]], &materials[i % 2], [r.x[i], r.y[i]]);
+            assert!((r.shaded[i] - reference).abs() <= 1e-5 * reference.abs().max(1e-3), "sample {i}: {} vs {reference}", r.shaded[i]);
+        }
+        assert!(r.shaded[..n].iter().any(|&v| v > 0.5) && r.shaded[..n].iter().all(|&v| v >= 0.0));
+    }
 
     #[test]
     fn stripe_coverage_integrates_the_square_wave() {

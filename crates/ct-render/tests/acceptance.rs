@@ -412,3 +412,100 @@ fn export_writes_pngs_in_millimetres_and_camera_json() {
         assert!((mm * scale - z).abs() <= 0.0005 + 1e-9, "{}: {mm} mm vs {z} m", sensor.name);
     }
 }
+
+/// Whether the segment from `p` to `q` passes through the box `half` at `world_from_box`.
+fn segment_hits_box(p: Point3, q: Point3, world_from_box: &Iso3, half: [f64; 3]) -> bool {
+    let o = world_from_box.inverse() * p;
+    let d = world_from_box.inverse_transform_vector(&(q - p));
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for k in 0..3 {
+        let (a, b) = ((-half[k] - o[k]) / d[k], (half[k] - o[k]) / d[k]);
+        t0 = t0.max(a.min(b));
+        t1 = t1.min(a.max(b));
+    }
+    t0 <= t1
+}
+
+/// A floor at z = 0 seen from 1.2 m above, with a 10 cm box standing on it.
+fn floor_and_box() -> (SceneBuilder, Iso3, [f64; 3], Camera) {
+    let mut b = SceneBuilder::new().ambient(0.2);
+    plate(&mut b, "floor", posed([0.0, 0.0, 0.0], [std::f64::consts::PI, 0.0, 0.0]), [2.0, 2.0], 0.7);
+    let half = [0.05, 0.05, 0.05];
+    let box_pose = posed([0.0, 0.0, 0.05], [0.0, 0.0, 0.4]);
+    let visuals = vec![Visual { body_from_shape: Iso3::identity(), shape: Shape::Cuboid { half_extents: half }, material: Material::matte(0.7) }];
+    b.add_body("box", BodyClass::Fixture { fixture: "box".into() }, box_pose, std::sync::Arc::new(visuals));
+    let camera = Camera::new("cam", CameraIntrinsics::ideal(320, 240, 300.0), fixtures::looking_at([0.0, -0.3, 1.2], [0.0, 0.0, 0.0])).expect("camera");
+    (b, box_pose, half, camera)
+}
+
+/// Counts floor pixels (a) surely in the shadow of the box from `source` and at the ambient
+/// level in `shadowed`, (b) surely lit and equal in `shadowed` and `lit`.
+fn shadow_check(shadowed: &ct_render::View, lit: &ct_render::View, source: Point3, box_pose: &Iso3, half: [f64; 3], floor_id: u32, unlit_level: f32) -> (usize, usize, usize, usize) {
+    let (mut dark_ok, mut dark_bad, mut lit_ok, mut lit_bad) = (0, 0, 0, 0);
+    let k = shadowed.camera.intrinsics;
+    for v in 0..k.height as usize {
+        for u in 0..k.width as usize {
+            if *shadowed.instance.get(u, v) != floor_id {
+                continue;
+            }
+            let z = f64::from(*shadowed.depth.get(u, v));
+            let p = shadowed.camera.world_from_camera * k.unproject(u as f64, v as f64, z);
+            // Surely in shadow or surely lit: the same for points 1 cm around.
+            let verdicts: Vec<bool> = [[0.0, 0.0], [0.01, 0.0], [-0.01, 0.0], [0.0, 0.01], [0.0, -0.01]]
+                .iter()
+                .map(|d| segment_hits_box(Point3::new(p.x + d[0], p.y + d[1], p.z + 1e-4), source, box_pose, half))
+                .collect();
+            let (s, l) = (*shadowed.intensity.get(u, v), *lit.intensity.get(u, v));
+            if verdicts.iter().all(|&h| h) {
+                if (s - unlit_level).abs() < 1e-3 * unlit_level.max(1e-3) { dark_ok += 1 } else { dark_bad += 1 }
+            } else if verdicts.iter().all(|&h| !h) {
+                if (s - l).abs() <= 1e-5 * l.max(1e-6) { lit_ok += 1 } else { lit_bad += 1 }
+            }
+        }
+    }
+    (dark_ok, dark_bad, lit_ok, lit_bad)
+}
+
+#[test]
+fn lights_and_projectors_cast_shadows_without_acne() {
+    let (b, box_pose, half, camera) = floor_and_box();
+    let spot = [0.5, 0.3, 0.9];
+    let spot_light = ct_types::Light {
+        name: "reflector".into(),
+        position: spot,
+        kind: ct_types::LightKind::Spot { target: [0.0, 0.0, 0.0], cone_half_angle_deg: 40.0, penumbra_deg: 10.0 },
+        intensity: 1.5,
+        dimmer: 0.8,
+        shadows: true,
+    };
+    let point_light = ct_types::Light { name: "bulb".into(), position: [-0.4, 0.2, 0.7], kind: ct_types::LightKind::Point, intensity: 1.0, dimmer: 1.0, shadows: true };
+    for light in [spot_light, point_light] {
+        let source = Point3::from(light.position);
+        let snapshot = b.clone().light(light.clone()).build();
+        let floor_id = snapshot.body_named("floor").expect("floor").id.0;
+        let shadowed = Renderer::new().render_view(&snapshot, &camera).expect("view");
+        let lit = Renderer::with_options(RenderOptions::default().without_shadows()).render_view(&snapshot, &camera).expect("view");
+        let (dark_ok, dark_bad, lit_ok, lit_bad) = shadow_check(&shadowed, &lit, source, &box_pose, half, floor_id, 0.2 * 0.7);
+        println!("ACCEPT shadow of {}: {dark_ok} shadowed floor px at ambient ({dark_bad} not), {lit_ok} lit px unchanged ({lit_bad} changed)", light.name);
+        assert!(dark_ok > 300 && dark_bad == 0, "{}: {dark_ok} / {dark_bad}", light.name);
+        assert!(lit_ok > 10_000 && lit_bad * 1000 <= lit_ok, "{}: acne on {lit_bad} of {lit_ok} lit pixels", light.name);
+    }
+    // A stripe projector (all bright) beside the camera: the box's shadow on the floor gets
+    // only the ambient light.
+    let snapshot = b.build();
+    let floor_id = snapshot.body_named("floor").expect("floor").id.0;
+    let projector = ct_render::shading::PatternProjector {
+        world_from_projector: fixtures::looking_at([0.35, -0.2, 1.0], [0.0, 0.0, 0.0]),
+        intrinsics: CameraIntrinsics::ideal(400, 400, 300.0),
+        stripes: StripeProjector { period_px: 8.0, duty: 1.0, irradiance: 1.0, horizontal: false },
+        shadows: true,
+    };
+    let shadowed = Renderer::new().render_view_projected(&snapshot, &camera, Some(&projector)).expect("view");
+    let mut no_shadow = projector;
+    no_shadow.shadows = false;
+    let lit = Renderer::new().render_view_projected(&snapshot, &camera, Some(&no_shadow)).expect("view");
+    let source = Point3::from(projector.world_from_projector.translation.vector);
+    let (dark_ok, dark_bad, lit_ok, lit_bad) = shadow_check(&shadowed, &lit, source, &box_pose, half, floor_id, 0.2 * 0.7);
+    println!("ACCEPT projector shadow: {dark_ok} shadowed floor px at ambient ({dark_bad} not), {lit_ok} lit px unchanged ({lit_bad} changed)");
+    assert!(dark_ok > 100 && dark_bad == 0 && lit_ok > 10_000 && lit_bad * 1000 <= lit_ok);
+}

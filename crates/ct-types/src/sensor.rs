@@ -232,8 +232,10 @@ pub struct DefocusConfig {
     /// not change with defocus, as in Nayar's and Ghita's sensors.
     #[serde(default = "d_true")]
     pub telecentric: bool,
-    /// Grey level of a white surface under unit irradiance.
-    #[serde(default = "d_exposure")]
+    /// Grey level of a white surface under unit irradiance. The default keeps a white part
+    /// under a bright stripe at the bin's 0.86 m (projector irradiance 1.35) plus a little
+    /// ambient light below full scale.
+    #[serde(default = "d_dfd_exposure")]
     pub exposure: f64,
     /// The stripe projector.
     #[serde(default)]
@@ -283,7 +285,7 @@ impl Default for DefocusConfig {
             focus_near_m: d_focus_near(),
             focus_far_m: d_focus_far(),
             telecentric: true,
-            exposure: d_exposure(),
+            exposure: d_dfd_exposure(),
             projector: StripeProjector::default(),
             noise: CameraNoise::default(),
         }
@@ -448,6 +450,9 @@ fn d_adc_bits() -> u32 {
 }
 fn d_exposure() -> f64 {
     220.0
+}
+fn d_dfd_exposure() -> f64 {
+    120.0
 }
 fn d_bb2_focal() -> f64 {
     3.8e-3

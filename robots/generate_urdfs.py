@@ -4,17 +4,22 @@ published; collision and visual boxes enveloping each link's bounding box (+5 mm
 those boxes. Run from robots/: python3 generate_urdfs.py. The URDFs are the source of truth;
 this script records how they were made."""
 import math
-def f(x): return ('%.6f' % x).rstrip('0').rstrip('.') if abs(x) > 1e-12 else '0'
+def f(x):
+    if abs(x) <= 1e-12: return '0'
+    if abs(x) < 1e-3: return '%.6g' % x
+    return ('%.6f' % x).rstrip('0').rstrip('.')
 def v(*a): return ' '.join(f(x) for x in a)
 def inertia(m, s):
     if len(s) == 2:  # cylinder along x (after its rpy)
         r, L = s; return (m*r*r/2, m*(3*r*r+L*L)/12, m*(3*r*r+L*L)/12)
     sx, sy, sz = s
     return (m/12*(sy*sy+sz*sz), m/12*(sx*sx+sz*sz), m/12*(sx*sx+sy*sy))
-def box_link(name, m, boxes, mu=None, com=None, material='orange'):
+def box_link(name, m, boxes, mu=None, com=None, material='orange', cylinder_along_z=False):
     (c, s, _) = boxes[0]
     com = com or c
     ixx, iyy, izz = inertia(m, s)
+    if cylinder_along_z:
+        r, L = s; ixx, iyy, izz = m*(3*r*r+L*L)/12, m*(3*r*r+L*L)/12, m*r*r/2
     out = [f'  <link name="{name}">',
            f'    <inertial>', f'      <origin xyz="{v(*com)}" rpy="0 0 0"/>', f'      <mass value="{f(m)}"/>',
            f'      <inertia ixx="{f(ixx)}" ixy="0" ixz="0" iyy="{f(iyy)}" iyz="0" izz="{f(izz)}"/>', '    </inertial>']
@@ -88,6 +93,7 @@ joint('joint_a4', 'revolute', 'link_3', 'link_4', (0.67,0,-0.035), axis=(-1,0,0)
 joint('joint_a5', 'revolute', 'link_4', 'link_5', axis=(0,1,0), lim=(-2.26892802759, 2.26892802759, vel330, 420, 16), damping=2),
 joint('joint_a6', 'revolute', 'link_5', 'link_6', axis=(-1,0,0), lim=(-6.10865238198, 6.10865238198, vel615, 220, 30), damping=1),
 joint('joint_a6-flange', 'fixed', 'link_6', 'flange', (0.158,0,0)),
+
 joint('flange-tool0', 'fixed', 'flange', 'tool0', rpy=(0,math.pi/2,0)),
 '  <!-- Parallel-jaw gripper on tool0: two fingers sliding along ±y, 0–100 mm opening,',
 '       80 N per finger, rubber pads (friction 1.2). `tcp` lies between the pads, 10 mm',
@@ -96,12 +102,14 @@ box_link('gripper_base', 1.8, [((0,0,0.035),(0.07,0.14,0.07),(0,0,0))], material
 box_link('finger_left', 0.15, [((0,0.008,0.045),(0.024,0.016,0.09),(0,0,0))], mu=1.2, material='pad'),
 box_link('finger_right', 0.15, [((0,-0.008,0.045),(0.024,0.016,0.09),(0,0,0))], mu=1.2, material='pad'),
 empty_link('tcp', 'tool centre point between the pads'),
-'  <!-- Hand-eye calibration marker: a matte white 12 mm ball on a bracket 9 cm out along the',
-'       tool\'s -x, above the fingers, where a camera above the table sees it. -->',
-box_link('calib_bracket', 0.05, [((-0.06,0,0.035),(0.06,0.012,0.012),(0,0,0))], material='grey'),
-sphere_link('calib_marker', 0.02, 0.012, material='white'),
+'  <!-- Hand-eye calibration marker: a matte white disc (15 mm radius, 2 mm thick) facing away',
+'       from the fingers, on a bracket reaching 13 cm along the tool\'s +y from the top of the',
+'       gripper: seen from above it is clear of the wrist and evenly lit, so its image centroid',
+'       is its centre. The calib_marker frame is the disc\'s centre. -->',
+box_link('calib_bracket', 0.05, [((0,0.095,0.035),(0.012,0.05,0.012),(0,0,0))], material='grey'),
+box_link('calib_marker', 0.005, [((0,0,0),(0.015,0.002),(0,0,0))], material='white', cylinder_along_z=True),
 joint('gripper_base-calib_bracket', 'fixed', 'gripper_base', 'calib_bracket'),
-joint('calib_bracket-calib_marker', 'fixed', 'calib_bracket', 'calib_marker', (-0.09,0,0.035)),
+joint('calib_bracket-calib_marker', 'fixed', 'calib_bracket', 'calib_marker', (0,0.13,0.028)),
 joint('tool0-gripper_base', 'fixed', 'tool0', 'gripper_base'),
 joint('gripper_finger_left', 'prismatic', 'gripper_base', 'finger_left', (0,0,0.07), axis=(0,1,0), lim=(0.0, 0.05, 0.15, 80, 1.5), damping=5),
 joint('gripper_finger_right', 'prismatic', 'gripper_base', 'finger_right', (0,0,0.07), axis=(0,-1,0), lim=(0.0, 0.05, 0.15, 80, 1.5), damping=5, mimic='gripper_finger_left'),

@@ -113,7 +113,7 @@
     <inertial>
       <origin xyz="0.152 0 0" rpy="0 0 0"/>
       <mass value="0.8"/>
-      <inertia ixx="0.000774" ixy="0" ixz="0" iyy="0.000419" iyz="0" izz="0.000419"/>
+      <inertia ixx="0.0007744" ixy="0" ixz="0" iyy="0.000419467" iyz="0" izz="0.000419467"/>
     </inertial>
     <visual>
       <origin xyz="0.152 0 0" rpy="0 1.570796 0"/>
@@ -217,7 +217,7 @@
     <inertial>
       <origin xyz="0 0.008 0.045" rpy="0 0 0"/>
       <mass value="0.15"/>
-      <inertia ixx="0.000104" ixy="0" ixz="0" iyy="0.000108" iyz="0" izz="0.00001"/>
+      <inertia ixx="0.00010445" ixy="0" ixz="0" iyy="0.00010845" iyz="0" izz="1.04e-05"/>
     </inertial>
     <visual>
       <origin xyz="0 0.008 0.045" rpy="0 0 0"/>
@@ -237,7 +237,7 @@
     <inertial>
       <origin xyz="0 -0.008 0.045" rpy="0 0 0"/>
       <mass value="0.15"/>
-      <inertia ixx="0.000104" ixy="0" ixz="0" iyy="0.000108" iyz="0" izz="0.00001"/>
+      <inertia ixx="0.00010445" ixy="0" ixz="0" iyy="0.00010845" iyz="0" izz="1.04e-05"/>
     </inertial>
     <visual>
       <origin xyz="0 -0.008 0.045" rpy="0 0 0"/>
@@ -255,38 +255,40 @@
   </gazebo>
   <!-- tool centre point between the pads -->
   <link name="tcp"/>
-  <!-- Hand-eye calibration marker: a matte white 12 mm ball on a bracket 9 cm out along the
-       tool's -x, above the fingers, where a camera above the table sees it. -->
+  <!-- Hand-eye calibration marker: a matte white disc (15 mm radius, 2 mm thick) facing away
+       from the fingers, on a bracket reaching 13 cm along the tool's +y from the top of the
+       gripper: seen from above it is clear of the wrist and evenly lit, so its image centroid
+       is its centre. The calib_marker frame is the disc's centre. -->
   <link name="calib_bracket">
     <inertial>
-      <origin xyz="-0.06 0 0.035" rpy="0 0 0"/>
+      <origin xyz="0 0.095 0.035" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="0.000001" ixy="0" ixz="0" iyy="0.000016" iyz="0" izz="0.000016"/>
+      <inertia ixx="1.10167e-05" ixy="0" ixz="0" iyy="1.2e-06" iyz="0" izz="1.10167e-05"/>
     </inertial>
     <visual>
-      <origin xyz="-0.06 0 0.035" rpy="0 0 0"/>
-      <geometry><box size="0.06 0.012 0.012"/></geometry>
+      <origin xyz="0 0.095 0.035" rpy="0 0 0"/>
+      <geometry><box size="0.012 0.05 0.012"/></geometry>
       <material name="grey"/>
     </visual>
     <collision>
-      <origin xyz="-0.06 0 0.035" rpy="0 0 0"/>
-      <geometry><box size="0.06 0.012 0.012"/></geometry>
+      <origin xyz="0 0.095 0.035" rpy="0 0 0"/>
+      <geometry><box size="0.012 0.05 0.012"/></geometry>
     </collision>
   </link>
   <link name="calib_marker">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.02"/>
-      <inertia ixx="0.000001" ixy="0" ixz="0" iyy="0.000001" iyz="0" izz="0.000001"/>
+      <mass value="0.005"/>
+      <inertia ixx="2.82917e-07" ixy="0" ixz="0" iyy="2.82917e-07" iyz="0" izz="5.625e-07"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.012"/></geometry>
+      <geometry><cylinder radius="0.015" length="0.002"/></geometry>
       <material name="white"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.012"/></geometry>
+      <geometry><cylinder radius="0.015" length="0.002"/></geometry>
     </collision>
   </link>
   <joint name="gripper_base-calib_bracket" type="fixed">
@@ -295,7 +297,7 @@
     <child link="calib_bracket"/>
   </joint>
   <joint name="calib_bracket-calib_marker" type="fixed">
-    <origin xyz="-0.09 0 0.035" rpy="0 0 0"/>
+    <origin xyz="0 0.13 0.028" rpy="0 0 0"/>
     <parent link="calib_bracket"/>
     <child link="calib_marker"/>
   </joint>

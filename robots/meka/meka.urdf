@@ -176,7 +176,7 @@
     <inertial>
       <origin xyz="0.0005 -0.0075 -0.01" rpy="0 0 0"/>
       <mass value="0.223"/>
-      <inertia ixx="0.000423" ixy="0" ixz="0" iyy="0.000326" iyz="0" izz="0.000378"/>
+      <inertia ixx="0.000423124" ixy="0" ixz="0" iyy="0.000326491" iyz="0" izz="0.000377948"/>
     </inertial>
     <visual>
       <origin xyz="0.0005 -0.0075 -0.01" rpy="0 0 0"/>
@@ -208,7 +208,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.278"/>
-      <inertia ixx="0.000042" ixy="0" ixz="0" iyy="0.000042" iyz="0" izz="0.000042"/>
+      <inertia ixx="4.17e-05" ixy="0" ixz="0" iyy="4.17e-05" iyz="0" izz="4.17e-05"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -224,7 +224,7 @@
     <inertial>
       <origin xyz="0 0 -0.013" rpy="0 0 0"/>
       <mass value="0.093"/>
-      <inertia ixx="0.000064" ixy="0" ixz="0" iyy="0.000092" iyz="0" izz="0.000067"/>
+      <inertia ixx="6.4139e-05" ixy="0" ixz="0" iyy="9.1915e-05" iyz="0" izz="6.6526e-05"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.013" rpy="0 0 0"/>
@@ -240,7 +240,7 @@
     <inertial>
       <origin xyz="0.001 -0.0005 -0.056" rpy="0 0 0"/>
       <mass value="0.663"/>
-      <inertia ixx="0.001455" ixy="0" ixz="0" iyy="0.001093" iyz="0" izz="0.000903"/>
+      <inertia ixx="0.001455" ixy="0" ixz="0" iyy="0.001093" iyz="0" izz="0.000903282"/>
     </inertial>
     <visual>
       <origin xyz="0.001 -0.0005 -0.056" rpy="0 0 0"/>
@@ -318,7 +318,7 @@
     <inertial>
       <origin xyz="0 0.006 -0.035" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="0.000021" ixy="0" ixz="0" iyy="0.000022" iyz="0" izz="0.000002"/>
+      <inertia ixx="2.10167e-05" ixy="0" ixz="0" iyy="2.20833e-05" iyz="0" izz="2.26667e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0.006 -0.035" rpy="0 0 0"/>
@@ -338,7 +338,7 @@
     <inertial>
       <origin xyz="0 -0.006 -0.035" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="0.000021" ixy="0" ixz="0" iyy="0.000022" iyz="0" izz="0.000002"/>
+      <inertia ixx="2.10167e-05" ixy="0" ixz="0" iyy="2.20833e-05" iyz="0" izz="2.26667e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 -0.006 -0.035" rpy="0 0 0"/>
@@ -383,7 +383,7 @@
     <inertial>
       <origin xyz="-0.002 0 0.035" rpy="0 0 0"/>
       <mass value="0.94"/>
-      <inertia ixx="0.002077" ixy="0" ixz="0" iyy="0.002101" iyz="0" izz="0.000929"/>
+      <inertia ixx="0.002077" ixy="0" ixz="0" iyy="0.002101" iyz="0" izz="0.000929033"/>
     </inertial>
     <visual>
       <origin xyz="-0.002 0 0.035" rpy="0 0 0"/>
@@ -399,7 +399,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.409"/>
-      <inertia ixx="0.000061" ixy="0" ixz="0" iyy="0.000061" iyz="0" izz="0.000061"/>
+      <inertia ixx="6.135e-05" ixy="0" ixz="0" iyy="6.135e-05" iyz="0" izz="6.135e-05"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -415,7 +415,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.496"/>
-      <inertia ixx="0.000074" ixy="0" ixz="0" iyy="0.000074" iyz="0" izz="0.000074"/>
+      <inertia ixx="7.44e-05" ixy="0" ixz="0" iyy="7.44e-05" iyz="0" izz="7.44e-05"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -447,7 +447,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="0.000003" ixy="0" ixz="0" iyy="0.000003" iyz="0" izz="0.000003"/>
+      <inertia ixx="3.33333e-06" ixy="0" ixz="0" iyy="3.33333e-06" iyz="0" izz="3.33333e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -463,7 +463,7 @@
     <inertial>
       <origin xyz="0.008 0 0.0015" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="0.000028" ixy="0" ixz="0" iyy="0.00002" iyz="0" izz="0.00002"/>
+      <inertia ixx="2.75542e-05" ixy="0" ixz="0" iyy="1.95542e-05" iyz="0" izz="2.00333e-05"/>
     </inertial>
     <visual>
       <origin xyz="0.008 0 0.0015" rpy="0 0 0"/>
@@ -479,7 +479,7 @@
     <inertial>
       <origin xyz="0.008 0 0.0015" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="0.000028" ixy="0" ixz="0" iyy="0.00002" iyz="0" izz="0.00002"/>
+      <inertia ixx="2.75542e-05" ixy="0" ixz="0" iyy="1.95542e-05" iyz="0" izz="2.00333e-05"/>
     </inertial>
     <visual>
       <origin xyz="0.008 0 0.0015" rpy="0 0 0"/>
@@ -553,7 +553,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.47"/>
-      <inertia ixx="0.000331" ixy="0" ixz="0" iyy="0.000347" iyz="0" izz="0.000347"/>
+      <inertia ixx="0.000330958" ixy="0" ixz="0" iyy="0.000346586" iyz="0" izz="0.000346586"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>

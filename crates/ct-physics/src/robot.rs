@@ -15,8 +15,12 @@ use crate::error::PhysicsError;
 use crate::servo::{JointCommand, JointServo, VELOCITY_MARGIN};
 use crate::shapes::collider_shape;
 
-/// Velocity gain of a force-limited push, 1/s: high, so the push saturates at its effort.
-const PUSH_DAMPING_PER_S: f64 = 2000.0;
+/// How far ahead of the joint a push's spring is anchored, seconds of push motion. When the
+/// joint is blocked the spring stays stretched by `velocity · PUSH_LEAD_S` and, being stiff
+/// enough to want twice the effort there, presses with exactly the effort limit. (A pure
+/// velocity motor cannot: an implicit velocity constraint on a blocked joint only ever asks
+/// for the impulse that would stop the link within one step.)
+const PUSH_LEAD_S: f64 = 0.2;
 
 /// Friction of robot links whose URDF gives none.
 const DEFAULT_LINK_FRICTION: f32 = 0.8;
@@ -231,7 +235,11 @@ impl RobotInstance {
             let m = inertia[j].max(1e-4);
             let (stiffness, damping, max_force) = match servo.command() {
                 JointCommand::Position(_) => (servo.stiffness * m, servo.damping * m, servo.effort.unwrap_or(f64::from(f32::MAX))),
-                JointCommand::Push { effort, .. } => (0.0, PUSH_DAMPING_PER_S * m.max(1.0), effort.abs()),
+                JointCommand::Push { velocity, effort } => {
+                    let lead = (velocity.abs() * PUSH_LEAD_S).max(1e-4);
+                    let k = 2.0 * effort.abs() / lead;
+                    (k, 2.0 * (k * m).sqrt(), effort.abs())
+                }
             };
             if let Some((mb, link_id)) = multibodies.get_mut(dof.handle)
                 && let Some(link) = mb.link_mut(link_id)

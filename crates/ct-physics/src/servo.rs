@@ -128,11 +128,14 @@ impl JointServo {
                 (self.setpoint + self.integral, self.setpoint_velocity)
             }
             JointCommand::Push { velocity, .. } => {
-                // The setpoint follows the joint so that a later position command starts here.
+                // The setpoint follows the joint so that a later position command starts here;
+                // the motor's spring is anchored ahead of it (see `robot::PUSH_LEAD_S`).
                 self.setpoint = measured;
                 self.setpoint_velocity = 0.0;
                 self.integral = 0.0;
-                (measured, velocity)
+                // A pure spring: no velocity target, or the drive would keep driving the link
+                // into whatever blocks it and the contact solver would pump that back out.
+                (measured + velocity * 0.2, 0.0)
             }
         }
     }
@@ -181,7 +184,8 @@ mod tests {
     fn push_keeps_the_setpoint_on_the_joint() {
         let mut s = servo();
         s.set_command(JointCommand::Push { velocity: -0.05, effort: 30.0 });
-        assert_eq!(s.motor_target(0.02, 0.01), (0.02, -0.05));
+        let (target, v) = s.motor_target(0.02, 0.01);
+        assert!((target - 0.01).abs() < 1e-12 && v == 0.0, "{target} {v}");
         assert_eq!(s.setpoint(), (0.02, 0.0));
     }
 }

@@ -21,6 +21,9 @@ use crate::servo::JointCommand;
 use crate::shapes::part_shapes;
 use crate::spawner::Spawner;
 
+/// Natural frequency of the contact springs, Hz (twice this against fixed bodies).
+const CONTACT_NATURAL_FREQUENCY_HZ: f32 = 120.0;
+
 /// One body the world knows by id.
 #[derive(Clone, Debug)]
 pub(crate) struct BodyRecord {
@@ -49,6 +52,11 @@ pub struct Contact {
     pub b: InstanceId,
     /// Deepest penetration among the contact points, metres (0 when just touching).
     pub depth_m: f64,
+    /// Smallest signed distance among the contact points, metres (negative = penetrating).
+    /// Rapier keeps speculative contacts a little apart; `< ~1 mm` means touching.
+    pub distance_m: f64,
+    /// Sum of the normal impulses over the last step, N·s.
+    pub normal_impulse: f64,
 }
 
 /// A cell's physics.
@@ -95,6 +103,14 @@ impl SimWorld {
         let mut params = IntegrationParameters::default();
         params.dt = dt as f32;
         params.num_solver_iterations = spec.physics.solver_iterations;
+        params.length_unit = spec.physics.length_unit_m as f32;
+        // Stiffer contacts than Rapier's game-scale defaults (30 Hz / 60 Hz against fixed
+        // bodies): a 60 g part squeezed by a gripper must not sink millimetres into its
+        // fingers. Friction also acts in the position-correction pass, or a squeezed part is
+        // pushed out of the grip by that correction.
+        params.contact_softness.natural_frequency = CONTACT_NATURAL_FREQUENCY_HZ;
+        params.static_contact_softness.natural_frequency = 2.0 * CONTACT_NATURAL_FREQUENCY_HZ;
+        params.friction_in_bias_pass = true;
         let mut world = Self {
             gravity: to_vector(spec.physics.gravity),
             params,
@@ -360,19 +376,24 @@ impl SimWorld {
 
     /// Pairs of bodies in contact now, sorted.
     pub fn contacts(&self) -> Vec<Contact> {
-        let mut out: BTreeMap<(InstanceId, InstanceId), f64> = BTreeMap::new();
+        let mut out: BTreeMap<(InstanceId, InstanceId), (f64, f64, f64)> = BTreeMap::new();
         for pair in self.narrow_phase.contact_pairs() {
             if !pair.has_any_active_contact() {
                 continue;
             }
             let body = |c: ColliderHandle| self.colliders.get(c).and_then(|c| c.parent()).and_then(|b| self.record_of_body.get(&b)).map(|&i| self.records[i].id);
             let (Some(a), Some(b)) = (body(pair.collider1), body(pair.collider2)) else { continue };
-            let depth = pair.manifolds().iter().flat_map(|m| m.points.iter()).map(|p| f64::from(-p.dist)).fold(0.0, f64::max);
+            let points = || pair.manifolds().iter().flat_map(|m| m.points.iter());
+            let distance = points().map(|p| f64::from(p.dist)).fold(f64::INFINITY, f64::min);
+            let impulse: f64 = points().map(|p| f64::from(p.data.impulse)).sum();
             let key = if a < b { (a, b) } else { (b, a) };
-            let e = out.entry(key).or_insert(0.0);
-            *e = e.max(depth);
+            let e = out.entry(key).or_insert((f64::INFINITY, 0.0, 0.0));
+            e.0 = e.0.min(distance);
+            e.1 += impulse;
         }
-        out.into_iter().map(|((a, b), depth_m)| Contact { a, b, depth_m }).collect()
+        out.into_iter()
+            .map(|((a, b), (distance_m, normal_impulse, _))| Contact { a, b, depth_m: (-distance_m).max(0.0), distance_m, normal_impulse })
+            .collect()
     }
 
     /// Name and class of body `id`.

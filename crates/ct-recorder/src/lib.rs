@@ -19,7 +19,11 @@
 //! `world/sensors/<sensor>/<camera>` with a `Pinhole` and their images; 2-D overlays are
 //! children of the image they annotate; scores are `scores/<name>` scalars.
 
+mod episode_observer;
+
 use std::collections::BTreeSet;
+
+pub use episode_observer::EpisodeRecorder;
 
 use ct_types::{CameraIntrinsics, DepthImage, GrayImage, Iso3, Point3, SceneSnapshot, Shape};
 use rerun::RecordingStream;
@@ -79,16 +83,16 @@ pub fn body_path(name: &str) -> String {
 impl Recorder {
     /// A recording kept in memory (write it with [`write_rrd`]). `recording_id` names it in
     /// the viewer's recording list.
-    pub fn in_memory(application: &str, recording_id: &str) -> Result<Self, RecorderError> {
-        let (rec, storage) = rerun::RecordingStreamBuilder::new(application).recording_id(recording_id).memory().map_err(rr_err)?;
+    pub fn in_memory(application: &'static str, recording_id: &str) -> Result<Self, RecorderError> {
+        let (rec, storage) = rerun::RecordingStreamBuilder::new(application).recording_id(recording_id.to_string()).memory().map_err(rr_err)?;
         let r = Self { rec, memory: Some(storage), meshes_logged: BTreeSet::new() };
         r.log_world_frame()?;
         Ok(r)
     }
 
     /// A recording streamed to a running viewer at `url` (e.g. `rerun+http://127.0.0.1:9876/proxy`).
-    pub fn connect(application: &str, recording_id: &str, url: &str) -> Result<Self, RecorderError> {
-        let rec = rerun::RecordingStreamBuilder::new(application).recording_id(recording_id).connect_grpc_opts(url).map_err(rr_err)?;
+    pub fn connect(application: &'static str, recording_id: &str, url: &str) -> Result<Self, RecorderError> {
+        let rec = rerun::RecordingStreamBuilder::new(application).recording_id(recording_id.to_string()).connect_grpc_opts(url).map_err(rr_err)?;
         let r = Self { rec, memory: None, meshes_logged: BTreeSet::new() };
         r.log_world_frame()?;
         Ok(r)

@@ -202,13 +202,16 @@ fn calibrate_hand_eye(empty: &Arc<WorldSpec>, robot: &str, chain: &Chain, ik: &K
         if in_base.len() >= MARKER_VIEWS {
             break;
         }
-        // Nominal targets: over the table, 10–30 cm above it, tool down, a random turn.
+        // Nominal targets over the table, 4–20 cm above it, tool down, off the camera's
+        // nadir, with the marker's bracket pointing back toward the nadir so that the wrist
+        // does not hide it.
         let x = rng.random_range(-0.2..0.2);
-        let y = rng.random_range(-0.3..0.3);
-        let h = rng.random_range(0.10..0.30);
-        let yaw = rng.random_range(-0.8..0.8);
+        let side = if view % 2 == 0 { 1.0 } else { -1.0 };
+        let y = side * rng.random_range(0.12..0.3);
+        let h = rng.random_range(0.04..0.20);
+        let yaw = rng.random_range(-0.4..0.4);
         let target_world = table.world_from_top * Iso3::translation(x, y, h);
-        let closing = UnitQuat::from_axis_angle(&Vec3::z_axis(), yaw) * Vec3::y();
+        let closing = UnitQuat::from_axis_angle(&Vec3::z_axis(), yaw) * (Vec3::y() * -side);
         let target = world_from_base.inverse() * crate::kr16::grasp::top_down_grasp(&Point3::from(target_world.translation.vector), &closing);
         let start = chain.from_full(&home);
         let Ok(q) = ik.solve_nearest(&target, &start) else { continue };

@@ -50,6 +50,8 @@ const GRIP_FORCE_N: f64 = 40.0;
 /// Tool speed and acceleration of straight moves.
 const LINE_SPEED_MPS: f64 = 0.15;
 const LINE_ACCEL_MPS2: f64 = 0.6;
+/// Bodies closer than this are touching, metres.
+const TOUCH_M: f64 = 1e-3;
 /// Scene snapshots reported to the observer per simulated second.
 const OBSERVE_HZ: f64 = 30.0;
 
@@ -116,6 +118,10 @@ impl Collisions {
                 (None, Some(l)) => (l, ca, c.a, na),
                 _ => continue,
             };
+            // Speculative contacts (kept a few millimetres apart) are not touches.
+            if c.distance_m > TOUCH_M {
+                continue;
+            }
             let finger = link.starts_with("finger_");
             // The fingers on the intended part are the grasp, not a collision.
             if other_id == target && finger {

@@ -6,7 +6,7 @@ use ct_types::{Iso3, Point3, UnitQuat, Vec3, na};
 
 /// How far below the highest point the tool centre point goes, metres: the finger tips (1 cm
 /// below the TCP) then grip the part's wall about 3 cm below its top.
-pub const GRASP_BELOW_TOP_M: f64 = 0.022;
+pub const GRASP_BELOW_TOP_M: f64 = 0.016;
 
 /// The narrowest width of a 2-D point set (pixels) and the unit direction across it.
 pub fn min_width(points: &[[f64; 2]]) -> Option<(f64, [f64; 2])> {

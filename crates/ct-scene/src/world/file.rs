@@ -43,6 +43,8 @@ pub(crate) struct WorldSection {
     pub physics_hz: f64,
     #[serde(default = "d_solver_iterations")]
     pub solver_iterations: usize,
+    #[serde(default = "d_length_unit")]
+    pub length_unit_m: f64,
     #[serde(default = "d_gravity")]
     pub gravity: [f64; 3],
     #[serde(default = "d_true")]
@@ -245,6 +247,9 @@ fn d_physics_hz() -> f64 {
 }
 fn d_solver_iterations() -> usize {
     4
+}
+fn d_length_unit() -> f64 {
+    0.1
 }
 fn d_gravity() -> [f64; 3] {
     [0.0, 0.0, -9.81]

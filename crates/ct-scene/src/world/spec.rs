@@ -20,6 +20,9 @@ pub struct PhysicsSettings {
     pub timestep_s: f64,
     /// Rapier solver iterations per step.
     pub solver_iterations: usize,
+    /// Typical size of the bodies, metres: Rapier's contact tolerances (allowed penetration
+    /// 0.5 %, speculative margin 2 % of it) scale with it.
+    pub length_unit_m: f64,
     /// Gravity, m/s², world frame.
     pub gravity: [f64; 3],
 }
@@ -319,7 +322,11 @@ impl Checker<'_> {
         for (k, g) in w.gravity.iter().enumerate() {
             self.finite(&format!("world.gravity[{k}]"), *g)?;
         }
-        let physics = PhysicsSettings { timestep_s: 1.0 / hz, solver_iterations: w.solver_iterations, gravity: w.gravity };
+        let length_unit_m = self.positive("world.length_unit_m", w.length_unit_m)?;
+        if !(0.001..=10.0).contains(&length_unit_m) {
+            return Err(self.err("world.length_unit_m", format!("must be between 1 mm and 10 m, got {length_unit_m}")));
+        }
+        let physics = PhysicsSettings { timestep_s: 1.0 / hz, solver_iterations: w.solver_iterations, gravity: w.gravity, length_unit_m };
         let floor_albedo = if w.floor { Some(self.fraction("world.floor_albedo", w.floor_albedo)?) } else { None };
 
         self.unique("robots", raw.robots.iter().map(|r| r.name.as_str()))?;

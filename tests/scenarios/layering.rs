@@ -24,8 +24,11 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
 
 /// Normal (non-dev) dependency edges of every package in the workspace's resolve graph.
 fn dependency_graph() -> BTreeMap<String, BTreeSet<String>> {
+    // Only the host's dependencies: the packages of other targets (wasm) are never fetched.
+    let rustc = Command::new(std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into())).arg("-vV").output().expect("rustc -vV runs");
+    let host = String::from_utf8_lossy(&rustc.stdout).lines().find_map(|l| l.strip_prefix("host: ").map(str::to_string)).expect("rustc names its host");
     let out = Command::new(env!("CARGO"))
-        .args(["metadata", "--format-version", "1", "--offline", "--manifest-path"])
+        .args(["metadata", "--format-version", "1", "--offline", "--filter-platform", &host, "--manifest-path"])
         .arg(celltwin_scenarios::repo_root().join("Cargo.toml"))
         .output()
         .expect("cargo metadata runs");

@@ -106,11 +106,11 @@ impl SimWorld {
         params.length_unit = spec.physics.length_unit_m as f32;
         // Stiffer contacts than Rapier's game-scale defaults (30 Hz / 60 Hz against fixed
         // bodies): a 60 g part squeezed by a gripper must not sink millimetres into its
-        // fingers. Friction also acts in the position-correction pass, or a squeezed part is
-        // pushed out of the grip by that correction.
+        // fingers. Friction also acts in the position-correction pass (world setting,
+        // default on), or a squeezed part is pushed out of the grip by that correction.
         params.contact_softness.natural_frequency = CONTACT_NATURAL_FREQUENCY_HZ;
         params.static_contact_softness.natural_frequency = 2.0 * CONTACT_NATURAL_FREQUENCY_HZ;
-        params.friction_in_bias_pass = true;
+        params.friction_in_bias_pass = spec.physics.friction_in_position_correction;
         let mut world = Self {
             gravity: to_vector(spec.physics.gravity),
             params,

@@ -45,6 +45,8 @@ pub(crate) struct WorldSection {
     pub solver_iterations: usize,
     #[serde(default = "d_length_unit")]
     pub length_unit_m: f64,
+    #[serde(default = "d_true")]
+    pub friction_in_position_correction: bool,
     #[serde(default = "d_gravity")]
     pub gravity: [f64; 3],
     #[serde(default = "d_true")]

@@ -25,6 +25,10 @@ pub struct PhysicsSettings {
     pub length_unit_m: f64,
     /// Gravity, m/s², world frame.
     pub gravity: [f64; 3],
+    /// Whether friction also acts while Rapier corrects penetrations. On, a part squeezed in
+    /// a gripper stays where friction holds it; off, conveyor belts reach their speed (Rapier
+    /// does not apply a belt's tangent velocity in that pass).
+    pub friction_in_position_correction: bool,
 }
 
 /// Joint-servo tuning of a robot's drives (every joint is position-controlled by a PID
@@ -326,7 +330,7 @@ impl Checker<'_> {
         if !(0.001..=10.0).contains(&length_unit_m) {
             return Err(self.err("world.length_unit_m", format!("must be between 1 mm and 10 m, got {length_unit_m}")));
         }
-        let physics = PhysicsSettings { timestep_s: 1.0 / hz, solver_iterations: w.solver_iterations, gravity: w.gravity, length_unit_m };
+        let physics = PhysicsSettings { timestep_s: 1.0 / hz, solver_iterations: w.solver_iterations, gravity: w.gravity, length_unit_m, friction_in_position_correction: w.friction_in_position_correction };
         let floor_albedo = if w.floor { Some(self.fraction("world.floor_albedo", w.floor_albedo)?) } else { None };
 
         self.unique("robots", raw.robots.iter().map(|r| r.name.as_str()))?;

@@ -375,6 +375,8 @@ impl Ctx<'_> {
                     &mut rarg[base..base + dd],
                     lanes,
                 ))
+            } else if x > r && nd == dd {
+                Some(slide_min(sum, &col[(x + r) * dd..(x + r + 1) * dd], &col[(x - r - 1) * dd..(x - r) * dd]))
             } else {
                 if x > r {
                     slide(sum, &col[(x + r) * dd..(x + r + 1) * dd], &col[(x - r - 1) * dd..(x - r) * dd]);
@@ -387,7 +389,7 @@ impl Ctx<'_> {
             let s = &sum[..nd];
             // Right-image winners: right pixel xr = x − dmin − d collects S[x][d]; indexed
             // reversed, k = w − 1 − xr = (w − 1 − x + dmin) + d, contiguous in d.
-            if lr && fused_min.is_none() {
+            if lr && !(x > r && nd == dd) {
                 update_min(&mut rmin[base..base + nd], &mut rarg[base..base + nd], s, &lanes[..nd]);
             }
             // Left winner.
@@ -490,6 +492,20 @@ fn slide_update_min(sum: &mut [i16], add: &[u16], sub: &[u16], rm: &mut [i16], r
         let mask = c.saturating_sub(m) >> 15;
         rm[j] = c.min(m);
         ra[j] = (lanes[j] & mask) | (ra[j] & !mask);
+    }
+    best
+}
+
+/// [`slide`], returning the minimum of the new sums.
+#[inline(always)]
+fn slide_min(sum: &mut [i16], add: &[u16], sub: &[u16]) -> i16 {
+    let n = sum.len().min(add.len()).min(sub.len());
+    let (sum, add, sub) = (&mut sum[..n], &add[..n], &sub[..n]);
+    let mut best = i16::MAX;
+    for j in 0..n {
+        let c = sum[j].wrapping_add(add[j] as i16).wrapping_sub(sub[j] as i16);
+        sum[j] = c;
+        best = best.min(c);
     }
     best
 }

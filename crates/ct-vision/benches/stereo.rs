@@ -13,6 +13,7 @@ fn stereo(c: &mut Criterion) {
     let configs = [
         ("ct-vision 5x5 parallel", StereoMatchConfig::peer_default()),
         ("ct-vision 5x5 serial", StereoMatchConfig { parallel: false, ..StereoMatchConfig::peer_default() }),
+        ("ct-vision fast (no LR) parallel", StereoMatchConfig::fast()),
         ("ct-vision 9x9 u10 parallel", StereoMatchConfig { block_size: 9, uniqueness_percent: 10, ..StereoMatchConfig::peer_default() }),
     ];
     for (name, cfg) in &configs {

@@ -91,6 +91,14 @@ impl StereoMatchConfig {
         }
     }
 
+    /// [`StereoMatchConfig::peer_default`] without the left-right check and with a stricter
+    /// 35 % uniqueness margin: about 12 % less work. On the peer pair it is as accurate
+    /// (bad-2 0.24 % at 97.1 % density), but it keeps more wrong matches in half-occluded
+    /// regions (beside a part's left edge), which the peer benchmark does not score.
+    pub fn fast() -> Self {
+        Self { uniqueness_percent: 35, left_right_max_diff: None, ..Self::peer_default() }
+    }
+
     /// Settings for a rig: the disparity range covering depths `near_m..far_m`.
     pub fn for_depth_range(calibration: &StereoCalibration, near_m: f64, far_m: f64) -> Self {
         let fb = calibration.focal_baseline_px_m();

@@ -21,4 +21,9 @@ fn peer_pair_bad_pixels() {
     // StereoSGBM bad-2 0.58 % at density 0.955.
     assert!(s.bad2 <= 0.0058, "bad-2 {:.4} worse than SGBM's 0.0058", s.bad2);
     assert!(s.density >= 0.85, "density {:.4}", s.density);
+    // Measured when written: density 0.9748, bad-1 0.0026, bad-2 0.0022, MAE 0.083 px.
+    assert!(s.bad2 <= 0.003 && s.density >= 0.97, "{s:?}");
+    let fast = score(&block_match(&left, &right, &StereoMatchConfig::fast()).expect("match"), &truth).expect("score");
+    println!("fast: density {:.4} bad1 {:.4} bad2 {:.4} mae {:.4} px", fast.density, fast.bad1, fast.bad2, fast.mae_px);
+    assert!(fast.bad2 <= 0.0058 && fast.density >= 0.95, "{fast:?}");
 }

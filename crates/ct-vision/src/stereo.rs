@@ -18,7 +18,7 @@
 //! Costs are exact integers (`u16`): per row, the column sums of absolute differences over the
 //! window's rows are updated incrementally (one row in, one row out) and the window sums are
 //! running sums along the row, laid out `[x][d]` so that every inner loop runs over
-//! contiguous disparities and vectorises. Rows are processed in bands in parallel with rayon;
+//! contiguous disparities and vectorises. Rows are processed in bands on scoped threads;
 //! since every cost is an exact integer sum, the result does not depend on the banding, and
 //! the parallel and serial paths are bit-identical (tested). Costs are biased `i16` so that
 //! every comparison is a signed SSE2 operation; the window slide, the right-image winners
@@ -32,7 +32,6 @@
 //! [`StereoMatchConfig::fast`] about 10 % below; see `benches/stereo.rs`.
 
 use ct_types::{GrayImage, Image, StereoCalibration};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, VisionError, check_nonempty, check_size};
@@ -79,7 +78,7 @@ pub struct StereoMatchConfig {
     pub left_right_max_diff: Option<u32>,
     /// Subpixel refinement.
     pub subpixel: Subpixel,
-    /// Use rayon (results are identical either way).
+    /// Use all cores (results are identical either way).
     pub parallel: bool,
 }
 
@@ -235,11 +234,12 @@ pub fn block_match(left: &GrayImage, right: &GrayImage, config: &StereoMatchConf
     let guards: Vec<i16> =
         (0..dd * dd).map(|k| if (k % dd).abs_diff(k / dd) <= 1 { i16::MAX } else { i16::MIN }).collect();
     let rows: Vec<usize> = (r..h - r).collect();
-    let band = if config.parallel { (rows.len() / (4 * rayon::current_num_threads().max(1))).max(16) } else { rows.len() };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let band = if config.parallel { (rows.len() / (4 * cores)).max(16) } else { rows.len() };
     let ctx = Ctx { l, r: rr, cfg: config, radius: r, d_count: dd, lanes: (0..256).collect(), guards };
     let bands: Vec<&[usize]> = rows.chunks(band).collect();
     let results: Vec<Vec<f32>> = if config.parallel {
-        bands.par_iter().map(|b| ctx.band(b[0], b[b.len() - 1] + 1)).collect()
+        run_bands(&bands, |b| ctx.band(b[0], b[b.len() - 1] + 1))
     } else {
         bands.iter().map(|b| ctx.band(b[0], b[b.len() - 1] + 1)).collect()
     };
@@ -249,6 +249,36 @@ pub fn block_match(left: &GrayImage, right: &GrayImage, config: &StereoMatchConf
         }
     }
     Ok(DisparityMap { disparity: out })
+}
+
+/// Runs `f` on every band on `available_parallelism` scoped threads (the caller being one
+/// of them) that take bands from a shared counter, and returns the results in band order.
+/// Unlike a work-stealing pool, idle threads exit instead of spinning, which matters on a
+/// loaded machine.
+fn run_bands<T: Send>(bands: &[&[usize]], f: impl Fn(&[usize]) -> T + Sync) -> Vec<T> {
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(bands.len()).max(1);
+    let next = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<T>>> = bands.iter().map(|_| Mutex::new(None)).collect();
+    let work = || {
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            let Some(band) = bands.get(i) else { break };
+            let result = f(band);
+            if let Ok(mut slot) = slots[i].lock() {
+                *slot = Some(result);
+            }
+        }
+    };
+    std::thread::scope(|scope| {
+        for _ in 1..threads {
+            scope.spawn(work);
+        }
+        work();
+    });
+    // Every band was taken exactly once; a poisoned slot (a panic in `f`) already propagated.
+    slots.into_iter().filter_map(|m| m.into_inner().ok().flatten()).collect()
 }
 
 /// The horizontal Sobel response clipped to `±cap`, shifted to `0..=2·cap`.

@@ -3,9 +3,10 @@
 //! working on any rectified stereo pair, rendered by celltwin or captured by a real
 //! Bumblebee2.
 //!
-//! **Architecture invariant:** this crate depends on `ct-types` only (plus serde, rayon and
-//! thiserror). It sees images and calibration, never ground truth: nothing that holds the
-//! world's state is in its dependency graph.
+//! **Architecture invariant:** this crate depends on `ct-types` only (plus serde,
+//! serde_json, rayon and thiserror; `tests/layering.rs` checks it). It sees images and
+//! calibration, never ground truth: nothing that holds the world's state is in its
+//! dependency graph.
 //!
 //! # Brief overview
 //! The pipeline of the paper, one module per step:
@@ -23,10 +24,11 @@
 //! - [`depth`]: the 16 × 11 disparity histogram and the grasp facts (highest point, height
 //!   above the support, centroid in 3-D: [`depth::object_depth`]).
 //! - [`descriptor`]: the 531-element [`descriptor::Kr16Descriptor`], any
-//!   [`descriptor::FeatureSet`], and [`descriptor::describe_pair`], which observes every
-//!   object of a pair.
+//!   [`descriptor::FeatureSet`], [`descriptor::describe_pair`], which observes every object
+//!   of a pair, and [`descriptor::find_part`], which picks "part X" among them.
 //! - [`artmap`]: Fuzzy ARTMAP ([`artmap::FuzzyArtmap`]) with JSON save/load.
-//! - [`synth`]: analytic test patterns (polygons, Lambertian surfaces, random-dot pairs).
+//! - [`synth`]: analytic test patterns (polygons, Lambertian surfaces, random-dot pairs, and
+//!   a stand-in table scene of the eight workpieces for tests and benchmarks).
 //!
 //! # Example
 //! ```
@@ -81,6 +83,12 @@
 //! - Block matching needs texture: on uniform parts the disparity is sparse (uniqueness and
 //!   left-right checks reject ambiguous matches) and the depth histogram may be refused.
 //! - Heights above the support assume the camera looks roughly perpendicular onto it.
+//! - SFS and stereo pull in opposite directions: stereo needs texture, SFS reads texture as
+//!   shape. On the synthetic scenes (lightly textured parts) SFS is the weakest of the three
+//!   cues; BOF + Depth carry the recognition.
+//! - Costs: one 640×480 pair with 8 objects takes ~0.1 s on this VM, most of it SFS
+//!   (≈ 28 ms per object at the default 100 iterations; fewer iterations trade saddle
+//!   accuracy for speed).
 
 pub mod artmap;
 pub mod bof;

@@ -233,6 +233,16 @@ pub struct PairConfig {
     pub descriptor: DescriptorConfig,
 }
 
+impl PairConfig {
+    /// Defaults with the disparity range of a rig seeing the parts between `near_m` and
+    /// `far_m` (e.g. 0.42–0.55 m for a camera 0.5 m above the table). Segmentation is
+    /// Otsu's: if the parts' unlit flanks come out darker than Otsu's level (a dark table
+    /// helps), set `segment.threshold` to a fixed level between table and flank greys.
+    pub fn for_rig(calibration: &StereoCalibration, near_m: f64, far_m: f64) -> Self {
+        Self { stereo: StereoMatchConfig::for_depth_range(calibration, near_m, far_m), ..Self::default() }
+    }
+}
+
 impl Default for PairConfig {
     fn default() -> Self {
         Self { segment: SegmentConfig::default(), stereo: StereoMatchConfig::peer_default(), descriptor: DescriptorConfig::default() }

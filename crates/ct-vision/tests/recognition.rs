@@ -11,7 +11,6 @@ use ct_vision::artmap::{FuzzyArtmap, FuzzyArtmapConfig};
 use ct_vision::descriptor::{FeatureSet, Kr16Descriptor, PairConfig, describe_pair};
 use ct_vision::segment::{Polarity, SegmentConfig, Threshold};
 use ct_vision::sfs::LightCalibration;
-use ct_vision::stereo::StereoMatchConfig;
 use ct_vision::synth::{SplitMix64, TablePart, table_scene};
 
 const CAMERA_HEIGHT_M: f64 = 0.5;
@@ -45,7 +44,7 @@ fn scene(seed: u64) -> Vec<(usize, Kr16Descriptor)> {
     // The table is grey 35 ± 12 and the parts at least 70 (see `table_scene`): a fixed
     // threshold keeps the parts' unlit flanks, which Otsu's level would cut off.
     let segment = SegmentConfig { threshold: Threshold::Fixed(58), polarity: Polarity::Bright, ..SegmentConfig::default() };
-    let config = PairConfig { segment, stereo: StereoMatchConfig::for_depth_range(&cal, 0.42, 0.55), ..PairConfig::default() };
+    let config = PairConfig { segment, ..PairConfig::for_rig(&cal, 0.42, 0.55) };
     let (_, observations) = describe_pair(&left, &right, &cal, &light, &config).expect("pair");
     let cam = cal.intrinsics;
     observations

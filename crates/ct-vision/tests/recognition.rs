@@ -69,6 +69,11 @@ fn scene(seed: u64) -> Vec<(usize, Kr16Descriptor)> {
 
 #[test]
 fn eight_workpieces_are_told_apart() {
+    // About 5 s in release, 45 s unoptimised: debug builds run it only on request.
+    if cfg!(debug_assertions) && std::env::var_os("RUN_SLOW_TESTS").is_none() {
+        println!("skipping in a debug build (set RUN_SLOW_TESTS=1, or test with --release)");
+        return;
+    }
     let train: Vec<(usize, Kr16Descriptor)> = (1..=3).flat_map(scene).collect();
     let test: Vec<(usize, Kr16Descriptor)> = (11..=13).flat_map(scene).collect();
     assert_eq!(train.len(), 24);

@@ -96,6 +96,7 @@ pub mod depth;
 pub mod descriptor;
 pub mod error;
 pub mod light;
+pub mod marker;
 pub mod segment;
 pub mod sfs;
 pub mod shape_index;

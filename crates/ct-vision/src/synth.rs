@@ -297,3 +297,55 @@ pub fn table_scene(
     };
     (render(0.0, seed.wrapping_mul(3) + 1), render(calibration.baseline_m, seed.wrapping_mul(5) + 2))
 }
+
+/// A rectified pair of a matte white ball of `radius_m` at `centre_in_camera` (left camera
+/// frame) in front of a dark textured plane at 0.7 m, with a grey bar (the marker's bracket)
+/// touching the ball on its left, lit by a distant light; exact perspective ray casting.
+pub fn ball_pair(
+    calibration: &ct_types::StereoCalibration,
+    centre_in_camera: [f64; 3],
+    radius_m: f64,
+    light_in_camera: [f64; 3],
+    ambient: f64,
+    seed: u64,
+) -> (GrayImage, GrayImage) {
+    let cam = calibration.intrinsics;
+    let (w, h) = (cam.width as usize, cam.height as usize);
+    let ln = (light_in_camera[0].powi(2) + light_in_camera[1].powi(2) + light_in_camera[2].powi(2)).sqrt();
+    let s = [light_in_camera[0] / ln, light_in_camera[1] / ln, light_in_camera[2] / ln];
+    let tex = Texture::new(1024, 1024, seed, 10.0);
+    let c = centre_in_camera;
+    let render = |ox: f64, noise_seed: u64| {
+        let mut rng = SplitMix64(noise_seed);
+        Image::from_fn(w, h, |u, v| {
+            let d = [(u as f64 - cam.cx) / cam.fx, (v as f64 - cam.cy) / cam.fy, 1.0];
+            let dn = (d[0] * d[0] + d[1] * d[1] + 1.0).sqrt();
+            let d = [d[0] / dn, d[1] / dn, d[2] / dn];
+            // Ray o + t·d with o = (ox, 0, 0) against the sphere.
+            let oc = [ox - c[0], -c[1], -c[2]];
+            let bq = oc[0] * d[0] + oc[1] * d[1] + oc[2] * d[2];
+            let cq = oc[0] * oc[0] + oc[1] * oc[1] + oc[2] * oc[2] - radius_m * radius_m;
+            let disc = bq * bq - cq;
+            let grey = if disc >= 0.0 {
+                let t = -bq - disc.sqrt();
+                let p = [ox + t * d[0], t * d[1], t * d[2]];
+                let n = [(p[0] - c[0]) / radius_m, (p[1] - c[1]) / radius_m, (p[2] - c[2]) / radius_m];
+                let e = (n[0] * s[0] + n[1] * s[1] + n[2] * s[2]).max(0.0);
+                20.0 + 225.0 * (ambient * 0.2 + (1.0 - ambient * 0.2) * e)
+            } else {
+                // The bracket: a bar of half-height R/2 from the ball's left side, 5 cm long,
+                // at the ball centre's depth; else the plane at 0.7 m.
+                let t = c[2] / d[2];
+                let p = [ox + t * d[0], t * d[1]];
+                if p[0] < c[0] - 0.8 * radius_m && p[0] > c[0] - 0.06 && (p[1] - c[1]).abs() < 0.5 * radius_m {
+                    110.0
+                } else {
+                    let t = 0.7 / d[2];
+                    35.0 + tex.sample((ox + t * d[0]) * 1500.0 + 512.0, (t * d[1] * 1500.0 + 512.0).rem_euclid(1000.0)) - 128.0
+                }
+            };
+            (grey + rng.normal()).round().clamp(0.0, 255.0) as u8
+        })
+    };
+    (render(0.0, seed.wrapping_mul(7) + 3), render(calibration.baseline_m, seed.wrapping_mul(11) + 5))
+}

@@ -4,10 +4,12 @@
 //! # The histogram
 //! 16 bins over the region's valid disparities, each value the fraction of the region's
 //! valid pixels in the bin (so the values are in `[0, 1]`), repeated 11 times → 176
-//! elements. The paper does not say what the bins span; [`DepthBinning`] offers three
-//! choices, the default being the height above the surrounding support surface in metres,
-//! which is invariant to where the part lies and to the camera height, and separates parts
-//! whose silhouettes agree but whose height profiles differ (rounded vs pyramidal tops).
+//! elements. The paper does not say what the bins span; [`DepthBinning`] offers four
+//! choices. The default is the depth below the object's own highest point, in metres:
+//! invariant to where the part lies and to the camera height, independent of the support's
+//! disparity, and it separates parts whose silhouettes agree but whose top profiles differ
+//! (rounded vs pyramidal). The height above the surrounding support is the alternative when
+//! the support is textured enough to match.
 //!
 //! # The surround
 //! Pixels in a ring of [`DepthConfig::ring_px`] around the object's bounding box that are not
@@ -31,6 +33,13 @@ pub const DEPTH_LEN: usize = DEPTH_BINS * DEPTH_REPEAT;
 /// What the 16 histogram bins span.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum DepthBinning {
+    /// Depth below the object's own highest point (see [`DepthConfig::highest_quantile`]),
+    /// `[0, range_m)`, metres: the profile of the top, independent of the support (whose
+    /// disparity is unreliable when it is untextured, as in celltwin's renders).
+    DepthBelowTop {
+        /// Top of the last bin, metres.
+        range_m: f64,
+    },
     /// Height above the surround, `[0, max_height_m)`, metres (higher values go in the last
     /// bin, lower ones in the first).
     HeightAboveSurround {
@@ -66,11 +75,11 @@ pub struct DepthConfig {
 }
 
 impl Default for DepthConfig {
-    /// Height above the surround up to 5 cm (the KR16 workpieces are 3.5 cm tall), 6 px
-    /// ring, highest point at the 2 % quantile, at least 20 % valid.
+    /// Depth below the top up to 4 cm (the KR16 workpieces are 3.5 cm tall), 6 px ring,
+    /// highest point at the 2 % quantile, at least 20 % valid.
     fn default() -> Self {
         Self {
-            binning: DepthBinning::HeightAboveSurround { max_height_m: 0.05 },
+            binning: DepthBinning::DepthBelowTop { range_m: 0.04 },
             ring_px: 6,
             highest_quantile: 0.02,
             min_valid_fraction: 0.2,
@@ -117,6 +126,15 @@ fn samples(blob: &Blob, disparity: &DisparityMap, ring: usize) -> (Vec<(usize, u
     (inside, around)
 }
 
+/// Pixels of the surround ring (valid or not).
+fn ring_pixels(blob: &Blob, disparity: &DisparityMap, ring: usize) -> usize {
+    let b = blob.bbox;
+    let (x0, y0) = (b.x0.saturating_sub(ring), b.y0.saturating_sub(ring));
+    let x1 = (b.x1 + ring).min(disparity.width().saturating_sub(1));
+    let y1 = (b.y1 + ring).min(disparity.height().saturating_sub(1));
+    (x1 + 1 - x0) * (y1 + 1 - y0) - b.width() * b.height()
+}
+
 fn median(v: &mut [f32]) -> Option<f32> {
     if v.is_empty() {
         return None;
@@ -156,7 +174,9 @@ pub fn object_depth(blob: &Blob, disparity: &DisparityMap, calibration: &StereoC
     let mean_depth_m = inside.iter().map(|s| depth(s.2)).sum::<f64>() / inside.len() as f64;
     let median_depth_m = depth(inside[inside.len() / 2].2);
     let c = cam.unproject(blob.centroid_px[0], blob.centroid_px[1], median_depth_m);
-    let surround_depth_m = median(&mut around).map(depth);
+    // The support counts only if enough of the ring matched (an untextured table does not).
+    let ring_ok = around.len() >= (ring_pixels(blob, disparity, config.ring_px) / 4).max(1);
+    let surround_depth_m = if ring_ok { median(&mut around).map(depth) } else { None };
     Ok(ObjectDepth {
         valid_fraction,
         mean_depth_m,
@@ -189,6 +209,13 @@ pub fn disparity_histogram(
         v[v.len() / 10]
     });
     let (value, lo, hi): (Box<dyn Fn(f32) -> f64>, f64, f64) = match config.binning {
+        DepthBinning::DepthBelowTop { range_m } => {
+            let mut v: Vec<f32> = inside.iter().map(|s| s.2).collect();
+            v.sort_by(|a, b| b.total_cmp(a));
+            let k = ((config.highest_quantile.clamp(0.0, 1.0) * (v.len() - 1) as f64).round()) as usize;
+            let z_top = fb / f64::from(v[k]).max(1e-3);
+            (Box::new(move |d: f32| fb / f64::from(d).max(1e-3) - z_top), 0.0, range_m)
+        }
         DepthBinning::HeightAboveSurround { max_height_m } => {
             let z0 = fb / f64::from(base_disparity).max(1e-3);
             (Box::new(move |d: f32| z0 - fb / f64::from(d).max(1e-3)), 0.0, max_height_m)
@@ -266,16 +293,38 @@ mod tests {
     #[test]
     fn histogram_of_a_pyramid() {
         let (blob, map) = scene();
-        let h = disparity_histogram(&blob, &map, &rig(), &DepthConfig::default()).expect("hist");
+        let above = DepthConfig { binning: DepthBinning::HeightAboveSurround { max_height_m: 0.05 }, ..DepthConfig::default() };
+        let h = disparity_histogram(&blob, &map, &rig(), &above).expect("hist");
         assert!((h.iter().sum::<f32>() - 1.0).abs() < 1e-5);
         // Heights 0..4 cm over bins of 5/16 cm: bins 0..12 hold the pyramid, nothing above.
         assert!(h[13..].iter().all(|&v| v == 0.0), "{h:?}");
         // The pyramid's outer ring (g = 1, the flat rim out to the square corners) is at 0.
         assert!(h[0] > h[6], "{h:?}");
+        // Below the top (default): a pyramid's area grows with the depth below its apex, down
+        // to ~3.4 cm at the outermost pixels (bins of 2.5 mm).
+        let below = disparity_histogram(&blob, &map, &rig(), &DepthConfig::default()).expect("hist");
+        assert!((below.iter().sum::<f32>() - 1.0).abs() < 1e-5);
+        let (near, far): (f32, f32) = (below[..8].iter().sum(), below[8..].iter().sum());
+        assert!(far > near && below[13..].iter().all(|&v| v == 0.0), "{below:?}");
         let v = depth_vector(&h);
         assert_eq!(v.len(), 176);
         assert_eq!(v[11 * 3], h[3]);
         assert!(v.iter().all(|x| (0.0..=1.0).contains(x)));
+    }
+
+    #[test]
+    fn an_unmatched_support_gives_no_height() {
+        let (blob, mut map) = scene();
+        for (i, d) in map.disparity.as_mut_slice().iter_mut().enumerate() {
+            let (x, y) = (i % 120, i / 120);
+            if !blob.contains(x, y) && (x + y) % 10 != 0 {
+                *d = DisparityMap::INVALID;
+            }
+        }
+        let d = object_depth(&blob, &map, &rig(), &DepthConfig::default()).expect("depth");
+        assert_eq!(d.surround_depth_m, None);
+        assert_eq!(d.height_m, None);
+        assert!((d.highest_point_in_camera[2] - 0.9645).abs() < 0.002, "{d:?}");
     }
 
     #[test]

@@ -259,12 +259,26 @@ pub fn table_scene(
     light_in_camera: [f64; 3],
     seed: u64,
 ) -> (GrayImage, GrayImage) {
+    table_scene_textured(calibration, camera_height_m, parts, light_in_camera, seed, 12.0, 5.0)
+}
+
+/// [`table_scene`] with explicit texture contrasts (grey levels) of the table and the parts;
+/// `0, 0` gives uniform albedos like celltwin's renderer, which draws no textures.
+pub fn table_scene_textured(
+    calibration: &ct_types::StereoCalibration,
+    camera_height_m: f64,
+    parts: &[TablePart],
+    light_in_camera: [f64; 3],
+    seed: u64,
+    table_contrast: f64,
+    part_contrast: f64,
+) -> (GrayImage, GrayImage) {
     let cam = calibration.intrinsics;
     let (w, h) = (cam.width as usize, cam.height as usize);
     let ln = (light_in_camera[0].powi(2) + light_in_camera[1].powi(2) + light_in_camera[2].powi(2)).sqrt();
     let s = [light_in_camera[0] / ln, light_in_camera[1] / ln, -light_in_camera[2] / ln];
-    let table_tex = Texture::new(1024, 1024, seed ^ 0x7AB1E, 12.0);
-    let part_tex = Texture::new(1024, 1024, seed ^ 0x9A27, 5.0);
+    let table_tex = Texture::new(1024, 1024, seed ^ 0x7AB1E, table_contrast);
+    let part_tex = Texture::new(1024, 1024, seed ^ 0x9A27, part_contrast);
     let texel_per_m = 1500.0;
     let height_of = |x: f64, y: f64| parts.iter().filter_map(|p| p.height_at(x, y)).fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.max(v))));
     let render = |camera_x: f64, noise_seed: u64| {

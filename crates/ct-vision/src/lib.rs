@@ -74,14 +74,19 @@
 //! - **Descriptor scaling**: every element is a ratio in `[0, 1]` (see [`descriptor`]), as
 //!   Fuzzy ARTMAP's complement coding needs.
 //! - **Concave BOF rule**: the farthest crossing of each ray (see [`bof`]).
-//! - **Depth histogram bins**: height above the support surround by default (see [`depth`]);
-//!   the paper does not say what its 16 bins span.
+//! - **Depth histogram bins**: depth below the object's own top by default, which needs no
+//!   matched support (celltwin's renders are untextured); height above the surrounding
+//!   support is the option for textured tables (see [`depth`]). The paper does not say what
+//!   its 16 bins span.
 //!
 //! # Limitations
 //! - SFS assumes one distant light and Lambertian reflectance, and is ill-posed: with the
 //!   light along the view a saddle looks like a dome (see [`sfs`]).
-//! - Block matching needs texture: on uniform parts the disparity is sparse (uniqueness and
-//!   left-right checks reject ambiguous matches) and the depth histogram may be refused.
+//! - Block matching needs texture: on uniform surfaces the disparity is sparse (uniqueness
+//!   and left-right checks reject ambiguous matches). Uniform Lambertian parts still match on
+//!   their shading and edges (29–81 % of their pixels in `tests/untextured.rs`), an
+//!   untextured table hardly at all, so [`depth::ObjectDepth::height_m`] is then `None`;
+//!   below 20 % valid pixels an object's depth histogram is refused.
 //! - Heights above the support assume the camera looks roughly perpendicular onto it.
 //! - SFS and stereo pull in opposite directions: stereo needs texture, SFS reads texture as
 //!   shape. On the synthetic scenes (lightly textured parts) SFS is the weakest of the three

@@ -70,19 +70,20 @@ pub struct DepthConfig {
     /// The "highest point" is this quantile of the region's depths (nearest first), so that
     /// a few wrong disparities do not make it.
     pub highest_quantile: f64,
-    /// Fewer valid disparities than this fraction of the region is an error.
+    /// Fewer valid (and neighbour-supported) disparities than this fraction of the region is
+    /// an error.
     pub min_valid_fraction: f64,
 }
 
 impl Default for DepthConfig {
     /// Depth below the top up to 4 cm (the KR16 workpieces are 3.5 cm tall), 6 px ring,
-    /// highest point at the 2 % quantile, at least 20 % valid.
+    /// highest point at the 2 % quantile, at least 10 % valid.
     fn default() -> Self {
         Self {
             binning: DepthBinning::DepthBelowTop { range_m: 0.04 },
             ring_px: 6,
             highest_quantile: 0.02,
-            min_valid_fraction: 0.2,
+            min_valid_fraction: 0.1,
         }
     }
 }
@@ -106,9 +107,33 @@ pub struct ObjectDepth {
     pub height_m: Option<f64>,
 }
 
-/// Valid `(x, y, disparity)` of the blob's pixels and the surround's disparities.
+/// Whether the disparity at `(x, y)` is supported by at least [`MIN_SUPPORT`] of its 8
+/// neighbours within 1 px: isolated matches on untextured surfaces are mostly wrong.
+fn supported(disparity: &DisparityMap, x: usize, y: usize, d: f32) -> bool {
+    let mut n = 0;
+    for dy in -1isize..=1 {
+        for dx in -1isize..=1 {
+            if (dx, dy) == (0, 0) {
+                continue;
+            }
+            let (xx, yy) = (x as isize + dx, y as isize + dy);
+            if xx >= 0 && yy >= 0 && disparity.get(xx as usize, yy as usize).is_some_and(|e| (e - d).abs() <= 1.0) {
+                n += 1;
+            }
+        }
+    }
+    n >= MIN_SUPPORT
+}
+
+/// Neighbours that must agree with a disparity for it to count (see [`supported`]).
+const MIN_SUPPORT: usize = 3;
+
+/// Valid, supported `(x, y, disparity)` of the blob's pixels and the surround's disparities.
 fn samples(blob: &Blob, disparity: &DisparityMap, ring: usize) -> (Vec<(usize, usize, f32)>, Vec<f32>) {
-    let inside: Vec<(usize, usize, f32)> = blob.pixels().filter_map(|(x, y)| disparity.get(x, y).map(|d| (x, y, d))).collect();
+    let inside: Vec<(usize, usize, f32)> = blob
+        .pixels()
+        .filter_map(|(x, y)| disparity.get(x, y).filter(|&d| supported(disparity, x, y, d)).map(|d| (x, y, d)))
+        .collect();
     let b = blob.bbox;
     let (x0, y0) = (b.x0.saturating_sub(ring), b.y0.saturating_sub(ring));
     let x1 = (b.x1 + ring).min(disparity.width().saturating_sub(1));

@@ -86,7 +86,7 @@
 //!   and left-right checks reject ambiguous matches). Uniform Lambertian parts still match on
 //!   their shading and edges (29–81 % of their pixels in `tests/untextured.rs`), an
 //!   untextured table hardly at all, so [`depth::ObjectDepth::height_m`] is then `None`;
-//!   below 20 % valid pixels an object's depth histogram is refused.
+//!   below 10 % valid pixels an object's depth histogram is refused.
 //! - Heights above the support assume the camera looks roughly perpendicular onto it.
 //! - SFS and stereo pull in opposite directions: stereo needs texture, SFS reads texture as
 //!   shape. On the synthetic scenes (lightly textured parts) SFS is the weakest of the three

@@ -119,11 +119,11 @@ fn eight_workpieces_are_told_apart() {
     // rates are 99.8 % for BOF and 100 % for all three). SFS is the weakest cue here: the
     // parts carry a light texture for the stereo matcher, which SFS reads as shape.
     //
-    // Default binning (depth below the object's top): BOF 54 %, SFS 42 %, Depth 46 %,
-    // BOF+SFS 71 %, BOF+Depth 83 %, all three 87.5 %.
+    // Default binning (depth below the object's top): BOF 54 %, SFS 42 %, Depth 50 %,
+    // BOF+SFS 71 %, BOF+Depth 92 %, all three 92 %.
     let below = run(DepthBinning::DepthBelowTop { range_m: 0.04 }, "below-top");
     let best_single = |r: &[(FeatureSet, f64)]| rate(r, FeatureSet::BOF).max(rate(r, FeatureSet::SFS)).max(rate(r, FeatureSet::DEPTH));
-    assert!(rate(&below, FeatureSet::ALL) >= 0.85, "{below:?}");
+    assert!(rate(&below, FeatureSet::ALL) >= 0.875, "{below:?}");
     assert!(rate(&below, FeatureSet::ALL) > best_single(&below) + 0.15, "{below:?}");
     // Height above the (textured) table: BOF+Depth 100 %, all three 87.5 %.
     let above = run(DepthBinning::HeightAboveSurround { max_height_m: 0.05 }, "above-table");

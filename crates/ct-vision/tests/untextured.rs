@@ -21,8 +21,8 @@ fn every_part_is_described_and_its_top_located() {
     let segment = SegmentConfig { threshold: Threshold::Fixed(58), polarity: Polarity::Bright, ..SegmentConfig::default() };
     let config = PairConfig { segment, ..PairConfig::for_rig(&cal, 0.42, 0.55) };
     let (disparity, observations) = describe_pair(&left, &right, &cal, &light, &config).expect("pair");
-    // Measured when written: 6 % of the image has a disparity (the parts), 29–81 % of each
-    // part, tops within 7 mm of the truth (0.465 m).
+    // Measured when written: 6 % of the image has a disparity (the parts), 28–77 % of each
+    // part after the neighbour-support filter, tops within 5 mm of the truth (0.465 m).
     assert!(disparity.density() < 0.2, "density {}", disparity.density());
     assert_eq!(observations.len(), 8);
     for o in &observations {
@@ -30,7 +30,7 @@ fn every_part_is_described_and_its_top_located() {
         let depth = o.depth.expect("depth");
         let top_z = depth.highest_point_in_camera[2];
         println!("object {}: valid {:.2}, top z {top_z:.4} m, surround {:?}", o.blob.index, depth.valid_fraction, depth.surround_depth_m);
-        assert!((top_z - 0.465).abs() < 0.01, "object {}: top at {top_z} m", o.blob.index);
+        assert!((top_z - 0.465).abs() < 0.006, "object {}: top at {top_z} m", o.blob.index);
         assert!(depth.valid_fraction > 0.2);
     }
     // The untextured table is not matched: no support, no height.

@@ -18,12 +18,20 @@
 //! Costs are exact integers (`u16`): per row, the column sums of absolute differences over the
 //! window's rows are updated incrementally (one row in, one row out) and the window sums are
 //! running sums along the row, laid out `[x][d]` so that every inner loop runs over
-//! contiguous disparities and vectorises. Rows are processed in bands in parallel with rayon;
+//! contiguous disparities and vectorises. Rows are processed in bands on scoped threads;
 //! since every cost is an exact integer sum, the result does not depend on the banding, and
-//! the parallel and serial paths are bit-identical (tested).
+//! the parallel and serial paths are bit-identical (tested). Costs are biased `i16` so that
+//! every comparison is a signed SSE2 operation; the window slide, the right-image winners
+//! and the minimum share one pass per pixel, and the uniqueness test masks `d ± 1` with
+//! precomputed guard lanes instead of stores.
+//!
+//! # Measured (peer pair of `shared/peers`, 640×480, 64 disparities, this 2-vCPU VM)
+//! [`StereoMatchConfig::peer_default`]: density 0.975, bad-1 0.26 %, bad-2 0.22 %, MAE
+//! 0.083 px (OpenCV StereoBM: 0.898 / 0.53 % / 0.53 %; StereoSGBM: 0.955 / 0.58 % / 0.58 %).
+//! CPU time per pair on one thread is on a par with StereoBM (13–14 ms each; SGBM 45–49 ms),
+//! [`StereoMatchConfig::fast`] about 10 % below; see `benches/stereo.rs`.
 
 use ct_types::{GrayImage, Image, StereoCalibration};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, VisionError, check_nonempty, check_size};
@@ -70,7 +78,7 @@ pub struct StereoMatchConfig {
     pub left_right_max_diff: Option<u32>,
     /// Subpixel refinement.
     pub subpixel: Subpixel,
-    /// Use rayon (results are identical either way).
+    /// Use all cores (results are identical either way).
     pub parallel: bool,
 }
 
@@ -89,6 +97,14 @@ impl StereoMatchConfig {
             subpixel: Subpixel::Equiangular,
             parallel: true,
         }
+    }
+
+    /// [`StereoMatchConfig::peer_default`] without the left-right check and with a stricter
+    /// 35 % uniqueness margin: about 12 % less work. On the peer pair it is as accurate
+    /// (bad-2 0.24 % at 97.1 % density), but it keeps more wrong matches in half-occluded
+    /// regions (beside a part's left edge), which the peer benchmark does not score.
+    pub fn fast() -> Self {
+        Self { uniqueness_percent: 35, left_right_max_diff: None, ..Self::peer_default() }
     }
 
     /// Settings for a rig: the disparity range covering depths `near_m..far_m`.
@@ -218,11 +234,12 @@ pub fn block_match(left: &GrayImage, right: &GrayImage, config: &StereoMatchConf
     let guards: Vec<i16> =
         (0..dd * dd).map(|k| if (k % dd).abs_diff(k / dd) <= 1 { i16::MAX } else { i16::MIN }).collect();
     let rows: Vec<usize> = (r..h - r).collect();
-    let band = if config.parallel { (rows.len() / (4 * rayon::current_num_threads().max(1))).max(16) } else { rows.len() };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let band = if config.parallel { (rows.len() / (4 * cores)).max(16) } else { rows.len() };
     let ctx = Ctx { l, r: rr, cfg: config, radius: r, d_count: dd, lanes: (0..256).collect(), guards };
     let bands: Vec<&[usize]> = rows.chunks(band).collect();
     let results: Vec<Vec<f32>> = if config.parallel {
-        bands.par_iter().map(|b| ctx.band(b[0], b[b.len() - 1] + 1)).collect()
+        run_bands(&bands, |b| ctx.band(b[0], b[b.len() - 1] + 1))
     } else {
         bands.iter().map(|b| ctx.band(b[0], b[b.len() - 1] + 1)).collect()
     };
@@ -232,6 +249,36 @@ pub fn block_match(left: &GrayImage, right: &GrayImage, config: &StereoMatchConf
         }
     }
     Ok(DisparityMap { disparity: out })
+}
+
+/// Runs `f` on every band on `available_parallelism` scoped threads (the caller being one
+/// of them) that take bands from a shared counter, and returns the results in band order.
+/// Unlike a work-stealing pool, idle threads exit instead of spinning, which matters on a
+/// loaded machine.
+fn run_bands<T: Send>(bands: &[&[usize]], f: impl Fn(&[usize]) -> T + Sync) -> Vec<T> {
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(bands.len()).max(1);
+    let next = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<T>>> = bands.iter().map(|_| Mutex::new(None)).collect();
+    let work = || {
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            let Some(band) = bands.get(i) else { break };
+            let result = f(band);
+            if let Ok(mut slot) = slots[i].lock() {
+                *slot = Some(result);
+            }
+        }
+    };
+    std::thread::scope(|scope| {
+        for _ in 1..threads {
+            scope.spawn(work);
+        }
+        work();
+    });
+    // Every band was taken exactly once; a poisoned slot (a panic in `f`) already propagated.
+    slots.into_iter().filter_map(|m| m.into_inner().ok().flatten()).collect()
 }
 
 /// The horizontal Sobel response clipped to `±cap`, shifted to `0..=2·cap`.
@@ -375,6 +422,8 @@ impl Ctx<'_> {
                     &mut rarg[base..base + dd],
                     lanes,
                 ))
+            } else if x > r && nd == dd {
+                Some(slide_min(sum, &col[(x + r) * dd..(x + r + 1) * dd], &col[(x - r - 1) * dd..(x - r) * dd]))
             } else {
                 if x > r {
                     slide(sum, &col[(x + r) * dd..(x + r + 1) * dd], &col[(x - r - 1) * dd..(x - r) * dd]);
@@ -387,7 +436,7 @@ impl Ctx<'_> {
             let s = &sum[..nd];
             // Right-image winners: right pixel xr = x − dmin − d collects S[x][d]; indexed
             // reversed, k = w − 1 − xr = (w − 1 − x + dmin) + d, contiguous in d.
-            if lr && fused_min.is_none() {
+            if lr && !(x > r && nd == dd) {
                 update_min(&mut rmin[base..base + nd], &mut rarg[base..base + nd], s, &lanes[..nd]);
             }
             // Left winner.
@@ -490,6 +539,20 @@ fn slide_update_min(sum: &mut [i16], add: &[u16], sub: &[u16], rm: &mut [i16], r
         let mask = c.saturating_sub(m) >> 15;
         rm[j] = c.min(m);
         ra[j] = (lanes[j] & mask) | (ra[j] & !mask);
+    }
+    best
+}
+
+/// [`slide`], returning the minimum of the new sums.
+#[inline(always)]
+fn slide_min(sum: &mut [i16], add: &[u16], sub: &[u16]) -> i16 {
+    let n = sum.len().min(add.len()).min(sub.len());
+    let (sum, add, sub) = (&mut sum[..n], &add[..n], &sub[..n]);
+    let mut best = i16::MAX;
+    for j in 0..n {
+        let c = sum[j].wrapping_add(add[j] as i16).wrapping_sub(sub[j] as i16);
+        sum[j] = c;
+        best = best.min(c);
     }
     best
 }

@@ -9,7 +9,7 @@
 //! image. Each distorted pixel's ray crosses that view at a fractional position; of the
 //! triangles drawn at the four samples around it, the nearest whose edge functions contain
 //! the crossing is the surface, evaluated exactly along the pixel's own ray (see
-//! [`PixelMap`]). Silhouettes, depth and normals are therefore exact for distorted cameras
+//! `PixelMap`). Silhouettes, depth and normals are therefore exact for distorted cameras
 //! too; only a sliver narrower than a sample spacing can slip between the four samples.
 
 use ct_types::{CameraIntrinsics, Iso3};

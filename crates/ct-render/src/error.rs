@@ -34,7 +34,7 @@ pub enum RenderError {
     /// A sensor or light parameter outside its meaningful range.
     #[error("{field} = {value} is impossible ({expected})")]
     Parameter {
-        /// Dotted field path ("tof.modulation_hz", "lights[2].intensity").
+        /// Dotted field path (`tof.modulation_hz`, `lights[2].intensity`).
         field: String,
         /// The offending value.
         value: f64,

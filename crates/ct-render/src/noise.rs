@@ -34,6 +34,7 @@ pub(crate) fn normal_from_word(word: u32) -> f32 {
 
 /// The standard normal quantile (Acklam 2003), `p` in `(0, 1)`.
 #[inline(always)]
+#[expect(clippy::excessive_precision, reason = "Acklam's published coefficients, kept as printed")]
 pub(crate) fn inverse_normal_cdf(p: f64) -> f64 {
     const A: [f64; 6] = [-3.969_683_028_665_376e1, 2.209_460_984_245_205e2, -2.759_285_104_469_687e2, 1.383_577_518_672_690e2, -3.066_479_806_614_716e1, 2.506_628_277_459_239];
     const B: [f64; 5] = [-5.447_609_879_822_406e1, 1.615_858_368_580_409e2, -1.556_989_798_598_866e2, 6.680_131_188_771_972e1, -1.328_068_155_288_572e1];
@@ -104,7 +105,7 @@ mod tests {
         // The deviate is monotonic in the word, across the switch between centre and tails.
         let mut last = f32::NEG_INFINITY;
         for k in 0..=65536u64 {
-            let v = normal_from_word(((k * 65535) as u32).min(u32::MAX));
+            let v = normal_from_word((k * 65535) as u32);
             assert!(v >= last, "not monotonic at {k}");
             last = v;
         }

@@ -592,7 +592,7 @@ mod tests {
 
     #[test]
     fn span_matches_brute_force_edge_tests() {
-        let q = [[256 * 2 + 17, 256 * 1 + 200], [256 * 30 + 3, 256 * 9 + 99], [256 * 5 + 128, 256 * 25 + 1]];
+        let q = [[256 * 2 + 17, 256 + 200], [256 * 30 + 3, 256 * 9 + 99], [256 * 5 + 128, 256 * 25 + 1]];
         let g = tri([q[0], q[2], q[1]], 40, 30, true);
         let rt = &g.raster[0];
         for y in 0..30i64 {

@@ -89,24 +89,14 @@ pub(crate) struct PreparedScene {
 /// tessellated once. Entries hold a `Weak` to the visuals, so a freed and reused address
 /// never returns a stale mesh, and entries whose visuals are gone are dropped.
 #[derive(Debug, Default)]
-pub struct MeshCache {
+pub(crate) struct MeshCache {
     entries: HashMap<usize, (Weak<Vec<Visual>>, Arc<PreparedBody>)>,
 }
 
 impl MeshCache {
-    /// An empty cache.
-    pub fn new() -> Self {
-        Self::default()
-    }
-
     /// Number of bodies held.
     pub fn len(&self) -> usize {
         self.entries.len()
-    }
-
-    /// Whether the cache is empty.
-    pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
     }
 
     fn body(&mut self, name: &str, visuals: &Arc<Vec<Visual>>) -> Result<Arc<PreparedBody>, RenderError> {
@@ -318,7 +308,7 @@ mod tests {
             shape: Shape::Cuboid { half_extents: [0.1; 3] },
             material: Material::matte(0.5),
         }]);
-        let mut cache = MeshCache::new();
+        let mut cache = MeshCache::default();
         let a = cache.prepare(&snapshot(visuals.clone())).expect("prepare");
         let b = cache.prepare(&snapshot(visuals.clone())).expect("prepare");
         assert!(Arc::ptr_eq(&a.items[0].body, &b.items[0].body));
@@ -336,11 +326,11 @@ mod tests {
             shape: Shape::Mesh(Arc::new(TriMesh { positions: vec![[0.0; 3]], triangles: vec![[0, 1, 2]] })),
             material: Material::matte(0.5),
         }]);
-        let err = MeshCache::new().prepare(&snapshot(visuals)).expect_err("bad mesh");
+        let err = MeshCache::default().prepare(&snapshot(visuals)).expect_err("bad mesh");
         assert!(err.to_string().contains("\"box\""), "{err}");
         let mut s = snapshot(Arc::new(vec![]));
         s.bodies[0].world_from_body.translation.vector.x = f64::NAN;
-        let err = MeshCache::new().prepare(&s).expect_err("nan pose");
+        let err = MeshCache::default().prepare(&s).expect_err("nan pose");
         assert!(matches!(err, RenderError::NonFinitePose { .. }) && err.to_string().contains("box"), "{err}");
     }
 }

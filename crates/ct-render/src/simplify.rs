@@ -136,7 +136,7 @@ pub(crate) fn merge_coplanar(mesh: &TriMesh) -> TriMesh {
             continue;
         }
         match outline(faces, &tris, &region, r as u32, &edge_faces)
-            .map(|lp| lp.into_iter().filter(|&v| !(regions_at[v as usize].len() == 2 && !border_vertex[v as usize]) || !collinear_in(v, faces, &tris, &point)).collect::<Vec<u32>>())
+            .map(|lp| lp.into_iter().filter(|&v| regions_at[v as usize].len() != 2 || border_vertex[v as usize] || !collinear_in(v, faces, &tris, &point)).collect::<Vec<u32>>())
             .and_then(|lp| triangulate_loop(&lp, planes[faces[0] as usize].0, faces.iter().map(|&f| planes[f as usize].2).sum(), &point))
         {
             Some(new) => out.extend(new),

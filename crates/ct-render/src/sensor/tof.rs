@@ -17,7 +17,7 @@
 //! `σ_φ = √B / (√2·A)` and `σ_d = L/(2π)·σ_φ`. The offset is `B = B_bg + A_dc`: a background
 //! `B_bg = background_rel · A_ref · t_int/t_ref` plus the received light's own DC (the sum of
 //! the sub-sample amplitudes). The electron scale `A_ref` is fixed so that the reference wall
-//! of [`TofNoiseReference`] (albedo 0.9 at 1.30 m, 8.5 ms, 30 MHz) gives exactly its measured
+//! of [`ct_types::sensor::TofNoiseReference`] (albedo 0.9 at 1.30 m, 8.5 ms, 30 MHz) gives exactly its measured
 //! σ = 4.0 mm: `A_ref = (1 + background_rel) / (2 σ_φ,ref²)`. Noise comes from the stream
 //! `"<sensor>/iq/<frame>"`, two words per pixel.
 //!
@@ -249,8 +249,8 @@ impl Measure<'_> {
         }
         // I/Q in the frame rotated to the true phase, where the noise is isotropic with
         // variance 2B per component.
-        for k in 0..n {
-            let sigma = (2.0 * (signal.background + received[k].dc)).sqrt();
+        for (k, r) in received.iter().enumerate() {
+            let sigma = (2.0 * (signal.background + r.dc)).sqrt();
             t.sigma[k] = sigma;
             t.i[k] = 2.0 * t.amplitude[k] + sigma * f64::from(t.n1[k]);
             t.q[k] = sigma * f64::from(t.n2[k]);

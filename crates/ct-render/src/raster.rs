@@ -9,8 +9,11 @@
 //! - **Rasterization** covers a pixel when its centre is inside all three integer edge
 //!   functions, with a tie rule that gives a pixel on a shared edge to exactly one triangle.
 //!   The image is cut into bands of [`BAND_ROWS`] rows that are rasterized independently (in
-//!   parallel with rayon); every pixel sees the same triangles in the same order whatever the
-//!   number of threads, so the result is identical to one thread bit for bit.
+//!   parallel with rayon), each into a small buffer that stays in cache and is resolved
+//!   before the next band ([`Scratch::rasterize_bands`]); every pixel sees the same triangles
+//!   in the same order whatever the number of threads, so the result is identical to one
+//!   thread bit for bit. Distorted cameras, whose rays wander across rows, rasterize into one
+//!   whole buffer instead.
 
 use ct_types::Iso3;
 use rayon::prelude::*;
@@ -77,14 +80,6 @@ impl RasterTri {
     }
 }
 
-impl Geometry {
-    /// The rasterizer's data of triangle `t`.
-    #[inline]
-    pub fn raster_tri(&self, t: u32) -> &RasterTri {
-        &self.raster[t as usize]
-    }
-}
-
 impl ShadeTri {
     /// Unit shading normal along ray `(x, y, 1)`, camera frame.
     #[inline]
@@ -109,6 +104,12 @@ pub(crate) struct Geometry {
 }
 
 impl Geometry {
+    /// The rasterizer's data of triangle `t`.
+    #[inline]
+    pub fn raster_tri(&self, t: u32) -> &RasterTri {
+        &self.raster[t as usize]
+    }
+
     /// Number of triangles set up.
     #[cfg(test)]
     pub fn len(&self) -> usize {
@@ -119,8 +120,6 @@ impl Geometry {
 /// Nearest surface per pixel. Kept between frames by the renderer to avoid reallocating.
 #[derive(Debug, Default)]
 pub(crate) struct VisBuffer {
-    /// Width, pixels.
-    pub width: usize,
     /// `1/z` of the nearest surface, `0` where none.
     pub inv_z: Vec<f32>,
     /// Triangle id of the nearest surface, [`NO_TRIANGLE`] where none.
@@ -359,7 +358,6 @@ pub(crate) fn rasterize(geometry: &Geometry, view: &Pinhole, vis: &mut VisBuffer
             bin.push(t as u32);
         }
     }
-    vis.width = width;
     vis.inv_z.clear();
     vis.inv_z.resize(width * height, 0.0);
     vis.tri.clear();

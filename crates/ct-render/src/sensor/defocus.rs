@@ -81,26 +81,26 @@ pub(crate) fn render(frame: &mut Frame<'_>, cfg: &DefocusConfig, world_from_sens
             .collect()
     };
     let shader = Shader::new(lighting, world_from_sensor, &maps, &frame.scene.materials, Some(projector));
-    // Blurs a shaded view for the sensor plane at `s` and adds the camera noise.
-    let image = |g: &GBuffer, s: f64, stream: &str| {
-        let blurred = psf::defocus(&g.intensity, &g.depth, &blur_px(&g.depth, s), g.width, g.height);
+    // Blurs a shaded view with the blur-diameter map `blur` and adds the camera noise.
+    let image = |g: &GBuffer, blur: &[f32], stream: &str| {
+        let blurred = psf::defocus(&g.intensity, &g.depth, blur, g.width, g.height);
         let ideal = image_of(g.width, g.height, blurred.into_iter().map(|v| v * exposure).collect());
         camera_image(&ideal, &cfg.noise, frame.seed, stream)
     };
     let camera_near = Camera::new(name, k_near, *world_from_sensor)?;
     let keep = Keep { normal: true, material: false };
     let g = view::draw(&frame.scene, &plan_near, &camera_near, frame.options.raster(), Some(&shader), keep, frame.scratch, GBuffer::empty());
-    let near = image(&g, s_near, &frame.stream("near"));
+    let (blur_near, blur_far) = (blur_px(&g.depth, s_near), blur_px(&g.depth, s_far));
+    let near = image(&g, &blur_near, &frame.stream("near"));
     let far = if cfg.telecentric {
-        image(&g, s_far, &frame.stream("far"))
+        image(&g, &blur_far, &frame.stream("far"))
     } else {
         let camera_far = Camera::new(name, k_far, *world_from_sensor)?;
         let g_far = view::draw(&frame.scene, &plan_far, &camera_far, frame.options.raster(), Some(&shader), Keep { normal: false, material: false }, frame.scratch, GBuffer::empty());
-        image(&g_far, s_far, &frame.stream("far"))
+        image(&g_far, &blur_px(&g_far.depth, s_far), &frame.stream("far"))
     };
     let (w, h) = (g.width, g.height);
-    let blur_near = image_of(w, h, blur_px(&g.depth, s_near));
-    let blur_far = image_of(w, h, blur_px(&g.depth, s_far));
+    let (blur_near, blur_far) = (image_of(w, h, blur_near), image_of(w, h, blur_far));
     let (depth, instance, normal) = g.into_images();
     let instances = instance_poses(frame.snapshot, world_from_sensor, &instance);
     let ground_truth = GroundTruth {

@@ -111,7 +111,8 @@ pub struct GroundTruth {
     pub instances: Vec<InstancePose>,
     /// Stereo: disparity `fx·b/z` of each left pixel, pixels; `0` where no surface.
     pub disparity_px: Option<Image<f32>>,
-    /// Defocus: blur-circle diameters of the near and far images, pixels.
+    /// Defocus: blur-circle diameters, pixels, of each near-image pixel's surface on the near
+    /// and on the far sensor plane.
     pub blur_diameter_px: Option<[Image<f32>; 2]>,
     /// Time of flight: true radial distance along each ray (unwrapped), metres.
     pub range_m: Option<Image<f32>>,

@@ -179,15 +179,14 @@ impl Renderer {
     /// [`Renderer::render_view`] into the images of an earlier view, reusing their memory: a
     /// steady loop of frames then allocates nothing.
     pub fn render_view_into(&mut self, snapshot: &SceneSnapshot, camera: &Camera, view: &mut View) -> Result<(), RenderError> {
-        let empty = || Image::from_vec(0, 0, Vec::new()).unwrap_or_else(|| Image::filled(0, 0, 0.0));
         let recycle = GBuffer {
             width: 0,
             height: 0,
-            depth: std::mem::replace(&mut view.depth, empty()).into_vec(),
+            depth: std::mem::replace(&mut view.depth, Image::filled(0, 0, 0.0)).into_vec(),
             normal: std::mem::replace(&mut view.normal, Image::filled(0, 0, [0.0; 3])).into_vec(),
             instance: std::mem::replace(&mut view.instance, Image::filled(0, 0, 0)).into_vec(),
             material: Vec::new(),
-            intensity: std::mem::replace(&mut view.intensity, empty()).into_vec(),
+            intensity: std::mem::replace(&mut view.intensity, Image::filled(0, 0, 0.0)).into_vec(),
         };
         *view = self.view(snapshot, camera, None, recycle)?;
         Ok(())

@@ -542,6 +542,16 @@ mod tests {
     }
 
     #[test]
+    fn configs_without_the_newer_fields_still_parse() {
+        let tof: TofConfig = serde_json::from_str(r#"{"integration_time_s": 0.005, "noise_reference": {"sigma_m": 0.004}}"#).expect("parses");
+        assert_eq!(tof.background_rel, TofConfig::default().background_rel);
+        assert_eq!(tof.noise_reference.modulation_hz, 30e6);
+        let dfd: DefocusConfig = serde_json::from_str("{}").expect("parses");
+        assert_eq!(dfd, DefocusConfig::default());
+        assert!(serde_json::from_str::<TofConfig>(r#"{"background": 1.0}"#).is_err(), "unknown fields are still rejected");
+    }
+
+    #[test]
     fn bumblebee_defaults() {
         let s = StereoConfig::default();
         assert!((s.calibration().focal_baseline_px_m() - 61.62).abs() < 0.01);

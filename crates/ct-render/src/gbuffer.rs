@@ -102,14 +102,29 @@ impl BandOut<'_> {
     }
 }
 
-/// A vector of `n` items, reusing `v`'s allocation; its contents are unspecified (every
-/// item is overwritten by the resolve).
-fn sized_like<T: Copy + Default>(mut v: Vec<T>, n: usize) -> Vec<T> {
-    if v.len() != n {
-        v.clear();
-        v.resize(n, T::default());
+/// A vector of `n` items, reusing `v`'s allocation when it has the right size; its contents
+/// are unspecified (every item is overwritten by the resolve). A fresh vector comes from
+/// the allocator's zeroed pages rather than a fill.
+fn sized_like<T: Copy + Default>(v: Vec<T>, n: usize) -> Vec<T> {
+    if v.len() == n { v } else { vec![T::default(); n] }
+}
+
+/// The end of the run of pixels from `x` that show triangle `t` (`Some`) or no surface
+/// (`None`), comparing eight pixels at a time.
+#[inline]
+fn run_end(ids: &[u32], izs: &[f32], mut x: usize, t: Option<u32>) -> usize {
+    let n = ids.len();
+    let same = |i: u32, z: f32| match t {
+        Some(t) => i == t && z > 0.0,
+        None => z <= 0.0,
+    };
+    while x + 8 <= n && ids[x..x + 8].iter().zip(&izs[x..x + 8]).fold(true, |all, (&i, &z)| all & same(i, z)) {
+        x += 8;
     }
-    v
+    while x < n && same(ids[x], izs[x]) {
+        x += 1;
+    }
+    x
 }
 
 impl GBuffer {
@@ -159,12 +174,12 @@ pub(crate) fn draw(scratch: &mut Scratch, plan: &ViewPlan, materials: &[ShadeMat
                     let mut x = 0;
                     while x < width {
                         if izs[x] <= 0.0 {
-                            let end = x + izs[x..].iter().position(|&z| z > 0.0).unwrap_or(width - x);
+                            let end = run_end(ids, izs, x + 1, None);
                             samples.background(x, end - x);
                             x = end;
                         } else {
                             let t = ids[x];
-                            let end = x + 1 + ids[x + 1..].iter().zip(&izs[x + 1..]).position(|(&i, &z)| i != t || z <= 0.0).unwrap_or(width - x - 1);
+                            let end = run_end(ids, izs, x + 1, Some(t));
                             samples.surface_run(x, &shade_tris[t as usize], materials, x as f32 * inv_fx + x_off, inv_fx, ry, &izs[x..end]);
                             x = end;
                         }

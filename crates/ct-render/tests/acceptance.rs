@@ -509,3 +509,19 @@ fn lights_and_projectors_cast_shadows_without_acne() {
     println!("ACCEPT projector shadow: {dark_ok} shadowed floor px at ambient ({dark_bad} not), {lit_ok} lit px unchanged ({lit_bad} changed)");
     assert!(dark_ok > 100 && dark_bad == 0 && lit_ok > 10_000 && lit_bad * 1000 <= lit_ok);
 }
+
+#[test]
+fn an_empty_scene_renders_empty_images() {
+    let snapshot = SceneBuilder::new().sensor("s", Iso3::identity()).build();
+    let dfd = DefocusConfig { width: 64, height: 48, ..DefocusConfig::default() };
+    for model in [SensorModel::Stereo(StereoConfig::default()), SensorModel::Defocus(dfd), SensorModel::Tof(TofConfig::default())] {
+        let frame = render(&snapshot, "s", model, 3);
+        assert!(frame.ground_truth.depth.as_slice().iter().all(|&z| z == 0.0));
+        assert!(frame.ground_truth.instance.as_slice().iter().all(|&i| i == 0));
+        if let SensorOutput::Tof(t) = &frame.output {
+            assert!(t.distance.as_slice().iter().all(|&d| d == 0.0), "no return, no distance");
+            assert!(t.confidence.as_slice().iter().all(|&c| c == 0.0));
+        }
+        export::export_frame(&frame).expect("exports");
+    }
+}

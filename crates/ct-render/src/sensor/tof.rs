@@ -60,7 +60,9 @@ pub const PURE_PIXEL_DEPTH_SPREAD_M: f32 = 0.01;
 pub const CONFIDENCE_SIGMA_M: f64 = 0.02;
 
 /// Measured amplitude, in units of the amplitude noise, below which nothing is detected.
-pub const DETECTION_SNR: f64 = 3.0;
+/// Noise alone exceeds it with probability `exp(−SNR²/2)` ≈ 4·10⁻⁶ per pixel (one false
+/// return in about ten frames of empty space); the reference wall has an SNR near 200.
+pub const DETECTION_SNR: f64 = 5.0;
 
 /// Approximate number of secondary-reflector patches of the multipath model.
 pub const MULTIPATH_PATCHES: usize = 144;

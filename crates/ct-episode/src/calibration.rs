@@ -14,6 +14,8 @@ pub struct RigidFit {
     pub rms_m: f64,
     /// Largest residual, metres.
     pub max_m: f64,
+    /// Residual of every point pair, metres.
+    pub residuals_m: Vec<f64>,
 }
 
 /// The least-squares rigid transform mapping `in_b` onto `in_a` (same length, at least three
@@ -48,7 +50,25 @@ pub fn fit_rigid(in_a: &[Point3], in_b: &[Point3]) -> Option<RigidFit> {
     let residuals: Vec<f64> = in_a.iter().zip(in_b).map(|(a, b)| (a - a_from_b * b).norm()).collect();
     let rms_m = (residuals.iter().map(|r| r * r).sum::<f64>() / n).sqrt();
     let max_m = residuals.iter().copied().fold(0.0, f64::max);
-    Some(RigidFit { a_from_b, rms_m, max_m })
+    Some(RigidFit { a_from_b, rms_m, max_m, residuals_m: residuals })
+}
+
+/// [`fit_rigid`], then again without the pairs whose residual exceeds three times the
+/// median (a marker mislocated in one view must not tilt the whole calibration). Returns the
+/// fit and the indices of the pairs kept.
+pub fn fit_rigid_robust(in_a: &[Point3], in_b: &[Point3]) -> Option<(RigidFit, Vec<usize>)> {
+    let first = fit_rigid(in_a, in_b)?;
+    let mut sorted = first.residuals_m.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    let keep: Vec<usize> = (0..in_a.len()).filter(|&i| first.residuals_m[i] <= (3.0 * median).max(1e-4)).collect();
+    if keep.len() == in_a.len() || keep.len() < 4 {
+        let all = (0..in_a.len()).collect();
+        return Some((first, all));
+    }
+    let a: Vec<Point3> = keep.iter().map(|&i| in_a[i]).collect();
+    let b: Vec<Point3> = keep.iter().map(|&i| in_b[i]).collect();
+    fit_rigid(&a, &b).map(|f| (f, keep))
 }
 
 #[cfg(test)]

@@ -61,6 +61,8 @@ pub struct EpisodeRecord {
     pub objects_seen: usize,
     /// Distance between the planned grasp point and the true one, metres.
     pub grasp_position_error_m: Option<f64>,
+    /// The same error per axis of the robot base frame (planned − true), metres.
+    pub grasp_error_xyz_m: Option<[f64; 3]>,
     /// Height the intended part was lifted above its start, metres.
     pub lift_height_m: f64,
     /// Time the intended part stayed lifted at least 10 cm, seconds.

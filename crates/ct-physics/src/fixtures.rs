@@ -66,7 +66,7 @@ pub(crate) fn floor(albedo: f64) -> Fixture {
         name: "floor".into(),
         kind: "floor",
         world_from_body: Iso3::identity(),
-        boxes: vec![FixtureBox { body_from_box: at(0.0, 0.0, -0.05), half_extents: [5.0, 5.0, 0.05], material: Material::matte(albedo).with_rgb([90, 90, 96]), collides: true }],
+        boxes: vec![FixtureBox { body_from_box: at(0.0, 0.0, -0.05), half_extents: [5.0, 5.0, 0.05], material: Material::matte(albedo).with_rgb([90, 90, 96]).with_texture(0.25, 0.01), collides: true }],
         extra_visuals: vec![],
         friction: 0.8,
     }
@@ -74,7 +74,8 @@ pub(crate) fn floor(albedo: f64) -> Fixture {
 
 /// A table: the (possibly tilted) top slab and a pedestal down to the floor.
 pub(crate) fn table(t: &TableSpec) -> Fixture {
-    let top = Material::matte(t.albedo).with_rgb([60, 50, 45]);
+    // A wooden or laminate top: grain and wear marks, ±30 % at 4 mm.
+    let top = Material::matte(t.albedo).with_rgb([60, 50, 45]).with_texture(0.3, 0.004);
     let mut boxes = vec![FixtureBox {
         body_from_box: at(0.0, 0.0, -t.thickness_m / 2.0),
         half_extents: [t.size_m[0] / 2.0, t.size_m[1] / 2.0, t.thickness_m / 2.0],

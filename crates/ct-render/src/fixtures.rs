@@ -119,7 +119,7 @@ pub fn add_bin(b: &mut SceneBuilder) -> InstanceId {
         ([0.0, hy + w, h], [hx, w, h]),
         ([0.0, -hy - w, h], [hx, w, h]),
     ];
-    let material = Material { albedo: 0.6, specular: 0.0, shininess: 20.0, display_rgb: [153, 153, 166] };
+    let material = Material { albedo: 0.6, specular: 0.0, shininess: 20.0, display_rgb: [153, 153, 166], texture: 0.0, texture_scale_m: 0.002 };
     let visuals = boxes
         .iter()
         .map(|(c, he)| Visual { body_from_shape: Iso3::translation(c[0], c[1], c[2]), shape: Shape::Cuboid { half_extents: *he }, material })

@@ -221,7 +221,7 @@ impl Renderer {
                 },
             }
         });
-        let shader = Shader::new(&snapshot.lighting, &camera.world_from_camera, &maps, &scene.materials, projector);
+        let shader = Shader::new(&snapshot.lighting, &camera.world_from_camera, &maps, &scene.materials, projector).with_textures(crate::shading::texture_frames(&scene, &camera.world_from_camera));
         let keep = Keep { normal: self.options.view_normals, material: false };
         let mut g = view::draw(&scene, &plan, camera, self.options.raster(), Some(&shader), keep, &mut self.scratch, recycle);
         let intensity = g.take_intensity();

@@ -26,11 +26,22 @@ pub(crate) struct ShadeMaterial {
     pub specular: f32,
     /// Blinn–Phong exponent.
     pub shininess: f32,
+    /// Relative albedo variation of the surface texture (0 = uniform).
+    pub texture: f32,
+    /// `1 / feature size` of the texture, 1/m.
+    pub texture_inv_scale: f32,
 }
 
 impl ShadeMaterial {
     fn of(m: &Material) -> Self {
-        Self { albedo: m.albedo as f32, specular: m.specular as f32, shininess: m.shininess as f32 }
+        let texture = if m.texture.is_finite() && m.texture > 0.0 && m.texture_scale_m > 0.0 { m.texture.min(1.0) as f32 } else { 0.0 };
+        Self { albedo: m.albedo as f32, specular: m.specular as f32, shininess: m.shininess as f32, texture, texture_inv_scale: (1.0 / m.texture_scale_m.max(1e-6)) as f32 }
+    }
+
+    /// A uniform material.
+    #[cfg(test)]
+    pub fn plain(albedo: f32, specular: f32, shininess: f32) -> Self {
+        Self { albedo, specular, shininess, texture: 0.0, texture_inv_scale: 1.0 }
     }
 }
 
@@ -81,6 +92,8 @@ pub(crate) struct PreparedScene {
     pub items: Vec<SceneItem>,
     /// Materials, indexed by `material_base + mesh index`.
     pub materials: Vec<ShadeMaterial>,
+    /// Index in [`PreparedScene::items`] of the body each material belongs to.
+    pub material_items: Vec<usize>,
 }
 
 /// Tessellated bodies, keyed by the address of the `Arc<Vec<Visual>>` the snapshot shares.
@@ -116,14 +129,16 @@ impl MeshCache {
         self.entries.retain(|_, (weak, _)| weak.strong_count() > 0);
         let mut items = Vec::with_capacity(snapshot.bodies.len());
         let mut materials = Vec::new();
+        let mut material_items = Vec::new();
         for b in &snapshot.bodies {
             check_pose(|| format!("body {:?}", b.name), &b.world_from_body)?;
             let body = self.body(&b.name, &b.visuals)?;
             let material_base = materials.len() as u32;
             materials.extend(body.meshes.iter().map(|m| m.material));
+            material_items.extend(std::iter::repeat_n(items.len(), body.meshes.len()));
             items.push(SceneItem { instance: b.id.0, world_from_body: b.world_from_body, body, material_base });
         }
-        Ok(PreparedScene { items, materials })
+        Ok(PreparedScene { items, materials, material_items })
     }
 }
 
@@ -247,7 +262,7 @@ mod tests {
     use ct_types::{BodyClass, BodyView, InstanceId, Lighting, Shape};
 
     fn check_flat_count(mesh: &TriMesh, expect_flat: bool) {
-        let m = prepare_mesh(mesh, ShadeMaterial { albedo: 0.5, specular: 0.0, shininess: 1.0 });
+        let m = prepare_mesh(mesh, ShadeMaterial { albedo: 0.5, specular: 0.0, shininess: 1.0, texture: 0.0, texture_inv_scale: 1.0 });
         let flat = m.corner_normals.iter().filter(|c| c.is_none()).count();
         if expect_flat {
             assert_eq!(flat, m.triangles.len(), "every triangle should be flat");
@@ -273,7 +288,7 @@ mod tests {
 
     #[test]
     fn smooth_normals_point_outward() {
-        let m = prepare_mesh(&TriMesh::sphere(1.0, 17, 32), ShadeMaterial { albedo: 0.5, specular: 0.0, shininess: 1.0 });
+        let m = prepare_mesh(&TriMesh::sphere(1.0, 17, 32), ShadeMaterial { albedo: 0.5, specular: 0.0, shininess: 1.0, texture: 0.0, texture_inv_scale: 1.0 });
         for (t, c) in m.triangles.iter().zip(&m.corner_normals) {
             let c = c.expect("smooth");
             for k in 0..3 {

@@ -229,6 +229,8 @@ pub(crate) struct Samples {
     pub nz: Vec<f32>,
     /// Albedo.
     pub albedo: Vec<f32>,
+    /// Texture factor on the albedo (1 = none), filled by [`Shader::shade_row`].
+    tex: Vec<f32>,
     /// Material index plus one.
     pub material: Vec<u32>,
     /// Instance id.
@@ -249,7 +251,7 @@ impl Samples {
     /// Grows every array to hold `len` samples.
     fn grow(&mut self, len: usize) {
         if self.x.len() < len {
-            for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.nx, &mut self.ny, &mut self.nz, &mut self.albedo, &mut self.e, &mut self.shaded] {
+            for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.nx, &mut self.ny, &mut self.nz, &mut self.albedo, &mut self.tex, &mut self.e, &mut self.shaded] {
                 v.resize(len, 0.0);
             }
             for v in [&mut self.material, &mut self.instance] {
@@ -347,6 +349,47 @@ pub(crate) struct Shader<'a> {
     pub materials: &'a [ShadeMaterial],
     /// Whether any material has a specular lobe.
     any_specular: bool,
+    /// For each textured material, the frame its texture is fixed to (`body_from_camera`).
+    textures: Vec<Option<Affine>>,
+}
+
+/// Value noise in `[-1, 1]` on the integer lattice, smoothly interpolated.
+fn value_noise(p: V3) -> f32 {
+    let hash = |x: i32, y: i32, z: i32| {
+        let mut h = (x as u32).wrapping_mul(0x8da6_b343) ^ (y as u32).wrapping_mul(0xd816_3841) ^ (z as u32).wrapping_mul(0xcb1a_b31f);
+        h ^= h >> 13;
+        h = h.wrapping_mul(0x5bd1_e995);
+        h ^= h >> 15;
+        (h >> 8) as f32 * (2.0 / 16_777_216.0) - 1.0
+    };
+    let f = p.map(|c| c.floor());
+    let t = [p[0] - f[0], p[1] - f[1], p[2] - f[2]].map(|u| u * u * (3.0 - 2.0 * u));
+    let (x, y, z) = (f[0] as i32, f[1] as i32, f[2] as i32);
+    let lerp = |a: f32, b: f32, u: f32| a + (b - a) * u;
+    let c = |dx: i32, dy: i32, dz: i32| hash(x + dx, y + dy, z + dz);
+    let x00 = lerp(c(0, 0, 0), c(1, 0, 0), t[0]);
+    let x10 = lerp(c(0, 1, 0), c(1, 1, 0), t[0]);
+    let x01 = lerp(c(0, 0, 1), c(1, 0, 1), t[0]);
+    let x11 = lerp(c(0, 1, 1), c(1, 1, 1), t[0]);
+    lerp(lerp(x00, x10, t[1]), lerp(x01, x11, t[1]), t[2])
+}
+
+/// The surface texture at body-frame point `p`: two octaves of value noise at feature size
+/// `1 / inv_scale`, in `[-1, 1]`.
+pub(crate) fn texture_noise(p: V3, inv_scale: f32) -> f32 {
+    let q = p.map(|c| c * inv_scale);
+    let r = [q[0] * 2.7 + 17.3, q[1] * 2.7 + 5.1, q[2] * 2.7 + 11.9];
+    (0.65 * value_noise(q) + 0.35 * value_noise(r)).clamp(-1.0, 1.0)
+}
+
+/// The frames textured materials are fixed to, for a camera at `world_from_camera`.
+pub(crate) fn texture_frames(scene: &crate::scene::PreparedScene, world_from_camera: &Iso3) -> Vec<Option<Affine>> {
+    scene
+        .materials
+        .iter()
+        .zip(&scene.material_items)
+        .map(|(m, &item)| (m.texture > 0.0).then(|| Affine::of(&(scene.items[item].world_from_body.inverse() * world_from_camera))))
+        .collect()
 }
 
 impl<'a> Shader<'a> {
@@ -380,7 +423,13 @@ impl<'a> Shader<'a> {
             })
             .collect();
         let any_specular = materials.iter().any(|m| m.specular > 0.0);
-        Self { ambient: lighting.ambient as f32, lights, projector, materials, any_specular }
+        Self { ambient: lighting.ambient as f32, lights, projector, materials, any_specular, textures: Vec::new() }
+    }
+
+    /// The same shader with surface textures fixed to the frames of [`texture_frames`].
+    pub fn with_textures(mut self, textures: Vec<Option<Affine>>) -> Self {
+        self.textures = if textures.iter().any(Option::is_some) { textures } else { Vec::new() };
+        self
     }
 
     /// The shaded value of a surface point `p` (camera frame) with unit normal `n` seen along
@@ -431,8 +480,20 @@ impl<'a> Shader<'a> {
                 e[i] += intensity * cos * inv * (t * t * (3.0 - 2.0 * t));
             }
         }
-        for ((o, &a), &e) in out.iter_mut().zip(&r.albedo[..n]).zip(e.iter()) {
-            *o = a * e;
+        let tex = &mut r.tex[..n];
+        tex.fill(1.0);
+        if !self.textures.is_empty() {
+            for i in 0..n {
+                let k = r.material[i] as usize - 1;
+                if let Some(Some(frame)) = self.textures.get(k) {
+                    let m = &self.materials[k];
+                    let z = zs[i];
+                    tex[i] = 1.0 + m.texture * texture_noise(frame.point([xs[i] * z, ys[i] * z, z]), m.texture_inv_scale);
+                }
+            }
+        }
+        for (((o, &a), &e), &t) in out.iter_mut().zip(&r.albedo[..n]).zip(e.iter()).zip(tex.iter()) {
+            *o = a * t * e;
         }
         let per_pixel = self.needs_per_pixel();
         if !per_pixel && !self.any_specular {
@@ -443,7 +504,7 @@ impl<'a> Shader<'a> {
             if per_pixel || m.specular > 0.0 {
                 let z = zs[i];
                 let (pe, ps) = self.parts([xs[i] * z, ys[i] * z, z], [nx[i], ny[i], nz[i]], m, [xs[i], ys[i]], false);
-                out[i] += m.albedo * pe + m.specular * ps;
+                out[i] += m.albedo * tex[i] * pe + m.specular * ps;
             }
         }
     }
@@ -550,7 +611,7 @@ mod tests {
                 },
             ],
         };
-        let materials = [ShadeMaterial { albedo: 0.7, specular: 0.0, shininess: 20.0 }, ShadeMaterial { albedo: 0.4, specular: 0.3, shininess: 12.0 }];
+        let materials = [ShadeMaterial::plain(0.7, 0.0, 20.0), ShadeMaterial::plain(0.4, 0.3, 12.0)];
         // A camera 1.5 m above the origin looking down.
         let world_from_camera = ct_types::math::look_at_opencv(ct_types::Point3::new(0.0, 0.0, 1.5), ct_types::Point3::origin(), ct_types::Vec3::y());
         let shader = Shader::new(&lighting, &world_from_camera, &[], &materials, None);

@@ -548,7 +548,8 @@ fn build_model(kind: PartKind) -> PartModel {
                 Top::Rounded => [214, 170, 96],
                 _ => [120, 160, 210],
             };
-            let material = Material { albedo: 0.72, specular: 0.04, shininess: 30.0, display_rgb: rgb };
+            // Machined hardwood: a faint grain (±12 % albedo at 2 mm) that stereo can match on.
+            let material = Material { albedo: 0.72, specular: 0.04, shininess: 30.0, display_rgb: rgb, texture: 0.12, texture_scale_m: 0.002 };
             (mesh, pieces, mass, material, 0.6)
         }
         PartFamily::BinPart => {
@@ -591,7 +592,7 @@ fn build_model(kind: PartKind) -> PartModel {
                 PartKind::Bottle => (0.25, [90, 140, 230]),
                 _ => (0.15, [230, 230, 120]),
             };
-            (mesh, pieces, mass, Material { albedo: 0.6, specular: 0.05, shininess: 20.0, display_rgb: rgb }, 0.7)
+            (mesh, pieces, mass, Material { albedo: 0.6, specular: 0.05, shininess: 20.0, display_rgb: rgb, texture: 0.0, texture_scale_m: 0.002 }, 0.7)
         }
     };
     let aabb = mesh.aabb();

@@ -68,6 +68,18 @@ pub struct Material {
     /// Colour for display only (Rerun), sRGB.
     #[serde(default = "default_rgb")]
     pub display_rgb: [u8; 3],
+    /// Surface texture: the albedo varies by up to ± this fraction over the surface (wood
+    /// grain, paint speckle, machining marks); `0` for a uniform surface. It is fixed to the
+    /// body, so both cameras of a stereo pair see the same pattern.
+    #[serde(default)]
+    pub texture: f64,
+    /// Feature size of the texture, metres.
+    #[serde(default = "default_texture_scale")]
+    pub texture_scale_m: f64,
+}
+
+fn default_texture_scale() -> f64 {
+    0.002
 }
 
 fn default_shininess() -> f64 {
@@ -82,7 +94,15 @@ impl Material {
     /// A matte grey material.
     pub fn matte(albedo: f64) -> Self {
         let g = (albedo.clamp(0.0, 1.0) * 255.0) as u8;
-        Self { albedo, specular: 0.0, shininess: default_shininess(), display_rgb: [g, g, g] }
+        Self { albedo, specular: 0.0, shininess: default_shininess(), display_rgb: [g, g, g], texture: 0.0, texture_scale_m: default_texture_scale() }
+    }
+
+    /// The same material with a surface texture of relative amplitude `amplitude` and
+    /// feature size `scale_m`.
+    pub fn with_texture(mut self, amplitude: f64, scale_m: f64) -> Self {
+        self.texture = amplitude;
+        self.texture_scale_m = scale_m;
+        self
     }
 
     /// The same material with a display colour.

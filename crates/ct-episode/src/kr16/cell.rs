@@ -19,7 +19,7 @@ use ct_vision::sfs::LightCalibration;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
-use crate::calibration::{RigidFit, fit_rigid};
+use crate::calibration::{RigidFit, fit_rigid_robust};
 use crate::error::EpisodeError;
 use crate::placement::{PartSet, place};
 
@@ -37,6 +37,8 @@ pub const FINGER_JOINT: &str = "gripper_finger_left";
 pub struct PreparationReport {
     /// Hand–eye fit: RMS and largest residual of the marker points, metres.
     pub hand_eye_rms_m: f64,
+    /// Residual of each marker view kept in the fit, metres.
+    pub hand_eye_residuals_m: Vec<f64>,
     /// Largest marker residual, metres.
     pub hand_eye_max_m: f64,
     /// Marker views used.
@@ -133,6 +135,7 @@ impl Kr16Cell {
         let true_base_from_camera = robot.world_from_base.inverse() * world_from_camera;
         let report = PreparationReport {
             hand_eye_rms_m: fit.rms_m,
+            hand_eye_residuals_m: fit.residuals_m.clone(),
             hand_eye_max_m: fit.max_m,
             hand_eye_views: views,
             hand_eye_position_error_m: (fit.a_from_b.translation.vector - true_base_from_camera.translation.vector).norm(),
@@ -231,8 +234,8 @@ fn calibrate_hand_eye(empty: &Arc<WorldSpec>, robot: &str, chain: &Chain, ik: &K
     if n < 6 {
         return Err(EpisodeError::Calibration(format!("the marker was found in only {n} of the calibration views (need 6)")));
     }
-    let fit = fit_rigid(&in_base, &in_camera).ok_or_else(|| EpisodeError::Calibration("the marker positions are degenerate".into()))?;
-    Ok((fit, n))
+    let (fit, kept) = fit_rigid_robust(&in_base, &in_camera).ok_or_else(|| EpisodeError::Calibration("the marker positions are degenerate".into()))?;
+    Ok((fit, kept.len()))
 }
 
 /// Trains the classifier on three views of each workpiece, alone, at random places.

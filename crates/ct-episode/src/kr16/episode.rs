@@ -16,7 +16,7 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::cell::{FINGER_JOINT, Kr16Cell, TCP_LINK, empty_world, render_pair};
-use super::grasp::{GRASP_BELOW_TOP_M, min_width, top_down_grasp};
+use super::grasp::{GRASP_ABOVE_SUPPORT_M, GRASP_BELOW_TOP_M, min_width, top_down_grasp};
 use crate::observer::{Observer, SeenObject};
 use crate::placement::{PartSet, place};
 use crate::score::{EpisodeRecord, Outcome};
@@ -75,6 +75,7 @@ pub fn run_episode(cell: &Kr16Cell, config: &Kr16EpisodeConfig, index: usize, se
         recognition_confidence: None,
         objects_seen: 0,
         grasp_position_error_m: None,
+        grasp_error_xyz_m: None,
         lift_height_m: 0.0,
         held_s: 0.0,
         sim_time_s: 0.0,
@@ -210,7 +211,17 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     let to_base = |p: [f64; 3]| cell.base_from_camera * Point3::new(p[0], p[1], p[2]);
     let top = to_base(depth.highest_point_in_camera);
     let centre = to_base(depth.centroid_in_camera);
-    let grasp_point = Point3::new(centre.x, centre.y, top.z - GRASP_BELOW_TOP_M);
+    // The grasp height: above the support stereo measured around the part (the highest point
+    // of a pyramid's apex is often unmatched), else the paper's highest point minus an offset.
+    let grasp_z = match depth.surround_depth_m {
+        Some(d) => {
+            let c = obs.blob.centroid_px;
+            let support = cell.base_from_camera * pair.calibration.intrinsics.unproject(c[0], c[1], d);
+            support.z + GRASP_ABOVE_SUPPORT_M
+        }
+        None => top.z - GRASP_BELOW_TOP_M,
+    };
+    let grasp_point = Point3::new(centre.x, centre.y, grasp_z);
     let boundary: Vec<[f64; 2]> = obs.blob.boundary.iter().map(|b| [f64::from(b[0]), f64::from(b[1])]).collect();
     let (width_px, dir_px) = min_width(&boundary).ok_or("degenerate contour")?;
     let fx = pair.calibration.intrinsics.fx;
@@ -222,8 +233,14 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     let part_index = truth.ids.iter().position(|(id, _)| *id == target_id).unwrap_or(0);
     let true_pose = cell.world_from_base.inverse() * truth.start[part_index];
     let true_top = true_pose * Point3::new(0.0, 0.0, target_kind.model().height_m);
-    let true_grasp = Point3::new(true_top.x, true_top.y, true_top.z - GRASP_BELOW_TOP_M);
-    record.grasp_position_error_m = Some((grasp_point - true_grasp).norm());
+    let true_support = true_pose * Point3::origin();
+    let true_grasp = match depth.surround_depth_m {
+        Some(_) => Point3::new(true_top.x, true_top.y, true_support.z + GRASP_ABOVE_SUPPORT_M),
+        None => Point3::new(true_top.x, true_top.y, true_top.z - GRASP_BELOW_TOP_M),
+    };
+    let e = grasp_point - true_grasp;
+    record.grasp_position_error_m = Some(e.norm());
+    record.grasp_error_xyz_m = Some([e.x, e.y, e.z]);
 
     // Plan: approach above the part (both finger orientations; keep the nearer IK branch).
     let (q_now, _) = world.joint_state(&robot).map_err(|e| e.to_string())?;

@@ -4,9 +4,13 @@
 
 use ct_types::{Iso3, Point3, UnitQuat, Vec3, na};
 
-/// How far below the highest point the tool centre point goes, metres: the finger tips (1 cm
-/// below the TCP) then grip the part's wall about 3 cm below its top.
+/// How far below the highest point the tool centre point goes, metres, when the support
+/// around the part could not be measured (the paper's rule: the highest point plus an offset).
 pub const GRASP_BELOW_TOP_M: f64 = 0.016;
+
+/// Height of the tool centre point above the support the part rests on, metres: the finger
+/// tips (1 cm below the TCP) stop 1 cm above the table and grip the part's wall.
+pub const GRASP_ABOVE_SUPPORT_M: f64 = 0.02;
 
 /// The narrowest width of a 2-D point set (pixels) and the unit direction across it.
 pub fn min_width(points: &[[f64; 2]]) -> Option<(f64, [f64; 2])> {

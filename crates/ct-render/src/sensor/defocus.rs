@@ -80,7 +80,7 @@ pub(crate) fn render(frame: &mut Frame<'_>, cfg: &DefocusConfig, world_from_sens
             })
             .collect()
     };
-    let shader = Shader::new(lighting, world_from_sensor, &maps, &frame.scene.materials, Some(projector));
+    let shader = Shader::new(lighting, world_from_sensor, &maps, &frame.scene.materials, Some(projector)).with_textures(crate::shading::texture_frames(&frame.scene, world_from_sensor));
     // Blurs a shaded view with the blur-diameter map `blur` and adds the camera noise.
     let image = |g: &GBuffer, blur: &[f32], stream: &str| {
         let blurred = psf::defocus(&g.intensity, &g.depth, blur, g.width, g.height);

@@ -33,7 +33,7 @@ pub(crate) fn render(frame: &mut Frame<'_>, cfg: &StereoConfig, world_from_senso
     let maps = light_shadow_maps(&frame.scene, lighting, frame.options.shadow());
     let exposure = cfg.exposure as f32;
     let mut view_of = |camera: &Camera, image: &str, keep: Keep| {
-        let shader = Shader::new(lighting, &camera.world_from_camera, &maps, &frame.scene.materials, None);
+        let shader = Shader::new(lighting, &camera.world_from_camera, &maps, &frame.scene.materials, None).with_textures(crate::shading::texture_frames(&frame.scene, &camera.world_from_camera));
         let mut g = view::draw(&frame.scene, &plan, camera, frame.options.raster(), Some(&shader), keep, frame.scratch, GBuffer::empty());
         let ideal = g.take_intensity().map(|v| v * exposure);
         let grey = camera_image(&ideal, &cfg.noise, frame.seed, &crate::noise::stream_name(name, image, frame.frame_index));

@@ -21,6 +21,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Render what a world's sensors see, with ground truth, to PNG and JSON files.
+    Render(cmd::render::RenderArgs),
     /// Run a batch of closed-loop episodes, score them, and record them for Rerun.
     Run(cmd::run::RunArgs),
     /// Build a world, let it settle, and print what it holds.
@@ -30,6 +32,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Render(args) => cmd::render::run(&args),
         Command::Run(args) => cmd::run::run(&args),
         Command::World(args) => cmd::world::run(&args),
     };

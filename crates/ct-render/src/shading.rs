@@ -353,25 +353,35 @@ pub(crate) struct Shader<'a> {
     textures: Vec<Option<Affine>>,
 }
 
+/// Hash of a lattice point to `[-1, 1]`.
+#[inline(always)]
+fn lattice(x: i32, y: i32, z: i32) -> f32 {
+    let mut h = (x as u32).wrapping_mul(0x8da6_b343) ^ (y as u32).wrapping_mul(0xd816_3841) ^ (z as u32).wrapping_mul(0xcb1a_b31f);
+    h ^= h >> 13;
+    h = h.wrapping_mul(0x5bd1_e995);
+    h ^= h >> 15;
+    (h >> 8) as f32 * (2.0 / 16_777_216.0) - 1.0
+}
+
+/// `floor` as an integer, without the libm call.
+#[inline(always)]
+fn floor_i(v: f32) -> i32 {
+    let i = v as i32;
+    i - i32::from(v < i as f32)
+}
+
 /// Value noise in `[-1, 1]` on the integer lattice, smoothly interpolated.
+#[inline]
 fn value_noise(p: V3) -> f32 {
-    let hash = |x: i32, y: i32, z: i32| {
-        let mut h = (x as u32).wrapping_mul(0x8da6_b343) ^ (y as u32).wrapping_mul(0xd816_3841) ^ (z as u32).wrapping_mul(0xcb1a_b31f);
-        h ^= h >> 13;
-        h = h.wrapping_mul(0x5bd1_e995);
-        h ^= h >> 15;
-        (h >> 8) as f32 * (2.0 / 16_777_216.0) - 1.0
-    };
-    let f = p.map(|c| c.floor());
-    let t = [p[0] - f[0], p[1] - f[1], p[2] - f[2]].map(|u| u * u * (3.0 - 2.0 * u));
-    let (x, y, z) = (f[0] as i32, f[1] as i32, f[2] as i32);
+    let (x, y, z) = (floor_i(p[0]), floor_i(p[1]), floor_i(p[2]));
+    let s = |u: f32| u * u * (3.0 - 2.0 * u);
+    let (tx, ty, tz) = (s(p[0] - x as f32), s(p[1] - y as f32), s(p[2] - z as f32));
     let lerp = |a: f32, b: f32, u: f32| a + (b - a) * u;
-    let c = |dx: i32, dy: i32, dz: i32| hash(x + dx, y + dy, z + dz);
-    let x00 = lerp(c(0, 0, 0), c(1, 0, 0), t[0]);
-    let x10 = lerp(c(0, 1, 0), c(1, 1, 0), t[0]);
-    let x01 = lerp(c(0, 0, 1), c(1, 0, 1), t[0]);
-    let x11 = lerp(c(0, 1, 1), c(1, 1, 1), t[0]);
-    lerp(lerp(x00, x10, t[1]), lerp(x01, x11, t[1]), t[2])
+    let x00 = lerp(lattice(x, y, z), lattice(x + 1, y, z), tx);
+    let x10 = lerp(lattice(x, y + 1, z), lattice(x + 1, y + 1, z), tx);
+    let x01 = lerp(lattice(x, y, z + 1), lattice(x + 1, y, z + 1), tx);
+    let x11 = lerp(lattice(x, y + 1, z + 1), lattice(x + 1, y + 1, z + 1), tx);
+    lerp(lerp(x00, x10, ty), lerp(x01, x11, ty), tz)
 }
 
 /// The surface texture at body-frame point `p`: two octaves of value noise at feature size

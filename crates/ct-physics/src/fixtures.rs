@@ -60,13 +60,13 @@ fn at(x: f64, y: f64, z: f64) -> Iso3 {
     Iso3::translation(x, y, z)
 }
 
-/// The floor: a 10 × 10 m slab whose top is z = 0.
+/// The floor: a 4 × 4 m slab around the world origin whose top is z = 0.
 pub(crate) fn floor(albedo: f64) -> Fixture {
     Fixture {
         name: "floor".into(),
         kind: "floor",
         world_from_body: Iso3::identity(),
-        boxes: vec![FixtureBox { body_from_box: at(0.0, 0.0, -0.05), half_extents: [5.0, 5.0, 0.05], material: Material::matte(albedo).with_rgb([90, 90, 96]).with_texture(0.25, 0.01), collides: true }],
+        boxes: vec![FixtureBox { body_from_box: at(0.0, 0.0, -0.05), half_extents: [2.0, 2.0, 0.05], material: Material::matte(albedo).with_rgb([90, 90, 96]).with_texture(0.25, 0.01), collides: true }],
         extra_visuals: vec![],
         friction: 0.8,
     }

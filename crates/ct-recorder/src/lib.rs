@@ -84,7 +84,7 @@ impl Recorder {
     /// A recording kept in memory (write it with [`write_rrd`]). `recording_id` names it in
     /// the viewer's recording list.
     pub fn in_memory(application: &'static str, recording_id: &str) -> Result<Self, RecorderError> {
-        let (rec, storage) = rerun::RecordingStreamBuilder::new(application).recording_id(recording_id.to_string()).memory().map_err(rr_err)?;
+        let (rec, storage) = rerun::RecordingStreamBuilder::new(application).recording_id(recording_id.to_string()).recording_name(recording_id.to_string()).memory().map_err(rr_err)?;
         let r = Self { rec, memory: Some(storage), meshes_logged: BTreeSet::new() };
         r.log_world_frame()?;
         Ok(r)
@@ -92,7 +92,7 @@ impl Recorder {
 
     /// A recording streamed to a running viewer at `url` (e.g. `rerun+http://127.0.0.1:9876/proxy`).
     pub fn connect(application: &'static str, recording_id: &str, url: &str) -> Result<Self, RecorderError> {
-        let rec = rerun::RecordingStreamBuilder::new(application).recording_id(recording_id.to_string()).connect_grpc_opts(url).map_err(rr_err)?;
+        let rec = rerun::RecordingStreamBuilder::new(application).recording_id(recording_id.to_string()).recording_name(recording_id.to_string()).connect_grpc_opts(url).map_err(rr_err)?;
         let r = Self { rec, memory: None, meshes_logged: BTreeSet::new() };
         r.log_world_frame()?;
         Ok(r)

@@ -32,4 +32,4 @@ pub use batch::{episode_seed, run_batch};
 pub use error::EpisodeError;
 pub use observer::{NoObserver, Observer, SeenObject};
 pub use placement::PartSet;
-pub use score::{EpisodeRecord, Outcome, Summary};
+pub use score::{EpisodeRecord, Outcome, Summary, WallProfile};

@@ -69,14 +69,62 @@ pub struct EpisodeRecord {
     pub held_s: f64,
     /// Simulated duration, seconds.
     pub sim_time_s: f64,
-    /// Wall-clock duration, seconds (the one field that is not a function of the seed).
+    /// Wall-clock duration, seconds (with `wall_profile`, the only fields that are not a
+    /// function of the seed).
     pub wall_time_s: f64,
+    /// Where the wall time went.
+    #[serde(default)]
+    pub wall_profile: WallProfile,
+}
+
+/// Wall-clock seconds an episode spent per stage. Measurement, not result: it varies from run
+/// to run and is zeroed by [`EpisodeRecord::deterministic`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct WallProfile {
+    /// Building the world and laying out the parts.
+    pub setup_s: f64,
+    /// Rendering the stereo pair (rasterising, shading, shadows, sensor noise).
+    pub render_s: f64,
+    /// Recognition: stereo matching, segmentation, descriptors, Fuzzy ARTMAP.
+    pub perception_s: f64,
+    /// Grasp choice, IK and trajectory planning.
+    pub planning_s: f64,
+    /// Physics steps with the servo commands and contact bookkeeping.
+    pub physics_s: f64,
+    /// Observer hooks (snapshots for a recorder).
+    pub observe_s: f64,
+}
+
+impl WallProfile {
+    /// The stages as (name, seconds), in episode order.
+    pub fn stages(&self) -> [(&'static str, f64); 6] {
+        [
+            ("setup", self.setup_s),
+            ("render", self.render_s),
+            ("perception", self.perception_s),
+            ("planning", self.planning_s),
+            ("physics", self.physics_s),
+            ("observe", self.observe_s),
+        ]
+    }
+
+    /// The sum of two profiles.
+    pub fn add(&self, other: &WallProfile) -> WallProfile {
+        WallProfile {
+            setup_s: self.setup_s + other.setup_s,
+            render_s: self.render_s + other.render_s,
+            perception_s: self.perception_s + other.perception_s,
+            planning_s: self.planning_s + other.planning_s,
+            physics_s: self.physics_s + other.physics_s,
+            observe_s: self.observe_s + other.observe_s,
+        }
+    }
 }
 
 impl EpisodeRecord {
     /// The record without its wall time: what must be identical between two runs of a seed.
     pub fn deterministic(&self) -> EpisodeRecord {
-        EpisodeRecord { wall_time_s: 0.0, ..self.clone() }
+        EpisodeRecord { wall_time_s: 0.0, wall_profile: WallProfile::default(), ..self.clone() }
     }
 }
 
@@ -111,6 +159,9 @@ pub struct Summary {
     pub sim_time_s: f64,
     /// Total wall time of the episodes, seconds.
     pub wall_time_s: f64,
+    /// Total wall time per stage, seconds.
+    #[serde(default)]
+    pub wall_profile: WallProfile,
 }
 
 fn mean(values: impl Iterator<Item = f64>) -> Option<f64> {
@@ -147,6 +198,7 @@ impl Summary {
             mean_recognition_confidence: mean(records.iter().filter_map(|r| r.recognition_confidence)),
             sim_time_s: records.iter().map(|r| r.sim_time_s).sum(),
             wall_time_s: records.iter().map(|r| r.wall_time_s).sum(),
+            wall_profile: records.iter().fold(WallProfile::default(), |acc, r| acc.add(&r.wall_profile)),
         }
     }
 
@@ -178,6 +230,8 @@ impl Summary {
         }
         if self.wall_time_s > 0.0 {
             let _ = writeln!(s, "time         {:.1} s simulated in {:.2} s of episode wall time ({:.0}× real time)", self.sim_time_s, self.wall_time_s, self.sim_time_s / self.wall_time_s);
+            let stages: Vec<String> = self.wall_profile.stages().iter().map(|(name, t)| format!("{name} {:.0} %", 100.0 * t / self.wall_time_s)).collect();
+            let _ = writeln!(s, "  wall time  {}", stages.join(", "));
         }
         s
     }

@@ -6,6 +6,7 @@
 //! else.
 
 use std::collections::BTreeSet;
+use std::time::Instant;
 
 use ct_control::{JointTrajectory, WaypointTrajectory, cartesian_line};
 use ct_physics::{JointCommand, SimWorld};
@@ -57,7 +58,7 @@ const OBSERVE_HZ: f64 = 30.0;
 
 /// Runs episode `index` of a batch seeded with `seed`.
 pub fn run_episode(cell: &Kr16Cell, config: &Kr16EpisodeConfig, index: usize, seed: u64, observer: &mut dyn Observer) -> EpisodeRecord {
-    let wall = std::time::Instant::now();
+    let wall = Instant::now();
     let episode_seed = crate::batch::episode_seed(seed, index);
     let mut record = EpisodeRecord {
         episode: index,
@@ -80,6 +81,7 @@ pub fn run_episode(cell: &Kr16Cell, config: &Kr16EpisodeConfig, index: usize, se
         held_s: 0.0,
         sim_time_s: 0.0,
         wall_time_s: 0.0,
+        wall_profile: Default::default(),
     };
     if let Err(reason) = run(cell, config, episode_seed, observer, &mut record) {
         record.outcome = Outcome::Error;
@@ -88,6 +90,14 @@ pub fn run_episode(cell: &Kr16Cell, config: &Kr16EpisodeConfig, index: usize, se
     record.success = record.outcome == Outcome::Success;
     record.wall_time_s = wall.elapsed().as_secs_f64();
     record
+}
+
+/// Seconds since `clock`, which restarts.
+fn lap(clock: &mut Instant) -> f64 {
+    let now = Instant::now();
+    let s = (now - *clock).as_secs_f64();
+    *clock = now;
+    s
 }
 
 /// Ground truth of the laid-out parts: what the scorer compares with.
@@ -142,6 +152,7 @@ impl Collisions {
 
 /// The episode body; `Err` is a set-up failure (the record says `error`).
 fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dyn Observer, record: &mut EpisodeRecord) -> Result<(), String> {
+    let mut clock = Instant::now();
     let spec = std::sync::Arc::new(empty_world(&cell.world));
     let mut world = SimWorld::build(spec.clone(), seed).map_err(|e| e.to_string())?;
     let robot = cell.robot.clone();
@@ -170,10 +181,12 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     observer.time(world.time_s());
     observer.scene(&world.snapshot());
     observer.note(&record.task);
+    record.wall_profile.setup_s = lap(&mut clock);
 
     // Look.
     let mut renderer = Renderer::new();
     let (frame, pair) = render_pair(&mut renderer, &world, &cell.sensor, seed, 0).map_err(|e| e.to_string())?;
+    record.wall_profile.render_s = lap(&mut clock);
     let (disparity, observations) = describe_pair(&pair.left, &pair.right, &pair.calibration, &cell.light, &cell.pair_config).map_err(|e| format!("recognition: {e}"))?;
     record.objects_seen = observations.len();
     let predictions = classify(&observations, &cell.classifier, cell.features).map_err(|e| format!("classification: {e}"))?;
@@ -195,7 +208,9 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
             chosen: chosen.is_some_and(|c| c.0 == i),
         })
         .collect();
+    record.wall_profile.perception_s = lap(&mut clock);
     observer.stereo(&cell.sensor.name, &frame, Some(&disparity.disparity), &seen);
+    record.wall_profile.observe_s += lap(&mut clock);
     let Some((chosen, confidence)) = chosen else {
         record.outcome = Outcome::NotFound;
         record.failure_reason = Some(format!("no object recognised as {target_kind} among {}", observations.len()));
@@ -285,7 +300,11 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     let world_path: Vec<Point3> = std::iter::once(cell.world_from_base * Point3::from(chain.forward(&start).translation.vector))
         .chain(descend.poses.iter().chain(&lift.poses).map(|p| cell.world_from_base * Point3::from(p.translation.vector)))
         .collect();
+    record.wall_profile.planning_s = lap(&mut clock);
     observer.plan(&world_path, &(cell.world_from_base * grasp));
+    record.wall_profile.observe_s += lap(&mut clock);
+    let mut physics_s = 0.0;
+    let mut observe_s = 0.0;
 
     // Execute.
     world.command_joint(&robot, FINGER_JOINT, JointCommand::Position(opening)).map_err(|e| e.to_string())?;
@@ -306,6 +325,7 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
         }
         world.step();
         collisions.update(world, target_id);
+        physics_s += lap(&mut clock);
         if world.steps() % observe_every == 0 {
             observer.time(world.time_s());
             let snap = world.snapshot();
@@ -313,6 +333,7 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
             if let Ok(poses) = world.link_poses(&robot) {
                 observer.tool(&poses[tcp_link]);
             }
+            observe_s += lap(&mut clock);
         }
         Ok(())
     };
@@ -359,6 +380,8 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
         }
     }
     let final_lift = target_z(&world) - z0;
+    record.wall_profile.physics_s = physics_s;
+    record.wall_profile.observe_s += observe_s;
     record.lift_height_m = max_lift.max(0.0);
     record.held_s = held;
     // What is in the gripper: any part raised well above where it lay.

@@ -21,6 +21,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// List what an `.rrd` recording holds: recordings, entities, rows, simulated time.
+    Inspect(cmd::inspect::InspectArgs),
     /// Render what a world's sensors see, with ground truth, to PNG and JSON files.
     Render(cmd::render::RenderArgs),
     /// Run a batch of closed-loop episodes, score them, and record them for Rerun.
@@ -32,6 +34,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Inspect(args) => cmd::inspect::run(&args),
         Command::Render(args) => cmd::render::run(&args),
         Command::Run(args) => cmd::run::run(&args),
         Command::World(args) => cmd::world::run(&args),

@@ -12,6 +12,7 @@
 //!   their pinhole models and images; [`Recorder::log_contours`], [`Recorder::log_path3d`],
 //!   [`Recorder::log_scalar`], [`Recorder::log_text`] for the rest.
 //! - [`write_rrd`]: several in-memory recordings into one `.rrd` file, in the given order.
+//! - [`read_rrd`]: a file's recordings, entities, chunk counts and sim-time span.
 //!
 //! # Entity layout
 //! `world/bodies/<body name>` (robot links are `world/bodies/<robot>/<link>`) carry a
@@ -20,10 +21,12 @@
 //! children of the image they annotate; scores are `scores/<name>` scalars.
 
 mod episode_observer;
+pub mod inspect;
 
 use std::collections::BTreeSet;
 
 pub use episode_observer::EpisodeRecorder;
+pub use inspect::{RrdContents, read_rrd};
 
 use ct_types::{CameraIntrinsics, DepthImage, GrayImage, Iso3, Point3, SceneSnapshot, Shape};
 use rerun::RecordingStream;
@@ -38,6 +41,14 @@ pub enum RecorderError {
     /// The `.rrd` file could not be written.
     #[error("{path}: cannot write the recording: {message}")]
     Write {
+        /// The file.
+        path: String,
+        /// Why.
+        message: String,
+    },
+    /// An `.rrd` file could not be read back.
+    #[error("{path}: cannot read the recording: {message}")]
+    Read {
         /// The file.
         path: String,
         /// Why.

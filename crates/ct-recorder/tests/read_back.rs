@@ -1,26 +1,9 @@
 //! A written `.rrd` file reads back with the entities the recorder logged.
 
-use std::collections::BTreeSet;
 use std::sync::Arc;
 
-use ct_recorder::{Recorder, write_rrd};
+use ct_recorder::{Recorder, read_rrd, write_rrd};
 use ct_types::{BodyClass, BodyView, CameraIntrinsics, GrayImage, InstanceId, Iso3, Material, PartKind, Point3, SceneSnapshot, Shape, Visual};
-
-/// Entity paths of every chunk in an `.rrd` file, and the number of recordings.
-fn entities(path: &std::path::Path) -> (BTreeSet<String>, usize) {
-    let file = std::io::BufReader::new(std::fs::File::open(path).expect("the recording exists"));
-    let mut paths = BTreeSet::new();
-    let mut stores = BTreeSet::new();
-    for msg in re_log_encoding::DecoderApp::decode_eager(file).expect("a valid rrd") {
-        let msg = msg.expect("a valid message");
-        stores.insert(format!("{:?}", msg.store_id()));
-        if let re_log_types::LogMsg::ArrowMsg(_, arrow) = &msg {
-            let chunk = re_chunk::Chunk::from_arrow_msg(arrow).expect("a chunk");
-            paths.insert(chunk.entity_path().to_string());
-        }
-    }
-    (paths, stores.len())
-}
 
 fn snapshot() -> SceneSnapshot {
     let part = PartKind::RoundedSquare.model();
@@ -47,6 +30,17 @@ fn snapshot() -> SceneSnapshot {
 }
 
 #[test]
+fn a_file_that_is_not_a_recording_is_an_error_naming_it() {
+    let path = std::env::temp_dir().join(format!("ct-recorder-not-rrd-{}.rrd", std::process::id()));
+    std::fs::write(&path, b"this is not a recording").expect("written");
+    let err = read_rrd(&path).expect_err("not an rrd");
+    assert!(err.to_string().contains(&path.display().to_string()), "{err}");
+    let _ = std::fs::remove_file(&path);
+    let missing = read_rrd(std::path::Path::new("/nonexistent/x.rrd")).expect_err("missing");
+    assert!(missing.to_string().contains("/nonexistent/x.rrd"), "{missing}");
+}
+
+#[test]
 fn recordings_read_back_with_their_entities() {
     let dir = std::env::temp_dir().join(format!("ct-recorder-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
@@ -68,10 +62,17 @@ fn recordings_read_back_with_their_entities() {
     }
     let path = dir.join("two.rrd");
     write_rrd(&path, &storages).expect("written");
-    let (paths, recordings) = entities(&path);
+    let contents = read_rrd(&path).expect("reads back");
     for expected in ["world/bodies/table", "world/bodies/kr16/link_1", "world/bodies/rsq/visual_0", "world/sensors/bb2/left", "world/sensors/bb2/left/image", "world/plan/tool_path", "scores/success", "log"] {
-        assert!(paths.iter().any(|p| p.trim_start_matches('/') == expected), "{expected} missing from {paths:?}");
+        assert!(contents.has_entity(expected), "{expected} missing from {:?}", contents.recordings.iter().map(|r| r.entities.keys().collect::<Vec<_>>()).collect::<Vec<_>>());
     }
-    assert_eq!(recordings, 2, "one recording per episode");
+    assert_eq!(contents.recordings.len(), 2, "one recording per episode");
+    for r in &contents.recordings {
+        // Poses were logged at three times, 0.0 to 0.2 s of simulated time.
+        assert_eq!(r.sim_time_s, Some((0.0, 0.2)), "{}", r.recording_id);
+        assert!(r.entities["world/bodies/table"].rows >= 3, "{:?}", r.entities["world/bodies/table"]);
+        assert!(r.entities["scores/success"].components.iter().any(|c| c.contains("calar")), "{:?}", r.entities["scores/success"]);
+    }
+    assert_ne!(contents.recordings[0].recording_id, contents.recordings[1].recording_id);
     let _ = std::fs::remove_dir_all(&dir);
 }

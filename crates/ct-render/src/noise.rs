@@ -80,8 +80,9 @@ pub(crate) fn camera_image(ideal: &Image<f32>, noise: &CameraNoise, seed: u64, n
             if let Some(rng) = rng.as_mut() {
                 e += (e + read_var).sqrt() * normal_from_word(rng.next_u32());
             }
-            let dn = (e.clamp(0.0, full_well) / full_well * levels).round();
-            *px = (dn / levels * 255.0).round() as u8;
+            // Round half up by truncation (both are non-negative): no libm call per pixel.
+            let dn = (e.clamp(0.0, full_well) / full_well * levels + 0.5) as u32 as f32;
+            *px = (dn / levels * 255.0 + 0.5) as u8;
         }
     });
     Image::from_vec(w, h, out).unwrap_or_else(|| Image::filled(w, h, 0))

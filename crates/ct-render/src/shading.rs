@@ -39,13 +39,13 @@ impl Affine {
     #[inline]
     pub fn point(&self, p: V3) -> V3 {
         let m = &self.m;
-        [0, 1, 2].map(|i| m[i][0] * p[0] + m[i][1] * p[1] + m[i][2] * p[2] + m[i][3])
+        [m[0][0] * p[0] + m[0][1] * p[1] + m[0][2] * p[2] + m[0][3], m[1][0] * p[0] + m[1][1] * p[1] + m[1][2] * p[2] + m[1][3], m[2][0] * p[0] + m[2][1] * p[1] + m[2][2] * p[2] + m[2][3]]
     }
 
     #[inline]
     pub fn vector(&self, v: V3) -> V3 {
         let m = &self.m;
-        [0, 1, 2].map(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
+        [m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2], m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2], m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2]]
     }
 }
 
@@ -387,7 +387,7 @@ fn value_noise(p: V3) -> f32 {
 /// The surface texture at body-frame point `p`: two octaves of value noise at feature size
 /// `1 / inv_scale`, in `[-1, 1]`.
 pub(crate) fn texture_noise(p: V3, inv_scale: f32) -> f32 {
-    let q = p.map(|c| c * inv_scale);
+    let q = [p[0] * inv_scale, p[1] * inv_scale, p[2] * inv_scale];
     let r = [q[0] * 2.7 + 17.3, q[1] * 2.7 + 5.1, q[2] * 2.7 + 11.9];
     (0.65 * value_noise(q) + 0.35 * value_noise(r)).clamp(-1.0, 1.0)
 }
@@ -526,7 +526,7 @@ impl<'a> Shader<'a> {
         let mut e = 0.0f32;
         let mut s = 0.0f32;
         let inv_p = 1.0 / dot(p, p).sqrt();
-        let view = p.map(|c| -c * inv_p);
+        let view = [-p[0] * inv_p, -p[1] * inv_p, -p[2] * inv_p];
         let add = |to_light: V3, k: f32, diffuse: bool, e: &mut f32, s: &mut f32| {
             if diffuse {
                 *e += k * dot(n, to_light);
@@ -544,7 +544,7 @@ impl<'a> Shader<'a> {
             let d = [l.position[0] - p[0], l.position[1] - p[1], l.position[2] - p[2]];
             let d2 = dot(d, d);
             let inv = 1.0 / d2.sqrt();
-            let to_light = d.map(|c| c * inv);
+            let to_light = [d[0] * inv, d[1] * inv, d[2] * inv];
             if dot(n, to_light) <= 0.0 {
                 continue;
             }

@@ -108,9 +108,16 @@ impl ShadowMap {
         } else {
             &self.faces[0]
         };
-        let r = &face.rotation;
-        let rot = |v: [f32; 3]| [0, 1, 2].map(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2]);
-        let (p, n) = (rot(point), rot(normal));
+        let (p, n) = if self.cube {
+            let r = &face.rotation;
+            let rot = |v: [f32; 3]| {
+                [r[0][0] * v[0] + r[0][1] * v[1] + r[0][2] * v[2], r[1][0] * v[0] + r[1][1] * v[1] + r[1][2] * v[2], r[2][0] * v[0] + r[2][1] * v[1] + r[2][2] * v[2]]
+            };
+            (rot(point), rot(normal))
+        } else {
+            // A single map's frame is the light's own.
+            (point, normal)
+        };
         if p[2] <= 0.0 {
             return 1.0;
         }
@@ -127,9 +134,13 @@ impl ShadowMap {
         if !(u > -1.0 && v > -1.0 && u < w as f32 && v < h as f32) {
             return 1.0;
         }
-        let (u0, v0) = (u.floor(), v.floor());
-        let (fu, fv) = (u - u0, v - v0);
-        let (u0, v0) = (u0 as i64, v0 as i64);
+        // `floor` without the libm call (u, v > −1 here).
+        let floor = |x: f32| {
+            let i = x as i64;
+            i - i64::from(x < i as f32)
+        };
+        let (u0, v0) = (floor(u), floor(v));
+        let (fu, fv) = (u - u0 as f32, v - v0 as f32);
         let z = q[2] - DEPTH_BIAS_TEXELS * texel;
         let lit = |x: i64, y: i64| -> f32 {
             if x < 0 || y < 0 || x >= w || y >= h {

@@ -25,6 +25,10 @@ enum Command {
     Run(cmd::run::RunArgs),
     /// Build a world, let it settle, and print what it holds.
     World(cmd::world::WorldArgs),
+    /// Run one of the papers' experiments on the twin and compare with the paper.
+    Experiment(cmd::experiment::ExperimentArgs),
+    /// Recognition on image files: describe, train, classify, light calibration, export from the twin.
+    Vision(cmd::vision::VisionArgs),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +36,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => cmd::run::run(&args),
         Command::World(args) => cmd::world::run(&args),
+        Command::Experiment(args) => cmd::experiment::run(&args),
+        Command::Vision(args) => cmd::vision::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

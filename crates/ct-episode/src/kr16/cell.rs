@@ -177,13 +177,19 @@ pub fn pair_config(sensor: &SensorConfig) -> PairConfig {
 }
 
 /// The light direction from an image of the calibration sphere at the table centre.
-fn calibrate_light(empty: &Arc<WorldSpec>, sensor: &SensorConfig, renderer: &mut Renderer, seed: u64) -> Result<LightCalibration, EpisodeError> {
+pub(crate) fn calibrate_light(empty: &Arc<WorldSpec>, sensor: &SensorConfig, renderer: &mut Renderer, seed: u64) -> Result<LightCalibration, EpisodeError> {
+    let pair = sphere_pair(empty, sensor, renderer, seed)?;
+    ct_vision::light::estimate_from_sphere(&pair.left, &ct_vision::segment::SegmentConfig::default()).map_err(|e| EpisodeError::Calibration(format!("light from the calibration sphere: {e}")))
+}
+
+/// The stereo pair of the calibration sphere at the table centre.
+pub(crate) fn sphere_pair(empty: &Arc<WorldSpec>, sensor: &SensorConfig, renderer: &mut Renderer, seed: u64) -> Result<StereoImages, EpisodeError> {
     let mut world = SimWorld::build(empty.clone(), seed)?;
     let table = &empty.tables[0];
     world.add_part(PartKind::CalibrationSphere, &(table.world_from_top * Iso3::translation(0.0, 0.0, 0.0005)), "calibration_sphere")?;
     world.step_for(0.2);
     let (_, pair) = render_pair(renderer, &world, sensor, seed, 1_000_000)?;
-    ct_vision::light::estimate_from_sphere(&pair.left, &ct_vision::segment::SegmentConfig::default()).map_err(|e| EpisodeError::Calibration(format!("light from the calibration sphere: {e}")))
+    Ok(pair)
 }
 
 /// Hand–eye calibration: the marker shown at `MARKER_VIEWS` poses over the table.
@@ -250,8 +256,41 @@ fn train(
     classes: &[PartKind],
     seed: u64,
 ) -> Result<(FuzzyArtmap, usize), EpisodeError> {
-    const VIEWS_PER_PART: usize = 3;
-    let mut samples: Vec<(Vec<f32>, usize)> = Vec::new();
+    let samples: Vec<(Vec<f32>, usize)> =
+        training_views(empty, sensor, renderer, light, config, classes, seed)?.into_iter().map(|v| (v.descriptor.vector(features), v.class)).collect();
+    if samples.len() < classes.len() {
+        return Err(EpisodeError::Vision(format!("only {} training views gave a descriptor", samples.len())));
+    }
+    let mut net = FuzzyArtmap::new(FuzzyArtmapConfig::paper(), features.len()).map_err(|e| EpisodeError::Vision(e.to_string()))?;
+    net.train(&samples).map_err(|e| EpisodeError::Vision(e.to_string()))?;
+    Ok((net, samples.len()))
+}
+
+/// Training views per workpiece.
+pub(crate) const VIEWS_PER_PART: usize = 3;
+
+/// One training view: the rendered pair and the descriptor of its largest object.
+pub(crate) struct TrainingView {
+    /// Class index.
+    pub class: usize,
+    /// The rectified pair the descriptor came from.
+    pub pair: StereoImages,
+    /// The descriptor of the view's largest object.
+    pub descriptor: ct_vision::descriptor::Kr16Descriptor,
+}
+
+/// The training views: [`VIEWS_PER_PART`] of each workpiece, alone, at random places; views
+/// whose largest object has no descriptor are left out.
+pub(crate) fn training_views(
+    empty: &Arc<WorldSpec>,
+    sensor: &SensorConfig,
+    renderer: &mut Renderer,
+    light: &LightCalibration,
+    config: &PairConfig,
+    classes: &[PartKind],
+    seed: u64,
+) -> Result<Vec<TrainingView>, EpisodeError> {
+    let mut views = Vec::new();
     for (class, kind) in classes.iter().enumerate() {
         for view in 0..VIEWS_PER_PART {
             let view_seed = crate::batch::episode_seed(seed ^ 0x7472_6169_6e00, class * VIEWS_PER_PART + view);
@@ -265,14 +304,9 @@ fn train(
             // The training view holds one part: take the largest object.
             let Some(obs) = observations.iter().max_by_key(|o| o.blob.area_px) else { continue };
             if let Ok(d) = &obs.descriptor {
-                samples.push((d.vector(features), class));
+                views.push(TrainingView { class, descriptor: d.clone(), pair });
             }
         }
     }
-    if samples.len() < classes.len() {
-        return Err(EpisodeError::Vision(format!("only {} training views gave a descriptor", samples.len())));
-    }
-    let mut net = FuzzyArtmap::new(FuzzyArtmapConfig::paper(), features.len()).map_err(|e| EpisodeError::Vision(e.to_string()))?;
-    net.train(&samples).map_err(|e| EpisodeError::Vision(e.to_string()))?;
-    Ok((net, samples.len()))
+    Ok(views)
 }

@@ -1,7 +1,8 @@
-//! The KR16 stereo cell's pick episode.
+//! The KR16 stereo cell: its pick episode and the paper's recognition experiment.
 
 pub mod cell;
 pub mod episode;
+pub mod experiment;
 pub mod grasp;
 
 pub use cell::{Kr16Cell, PreparationReport};

@@ -1,0 +1,99 @@
+//! `celltwin experiment kr16-recognition [WORLD]`: the KR16 paper's recognition experiment
+//! (§8.1: Fig. 14, Tables 4 and 5) on the twin, printed beside the paper's figures and
+//! written to `DIR/kr16_recognition.json` and CSV files.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+use ct_episode::kr16::experiment::{ExperimentConfig, ExperimentReport, run_experiment};
+
+/// Arguments of `celltwin experiment`.
+#[derive(Debug, Args)]
+pub struct ExperimentArgs {
+    #[command(subcommand)]
+    pub which: Experiment,
+}
+
+/// The experiments.
+#[derive(Debug, Subcommand)]
+pub enum Experiment {
+    /// The KR16 paper's recognition experiment: train on 3 views per workpiece, test under
+    /// 3 days x 3 times of day, 6 locations, 4 scales and 5 slopes, for the six feature sets.
+    Kr16Recognition(Kr16RecognitionArgs),
+}
+
+/// Arguments of `celltwin experiment kr16-recognition`.
+#[derive(Debug, Args)]
+pub struct Kr16RecognitionArgs {
+    /// World file (default: the embedded worlds/kr16_stereo.toml).
+    pub world: Option<PathBuf>,
+    /// Output directory for kr16_recognition.json and the CSV files.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Seed (default: the world's own seed).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (default: all cores; results do not depend on it).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// A small run (1 day, 3 locations, one lighting per slope and scale) for a first look.
+    #[arg(long)]
+    pub quick: bool,
+}
+
+/// Runs `celltwin experiment ...`.
+pub fn run(args: &ExperimentArgs) -> Result<()> {
+    match &args.which {
+        Experiment::Kr16Recognition(a) => kr16_recognition(a),
+    }
+}
+
+fn kr16_recognition(args: &Kr16RecognitionArgs) -> Result<()> {
+    let (spec, origin) = crate::input::load_world(args.world.as_deref())?;
+    let seed = args.seed.unwrap_or(spec.seed);
+    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    if threads == 0 {
+        bail!("--threads must be at least 1");
+    }
+    let config = if args.quick { ExperimentConfig::quick(seed) } else { ExperimentConfig::paper(seed) };
+    let out = crate::input::output_dir(&args.out)?;
+    eprintln!("celltwin: {origin}: light calibration and training (3 views per workpiece), then the test views on {threads} threads");
+    let started = std::time::Instant::now();
+    let progress = indicatif::ProgressBar::new(0);
+    progress.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} test views, {elapsed} elapsed, eta {eta}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    let report = run_experiment(&spec, &config, threads, |done, total| {
+        progress.set_length(total as u64);
+        progress.set_position(done as u64);
+    })
+    .with_context(|| format!("{origin}: the recognition experiment failed"))?;
+    progress.finish_and_clear();
+    let elapsed = started.elapsed().as_secs_f64();
+    print!("{}", report.tables());
+    let t = &report.training;
+    println!("\ntraining: {} of {} views gave a descriptor; light from the sphere {:?}; categories per feature set {:?}", t.samples, t.views, t.light_direction_in_camera.map(|v| (v * 1000.0).round() / 1000.0), t.categories);
+    for (path, text) in write_files(&out, &report)? {
+        println!("{:<12} {}", text, path.display());
+    }
+    eprintln!("celltwin: {} test views in {elapsed:.0} s", report.views.len());
+    Ok(())
+}
+
+/// Writes the report's JSON and CSV files into `out`; returns what was written.
+fn write_files(out: &std::path::Path, report: &ExperimentReport) -> Result<Vec<(PathBuf, &'static str)>> {
+    let files: [(&str, &'static str, String); 6] = [
+        ("kr16_recognition.json", "report", serde_json::to_string_pretty(report)? + "\n"),
+        ("kr16_recognition_fig14.csv", "fig. 14", report.fig14_csv()),
+        ("kr16_recognition_slope.csv", "table 4", ExperimentReport::table_csv("slope_deg", &report.full_vector_by_slope)),
+        ("kr16_recognition_scale.csv", "table 5", ExperimentReport::table_csv("closer_percent", &report.full_vector_by_scale)),
+        ("kr16_recognition_conditions.csv", "conditions", report.conditions_csv()),
+        ("kr16_recognition_views.csv", "views", report.views_csv()),
+    ];
+    let mut written = Vec::new();
+    for (name, what, text) in files {
+        let path = out.join(name);
+        std::fs::write(&path, text).with_context(|| format!("{}: cannot write", path.display()))?;
+        written.push((path, what));
+    }
+    Ok(written)
+}

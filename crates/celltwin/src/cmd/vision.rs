@@ -1,0 +1,450 @@
+//! `celltwin vision ...`: the KR16 recognition stack on image files, real or exported from
+//! the twin.
+//!
+//! - `describe --left L.png --right R.png --calib rig.json [--light light.json] [--all]`:
+//!   the descriptor (BOF 180, SFS 175, Depth 176 values) of the largest object, as JSON.
+//! - `train DIR --out net.json [--features bof+sfs+depth]`: a Fuzzy ARTMAP network from a
+//!   folder of labelled pairs.
+//! - `classify DIR --net net.json` or `classify --left L.png --right R.png --calib rig.json
+//!   --net net.json`: the class of the largest object of each pair (and the accuracy when
+//!   the folder is labelled).
+//! - `light --image sphere.png`: the light calibration from an image of a matte sphere.
+//! - `export DIR [WORLD]`: a folder of labelled pairs rendered by the twin (the
+//!   recognition experiment's training views and some of its test views), to try the
+//!   commands above end to end.
+//!
+//! # Files
+//! - `rig.json`: the calibration of the **rectified** pair, the serde form of
+//!   `ct_types::StereoCalibration` — `{"intrinsics": {"width": 640, "height": 480, "fx":
+//!   513.5, "fy": 513.5, "cx": 319.5, "cy": 239.5, "distortion": {"k1": 0, "k2": 0, "p1": 0,
+//!   "p2": 0, "k3": 0}}, "baseline_m": 0.12}` (pixels, metres; OpenCV conventions, pixel
+//!   centres at integers; the left camera is the reference and the right one sits
+//!   `baseline_m` along its +x). Non-zero distortion is refused: it means the images are not
+//!   rectified.
+//! - `light.json`: the serde form of `ct_vision::sfs::LightCalibration` —
+//!   `{"direction_in_camera": [x, y, z], "albedo_grey": null, "ambient_grey": 20.0}`
+//!   (unit vector toward the light in the left camera's frame, z < 0).
+//! - Images: 8-bit grey PNGs (16-bit grey keeps its high byte; RGB only if every pixel is
+//!   grey), `<name>_left.png` and `<name>_right.png`, both of the calibration's size, rows
+//!   aligned (a pair whose matches lie on other rows is refused).
+//! - A labelled folder: `DIR/rig.json`, optionally `DIR/light.json`, and
+//!   `DIR/<class>/<name>_left.png` + `DIR/<class>/<name>_right.png`; the class is the
+//!   subfolder's name.
+//! - `net.json`: `{"format": "celltwin-kr16-classifier/1", "classes": [...], "features":
+//!   {"bof", "sfs", "depth"}, "pair_config": {...}, "net": <Fuzzy ARTMAP>}` — the network
+//!   with what it needs to be used again the same way.
+
+mod load;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::{Args, Subcommand};
+use ct_episode::kr16::experiment::{ExperimentConfig, export_views};
+use ct_types::StereoCalibration;
+use ct_vision::artmap::{FuzzyArtmap, FuzzyArtmapConfig};
+use ct_vision::descriptor::{FeatureSet, Kr16Descriptor, Observation, PairConfig, describe_pair};
+use ct_vision::sfs::LightCalibration;
+use serde::{Deserialize, Serialize};
+
+/// Format tag of the model file.
+const MODEL_FORMAT: &str = "celltwin-kr16-classifier/1";
+
+/// Arguments of `celltwin vision`.
+#[derive(Debug, Args)]
+pub struct VisionArgs {
+    #[command(subcommand)]
+    pub which: Vision,
+}
+
+/// The vision commands.
+#[derive(Debug, Subcommand)]
+pub enum Vision {
+    /// Print the descriptor of the largest object of a rectified stereo pair as JSON.
+    Describe(DescribeArgs),
+    /// Train a Fuzzy ARTMAP network on a folder of labelled pairs (DIR/<class>/<name>_left.png + _right.png, DIR/rig.json).
+    Train(TrainArgs),
+    /// Classify the largest object of a pair, or of every pair of a folder.
+    Classify(ClassifyArgs),
+    /// Measure the light direction from an image of a matte sphere (for shape from shading).
+    Light(LightArgs),
+    /// Write labelled pairs rendered by the twin (the recognition experiment's views).
+    Export(ExportArgs),
+}
+
+/// Where the stereo search looks, shared by the commands that match pairs.
+#[derive(Debug, Args)]
+pub struct RangeArgs {
+    /// Nearest depth of the stereo search, metres.
+    #[arg(long, default_value_t = 0.40)]
+    pub near_m: f64,
+    /// Farthest depth of the stereo search, metres.
+    #[arg(long, default_value_t = 1.2)]
+    pub far_m: f64,
+}
+
+impl RangeArgs {
+    fn pair_config(&self, cal: &StereoCalibration) -> Result<PairConfig> {
+        if !(self.near_m.is_finite() && self.far_m.is_finite() && 0.0 < self.near_m && self.near_m < self.far_m) {
+            bail!("--near-m {} --far-m {}: not a depth range", self.near_m, self.far_m);
+        }
+        Ok(PairConfig::for_rig(cal, self.near_m, self.far_m))
+    }
+}
+
+/// Arguments of `celltwin vision describe`.
+#[derive(Debug, Args)]
+pub struct DescribeArgs {
+    /// Left (reference) image of the rectified pair.
+    #[arg(long)]
+    pub left: PathBuf,
+    /// Right image.
+    #[arg(long)]
+    pub right: PathBuf,
+    /// The rectified pair's calibration (StereoCalibration JSON).
+    #[arg(long)]
+    pub calib: PathBuf,
+    /// Light calibration (LightCalibration JSON; default: a light along the view).
+    #[arg(long)]
+    pub light: Option<PathBuf>,
+    /// Every object, not only the largest.
+    #[arg(long)]
+    pub all: bool,
+    #[command(flatten)]
+    pub range: RangeArgs,
+}
+
+/// Arguments of `celltwin vision train`.
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    /// Folder of labelled pairs.
+    pub dir: PathBuf,
+    /// Where to write the network.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Descriptor parts: bof, sfs, depth joined by '+', or all.
+    #[arg(long, default_value = "all")]
+    pub features: String,
+    /// Calibration (default: DIR/rig.json).
+    #[arg(long)]
+    pub calib: Option<PathBuf>,
+    /// Light calibration (default: DIR/light.json if present, else a light along the view).
+    #[arg(long)]
+    pub light: Option<PathBuf>,
+    #[command(flatten)]
+    pub range: RangeArgs,
+}
+
+/// Arguments of `celltwin vision classify`.
+#[derive(Debug, Args)]
+pub struct ClassifyArgs {
+    /// Folder of pairs (labelled or not); or give --left and --right.
+    #[arg(conflicts_with_all = ["left", "right"], required_unless_present = "left")]
+    pub dir: Option<PathBuf>,
+    /// Left image of one pair.
+    #[arg(long, requires = "right")]
+    pub left: Option<PathBuf>,
+    /// Right image of one pair.
+    #[arg(long, requires = "left")]
+    pub right: Option<PathBuf>,
+    /// The network (from `celltwin vision train`).
+    #[arg(long)]
+    pub net: PathBuf,
+    /// Calibration (default: DIR/rig.json; required with --left/--right).
+    #[arg(long)]
+    pub calib: Option<PathBuf>,
+    /// Light calibration (default: DIR/light.json if present, else a light along the view).
+    #[arg(long)]
+    pub light: Option<PathBuf>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `celltwin vision light`.
+#[derive(Debug, Args)]
+pub struct LightArgs {
+    /// Grey image of one matte white sphere on a darker background.
+    #[arg(long)]
+    pub image: PathBuf,
+    /// Also write the calibration here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Arguments of `celltwin vision export`.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// Output folder (train/, test/, rig.json, light.json, calibration_sphere_left.png).
+    pub dir: PathBuf,
+    /// World file (default: the embedded worlds/kr16_stereo.toml).
+    pub world: Option<PathBuf>,
+    /// Seed (default: the world's own seed).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Test pairs to write (from the experiment's base set).
+    #[arg(long, default_value_t = 24)]
+    pub test_views: usize,
+    /// Worker threads.
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// Runs `celltwin vision ...`.
+pub fn run(args: &VisionArgs) -> Result<()> {
+    match &args.which {
+        Vision::Describe(a) => describe(a),
+        Vision::Train(a) => train(a),
+        Vision::Classify(a) => classify(a),
+        Vision::Light(a) => light(a),
+        Vision::Export(a) => export(a),
+    }
+}
+
+/// The model file.
+#[derive(Debug, Serialize, Deserialize)]
+struct Model {
+    format: String,
+    classes: Vec<String>,
+    features: FeatureSet,
+    pair_config: PairConfig,
+    net: serde_json::Value,
+}
+
+/// `bof`, `sfs`, `depth` joined by `+` (any case), or `all`.
+fn parse_features(s: &str) -> Result<FeatureSet> {
+    if s.eq_ignore_ascii_case("all") {
+        return Ok(FeatureSet::ALL);
+    }
+    let mut f = FeatureSet { bof: false, sfs: false, depth: false };
+    for part in s.split('+') {
+        match part.trim().to_ascii_lowercase().as_str() {
+            "bof" => f.bof = true,
+            "sfs" => f.sfs = true,
+            "depth" => f.depth = true,
+            other => bail!("--features {s}: unknown part {other:?} (expected bof, sfs, depth joined by '+', or all)"),
+        }
+    }
+    Ok(f)
+}
+
+/// The largest object of a pair (each labelled pair shows one part) and its descriptor.
+fn largest(observations: &[Observation], file: &Path) -> Result<(Observation, Kr16Descriptor)> {
+    let obs = observations.iter().max_by_key(|o| o.blob.area_px).ok_or_else(|| anyhow!("{}: no object segmented", file.display()))?;
+    let d = obs.descriptor.clone().map_err(|e| anyhow!("{}: the largest object has no descriptor: {e}", file.display()))?;
+    Ok((obs.clone(), d))
+}
+
+/// Reads, checks and describes one pair.
+fn observe(left: &Path, right: &Path, cal: &StereoCalibration, light: &LightCalibration, config: &PairConfig) -> Result<Vec<Observation>> {
+    let (l, r) = load::pair(left, right, cal, &config.stereo)?;
+    let (_, observations) = describe_pair(&l, &r, cal, light, config).map_err(|e| anyhow!("{}: {e}", left.display()))?;
+    Ok(observations)
+}
+
+fn object_json(o: &Observation) -> serde_json::Value {
+    serde_json::json!({
+        "index": o.blob.index,
+        "area_px": o.blob.area_px,
+        "perimeter_px": o.blob.perimeter_px,
+        "centroid_px": o.blob.centroid_px,
+        "bbox": o.blob.bbox,
+        "descriptor": match &o.descriptor { Ok(d) => serde_json::to_value(d).unwrap_or_default(), Err(_) => serde_json::Value::Null },
+        "descriptor_error": o.descriptor.as_ref().err().map(|e| e.to_string()),
+        "depth": o.depth,
+    })
+}
+
+fn describe(args: &DescribeArgs) -> Result<()> {
+    let cal = load::calibration(&args.calib)?;
+    let light = load::light_or_default(args.light.as_deref(), None)?;
+    let config = args.range.pair_config(&cal)?;
+    let observations = observe(&args.left, &args.right, &cal, &light, &config)?;
+    let value = if args.all {
+        serde_json::json!({ "left": args.left, "right": args.right, "objects": observations.iter().map(object_json).collect::<Vec<_>>() })
+    } else {
+        let (obs, _) = largest(&observations, &args.left)?;
+        let mut v = object_json(&obs);
+        if let serde_json::Value::Object(m) = &mut v {
+            m.insert("left".into(), serde_json::json!(args.left));
+            m.insert("right".into(), serde_json::json!(args.right));
+            m.insert("objects_seen".into(), serde_json::json!(observations.len()));
+        }
+        v
+    };
+    println!("{}", serde_json::to_string_pretty(&value)?);
+    Ok(())
+}
+
+fn train(args: &TrainArgs) -> Result<()> {
+    let features = parse_features(&args.features)?;
+    let cal = load::calibration_in(args.calib.as_deref(), &args.dir)?;
+    let light = load::light_or_default(args.light.as_deref(), Some(&args.dir))?;
+    let config = args.range.pair_config(&cal)?;
+    let pairs = load::folder(&args.dir)?;
+    if let Some(p) = pairs.iter().find(|p| p.class.is_none()) {
+        bail!("{}: training needs labelled pairs in class subfolders (DIR/<class>/<name>_left.png), found {} directly in the folder", args.dir.display(), p.left.display());
+    }
+    let mut classes: Vec<String> = pairs.iter().filter_map(|p| p.class.clone()).collect();
+    classes.dedup();
+    let mut samples = Vec::new();
+    let mut skipped = 0;
+    for p in &pairs {
+        let class = classes.iter().position(|c| Some(c) == p.class.as_ref()).unwrap_or(0);
+        match observe(&p.left, &p.right, &cal, &light, &config).and_then(|o| largest(&o, &p.left)) {
+            Ok((_, d)) => samples.push((d.vector(features), class)),
+            Err(e) => {
+                skipped += 1;
+                eprintln!("celltwin: {e:#}; skipped");
+            }
+        }
+    }
+    for (k, c) in classes.iter().enumerate() {
+        if !samples.iter().any(|s| s.1 == k) {
+            bail!("{}: no usable pair of class {c:?}", args.dir.display());
+        }
+    }
+    let mut net = FuzzyArtmap::new(FuzzyArtmapConfig::paper(), features.len())?;
+    net.train(&samples)?;
+    let model = Model { format: MODEL_FORMAT.into(), classes: classes.clone(), features, pair_config: config, net: serde_json::from_str(&net.to_json())? };
+    std::fs::write(&args.out, serde_json::to_string(&model)? + "\n").with_context(|| format!("{}: cannot write", args.out.display()))?;
+    println!(
+        "trained {} on {} pairs of {} classes ({skipped} skipped): {} categories -> {}",
+        features.name(),
+        samples.len(),
+        classes.len(),
+        net.categories(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+fn read_model(path: &Path) -> Result<(Model, FuzzyArtmap)> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read the network", path.display()))?;
+    let model: Model = serde_json::from_str(&text).map_err(|e| anyhow!("{}: not a celltwin classifier file: {e}", path.display()))?;
+    if model.format != MODEL_FORMAT {
+        bail!("{}: format {:?}, expected {MODEL_FORMAT:?}", path.display(), model.format);
+    }
+    let net = FuzzyArtmap::from_json(&model.net.to_string()).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    if net.input_len() != model.features.len() {
+        bail!("{}: the network takes {} values but {} has {}", path.display(), net.input_len(), model.features.name(), model.features.len());
+    }
+    if let Some(c) = net.category_classes().iter().find(|c| **c >= model.classes.len()) {
+        bail!("{}: a category predicts class {c}, but only {} classes are named", path.display(), model.classes.len());
+    }
+    Ok((model, net))
+}
+
+/// One classified pair.
+#[derive(Debug, Serialize)]
+struct Classified {
+    left: PathBuf,
+    truth: Option<String>,
+    predicted: Option<String>,
+    confidence: Option<f32>,
+    error: Option<String>,
+}
+
+fn classify(args: &ClassifyArgs) -> Result<()> {
+    let (model, net) = read_model(&args.net)?;
+    let (pairs, cal, light) = match (&args.dir, &args.left, &args.right) {
+        (Some(dir), _, _) => (load::folder(dir)?, load::calibration_in(args.calib.as_deref(), dir)?, load::light_or_default(args.light.as_deref(), Some(dir))?),
+        (None, Some(l), Some(r)) => {
+            let calib = args.calib.as_deref().ok_or_else(|| anyhow!("--calib is needed with --left/--right"))?;
+            let pair = load::PairFiles { stem: String::new(), class: None, left: l.clone(), right: r.clone() };
+            (vec![pair], load::calibration(calib)?, load::light_or_default(args.light.as_deref(), None)?)
+        }
+        _ => bail!("give a folder, or --left and --right"),
+    };
+    let mut out = Vec::new();
+    for p in &pairs {
+        let result = observe(&p.left, &p.right, &cal, &light, &model.pair_config).and_then(|o| largest(&o, &p.left)).and_then(|(_, d)| Ok(net.predict(&d.vector(model.features))?));
+        out.push(match result {
+            Ok(pred) => Classified {
+                left: p.left.clone(),
+                truth: p.class.clone(),
+                predicted: pred.as_ref().and_then(|p| model.classes.get(p.class).cloned()),
+                confidence: pred.map(|p| p.confidence),
+                error: None,
+            },
+            Err(e) => Classified { left: p.left.clone(), truth: p.class.clone(), predicted: None, confidence: None, error: Some(format!("{e:#}")) },
+        });
+    }
+    let labelled: Vec<&Classified> = out.iter().filter(|c| c.truth.is_some()).collect();
+    let correct = labelled.iter().filter(|c| c.predicted.is_some() && c.predicted == c.truth).count();
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "features": model.features.name(), "pairs": out, "labelled": labelled.len(), "correct": correct }))?);
+    } else {
+        for c in &out {
+            let predicted = c.predicted.as_deref().unwrap_or("-");
+            let confidence = c.confidence.map(|x| format!("{x:.3}")).unwrap_or_else(|| "-".into());
+            let verdict = match (&c.truth, &c.error) {
+                (_, Some(e)) => format!("error: {e}"),
+                (Some(t), None) if c.predicted.as_ref() == Some(t) => format!("ok ({t})"),
+                (Some(t), None) => format!("WRONG (is {t})"),
+                (None, None) => String::new(),
+            };
+            println!("{:<60} {:<20} {:>6}  {verdict}", c.left.display(), predicted, confidence);
+        }
+        if !labelled.is_empty() {
+            println!("{correct}/{} correct ({:.1} %) with {}", labelled.len(), 100.0 * correct as f64 / labelled.len() as f64, model.features.name());
+        }
+    }
+    let errors: Vec<&Classified> = out.iter().filter(|c| c.error.is_some()).collect();
+    if !errors.is_empty() {
+        for c in &errors {
+            eprintln!("celltwin: {}", c.error.as_deref().unwrap_or_default());
+        }
+        bail!("{} of {} pairs could not be classified", errors.len(), out.len());
+    }
+    Ok(())
+}
+
+fn light(args: &LightArgs) -> Result<()> {
+    let image = load::grey_png(&args.image)?;
+    let light = ct_vision::light::estimate_from_sphere(&image, &ct_vision::segment::SegmentConfig::default()).map_err(|e| anyhow!("{}: {e}", args.image.display()))?;
+    let json = serde_json::to_string_pretty(&light)? + "\n";
+    print!("{json}");
+    if let Some(out) = &args.out {
+        std::fs::write(out, &json).with_context(|| format!("{}: cannot write", out.display()))?;
+    }
+    Ok(())
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<()> {
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent).with_context(|| format!("{}: cannot create the folder", parent.display()))?;
+    }
+    std::fs::write(path, bytes).with_context(|| format!("{}: cannot write", path.display()))
+}
+
+fn png(path: &Path, image: &ct_types::GrayImage) -> Result<()> {
+    let bytes = ct_render::export::png8(&path.display().to_string(), image)?;
+    write(path, &bytes)
+}
+
+fn export(args: &ExportArgs) -> Result<()> {
+    let (spec, origin) = crate::input::load_world(args.world.as_deref())?;
+    let seed = args.seed.unwrap_or(spec.seed);
+    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
+    let dir = crate::input::output_dir(&args.dir)?;
+    eprintln!("celltwin: {origin}: rendering the experiment's training views and {} test views", args.test_views);
+    let views = export_views(&spec, &ExperimentConfig::paper(seed), args.test_views, threads).with_context(|| format!("{origin}: cannot render the views"))?;
+    let rig = serde_json::to_string_pretty(&views.calibration)? + "\n";
+    let light = serde_json::to_string_pretty(&views.light)? + "\n";
+    for sub in [dir.clone(), dir.join("train"), dir.join("test")] {
+        write(&sub.join("rig.json"), rig.as_bytes())?;
+        write(&sub.join("light.json"), light.as_bytes())?;
+    }
+    png(&dir.join("calibration_sphere_left.png"), &views.sphere_left)?;
+    for (sub, set) in [("train", &views.training), ("test", &views.test)] {
+        for v in set {
+            let base = dir.join(sub).join(v.kind.name());
+            png(&base.join(format!("{}_left.png", v.name)), &v.pair.left)?;
+            png(&base.join(format!("{}_right.png", v.name)), &v.pair.right)?;
+        }
+    }
+    println!("{} training and {} test pairs, rig.json, light.json and calibration_sphere_left.png in {}", views.training.len(), views.test.len(), dir.display());
+    println!("try: celltwin vision train {0}/train --out {0}/net.json && celltwin vision classify {0}/test --net {0}/net.json", dir.display());
+    Ok(())
+}

@@ -1,0 +1,574 @@
+//! The KR16 paper's recognition experiment (§8.1, Table 3, Fig. 14, Tables 4 and 5) run on
+//! the twin, deterministically from a seed.
+//!
+//! # Training
+//! As the cell does it ([`super::Kr16Cell::prepare`]): the light direction comes from a view
+//! of the white calibration sphere at the table centre; three views of each workpiece, alone
+//! at a random place and yaw in a random region, under the installed lighting, level table
+//! and installed camera, give the training descriptors. One Fuzzy ARTMAP network
+//! ([`FuzzyArtmapConfig::paper`]) is trained per feature set of Fig. 14
+//! ([`FeatureSet::PAPER`]), all on the same views.
+//!
+//! # Test conditions (Table 3)
+//! Every test view holds one workpiece, as the paper's tests did. Each is built afresh:
+//! the world with the condition applied, the part dropped at its place, 0.2 s of physics to
+//! settle, one stereo pair rendered.
+//! - **Days × times of day**: nine lighting conditions ([`conditions::time_of_day_lighting`])
+//!   made from the cell's four dimmable reflectors and its ambient light. Morning (9:00):
+//!   daylight from the +y side — that side's reflectors bright, lowered and moved out, the
+//!   others dimmed, bright ambient light. Noon (13:00): every reflector at full, as
+//!   installed, strong ambient. Evening (18:00): dim — the −y reflectors at 60 % lowered to
+//!   half height and moved out (a low side light), the others nearly off, little ambient.
+//!   Each of the three days varies dimmers, positions, aim points and ambient at random
+//!   (seeded per day). The light calibration is not redone: recognition keeps the
+//!   direction measured at set-up, as a real cell would between calibrations.
+//! - **Locations**: the world's workspace regions (r1..r6); the part goes to a random place
+//!   in the region (3 cm from its edges) with a random yaw.
+//! - **Scale**: the camera moved 10, 20, 30, 40 % of its distance closer to the table along
+//!   its optical axis ([`conditions::closer_sensor`]). Places are pulled toward the axis by
+//!   the same factor, so each region is seen where it was from the installed camera (from
+//!   40 % closer the outer regions would otherwise be out of view).
+//! - **Slope**: the table top tilted 5, 10, 15, 20, 25° about its x axis
+//!   ([`conditions::sloped_table`]), the parts lying on the tilted top (friction 0.6 holds
+//!   them at 25°).
+//!
+//! The base set (Fig. 14) is every lighting × location × workpiece on the level table with
+//! the installed camera: 9 × 6 × 8 = 432 views. The slope and scale rows (Tables 4 and 5)
+//! use [`ExperimentConfig::robustness_lightings`] of the nine lightings (by default three,
+//! one per day and one per time of day) × locations × workpieces: 144 views per row.
+//!
+//! # Recognition and scoring
+//! Recognition gets the rendered pair, its calibration and the light calibration, nothing
+//! else: [`describe_pair`] observes every object and the largest one is classified (each
+//! view holds one part). A view counts as correct when the predicted class is the workpiece
+//! laid out; a view where nothing was segmented, the object had no descriptor or no category
+//! matched counts as wrong, and the report says how many there were.
+//!
+//! The stereo search covers depths from [`ExperimentConfig::near_m`] to
+//! [`ExperimentConfig::far_m`] (0.40–1.2 m by default, training and test alike), so that
+//! the parts' tops under the camera 40 % closer (≈ 0.44 m away) are in range; the cell's
+//! own [`super::cell::pair_config`] stops at 0.45 m.
+//!
+//! Views run in parallel with [`run_batch`]; each view's seed is a hash of the batch seed
+//! and the view's identity (condition, lighting, location, workpiece), so the results do not
+//! depend on the number of threads nor on which other views are run.
+
+pub mod conditions;
+pub mod report;
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use ct_physics::SimWorld;
+use ct_render::{Renderer, StereoImages};
+use ct_scene::WorldSpec;
+use ct_types::sensor::{SensorConfig, SensorModel};
+use ct_types::{Fnv64, GrayImage, PartKind, StereoCalibration, stream_rng};
+use ct_vision::artmap::{FuzzyArtmap, FuzzyArtmapConfig};
+use ct_vision::descriptor::{FeatureSet, PairConfig, describe_pair};
+use ct_vision::sfs::LightCalibration;
+use serde::{Deserialize, Serialize};
+
+use self::conditions::{TimeOfDay, axis_point_on_top, closer_sensor, place_in_region, sloped_table, time_of_day_lighting};
+use self::report::{Condition, ConditionResult, FeatureResult, Fig14Row, LightingCondition, Rate, TableRow, TrainingSummary, ViewResult, WorkpieceRate, paper};
+use super::cell::{calibrate_light, empty_world, render_pair, sphere_pair, training_views};
+use crate::batch::run_batch;
+use crate::error::EpisodeError;
+
+pub use self::report::{ExperimentReport, REPORT_FORMAT};
+
+/// What the experiment runs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExperimentConfig {
+    /// Seed of everything drawn (lighting variation, places, noise).
+    pub seed: u64,
+    /// Test days (each has the three times of day).
+    pub days: usize,
+    /// Locations tested: the first `locations` of the world's regions, spread evenly.
+    pub locations: usize,
+    /// Table slopes of Table 4, degrees.
+    pub slopes_deg: Vec<f64>,
+    /// Camera approaches of Table 5, fractions of the distance (0.4 = 40 % closer).
+    pub closer: Vec<f64>,
+    /// Lightings used for each slope and scale row (of the `3 · days`, taken one per day and
+    /// time of day first).
+    pub robustness_lightings: usize,
+    /// Nearest depth of the stereo search, metres.
+    pub near_m: f64,
+    /// Farthest depth of the stereo search, metres.
+    pub far_m: f64,
+    /// Physics time for a dropped part to settle before the picture, seconds.
+    pub settle_s: f64,
+}
+
+impl ExperimentConfig {
+    /// The paper's Table 3: 3 days × 3 times, 6 locations, slopes 5–25°, scales 10–40 %.
+    pub fn paper(seed: u64) -> Self {
+        Self {
+            seed,
+            days: 3,
+            locations: 6,
+            slopes_deg: vec![5.0, 10.0, 15.0, 20.0, 25.0],
+            closer: vec![0.1, 0.2, 0.3, 0.4],
+            robustness_lightings: 3,
+            near_m: 0.40,
+            far_m: 1.2,
+            settle_s: 0.2,
+        }
+    }
+
+    /// A small run for a first look: one day, three locations, one lighting per slope and
+    /// scale row (about a fifth of [`Self::paper`]).
+    pub fn quick(seed: u64) -> Self {
+        Self { days: 1, locations: 3, robustness_lightings: 1, ..Self::paper(seed) }
+    }
+
+    /// Checks the ranges.
+    pub fn validate(&self, regions: usize) -> Result<(), String> {
+        if self.days == 0 {
+            return Err("days must be at least 1".into());
+        }
+        if self.locations == 0 || self.locations > regions {
+            return Err(format!("locations must be 1..={regions} (the world's regions), got {}", self.locations));
+        }
+        if self.robustness_lightings == 0 || self.robustness_lightings > 3 * self.days {
+            return Err(format!("robustness_lightings must be 1..={} (3 per day), got {}", 3 * self.days, self.robustness_lightings));
+        }
+        if let Some(s) = self.slopes_deg.iter().find(|s| !(s.is_finite() && (0.0..45.0).contains(*s))) {
+            return Err(format!("slopes must be in [0, 45) degrees, got {s}"));
+        }
+        if let Some(c) = self.closer.iter().find(|c| !(c.is_finite() && (0.0..0.9).contains(*c))) {
+            return Err(format!("the camera can move 0 to 90 % closer, got {c}"));
+        }
+        let distinct = |v: &[u32]| v.iter().collect::<std::collections::BTreeSet<_>>().len() == v.len();
+        if !distinct(&self.slopes_deg.iter().map(|s| s.round() as u32).collect::<Vec<_>>()) || !distinct(&self.closer.iter().map(|c| (c * 100.0).round() as u32).collect::<Vec<_>>()) {
+            return Err("slopes (whole degrees) and scales (whole percent) must be distinct".into());
+        }
+        if !(self.near_m.is_finite() && self.far_m.is_finite() && 0.05 < self.near_m && self.near_m < self.far_m) {
+            return Err(format!("the stereo depth range {}..{} m is not a range", self.near_m, self.far_m));
+        }
+        if !(self.settle_s.is_finite() && (0.0..=5.0).contains(&self.settle_s)) {
+            return Err(format!("settle_s must be in [0, 5] s, got {}", self.settle_s));
+        }
+        Ok(())
+    }
+
+    /// The lightings, day-major (index `3 · day + time`).
+    fn lighting_ids(&self) -> Vec<(usize, TimeOfDay)> {
+        (0..self.days).flat_map(|d| TimeOfDay::ALL.map(|t| (d, t))).collect()
+    }
+
+    /// The lightings of the slope and scale rows: one per day and time first (day `d` at
+    /// time `(d + shift) mod 3`), as indices into [`Self::lighting_ids`].
+    fn robustness_ids(&self) -> Vec<usize> {
+        let mut out = Vec::new();
+        for shift in 0..3 {
+            for day in 0..self.days {
+                out.push(3 * day + (day + shift) % 3);
+            }
+        }
+        out.truncate(self.robustness_lightings);
+        out
+    }
+}
+
+/// One test view to run.
+#[derive(Clone, Debug, PartialEq)]
+struct TestView {
+    /// Index into the plan's conditions.
+    condition: usize,
+    /// Index into the lightings.
+    lighting: usize,
+    /// Index into the world's regions.
+    region: usize,
+    /// Class index of the workpiece laid out.
+    class: usize,
+}
+
+/// A condition's world, ready to build: the empty world with the table and camera changed.
+struct ConditionWorld {
+    condition: Condition,
+    world: Arc<WorldSpec>,
+    sensor: SensorConfig,
+    /// The optical axis on the table top (x, y), and how far places are pulled toward it.
+    axis_xy: [f64; 2],
+    closer: f64,
+}
+
+/// What the experiment set up before its test views.
+struct Setup {
+    conditions: Vec<ConditionWorld>,
+    lightings: Vec<LightingCondition>,
+    views: Vec<TestView>,
+    classes: Vec<PartKind>,
+    pair_config: PairConfig,
+    light: LightCalibration,
+    settle_s: f64,
+}
+
+fn fail(world: &WorldSpec, message: impl Into<String>) -> EpisodeError {
+    EpisodeError::World { world: world.name.clone(), message: message.into() }
+}
+
+/// The stereo sensor of `world`.
+fn stereo_sensor(world: &WorldSpec) -> Result<SensorConfig, EpisodeError> {
+    world.sensors.iter().find(|s| matches!(s.model, SensorModel::Stereo(_))).cloned().ok_or_else(|| fail(world, "no stereo sensor"))
+}
+
+/// The condition worlds, lightings and test views of `config` on `world` (light calibration
+/// and pair configuration still to fill in).
+fn plan(world: &WorldSpec, config: &ExperimentConfig) -> Result<(Vec<ConditionWorld>, Vec<LightingCondition>, Vec<TestView>, Vec<usize>), EpisodeError> {
+    let table = world.tables.first().ok_or_else(|| fail(world, "no table"))?.clone();
+    let regions: Vec<usize> = (0..world.regions.len()).filter(|&r| world.regions[r].table == 0).collect();
+    config.validate(regions.len()).map_err(|m| fail(world, format!("experiment: {m}")))?;
+    let sensor = stereo_sensor(world)?;
+    let sensor_index = world.sensors.iter().position(|s| s.name == sensor.name).ok_or_else(|| fail(world, "no stereo sensor"))?;
+    let base = empty_world(world);
+    let centre = table.world_from_top.translation.vector;
+    let axis_xy = axis_point_on_top(&sensor, &table).ok_or_else(|| fail(world, format!("the optical axis of {:?} does not meet the table", sensor.name)))?;
+
+    let mut conditions = vec![ConditionWorld { condition: Condition::Base, world: Arc::new(base.clone()), sensor: sensor.clone(), axis_xy, closer: 0.0 }];
+    for &deg in &config.slopes_deg {
+        let mut w = base.clone();
+        w.tables[0] = sloped_table(&table, deg);
+        let axis = axis_point_on_top(&sensor, &w.tables[0]).ok_or_else(|| fail(world, format!("at a {deg}° slope the optical axis does not meet the table")))?;
+        conditions.push(ConditionWorld { condition: Condition::Slope { deg }, world: Arc::new(w), sensor: sensor.clone(), axis_xy: axis, closer: 0.0 });
+    }
+    for &closer in &config.closer {
+        let moved = closer_sensor(&sensor, &table, closer).map_err(|m| fail(world, m))?;
+        let mut w = base.clone();
+        w.sensors[sensor_index] = moved.clone();
+        conditions.push(ConditionWorld { condition: Condition::Scale { closer }, world: Arc::new(w), sensor: moved, axis_xy, closer });
+    }
+
+    let lightings: Vec<LightingCondition> = config
+        .lighting_ids()
+        .into_iter()
+        .map(|(day, time)| LightingCondition {
+            day: day + 1,
+            time,
+            clock: time.clock().to_string(),
+            lighting: time_of_day_lighting(&world.lighting, [centre.x, centre.y, centre.z], day, time, config.seed),
+        })
+        .collect();
+    let robustness = config.robustness_ids();
+    // Locations spread evenly over the regions.
+    let locations: Vec<usize> = (0..config.locations).map(|i| regions[i * regions.len() / config.locations]).collect();
+    let classes = PartKind::WORKPIECES.len();
+    let mut views = Vec::new();
+    for (c, cond) in conditions.iter().enumerate() {
+        let lights: Vec<usize> = if cond.condition == Condition::Base { (0..lightings.len()).collect() } else { robustness.clone() };
+        for &lighting in &lights {
+            for &region in &locations {
+                for class in 0..classes {
+                    views.push(TestView { condition: c, lighting, region, class });
+                }
+            }
+        }
+    }
+    Ok((conditions, lightings, views, robustness))
+}
+
+/// The seed of a test view: a hash of the batch seed and the view's identity.
+fn view_seed(seed: u64, condition: &Condition, view: &TestView) -> u64 {
+    let mut h = Fnv64::new();
+    h.write(b"kr16-recognition-view");
+    h.write_u64(seed);
+    h.write(condition.label().as_bytes());
+    h.write_u64(view.lighting as u64);
+    h.write_u64(view.region as u64);
+    h.write_u64(view.class as u64);
+    h.finish()
+}
+
+/// The workpiece of `view` laid out under its condition and lighting, rendered.
+fn render_view(setup: &Setup, view: &TestView, seed: u64) -> Result<StereoImages, EpisodeError> {
+    let cond = &setup.conditions[view.condition];
+    let seed = view_seed(seed, &cond.condition, view);
+    let mut world = SimWorld::build(cond.world.clone(), seed)?;
+    world.set_lighting(setup.lightings[view.lighting].lighting.clone());
+    let table = &cond.world.tables[0];
+    let region = &cond.world.regions[view.region];
+    let mut rng = stream_rng(seed, "kr16-recognition/place");
+    let pose = place_in_region(table, region, cond.axis_xy, cond.closer, &mut rng);
+    let kind = setup.classes[view.class];
+    world.add_part(kind, &pose, &format!("test_{}", kind.name()))?;
+    world.step_for(setup.settle_s);
+    let mut renderer = Renderer::new();
+    let (_, pair) = render_pair(&mut renderer, &world, &cond.sensor, seed, 3_000_000)?;
+    Ok(pair)
+}
+
+/// Renders and recognises one test view with every network; the truth is used only to name
+/// the view in the result.
+fn run_view(setup: &Setup, nets: &[FuzzyArtmap], view: &TestView, config: &ExperimentConfig) -> ViewResult {
+    let cond = &setup.conditions[view.condition];
+    let mut result = ViewResult {
+        condition: cond.condition.label(),
+        lighting: view.lighting,
+        location: setup.conditions[0].world.regions[view.region].name.clone(),
+        truth: setup.classes[view.class].short_name().to_string(),
+        objects_seen: 0,
+        failure: None,
+        predicted: vec![None; nets.len()],
+    };
+    let pair = match render_view(setup, view, config.seed) {
+        Ok(p) => p,
+        Err(e) => {
+            result.failure = Some(format!("render: {e}"));
+            return result;
+        }
+    };
+    // Perception: the images and the calibrations only.
+    let observations = match describe_pair(&pair.left, &pair.right, &pair.calibration, &setup.light, &setup.pair_config) {
+        Ok((_, o)) => o,
+        Err(e) => {
+            result.failure = Some(format!("recognition: {e}"));
+            return result;
+        }
+    };
+    result.objects_seen = observations.len();
+    let Some(obs) = observations.iter().max_by_key(|o| o.blob.area_px) else {
+        result.failure = Some("no object segmented".into());
+        return result;
+    };
+    let descriptor = match &obs.descriptor {
+        Ok(d) => d,
+        Err(e) => {
+            result.failure = Some(format!("descriptor: {e}"));
+            return result;
+        }
+    };
+    for (k, (net, features)) in nets.iter().zip(FeatureSet::PAPER).enumerate() {
+        result.predicted[k] = net.predict(&descriptor.vector(features)).ok().flatten().and_then(|p| setup.classes.get(p.class)).map(|c| c.short_name().to_string());
+    }
+    result
+}
+
+/// Calibration and training on the installed cell: the light, the pair configuration, the
+/// training views and one network per feature set.
+fn prepare(world: &WorldSpec, config: &ExperimentConfig, base: &Arc<WorldSpec>, sensor: &SensorConfig) -> Result<(LightCalibration, PairConfig, Vec<super::cell::TrainingView>, Vec<FuzzyArtmap>), EpisodeError> {
+    let calibration = stereo_calibration(sensor)?;
+    let pair_config = PairConfig::for_rig(&calibration, config.near_m, config.far_m);
+    let mut renderer = Renderer::new();
+    let light = calibrate_light(base, sensor, &mut renderer, config.seed)?;
+    let classes = PartKind::WORKPIECES.to_vec();
+    let training = training_views(base, sensor, &mut renderer, &light, &pair_config, &classes, config.seed)?;
+    if training.len() < classes.len() {
+        return Err(fail(world, format!("only {} training views gave a descriptor", training.len())));
+    }
+    let mut nets = Vec::new();
+    for features in FeatureSet::PAPER {
+        let samples: Vec<(Vec<f32>, usize)> = training.iter().map(|v| (v.descriptor.vector(features), v.class)).collect();
+        let mut net = FuzzyArtmap::new(FuzzyArtmapConfig::paper(), features.len()).map_err(|e| EpisodeError::Vision(e.to_string()))?;
+        net.train(&samples).map_err(|e| EpisodeError::Vision(e.to_string()))?;
+        nets.push(net);
+    }
+    Ok((light, pair_config, training, nets))
+}
+
+fn stereo_calibration(sensor: &SensorConfig) -> Result<StereoCalibration, EpisodeError> {
+    match &sensor.model {
+        SensorModel::Stereo(s) => Ok(s.calibration()),
+        other => Err(EpisodeError::Render(format!("sensor {:?} is a {} sensor, not stereo", sensor.name, other.kind_name()))),
+    }
+}
+
+/// Runs the experiment of `config` on `world` with `threads` worker threads, calling
+/// `progress(done, total)` as test views end.
+pub fn run_experiment(world: &WorldSpec, config: &ExperimentConfig, threads: usize, mut progress: impl FnMut(usize, usize)) -> Result<ExperimentReport, EpisodeError> {
+    let (conditions, lightings, views, _) = plan(world, config)?;
+    let base = conditions[0].world.clone();
+    let sensor = conditions[0].sensor.clone();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().map_err(|e| fail(world, format!("cannot start {threads} threads: {e}")))?;
+    let (light, pair_config, training, nets) = pool.install(|| prepare(world, config, &base, &sensor))?;
+    let setup = Setup { conditions, lightings, views, classes: PartKind::WORKPIECES.to_vec(), pair_config, light, settle_s: config.settle_s };
+    let total = setup.views.len();
+    let mut done = 0;
+    let results = run_batch(total, threads, |k| run_view(&setup, &nets, &setup.views[k], config), |_, _| {
+        done += 1;
+        progress(done, total);
+    })
+    .map_err(|m| fail(world, m))?;
+    let training = TrainingSummary {
+        views: setup.classes.len() * super::cell::VIEWS_PER_PART,
+        samples: training.len(),
+        light_direction_in_camera: setup.light.direction_in_camera,
+        categories: nets.iter().map(FuzzyArtmap::categories).collect(),
+    };
+    Ok(aggregate(world, config, &setup, training, results))
+}
+
+/// Counts the views into the report.
+fn aggregate(world: &WorldSpec, config: &ExperimentConfig, setup: &Setup, training: TrainingSummary, views: Vec<ViewResult>) -> ExperimentReport {
+    let names: Vec<String> = setup.classes.iter().map(|c| c.short_name().to_string()).collect();
+    let feature_sets: Vec<String> = FeatureSet::PAPER.iter().map(FeatureSet::name).collect();
+    let conditions: Vec<ConditionResult> = setup
+        .conditions
+        .iter()
+        .map(|cond| {
+            let label = cond.condition.label();
+            let mine: Vec<&ViewResult> = views.iter().filter(|v| v.condition == label).collect();
+            let features = (0..feature_sets.len())
+                .map(|f| {
+                    let rate_of = |vs: &mut dyn Iterator<Item = &&ViewResult>| {
+                        let (mut c, mut n) = (0, 0);
+                        for v in vs {
+                            n += 1;
+                            c += usize::from(v.predicted[f].as_deref() == Some(v.truth.as_str()));
+                        }
+                        Rate::of(c, n)
+                    };
+                    FeatureResult {
+                        features: feature_sets[f].clone(),
+                        overall: rate_of(&mut mine.iter()),
+                        by_workpiece: names.iter().map(|w| WorkpieceRate { workpiece: w.clone(), rate: rate_of(&mut mine.iter().filter(|v| &v.truth == w)), paper_percent: None }).collect(),
+                    }
+                })
+                .collect();
+            ConditionResult {
+                condition: cond.condition,
+                label,
+                views: mine.len(),
+                no_object: mine.iter().filter(|v| v.failure.as_deref().is_some_and(|f| !f.starts_with("descriptor"))).count(),
+                no_descriptor: mine.iter().filter(|v| v.failure.as_deref().is_some_and(|f| f.starts_with("descriptor"))).count(),
+                features,
+            }
+        })
+        .collect();
+    let full = FeatureSet::PAPER.len() - 1;
+    let fig14 = conditions
+        .iter()
+        .find(|c| c.condition == Condition::Base)
+        .map(|b| b.features.iter().zip(paper::FIG14).map(|(f, p)| Fig14Row { features: f.features.clone(), rate: f.overall, paper_percent: p }).collect())
+        .unwrap_or_default();
+    let table_row = |c: &ConditionResult, paper_row: Option<([f64; 8], f64)>| TableRow {
+        overall: c.features[full].overall,
+        paper_average_percent: paper_row.map(|r| r.1),
+        by_workpiece: c.features[full].by_workpiece.iter().enumerate().map(|(i, w)| WorkpieceRate { paper_percent: paper_row.map(|r| r.0[i]), ..w.clone() }).collect(),
+    };
+    let mut by_slope = BTreeMap::new();
+    let mut by_scale = BTreeMap::new();
+    for c in &conditions {
+        match c.condition {
+            Condition::Slope { deg } => {
+                let key = deg.round() as u32;
+                by_slope.insert(key, table_row(c, paper::row(&paper::TABLE4, key)));
+            }
+            Condition::Scale { closer } => {
+                let key = (closer * 100.0).round() as u32;
+                by_scale.insert(key, table_row(c, paper::row(&paper::TABLE5, key)));
+            }
+            Condition::Base => {}
+        }
+    }
+    ExperimentReport {
+        format: REPORT_FORMAT.to_string(),
+        world: world.name.clone(),
+        config: config.clone(),
+        workpieces: names,
+        feature_sets,
+        training,
+        lightings: setup.lightings.clone(),
+        conditions,
+        fig14,
+        full_vector_by_slope: by_slope,
+        full_vector_by_scale: by_scale,
+        views,
+    }
+}
+
+/// A labelled stereo pair exported from the twin.
+#[derive(Clone, Debug)]
+pub struct LabelledPair {
+    /// The workpiece shown.
+    pub kind: PartKind,
+    /// A file-name stem unique within the export.
+    pub name: String,
+    /// The rectified pair.
+    pub pair: StereoImages,
+}
+
+/// Views of the experiment as a real cell's operator would collect them: the calibration,
+/// the sphere image, the training pairs and some test pairs.
+#[derive(Clone, Debug)]
+pub struct ViewExport {
+    /// The rig's calibration.
+    pub calibration: StereoCalibration,
+    /// The light measured from the sphere image.
+    pub light: LightCalibration,
+    /// Left image of the calibration sphere.
+    pub sphere_left: GrayImage,
+    /// The training views.
+    pub training: Vec<LabelledPair>,
+    /// Test views of the base set, spread over lightings, locations and workpieces.
+    pub test: Vec<LabelledPair>,
+}
+
+/// Renders the training views and `test_views` base-set test views of `config`'s experiment
+/// on `world` (the same images the experiment sees), for the `vision` commands.
+pub fn export_views(world: &WorldSpec, config: &ExperimentConfig, test_views: usize, threads: usize) -> Result<ViewExport, EpisodeError> {
+    let (conditions, lightings, views, _) = plan(world, config)?;
+    let base = conditions[0].world.clone();
+    let sensor = conditions[0].sensor.clone();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().map_err(|e| fail(world, format!("cannot start {threads} threads: {e}")))?;
+    let (light, pair_config, training, _) = pool.install(|| prepare(world, config, &base, &sensor))?;
+    let sphere = pool.install(|| sphere_pair(&base, &sensor, &mut Renderer::new(), config.seed))?;
+    let setup = Setup { conditions, lightings, views, classes: PartKind::WORKPIECES.to_vec(), pair_config, light, settle_s: config.settle_s };
+    let base_views: Vec<&TestView> = setup.views.iter().filter(|v| v.condition == 0).collect();
+    let n = test_views.min(base_views.len());
+    // Consecutive base views cycle through the workpieces; stride over lightings and places.
+    let picked: Vec<&TestView> = (0..n).map(|i| base_views[(i * base_views.len() / n.max(1) + i) % base_views.len()]).collect();
+    let rendered = run_batch(picked.len(), threads, |k| render_view(&setup, picked[k], config.seed), |_, _| {}).map_err(|m| fail(world, m))?;
+    let mut test = Vec::new();
+    for (k, (view, pair)) in picked.iter().zip(rendered).enumerate() {
+        let kind = setup.classes[view.class];
+        let l = &setup.lightings[view.lighting];
+        test.push(LabelledPair { kind, name: format!("test{k:03}_day{}_{}_{}", l.day, l.time.name(), setup.conditions[0].world.regions[view.region].name), pair: pair? });
+    }
+    let mut count = BTreeMap::new();
+    let training = training
+        .into_iter()
+        .map(|v| {
+            let kind = setup.classes[v.class];
+            let k = count.entry(v.class).or_insert(0);
+            *k += 1;
+            LabelledPair { kind, name: format!("train{k}"), pair: v.pair }
+        })
+        .collect();
+    Ok(ViewExport { calibration: stereo_calibration(&sensor)?, light: setup.light, sphere_left: sphere.left, training, test })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_paper_plan_has_the_papers_counts() {
+        let c = ExperimentConfig::paper(1);
+        assert_eq!(c.lighting_ids().len(), 9);
+        // One lighting per day and per time of day first.
+        assert_eq!(c.robustness_ids(), vec![0, 4, 8]);
+        let all = ExperimentConfig { robustness_lightings: 9, ..c.clone() };
+        let mut ids = all.robustness_ids();
+        ids.sort_unstable();
+        assert_eq!(ids, (0..9).collect::<Vec<_>>());
+        assert!(c.validate(6).is_ok());
+        assert!(c.validate(5).is_err());
+        assert!(ExperimentConfig { slopes_deg: vec![45.0], ..c.clone() }.validate(6).is_err());
+        assert!(ExperimentConfig { closer: vec![0.1, 0.104], ..c.clone() }.validate(6).is_err());
+        assert!(ExperimentConfig { robustness_lightings: 10, ..c }.validate(6).is_err());
+    }
+
+    #[test]
+    fn view_seeds_depend_on_the_view_only() {
+        let v = TestView { condition: 3, lighting: 2, region: 1, class: 5 };
+        let other_index = TestView { condition: 7, ..v.clone() };
+        let a = view_seed(9, &Condition::Slope { deg: 10.0 }, &v);
+        // The condition counts by what it is, not by where it is in the list.
+        assert_eq!(a, view_seed(9, &Condition::Slope { deg: 10.0 }, &other_index));
+        assert_ne!(a, view_seed(9, &Condition::Slope { deg: 15.0 }, &v));
+        assert_ne!(a, view_seed(10, &Condition::Slope { deg: 10.0 }, &v));
+        assert_ne!(a, view_seed(9, &Condition::Slope { deg: 10.0 }, &TestView { class: 4, ..v }));
+    }
+}

@@ -1,6 +1,7 @@
 //! celltwin's scenario tests: one binary, one module per topic.
 
 mod kr16_episodes;
+mod kr16_recognition;
 mod layering;
 mod physics;
 mod urdf_reference;

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
+use ct_episode::kr16::experiment::settings::ThresholdRule;
 use ct_episode::kr16::experiment::{ExperimentConfig, ExperimentReport, run_experiment};
 
 /// Arguments of `celltwin experiment`.
@@ -40,6 +41,33 @@ pub struct Kr16RecognitionArgs {
     /// A small run (1 day, 3 locations, one lighting per slope and scale) for a first look.
     #[arg(long)]
     pub quick: bool,
+    /// Test days (default 3; 1 with --quick).
+    #[arg(long)]
+    pub days: Option<usize>,
+    /// Locations (regions) tested (default 6; 3 with --quick).
+    #[arg(long)]
+    pub locations: Option<usize>,
+    /// Table slopes, degrees, comma-separated (default 5,10,15,20,25).
+    #[arg(long, value_delimiter = ',')]
+    pub slopes: Option<Vec<f64>>,
+    /// Camera approaches, percent closer, comma-separated (default 10,20,30,40).
+    #[arg(long, value_delimiter = ',')]
+    pub scales: Option<Vec<f64>>,
+    /// Lightings per slope and scale row (default 3; 1 with --quick).
+    #[arg(long)]
+    pub robustness_lightings: Option<usize>,
+    /// Binarise with Otsu's level (the paper's) instead of the level above the table.
+    #[arg(long)]
+    pub otsu: bool,
+    /// The level above the table: median + SPREAD x (99th percentile - median) of the image.
+    #[arg(long, conflicts_with = "otsu")]
+    pub spread: Option<f64>,
+    /// Keep the world's camera exposure instead of setting it from the calibration sphere.
+    #[arg(long)]
+    pub installed_exposure: bool,
+    /// The calibration sphere's brightest grey the exposure is set for (default 200).
+    #[arg(long, conflicts_with = "installed_exposure")]
+    pub sphere_grey: Option<f64>,
 }
 
 /// Runs `celltwin experiment ...`.
@@ -56,7 +84,7 @@ fn kr16_recognition(args: &Kr16RecognitionArgs) -> Result<()> {
     if threads == 0 {
         bail!("--threads must be at least 1");
     }
-    let config = if args.quick { ExperimentConfig::quick(seed) } else { ExperimentConfig::paper(seed) };
+    let config = config_of(args, seed);
     let out = crate::input::output_dir(&args.out)?;
     eprintln!("celltwin: {origin}: light calibration and training (3 views per workpiece), then the test views on {threads} threads");
     let started = std::time::Instant::now();
@@ -72,11 +100,48 @@ fn kr16_recognition(args: &Kr16RecognitionArgs) -> Result<()> {
     print!("{}", report.tables());
     let t = &report.training;
     println!("\ntraining: {} of {} views gave a descriptor; light from the sphere {:?}; categories per feature set {:?}", t.samples, t.views, t.light_direction_in_camera.map(|v| (v * 1000.0).round() / 1000.0), t.categories);
+    match t.sphere_grey_at_installed_exposure {
+        Some(g) => println!("camera exposure {:.1} (set up from the calibration sphere, which read {g:.0} at the world's exposure)", t.exposure),
+        None => println!("camera exposure {:.1} (the world's)", t.exposure),
+    }
     for (path, text) in write_files(&out, &report)? {
         println!("{:<12} {}", text, path.display());
     }
     eprintln!("celltwin: {} test views in {elapsed:.0} s", report.views.len());
     Ok(())
+}
+
+/// The experiment's configuration from the arguments.
+fn config_of(args: &Kr16RecognitionArgs, seed: u64) -> ExperimentConfig {
+    let mut c = if args.quick { ExperimentConfig::quick(seed) } else { ExperimentConfig::paper(seed) };
+    if let Some(d) = args.days {
+        c.days = d;
+    }
+    if let Some(l) = args.locations {
+        c.locations = l;
+    }
+    if let Some(s) = &args.slopes {
+        c.slopes_deg = s.clone();
+    }
+    if let Some(s) = &args.scales {
+        c.closer = s.iter().map(|p| p / 100.0).collect();
+    }
+    if let Some(r) = args.robustness_lightings {
+        c.robustness_lightings = r;
+    }
+    if args.otsu {
+        c.threshold = ThresholdRule::Otsu;
+    }
+    if let Some(spread) = args.spread {
+        c.threshold = ThresholdRule::AboveBackground { spread };
+    }
+    if args.installed_exposure {
+        c.sphere_grey = None;
+    }
+    if let Some(g) = args.sphere_grey {
+        c.sphere_grey = Some(g);
+    }
+    c
 }
 
 /// Writes the report's JSON and CSV files into `out`; returns what was written.

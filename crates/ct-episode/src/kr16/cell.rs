@@ -269,12 +269,10 @@ fn train(
 /// Training views per workpiece.
 pub(crate) const VIEWS_PER_PART: usize = 3;
 
-/// One training view: the rendered pair and the descriptor of its largest object.
+/// One training view: the descriptor of its largest object.
 pub(crate) struct TrainingView {
     /// Class index.
     pub class: usize,
-    /// The rectified pair the descriptor came from.
-    pub pair: StereoImages,
     /// The descriptor of the view's largest object.
     pub descriptor: ct_vision::descriptor::Kr16Descriptor,
 }
@@ -291,6 +289,21 @@ pub(crate) fn training_views(
     seed: u64,
 ) -> Result<Vec<TrainingView>, EpisodeError> {
     let mut views = Vec::new();
+    for (class, pair) in training_pairs(empty, sensor, renderer, classes, seed)? {
+        let (_, observations) = describe_pair(&pair.left, &pair.right, &pair.calibration, light, config).map_err(|e| EpisodeError::Vision(e.to_string()))?;
+        // The training view holds one part: take the largest object.
+        let Some(obs) = observations.iter().max_by_key(|o| o.blob.area_px) else { continue };
+        if let Ok(d) = &obs.descriptor {
+            views.push(TrainingView { class, descriptor: d.clone() });
+        }
+    }
+    Ok(views)
+}
+
+/// The rendered training pairs (class index, pair): [`VIEWS_PER_PART`] of each workpiece,
+/// alone, at random places.
+pub(crate) fn training_pairs(empty: &Arc<WorldSpec>, sensor: &SensorConfig, renderer: &mut Renderer, classes: &[PartKind], seed: u64) -> Result<Vec<(usize, StereoImages)>, EpisodeError> {
+    let mut pairs = Vec::new();
     for (class, kind) in classes.iter().enumerate() {
         for view in 0..VIEWS_PER_PART {
             let view_seed = crate::batch::episode_seed(seed ^ 0x7472_6169_6e00, class * VIEWS_PER_PART + view);
@@ -300,13 +313,8 @@ pub(crate) fn training_views(
             world.add_part(*kind, &spot[0].world_from_part, &format!("train_{}", kind.name()))?;
             world.step_for(0.2);
             let (_, pair) = render_pair(renderer, &world, sensor, view_seed, 2_000_000 + (class * VIEWS_PER_PART + view) as u64)?;
-            let (_, observations) = describe_pair(&pair.left, &pair.right, &pair.calibration, light, config).map_err(|e| EpisodeError::Vision(e.to_string()))?;
-            // The training view holds one part: take the largest object.
-            let Some(obs) = observations.iter().max_by_key(|o| o.blob.area_px) else { continue };
-            if let Ok(d) = &obs.descriptor {
-                views.push(TrainingView { class, descriptor: d.clone(), pair });
-            }
+            pairs.push((class, pair));
         }
     }
-    Ok(views)
+    Ok(pairs)
 }

@@ -1,27 +1,34 @@
 //! The KR16 paper's recognition experiment (§8.1, Table 3, Fig. 14, Tables 4 and 5) run on
-//! the twin, deterministically from a seed.
+//! the twin, deterministically from a seed: [`run_experiment`] → [`ExperimentReport`].
 //!
-//! # Training
-//! As the cell does it ([`super::Kr16Cell::prepare`]): the light direction comes from a view
-//! of the white calibration sphere at the table centre; three views of each workpiece, alone
-//! at a random place and yaw in a random region, under the installed lighting, level table
-//! and installed camera, give the training descriptors. One Fuzzy ARTMAP network
-//! ([`FuzzyArtmapConfig::paper`]) is trained per feature set of Fig. 14
-//! ([`FeatureSet::PAPER`]), all on the same views.
+//! # Set-up and training
+//! As the cell does it ([`super::Kr16Cell::prepare`]), with two set-up steps an operator
+//! would add for recognition ([`settings`]):
+//! - **Exposure**: the camera's exposure is scaled so that the white calibration sphere's
+//!   brightest pixels read [`ExperimentConfig::sphere_grey`] (200) under the installed
+//!   lighting. At the world's own exposure the sphere and the workpieces clip at 255 (most
+//!   of a workpiece's top does), which leaves shape from shading nothing to read.
+//! - **Light**: the light direction comes from the sphere's image
+//!   ([`ct_vision::light::estimate_from_sphere`]), once, as in the cell.
+//! - **Training**: three views of each workpiece, alone at a random place and yaw in a
+//!   random region, under the installed lighting, level table and installed camera (the
+//!   cell's own training views). One Fuzzy ARTMAP network ([`FuzzyArtmapConfig::paper`]) is
+//!   trained per feature set of Fig. 14 ([`FeatureSet::PAPER`]), all on the same views.
 //!
 //! # Test conditions (Table 3)
 //! Every test view holds one workpiece, as the paper's tests did. Each is built afresh:
-//! the world with the condition applied, the part dropped at its place, 0.2 s of physics to
+//! the world with the condition applied, the part put at its place, 0.2 s of physics to
 //! settle, one stereo pair rendered.
 //! - **Days × times of day**: nine lighting conditions ([`conditions::time_of_day_lighting`])
 //!   made from the cell's four dimmable reflectors and its ambient light. Morning (9:00):
-//!   daylight from the +y side — that side's reflectors bright, lowered and moved out, the
-//!   others dimmed, bright ambient light. Noon (13:00): every reflector at full, as
-//!   installed, strong ambient. Evening (18:00): dim — the −y reflectors at 60 % lowered to
-//!   half height and moved out (a low side light), the others nearly off, little ambient.
-//!   Each of the three days varies dimmers, positions, aim points and ambient at random
-//!   (seeded per day). The light calibration is not redone: recognition keeps the
-//!   direction measured at set-up, as a real cell would between calibrations.
+//!   daylight from the +y side — that side's reflectors at 95 %, lowered to 3/4 of their
+//!   height and moved out, the other side's at 25 %, bright ambient light. Noon (13:00):
+//!   every reflector at full, as installed, strong ambient. Evening (18:00): dim — the −y
+//!   reflectors at 60 % lowered to half height and moved out (a low side light), the others
+//!   at 10 %, little ambient. Each of the three days varies dimmers (±0.08), positions
+//!   (±8 cm), aim points (±5 cm) and ambient (×0.8–1.25) at random, seeded per day. The light
+//!   calibration and exposure are not redone: recognition keeps what was set up, as a real
+//!   cell would between calibrations.
 //! - **Locations**: the world's workspace regions (r1..r6); the part goes to a random place
 //!   in the region (3 cm from its edges) with a random yaw.
 //! - **Scale**: the camera moved 10, 20, 30, 40 % of its distance closer to the table along
@@ -31,18 +38,26 @@
 //! - **Slope**: the table top tilted 5, 10, 15, 20, 25° about its x axis
 //!   ([`conditions::sloped_table`]), the parts lying on the tilted top (friction 0.6 holds
 //!   them at 25°).
+//! - **Control** (not in the paper): the training set-up itself — installed lighting, level
+//!   table, installed camera — at new places, to separate what the lighting costs from what
+//!   recognition costs.
 //!
 //! The base set (Fig. 14) is every lighting × location × workpiece on the level table with
 //! the installed camera: 9 × 6 × 8 = 432 views. The slope and scale rows (Tables 4 and 5)
-//! use [`ExperimentConfig::robustness_lightings`] of the nine lightings (by default three,
-//! one per day and one per time of day) × locations × workpieces: 144 views per row.
+//! use [`ExperimentConfig::robustness_lightings`] of the nine lightings (by default three:
+//! day 1 morning, day 2 noon, day 3 evening) × locations × workpieces: 144 views per row.
+//! With the control's 48 that is 1776 test views.
 //!
 //! # Recognition and scoring
 //! Recognition gets the rendered pair, its calibration and the light calibration, nothing
-//! else: [`describe_pair`] observes every object and the largest one is classified (each
-//! view holds one part). A view counts as correct when the predicted class is the workpiece
-//! laid out; a view where nothing was segmented, the object had no descriptor or no category
-//! matched counts as wrong, and the report says how many there were.
+//! else: the left image is binarised at a level chosen from the image itself
+//! ([`settings::ThresholdRule`]: the table's median grey plus twice its spread by default;
+//! Otsu's level, the paper's, splits the table instead when a part covers under 1 % of the
+//! view and the light comes from one side), [`describe_pair`] observes every object, and
+//! the largest one is classified (each view holds one part). A view counts as correct when
+//! the predicted class is the workpiece laid out; a view where nothing was segmented, the
+//! object had no descriptor or no category matched counts as wrong, and the report says
+//! how many there were.
 //!
 //! The stereo search covers depths from [`ExperimentConfig::near_m`] to
 //! [`ExperimentConfig::far_m`] (0.40–1.2 m by default, training and test alike), so that
@@ -55,6 +70,7 @@
 
 pub mod conditions;
 pub mod report;
+pub mod settings;
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -65,13 +81,14 @@ use ct_scene::WorldSpec;
 use ct_types::sensor::{SensorConfig, SensorModel};
 use ct_types::{Fnv64, GrayImage, PartKind, StereoCalibration, stream_rng};
 use ct_vision::artmap::{FuzzyArtmap, FuzzyArtmapConfig};
-use ct_vision::descriptor::{FeatureSet, PairConfig, describe_pair};
+use ct_vision::descriptor::{FeatureSet, Kr16Descriptor, PairConfig, describe_pair};
 use ct_vision::sfs::LightCalibration;
 use serde::{Deserialize, Serialize};
 
 use self::conditions::{TimeOfDay, axis_point_on_top, closer_sensor, place_in_region, sloped_table, time_of_day_lighting};
+use self::settings::ThresholdRule;
 use self::report::{Condition, ConditionResult, FeatureResult, Fig14Row, LightingCondition, Rate, TableRow, TrainingSummary, ViewResult, WorkpieceRate, paper};
-use super::cell::{calibrate_light, empty_world, render_pair, sphere_pair, training_views};
+use super::cell::{calibrate_light, empty_world, render_pair, sphere_pair, training_pairs};
 use crate::batch::run_batch;
 use crate::error::EpisodeError;
 
@@ -99,6 +116,11 @@ pub struct ExperimentConfig {
     pub far_m: f64,
     /// Physics time for a dropped part to settle before the picture, seconds.
     pub settle_s: f64,
+    /// How the left image is binarised (per image, from the image alone).
+    pub threshold: ThresholdRule,
+    /// Camera exposure set at set-up so that the calibration sphere's brightest pixels read
+    /// this grey under the installed lighting; `None` keeps the world's exposure.
+    pub sphere_grey: Option<f64>,
 }
 
 impl ExperimentConfig {
@@ -114,11 +136,13 @@ impl ExperimentConfig {
             near_m: 0.40,
             far_m: 1.2,
             settle_s: 0.2,
+            threshold: ThresholdRule::AboveBackground { spread: 2.0 },
+            sphere_grey: Some(200.0),
         }
     }
 
     /// A small run for a first look: one day, three locations, one lighting per slope and
-    /// scale row (about a fifth of [`Self::paper`]).
+    /// scale row (312 test views, about a sixth of [`Self::paper`]).
     pub fn quick(seed: u64) -> Self {
         Self { days: 1, locations: 3, robustness_lightings: 1, ..Self::paper(seed) }
     }
@@ -227,7 +251,8 @@ fn plan(world: &WorldSpec, config: &ExperimentConfig) -> Result<(Vec<ConditionWo
     let centre = table.world_from_top.translation.vector;
     let axis_xy = axis_point_on_top(&sensor, &table).ok_or_else(|| fail(world, format!("the optical axis of {:?} does not meet the table", sensor.name)))?;
 
-    let mut conditions = vec![ConditionWorld { condition: Condition::Base, world: Arc::new(base.clone()), sensor: sensor.clone(), axis_xy, closer: 0.0 }];
+    let level = |condition| ConditionWorld { condition, world: Arc::new(base.clone()), sensor: sensor.clone(), axis_xy, closer: 0.0 };
+    let mut conditions = vec![level(Condition::Control), level(Condition::Base)];
     for &deg in &config.slopes_deg {
         let mut w = base.clone();
         w.tables[0] = sloped_table(&table, deg);
@@ -241,7 +266,7 @@ fn plan(world: &WorldSpec, config: &ExperimentConfig) -> Result<(Vec<ConditionWo
         conditions.push(ConditionWorld { condition: Condition::Scale { closer }, world: Arc::new(w), sensor: moved, axis_xy, closer });
     }
 
-    let lightings: Vec<LightingCondition> = config
+    let mut lightings: Vec<LightingCondition> = config
         .lighting_ids()
         .into_iter()
         .map(|(day, time)| LightingCondition {
@@ -251,13 +276,20 @@ fn plan(world: &WorldSpec, config: &ExperimentConfig) -> Result<(Vec<ConditionWo
             lighting: time_of_day_lighting(&world.lighting, [centre.x, centre.y, centre.z], day, time, config.seed),
         })
         .collect();
+    // The control row's: as installed, last.
+    let installed = lightings.len();
+    lightings.push(LightingCondition { day: 0, time: TimeOfDay::Installed, clock: TimeOfDay::Installed.clock().to_string(), lighting: world.lighting.clone() });
     let robustness = config.robustness_ids();
     // Locations spread evenly over the regions.
     let locations: Vec<usize> = (0..config.locations).map(|i| regions[i * regions.len() / config.locations]).collect();
     let classes = PartKind::WORKPIECES.len();
     let mut views = Vec::new();
     for (c, cond) in conditions.iter().enumerate() {
-        let lights: Vec<usize> = if cond.condition == Condition::Base { (0..lightings.len()).collect() } else { robustness.clone() };
+        let lights: Vec<usize> = match cond.condition {
+            Condition::Control => vec![installed],
+            Condition::Base => (0..installed).collect(),
+            _ => robustness.clone(),
+        };
         for &lighting in &lights {
             for &region in &locations {
                 for class in 0..classes {
@@ -299,6 +331,20 @@ fn render_view(setup: &Setup, view: &TestView, seed: u64) -> Result<StereoImages
     Ok(pair)
 }
 
+/// Recognition of one pair, from the images and calibrations only: the pair is matched and
+/// segmented (the grey level chosen from the left image by the experiment's rule) and the
+/// largest object described. Returns the number of objects seen and the descriptor, or why
+/// there was none.
+fn recognise(pair: &StereoImages, light: &LightCalibration, pair_config: &PairConfig, rule: &ThresholdRule) -> (usize, Result<Kr16Descriptor, String>) {
+    let config = PairConfig { segment: rule.segment_config(&pair.left, &pair_config.segment), ..*pair_config };
+    let observations = match describe_pair(&pair.left, &pair.right, &pair.calibration, light, &config) {
+        Ok((_, o)) => o,
+        Err(e) => return (0, Err(format!("recognition: {e}"))),
+    };
+    let Some(obs) = observations.iter().max_by_key(|o| o.blob.area_px) else { return (0, Err("no object segmented".into())) };
+    (observations.len(), obs.descriptor.clone().map_err(|e| format!("descriptor: {e}")))
+}
+
 /// Renders and recognises one test view with every network; the truth is used only to name
 /// the view in the result.
 fn run_view(setup: &Setup, nets: &[FuzzyArtmap], view: &TestView, config: &ExperimentConfig) -> ViewResult {
@@ -320,51 +366,55 @@ fn run_view(setup: &Setup, nets: &[FuzzyArtmap], view: &TestView, config: &Exper
         }
     };
     // Perception: the images and the calibrations only.
-    let observations = match describe_pair(&pair.left, &pair.right, &pair.calibration, &setup.light, &setup.pair_config) {
-        Ok((_, o)) => o,
-        Err(e) => {
-            result.failure = Some(format!("recognition: {e}"));
-            return result;
+    let (seen, descriptor) = recognise(&pair, &setup.light, &setup.pair_config, &config.threshold);
+    result.objects_seen = seen;
+    match descriptor {
+        Ok(d) => {
+            for (k, (net, features)) in nets.iter().zip(FeatureSet::PAPER).enumerate() {
+                result.predicted[k] = net.predict(&d.vector(features)).ok().flatten().and_then(|p| setup.classes.get(p.class)).map(|c| c.short_name().to_string());
+            }
         }
-    };
-    result.objects_seen = observations.len();
-    let Some(obs) = observations.iter().max_by_key(|o| o.blob.area_px) else {
-        result.failure = Some("no object segmented".into());
-        return result;
-    };
-    let descriptor = match &obs.descriptor {
-        Ok(d) => d,
-        Err(e) => {
-            result.failure = Some(format!("descriptor: {e}"));
-            return result;
-        }
-    };
-    for (k, (net, features)) in nets.iter().zip(FeatureSet::PAPER).enumerate() {
-        result.predicted[k] = net.predict(&descriptor.vector(features)).ok().flatten().and_then(|p| setup.classes.get(p.class)).map(|c| c.short_name().to_string());
+        Err(e) => result.failure = Some(e),
     }
     result
 }
 
-/// Calibration and training on the installed cell: the light, the pair configuration, the
-/// training views and one network per feature set.
-fn prepare(world: &WorldSpec, config: &ExperimentConfig, base: &Arc<WorldSpec>, sensor: &SensorConfig) -> Result<(LightCalibration, PairConfig, Vec<super::cell::TrainingView>, Vec<FuzzyArtmap>), EpisodeError> {
+/// What set-up measured and trained.
+struct Prepared {
+    light: LightCalibration,
+    pair_config: PairConfig,
+    /// Training pairs (class, pair) and their descriptors, if any.
+    training: Vec<(usize, StereoImages, Option<Kr16Descriptor>)>,
+    nets: Vec<FuzzyArtmap>,
+}
+
+/// Calibration and training on the installed cell (level table, installed camera and
+/// lighting): the light from the sphere, the training views and one network per feature set.
+fn prepare(world: &WorldSpec, config: &ExperimentConfig, base: &Arc<WorldSpec>, sensor: &SensorConfig) -> Result<Prepared, EpisodeError> {
     let calibration = stereo_calibration(sensor)?;
     let pair_config = PairConfig::for_rig(&calibration, config.near_m, config.far_m);
     let mut renderer = Renderer::new();
     let light = calibrate_light(base, sensor, &mut renderer, config.seed)?;
     let classes = PartKind::WORKPIECES.to_vec();
-    let training = training_views(base, sensor, &mut renderer, &light, &pair_config, &classes, config.seed)?;
-    if training.len() < classes.len() {
-        return Err(fail(world, format!("only {} training views gave a descriptor", training.len())));
+    let training: Vec<(usize, StereoImages, Option<Kr16Descriptor>)> = training_pairs(base, sensor, &mut renderer, &classes, config.seed)?
+        .into_iter()
+        .map(|(class, pair)| {
+            let d = recognise(&pair, &light, &pair_config, &config.threshold).1.ok();
+            (class, pair, d)
+        })
+        .collect();
+    let described = training.iter().filter(|t| t.2.is_some()).count();
+    if described < classes.len() {
+        return Err(fail(world, format!("only {described} training views gave a descriptor")));
     }
     let mut nets = Vec::new();
     for features in FeatureSet::PAPER {
-        let samples: Vec<(Vec<f32>, usize)> = training.iter().map(|v| (v.descriptor.vector(features), v.class)).collect();
+        let samples: Vec<(Vec<f32>, usize)> = training.iter().filter_map(|(c, _, d)| d.as_ref().map(|d| (d.vector(features), *c))).collect();
         let mut net = FuzzyArtmap::new(FuzzyArtmapConfig::paper(), features.len()).map_err(|e| EpisodeError::Vision(e.to_string()))?;
         net.train(&samples).map_err(|e| EpisodeError::Vision(e.to_string()))?;
         nets.push(net);
     }
-    Ok((light, pair_config, training, nets))
+    Ok(Prepared { light, pair_config, training, nets })
 }
 
 fn stereo_calibration(sensor: &SensorConfig) -> Result<StereoCalibration, EpisodeError> {
@@ -374,27 +424,86 @@ fn stereo_calibration(sensor: &SensorConfig) -> Result<StereoCalibration, Episod
     }
 }
 
+/// Exposure set-up: the camera's exposure scaled so that the calibration sphere's
+/// brightest pixels read `target` grey under the installed lighting (halved first while
+/// they are clipped). Returns the world with that exposure, the exposure and the sphere's
+/// grey at the installed exposure.
+fn set_exposure(world: &WorldSpec, target: f64, seed: u64) -> Result<(WorldSpec, f64, f64), EpisodeError> {
+    let sensor = stereo_sensor(world)?;
+    let index = world.sensors.iter().position(|s| s.name == sensor.name).ok_or_else(|| fail(world, "no stereo sensor"))?;
+    let with = |exposure: f64| {
+        let mut w = empty_world(world);
+        if let SensorModel::Stereo(s) = &mut w.sensors[index].model {
+            s.exposure = exposure;
+        }
+        w
+    };
+    let installed = match &sensor.model {
+        SensorModel::Stereo(s) => s.exposure,
+        _ => return Err(fail(world, "no stereo sensor")),
+    };
+    let mut exposure = installed;
+    let mut renderer = Renderer::new();
+    let mut first = None;
+    for _ in 0..8 {
+        let w = Arc::new(with(exposure));
+        let pair = sphere_pair(&w, &w.sensors[index], &mut renderer, seed)?;
+        let grey = settings::sphere_grey(&pair.left).ok_or_else(|| EpisodeError::Calibration("exposure: the calibration sphere was not segmented".into()))?;
+        first.get_or_insert(grey);
+        if grey < 250.0 {
+            exposure *= target / grey.max(1.0);
+            let mut out = world.clone();
+            if let SensorModel::Stereo(s) = &mut out.sensors[index].model {
+                s.exposure = exposure;
+            }
+            return Ok((out, exposure, first.unwrap_or(grey)));
+        }
+        exposure /= 2.0;
+    }
+    Err(EpisodeError::Calibration("exposure: the calibration sphere stays clipped at 1/256 of the exposure".into()))
+}
+
+/// The world the experiment runs on: the exposure set up if asked, and that exposure and the
+/// sphere's grey at the installed one.
+fn set_up_world(world: &WorldSpec, config: &ExperimentConfig) -> Result<(WorldSpec, Option<(f64, f64)>), EpisodeError> {
+    match config.sphere_grey {
+        Some(target) => {
+            let (w, e, g) = set_exposure(world, target, config.seed)?;
+            Ok((w, Some((e, g))))
+        }
+        None => Ok((world.clone(), None)),
+    }
+}
+
 /// Runs the experiment of `config` on `world` with `threads` worker threads, calling
 /// `progress(done, total)` as test views end.
 pub fn run_experiment(world: &WorldSpec, config: &ExperimentConfig, threads: usize, mut progress: impl FnMut(usize, usize)) -> Result<ExperimentReport, EpisodeError> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().map_err(|e| fail(world, format!("cannot start {threads} threads: {e}")))?;
+    let (world, exposure) = pool.install(|| set_up_world(world, config))?;
+    let world = &world;
     let (conditions, lightings, views, _) = plan(world, config)?;
     let base = conditions[0].world.clone();
     let sensor = conditions[0].sensor.clone();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().map_err(|e| fail(world, format!("cannot start {threads} threads: {e}")))?;
-    let (light, pair_config, training, nets) = pool.install(|| prepare(world, config, &base, &sensor))?;
-    let setup = Setup { conditions, lightings, views, classes: PartKind::WORKPIECES.to_vec(), pair_config, light, settle_s: config.settle_s };
+    let prepared = pool.install(|| prepare(world, config, &base, &sensor))?;
+    let setup = Setup { conditions, lightings, views, classes: PartKind::WORKPIECES.to_vec(), pair_config: prepared.pair_config, light: prepared.light, settle_s: config.settle_s };
+    let nets = &prepared.nets;
     let total = setup.views.len();
     let mut done = 0;
-    let results = run_batch(total, threads, |k| run_view(&setup, &nets, &setup.views[k], config), |_, _| {
+    let results = run_batch(total, threads, |k| run_view(&setup, nets, &setup.views[k], config), |_, _| {
         done += 1;
         progress(done, total);
     })
     .map_err(|m| fail(world, m))?;
     let training = TrainingSummary {
-        views: setup.classes.len() * super::cell::VIEWS_PER_PART,
-        samples: training.len(),
+        views: prepared.training.len(),
+        samples: prepared.training.iter().filter(|t| t.2.is_some()).count(),
         light_direction_in_camera: setup.light.direction_in_camera,
         categories: nets.iter().map(FuzzyArtmap::categories).collect(),
+        exposure: match &sensor.model {
+            SensorModel::Stereo(s) => s.exposure,
+            _ => 0.0,
+        },
+        sphere_grey_at_installed_exposure: exposure.map(|e| e.1),
     };
     Ok(aggregate(world, config, &setup, training, results))
 }
@@ -459,7 +568,7 @@ fn aggregate(world: &WorldSpec, config: &ExperimentConfig, setup: &Setup, traini
                 let key = (closer * 100.0).round() as u32;
                 by_scale.insert(key, table_row(c, paper::row(&paper::TABLE5, key)));
             }
-            Condition::Base => {}
+            Condition::Base | Condition::Control => {}
         }
     }
     ExperimentReport {
@@ -508,14 +617,16 @@ pub struct ViewExport {
 /// Renders the training views and `test_views` base-set test views of `config`'s experiment
 /// on `world` (the same images the experiment sees), for the `vision` commands.
 pub fn export_views(world: &WorldSpec, config: &ExperimentConfig, test_views: usize, threads: usize) -> Result<ViewExport, EpisodeError> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().map_err(|e| fail(world, format!("cannot start {threads} threads: {e}")))?;
+    let (world, _) = pool.install(|| set_up_world(world, config))?;
+    let world = &world;
     let (conditions, lightings, views, _) = plan(world, config)?;
     let base = conditions[0].world.clone();
     let sensor = conditions[0].sensor.clone();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().map_err(|e| fail(world, format!("cannot start {threads} threads: {e}")))?;
-    let (light, pair_config, training, _) = pool.install(|| prepare(world, config, &base, &sensor))?;
+    let prepared = pool.install(|| prepare(world, config, &base, &sensor))?;
     let sphere = pool.install(|| sphere_pair(&base, &sensor, &mut Renderer::new(), config.seed))?;
-    let setup = Setup { conditions, lightings, views, classes: PartKind::WORKPIECES.to_vec(), pair_config, light, settle_s: config.settle_s };
-    let base_views: Vec<&TestView> = setup.views.iter().filter(|v| v.condition == 0).collect();
+    let setup = Setup { conditions, lightings, views, classes: PartKind::WORKPIECES.to_vec(), pair_config: prepared.pair_config, light: prepared.light, settle_s: config.settle_s };
+    let base_views: Vec<&TestView> = setup.views.iter().filter(|v| setup.conditions[v.condition].condition == Condition::Base).collect();
     let n = test_views.min(base_views.len());
     // Consecutive base views cycle through the workpieces; stride over lightings and places.
     let picked: Vec<&TestView> = (0..n).map(|i| base_views[(i * base_views.len() / n.max(1) + i) % base_views.len()]).collect();
@@ -527,13 +638,14 @@ pub fn export_views(world: &WorldSpec, config: &ExperimentConfig, test_views: us
         test.push(LabelledPair { kind, name: format!("test{k:03}_day{}_{}_{}", l.day, l.time.name(), setup.conditions[0].world.regions[view.region].name), pair: pair? });
     }
     let mut count = BTreeMap::new();
-    let training = training
+    let training = prepared
+        .training
         .into_iter()
-        .map(|v| {
-            let kind = setup.classes[v.class];
-            let k = count.entry(v.class).or_insert(0);
+        .map(|(class, pair, _)| {
+            let kind = setup.classes[class];
+            let k = count.entry(class).or_insert(0);
             *k += 1;
-            LabelledPair { kind, name: format!("train{k}"), pair: v.pair }
+            LabelledPair { kind, name: format!("train{k}"), pair }
         })
         .collect();
     Ok(ViewExport { calibration: stereo_calibration(&sensor)?, light: setup.light, sphere_left: sphere.left, training, test })

@@ -311,7 +311,7 @@ mod tests {
         write_png(&dir.join("a_left.png"), &l);
         write_png(&dir.join("a_right.png"), &r);
         let (l2, r2) = pair(&dir.join("a_left.png"), &dir.join("a_right.png"), &rig(200, 160), &stereo()).expect("reads");
-        assert_eq!((l2, r2), (l, r));
+        assert_eq!((&l2, &r2), (&l, &r));
         assert_eq!(row_offset(&l, &r, &stereo()).map(|o| o.rows), Some(0));
     }
 

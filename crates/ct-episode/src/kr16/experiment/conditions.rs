@@ -19,6 +19,8 @@ pub enum TimeOfDay {
     Noon,
     /// 18:00: dim, a low light from the −y side, little ambient light.
     Evening,
+    /// The lighting as installed (the training lighting), for the control row.
+    Installed,
 }
 
 impl TimeOfDay {
@@ -31,6 +33,7 @@ impl TimeOfDay {
             Self::Morning => "09:00",
             Self::Noon => "13:00",
             Self::Evening => "18:00",
+            Self::Installed => "as installed",
         }
     }
 
@@ -40,6 +43,7 @@ impl TimeOfDay {
             Self::Morning => "morning",
             Self::Noon => "noon",
             Self::Evening => "evening",
+            Self::Installed => "installed",
         }
     }
 }
@@ -61,8 +65,9 @@ struct Nominal {
     reach_minus_y: f64,
 }
 
-fn nominal(time: TimeOfDay) -> Nominal {
-    match time {
+fn nominal(time: TimeOfDay) -> Option<Nominal> {
+    Some(match time {
+        TimeOfDay::Installed => return None,
         TimeOfDay::Morning => Nominal {
             ambient: 0.18,
             dimmer_plus_y: 0.95,
@@ -90,7 +95,7 @@ fn nominal(time: TimeOfDay) -> Nominal {
             reach_plus_y: 1.0,
             reach_minus_y: 1.3,
         },
-    }
+    })
 }
 
 /// The lighting of `day` (0-based) at `time`, made from the cell's installed `base` lighting:
@@ -99,8 +104,9 @@ fn nominal(time: TimeOfDay) -> Nominal {
 /// axis, aim points ±5 cm, ambient ×0.8–1.25), drawn from the stream
 /// `"kr16-recognition/lighting/day<d>/<time>"` of `seed`. `centre` is the world point the
 /// reflectors are aimed around (the table-top centre); "+y side" is relative to it.
+/// [`TimeOfDay::Installed`] is `base` itself.
 pub fn time_of_day_lighting(base: &Lighting, centre: [f64; 3], day: usize, time: TimeOfDay, seed: u64) -> Lighting {
-    let n = nominal(time);
+    let Some(n) = nominal(time) else { return base.clone() };
     let mut rng = stream_rng(seed, &format!("kr16-recognition/lighting/day{day}/{}", time.name()));
     let mut out = base.clone();
     out.ambient = n.ambient * rng.random_range(0.8..1.25);
@@ -258,7 +264,8 @@ mod tests {
         let at = seen(&cam, 0.0);
         let moved = closer_sensor(&cam, &t, 0.4).expect("moves");
         let closer = seen(&moved, 0.4);
-        assert!((at[0] - closer[0]).abs() < 1e-6 && (at[1] - closer[1]).abs() < 1e-6, "{at:?} vs {closer:?}");
+        // Exactly for points on the top; the part's origin 0.5 mm above it moves 0.1 px.
+        assert!((at[0] - closer[0]).abs() < 0.2 && (at[1] - closer[1]).abs() < 0.2, "{at:?} vs {closer:?}");
         assert!(closer[0] > 0.0 && closer[0] < 640.0 && closer[1] > 0.0 && closer[1] < 480.0);
     }
 
@@ -291,5 +298,6 @@ mod tests {
         // Seeded: the same day is the same; another day differs.
         assert_eq!(at(1, TimeOfDay::Noon), at(1, TimeOfDay::Noon));
         assert_ne!(at(1, TimeOfDay::Noon), at(2, TimeOfDay::Noon));
+        assert_eq!(at(1, TimeOfDay::Installed), base);
     }
 }

@@ -35,7 +35,10 @@ impl Rate {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Condition {
-    /// Level table, installed camera.
+    /// The training set-up: installed lighting, level table, installed camera (a control,
+    /// not in the paper).
+    Control,
+    /// Level table, installed camera, the days' lightings.
     Base,
     /// The table top tilted by `deg` about its x axis.
     Slope {
@@ -53,6 +56,7 @@ impl Condition {
     /// "base", "slope 25°", "scale 40 %".
     pub fn label(&self) -> String {
         match self {
+            Condition::Control => "control".to_string(),
             Condition::Base => "base".to_string(),
             Condition::Slope { deg } => format!("slope {deg}°"),
             Condition::Scale { closer } => format!("scale {} %", (closer * 100.0).round()),
@@ -63,7 +67,7 @@ impl Condition {
 /// One lighting condition of the test.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LightingCondition {
-    /// Day, 1-based.
+    /// Day, 1-based (0 for the installed lighting of the control row).
     pub day: usize,
     /// Time of day.
     pub time: TimeOfDay,
@@ -165,6 +169,11 @@ pub struct TrainingSummary {
     pub light_direction_in_camera: [f64; 3],
     /// Fuzzy ARTMAP categories per feature set.
     pub categories: Vec<usize>,
+    /// The camera exposure used (grey of a white surface under unit irradiance).
+    pub exposure: f64,
+    /// The calibration sphere's brightest grey at the world's installed exposure, when the
+    /// exposure was set up from it.
+    pub sphere_grey_at_installed_exposure: Option<f64>,
 }
 
 /// Everything the experiment measured.
@@ -234,7 +243,7 @@ impl ExperimentReport {
         let base = self.condition("base");
         let _ = writeln!(s, "Figure 14: recognition rate on the base set (level table, installed camera)");
         if let Some(b) = base {
-            let _ = writeln!(s, "  {} views ({} lightings x locations x 8 workpieces); {} without an object, {} without a descriptor", b.views, self.lightings.len(), b.no_object, b.no_descriptor);
+            let _ = writeln!(s, "  {} views ({} lightings x locations x 8 workpieces); {} without an object, {} without a descriptor", b.views, self.lightings.iter().filter(|l| l.day > 0).count(), b.no_object, b.no_descriptor);
         }
         let _ = writeln!(s, "  {:<15} {:>14} {:>8}", "features", "ours", "paper");
         for r in &self.fig14 {

@@ -65,6 +65,9 @@ pub struct Kr16RecognitionArgs {
     /// Keep the world's camera exposure instead of setting it from the calibration sphere.
     #[arg(long)]
     pub installed_exposure: bool,
+    /// Redo the exposure and light calibrations from the sphere under each test lighting.
+    #[arg(long)]
+    pub recalibrate: bool,
     /// The calibration sphere's brightest grey the exposure is set for (default 200).
     #[arg(long, conflicts_with = "installed_exposure")]
     pub sphere_grey: Option<f64>,
@@ -137,6 +140,9 @@ fn config_of(args: &Kr16RecognitionArgs, seed: u64) -> ExperimentConfig {
     }
     if args.installed_exposure {
         c.sphere_grey = None;
+    }
+    if args.recalibrate {
+        c.recalibrate_per_lighting = true;
     }
     if let Some(g) = args.sphere_grey {
         c.sphere_grey = Some(g);

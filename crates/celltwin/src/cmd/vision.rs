@@ -31,8 +31,13 @@
 //!   `DIR/<class>/<name>_left.png` + `DIR/<class>/<name>_right.png`; the class is the
 //!   subfolder's name.
 //! - `net.json`: `{"format": "celltwin-kr16-classifier/1", "classes": [...], "features":
-//!   {"bof", "sfs", "depth"}, "pair_config": {...}, "net": <Fuzzy ARTMAP>}` — the network
-//!   with what it needs to be used again the same way.
+//!   {"bof", "sfs", "depth"}, "settings": {"pair_config": {...}, "threshold": {...}}, "net":
+//!   <Fuzzy ARTMAP>}` — the network with the recognition settings it was trained with, which
+//!   `classify` uses again.
+//!
+//! Recognition settings default to the recognition experiment's: stereo search over
+//! 0.40–1.2 m, and the left image binarised per image at the table's median grey plus twice
+//! its spread (`--otsu` for Otsu's level).
 
 mod load;
 
@@ -40,6 +45,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, Subcommand};
+use ct_episode::kr16::experiment::settings::ThresholdRule;
 use ct_episode::kr16::experiment::{ExperimentConfig, export_views};
 use ct_types::StereoCalibration;
 use ct_vision::artmap::{FuzzyArtmap, FuzzyArtmapConfig};
@@ -72,7 +78,8 @@ pub enum Vision {
     Export(ExportArgs),
 }
 
-/// Where the stereo search looks, shared by the commands that match pairs.
+/// Recognition settings shared by the commands that match pairs (the recognition
+/// experiment's defaults).
 #[derive(Debug, Args)]
 pub struct RangeArgs {
     /// Nearest depth of the stereo search, metres.
@@ -81,15 +88,32 @@ pub struct RangeArgs {
     /// Farthest depth of the stereo search, metres.
     #[arg(long, default_value_t = 1.2)]
     pub far_m: f64,
+    /// Binarise with Otsu's level instead of the level above the table.
+    #[arg(long)]
+    pub otsu: bool,
+    /// The level above the table: median + SPREAD x (99th percentile - median) of the image.
+    #[arg(long, default_value_t = 2.0, conflicts_with = "otsu")]
+    pub spread: f64,
 }
 
 impl RangeArgs {
-    fn pair_config(&self, cal: &StereoCalibration) -> Result<PairConfig> {
+    fn settings(&self, cal: &StereoCalibration) -> Result<Settings> {
         if !(self.near_m.is_finite() && self.far_m.is_finite() && 0.0 < self.near_m && self.near_m < self.far_m) {
             bail!("--near-m {} --far-m {}: not a depth range", self.near_m, self.far_m);
         }
-        Ok(PairConfig::for_rig(cal, self.near_m, self.far_m))
+        if !(self.spread.is_finite() && self.spread > 0.0) {
+            bail!("--spread {}: must be a positive number", self.spread);
+        }
+        let threshold = if self.otsu { ThresholdRule::Otsu } else { ThresholdRule::AboveBackground { spread: self.spread } };
+        Ok(Settings { pair_config: PairConfig::for_rig(cal, self.near_m, self.far_m), threshold })
     }
+}
+
+/// How pairs are recognised: the pair configuration and the per-image binarisation rule.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+struct Settings {
+    pair_config: PairConfig,
+    threshold: ThresholdRule,
 }
 
 /// Arguments of `celltwin vision describe`.
@@ -207,7 +231,7 @@ struct Model {
     format: String,
     classes: Vec<String>,
     features: FeatureSet,
-    pair_config: PairConfig,
+    settings: Settings,
     net: serde_json::Value,
 }
 
@@ -236,9 +260,10 @@ fn largest(observations: &[Observation], file: &Path) -> Result<(Observation, Kr
 }
 
 /// Reads, checks and describes one pair.
-fn observe(left: &Path, right: &Path, cal: &StereoCalibration, light: &LightCalibration, config: &PairConfig) -> Result<Vec<Observation>> {
-    let (l, r) = load::pair(left, right, cal, &config.stereo)?;
-    let (_, observations) = describe_pair(&l, &r, cal, light, config).map_err(|e| anyhow!("{}: {e}", left.display()))?;
+fn observe(left: &Path, right: &Path, cal: &StereoCalibration, light: &LightCalibration, settings: &Settings) -> Result<Vec<Observation>> {
+    let (l, r) = load::pair(left, right, cal, &settings.pair_config.stereo)?;
+    let config = PairConfig { segment: settings.threshold.segment_config(&l, &settings.pair_config.segment), ..settings.pair_config };
+    let (_, observations) = describe_pair(&l, &r, cal, light, &config).map_err(|e| anyhow!("{}: {e}", left.display()))?;
     Ok(observations)
 }
 
@@ -258,7 +283,7 @@ fn object_json(o: &Observation) -> serde_json::Value {
 fn describe(args: &DescribeArgs) -> Result<()> {
     let cal = load::calibration(&args.calib)?;
     let light = load::light_or_default(args.light.as_deref(), None)?;
-    let config = args.range.pair_config(&cal)?;
+    let config = args.range.settings(&cal)?;
     let observations = observe(&args.left, &args.right, &cal, &light, &config)?;
     let value = if args.all {
         serde_json::json!({ "left": args.left, "right": args.right, "objects": observations.iter().map(object_json).collect::<Vec<_>>() })
@@ -280,7 +305,7 @@ fn train(args: &TrainArgs) -> Result<()> {
     let features = parse_features(&args.features)?;
     let cal = load::calibration_in(args.calib.as_deref(), &args.dir)?;
     let light = load::light_or_default(args.light.as_deref(), Some(&args.dir))?;
-    let config = args.range.pair_config(&cal)?;
+    let config = args.range.settings(&cal)?;
     let pairs = load::folder(&args.dir)?;
     if let Some(p) = pairs.iter().find(|p| p.class.is_none()) {
         bail!("{}: training needs labelled pairs in class subfolders (DIR/<class>/<name>_left.png), found {} directly in the folder", args.dir.display(), p.left.display());
@@ -306,7 +331,7 @@ fn train(args: &TrainArgs) -> Result<()> {
     }
     let mut net = FuzzyArtmap::new(FuzzyArtmapConfig::paper(), features.len())?;
     net.train(&samples)?;
-    let model = Model { format: MODEL_FORMAT.into(), classes: classes.clone(), features, pair_config: config, net: serde_json::from_str(&net.to_json())? };
+    let model = Model { format: MODEL_FORMAT.into(), classes: classes.clone(), features, settings: config, net: serde_json::from_str(&net.to_json())? };
     std::fs::write(&args.out, serde_json::to_string(&model)? + "\n").with_context(|| format!("{}: cannot write", args.out.display()))?;
     println!(
         "trained {} on {} pairs of {} classes ({skipped} skipped): {} categories -> {}",
@@ -358,7 +383,7 @@ fn classify(args: &ClassifyArgs) -> Result<()> {
     };
     let mut out = Vec::new();
     for p in &pairs {
-        let result = observe(&p.left, &p.right, &cal, &light, &model.pair_config).and_then(|o| largest(&o, &p.left)).and_then(|(_, d)| Ok(net.predict(&d.vector(model.features))?));
+        let result = observe(&p.left, &p.right, &cal, &light, &model.settings).and_then(|o| largest(&o, &p.left)).and_then(|(_, d)| Ok(net.predict(&d.vector(model.features))?));
         out.push(match result {
             Ok(pred) => Classified {
                 left: p.left.clone(),

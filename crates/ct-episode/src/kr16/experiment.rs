@@ -26,9 +26,11 @@
 //!   every reflector at full, as installed, strong ambient. Evening (18:00): dim — the −y
 //!   reflectors at 60 % lowered to half height and moved out (a low side light), the others
 //!   at 10 %, little ambient. Each of the three days varies dimmers (±0.08), positions
-//!   (±8 cm), aim points (±5 cm) and ambient (×0.8–1.25) at random, seeded per day. The light
-//!   calibration and exposure are not redone: recognition keeps what was set up, as a real
-//!   cell would between calibrations.
+//!   (±8 cm), aim points (±5 cm) and ambient (×0.8–1.25) at random, seeded per day. By
+//!   default the light calibration and exposure are not redone: recognition keeps what was
+//!   set up, as the cell does between calibrations;
+//!   [`ExperimentConfig::recalibrate_per_lighting`] redoes both from the sphere under each
+//!   lighting (an operator starting each session), training staying as it was.
 //! - **Locations**: the world's workspace regions (r1..r6); the part goes to a random place
 //!   in the region (3 cm from its edges) with a random yaw.
 //! - **Scale**: the camera moved 10, 20, 30, 40 % of its distance closer to the table along
@@ -43,7 +45,7 @@
 //!   recognition costs.
 //!
 //! The base set (Fig. 14) is every lighting × location × workpiece on the level table with
-//! the installed camera: 9 × 6 × 8 = 432 views. The slope and scale rows (Tables 4 and 5)
+//! the installed camera: 9 × 6 × 8 = 432 views, also reported per time of day. The slope and scale rows (Tables 4 and 5)
 //! use [`ExperimentConfig::robustness_lightings`] of the nine lightings (by default three:
 //! day 1 morning, day 2 noon, day 3 evening) × locations × workpieces: 144 views per row.
 //! With the control's 48 that is 1776 test views.
@@ -87,7 +89,7 @@ use serde::{Deserialize, Serialize};
 
 use self::conditions::{TimeOfDay, axis_point_on_top, closer_sensor, place_in_region, sloped_table, time_of_day_lighting};
 use self::settings::ThresholdRule;
-use self::report::{Condition, ConditionResult, FeatureResult, Fig14Row, LightingCondition, Rate, TableRow, TrainingSummary, ViewResult, WorkpieceRate, paper};
+use self::report::{Condition, ConditionResult, FeatureRate, FeatureResult, TimeRow, Fig14Row, LightingCondition, Rate, TableRow, TrainingSummary, ViewResult, WorkpieceRate, paper};
 use super::cell::{calibrate_light, empty_world, render_pair, sphere_pair, training_pairs};
 use crate::batch::run_batch;
 use crate::error::EpisodeError;
@@ -121,6 +123,11 @@ pub struct ExperimentConfig {
     /// Camera exposure set at set-up so that the calibration sphere's brightest pixels read
     /// this grey under the installed lighting; `None` keeps the world's exposure.
     pub sphere_grey: Option<f64>,
+    /// Redo the set-up calibrations (exposure and light from the sphere) under each test
+    /// lighting, as an operator starting each session would; `false` keeps the installed
+    /// set-up's, as the cell does between calibrations. Training is always the installed one.
+    #[serde(default)]
+    pub recalibrate_per_lighting: bool,
 }
 
 impl ExperimentConfig {
@@ -138,6 +145,7 @@ impl ExperimentConfig {
             settle_s: 0.2,
             threshold: ThresholdRule::AboveBackground { spread: 2.0 },
             sphere_grey: Some(200.0),
+            recalibrate_per_lighting: false,
         }
     }
 
@@ -228,6 +236,17 @@ struct Setup {
     pair_config: PairConfig,
     light: LightCalibration,
     settle_s: f64,
+    /// Per lighting: the exposure factor and the light calibration recognition uses.
+    sessions: Vec<Session>,
+}
+
+/// What recognition uses under one lighting.
+#[derive(Clone, Debug)]
+struct Session {
+    /// Factor on the set-up exposure.
+    exposure_factor: f64,
+    /// The light calibration.
+    light: LightCalibration,
 }
 
 fn fail(world: &WorldSpec, message: impl Into<String>) -> EpisodeError {
@@ -241,7 +260,7 @@ fn stereo_sensor(world: &WorldSpec) -> Result<SensorConfig, EpisodeError> {
 
 /// The condition worlds, lightings and test views of `config` on `world` (light calibration
 /// and pair configuration still to fill in).
-fn plan(world: &WorldSpec, config: &ExperimentConfig) -> Result<(Vec<ConditionWorld>, Vec<LightingCondition>, Vec<TestView>, Vec<usize>), EpisodeError> {
+fn plan(world: &WorldSpec, config: &ExperimentConfig) -> Result<(Vec<ConditionWorld>, Vec<LightingCondition>, Vec<TestView>), EpisodeError> {
     let table = world.tables.first().ok_or_else(|| fail(world, "no table"))?.clone();
     let regions: Vec<usize> = (0..world.regions.len()).filter(|&r| world.regions[r].table == 0).collect();
     config.validate(regions.len()).map_err(|m| fail(world, format!("experiment: {m}")))?;
@@ -274,11 +293,20 @@ fn plan(world: &WorldSpec, config: &ExperimentConfig) -> Result<(Vec<ConditionWo
             time,
             clock: time.clock().to_string(),
             lighting: time_of_day_lighting(&world.lighting, [centre.x, centre.y, centre.z], day, time, config.seed),
+            exposure_factor: 1.0,
+            light_direction_in_camera: [0.0; 3],
         })
         .collect();
     // The control row's: as installed, last.
     let installed = lightings.len();
-    lightings.push(LightingCondition { day: 0, time: TimeOfDay::Installed, clock: TimeOfDay::Installed.clock().to_string(), lighting: world.lighting.clone() });
+    lightings.push(LightingCondition {
+        day: 0,
+        time: TimeOfDay::Installed,
+        clock: TimeOfDay::Installed.clock().to_string(),
+        lighting: world.lighting.clone(),
+        exposure_factor: 1.0,
+        light_direction_in_camera: [0.0; 3],
+    });
     let robustness = config.robustness_ids();
     // Locations spread evenly over the regions.
     let locations: Vec<usize> = (0..config.locations).map(|i| regions[i * regions.len() / config.locations]).collect();
@@ -298,7 +326,7 @@ fn plan(world: &WorldSpec, config: &ExperimentConfig) -> Result<(Vec<ConditionWo
             }
         }
     }
-    Ok((conditions, lightings, views, robustness))
+    Ok((conditions, lightings, views))
 }
 
 /// The seed of a test view: a hash of the batch seed and the view's identity.
@@ -327,7 +355,11 @@ fn render_view(setup: &Setup, view: &TestView, seed: u64) -> Result<StereoImages
     world.add_part(kind, &pose, &format!("test_{}", kind.name()))?;
     world.step_for(setup.settle_s);
     let mut renderer = Renderer::new();
-    let (_, pair) = render_pair(&mut renderer, &world, &cond.sensor, seed, 3_000_000)?;
+    let mut sensor = cond.sensor.clone();
+    if let SensorModel::Stereo(s) = &mut sensor.model {
+        s.exposure *= setup.sessions[view.lighting].exposure_factor;
+    }
+    let (_, pair) = render_pair(&mut renderer, &world, &sensor, seed, 3_000_000)?;
     Ok(pair)
 }
 
@@ -366,7 +398,7 @@ fn run_view(setup: &Setup, nets: &[FuzzyArtmap], view: &TestView, config: &Exper
         }
     };
     // Perception: the images and the calibrations only.
-    let (seen, descriptor) = recognise(&pair, &setup.light, &setup.pair_config, &config.threshold);
+    let (seen, descriptor) = recognise(&pair, &setup.sessions[view.lighting].light, &setup.pair_config, &config.threshold);
     result.objects_seen = seen;
     match descriptor {
         Ok(d) => {
@@ -475,17 +507,44 @@ fn set_up_world(world: &WorldSpec, config: &ExperimentConfig) -> Result<(WorldSp
     }
 }
 
+/// The session of each lighting: the installed set-up's exposure and light, or (with
+/// [`ExperimentConfig::recalibrate_per_lighting`]) both measured again from the sphere under
+/// that lighting.
+fn sessions(base: &WorldSpec, lightings: &[LightingCondition], light: LightCalibration, config: &ExperimentConfig, threads: usize) -> Result<Vec<Session>, EpisodeError> {
+    if !config.recalibrate_per_lighting {
+        return Ok(vec![Session { exposure_factor: 1.0, light }; lightings.len()]);
+    }
+    let exposure_of = |w: &WorldSpec| match stereo_sensor(w).map(|s| s.model) {
+        Ok(SensorModel::Stereo(s)) => Ok(s.exposure),
+        _ => Err(fail(w, "no stereo sensor")),
+    };
+    let installed = exposure_of(base)?;
+    let one = |k: usize| -> Result<Session, EpisodeError> {
+        let mut w = base.clone();
+        w.lighting = lightings[k].lighting.clone();
+        let w = match config.sphere_grey {
+            Some(target) => set_exposure(&w, target, config.seed)?.0,
+            None => w,
+        };
+        let sensor = stereo_sensor(&w)?;
+        let light = calibrate_light(&Arc::new(w.clone()), &sensor, &mut Renderer::new(), config.seed)?;
+        Ok(Session { exposure_factor: exposure_of(&w)? / installed, light })
+    };
+    run_batch(lightings.len(), threads, one, |_, _| {}).map_err(|m| fail(base, m))?.into_iter().collect()
+}
+
 /// Runs the experiment of `config` on `world` with `threads` worker threads, calling
 /// `progress(done, total)` as test views end.
 pub fn run_experiment(world: &WorldSpec, config: &ExperimentConfig, threads: usize, mut progress: impl FnMut(usize, usize)) -> Result<ExperimentReport, EpisodeError> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().map_err(|e| fail(world, format!("cannot start {threads} threads: {e}")))?;
     let (world, exposure) = pool.install(|| set_up_world(world, config))?;
     let world = &world;
-    let (conditions, lightings, views, _) = plan(world, config)?;
+    let (conditions, lightings, views) = plan(world, config)?;
     let base = conditions[0].world.clone();
     let sensor = conditions[0].sensor.clone();
     let prepared = pool.install(|| prepare(world, config, &base, &sensor))?;
-    let setup = Setup { conditions, lightings, views, classes: PartKind::WORKPIECES.to_vec(), pair_config: prepared.pair_config, light: prepared.light, settle_s: config.settle_s };
+    let sessions = sessions(&base, &lightings, prepared.light, config, threads)?;
+    let setup = Setup { conditions, lightings, views, classes: PartKind::WORKPIECES.to_vec(), pair_config: prepared.pair_config, light: prepared.light, settle_s: config.settle_s, sessions };
     let nets = &prepared.nets;
     let total = setup.views.len();
     let mut done = 0;
@@ -571,6 +630,26 @@ fn aggregate(world: &WorldSpec, config: &ExperimentConfig, setup: &Setup, traini
             Condition::Base | Condition::Control => {}
         }
     }
+    let base_views: Vec<&ViewResult> = views.iter().filter(|v| v.condition == Condition::Base.label()).collect();
+    let base_by_time = TimeOfDay::ALL
+        .iter()
+        .map(|&time| {
+            let at: Vec<&&ViewResult> = base_views.iter().filter(|v| setup.lightings.get(v.lighting).is_some_and(|l| l.time == time)).collect();
+            let features = feature_sets
+                .iter()
+                .enumerate()
+                .map(|(f, name)| FeatureRate { features: name.clone(), rate: Rate::of(at.iter().filter(|v| v.predicted[f].as_deref() == Some(v.truth.as_str())).count(), at.len()) })
+                .collect();
+            TimeRow { time, features }
+        })
+        .filter(|r: &TimeRow| r.features.first().is_some_and(|f| f.rate.total > 0))
+        .collect();
+    let lightings = setup
+        .lightings
+        .iter()
+        .zip(&setup.sessions)
+        .map(|(l, s)| LightingCondition { exposure_factor: s.exposure_factor, light_direction_in_camera: s.light.direction_in_camera, ..l.clone() })
+        .collect();
     ExperimentReport {
         format: REPORT_FORMAT.to_string(),
         world: world.name.clone(),
@@ -578,9 +657,10 @@ fn aggregate(world: &WorldSpec, config: &ExperimentConfig, setup: &Setup, traini
         workpieces: names,
         feature_sets,
         training,
-        lightings: setup.lightings.clone(),
+        lightings,
         conditions,
         fig14,
+        base_by_time,
         full_vector_by_slope: by_slope,
         full_vector_by_scale: by_scale,
         views,
@@ -620,12 +700,13 @@ pub fn export_views(world: &WorldSpec, config: &ExperimentConfig, test_views: us
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().map_err(|e| fail(world, format!("cannot start {threads} threads: {e}")))?;
     let (world, _) = pool.install(|| set_up_world(world, config))?;
     let world = &world;
-    let (conditions, lightings, views, _) = plan(world, config)?;
+    let (conditions, lightings, views) = plan(world, config)?;
     let base = conditions[0].world.clone();
     let sensor = conditions[0].sensor.clone();
     let prepared = pool.install(|| prepare(world, config, &base, &sensor))?;
     let sphere = pool.install(|| sphere_pair(&base, &sensor, &mut Renderer::new(), config.seed))?;
-    let setup = Setup { conditions, lightings, views, classes: PartKind::WORKPIECES.to_vec(), pair_config: prepared.pair_config, light: prepared.light, settle_s: config.settle_s };
+    let sessions = sessions(&base, &lightings, prepared.light, config, threads)?;
+    let setup = Setup { conditions, lightings, views, classes: PartKind::WORKPIECES.to_vec(), pair_config: prepared.pair_config, light: prepared.light, settle_s: config.settle_s, sessions };
     let base_views: Vec<&TestView> = setup.views.iter().filter(|v| setup.conditions[v.condition].condition == Condition::Base).collect();
     let n = test_views.min(base_views.len());
     // Consecutive base views cycle through the workpieces; stride over lightings and places.

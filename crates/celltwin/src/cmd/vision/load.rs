@@ -137,13 +137,15 @@ pub struct RowOffset {
 const MAX_ROW_SHIFT: i32 = 6;
 /// Half size of the matched blocks, pixels.
 const HALF: i32 = 4;
+/// Corners matched at most.
+const MAX_POINTS: usize = 300;
 
-/// The vertical misalignment of a pair: textured corners of the left image (a grid of
-/// candidate points with strong gradients in both directions) are matched in the right
-/// image over the disparity range of `stereo` and ±6 rows, by the sum of absolute
+/// The vertical misalignment of a pair: textured corners of the left image (the 300
+/// strongest of a grid of points with gradients in both directions) are matched in the
+/// right image over the disparity range of `stereo` and ±6 rows, by the sum of absolute
 /// differences of mean-removed 9×9 blocks; a match counts when its best shift is clearly
-/// better than the best shift two or more rows away. `None` when fewer than 12 points
-/// matched (too little texture to tell).
+/// better (by 20 %) than the best shift two or more rows away. `None` when fewer than 12
+/// points matched (too little texture to tell).
 pub fn row_offset(left: &GrayImage, right: &GrayImage, stereo: &StereoMatchConfig) -> Option<RowOffset> {
     let (w, h) = (left.width() as i32, left.height() as i32);
     if !left.same_size(right) {
@@ -163,8 +165,10 @@ pub fn row_offset(left: &GrayImage, right: &GrayImage, stereo: &StereoMatchConfi
     };
     let (d0, nd) = (stereo.min_disparity as i32, stereo.num_disparities as i32);
     let margin = HALF + MAX_ROW_SHIFT + 1;
-    let mut shifts = Vec::new();
-    let step = 12;
+    // Candidates on a grid, strongest corners first.
+    let mut candidates: Vec<(i64, i32, i32)> = Vec::new();
+    let step = 8;
+    let n = i64::from((2 * HALF + 1) * (2 * HALF + 1));
     let mut y = margin;
     while y < h - margin {
         let mut x = margin + d0;
@@ -179,31 +183,36 @@ pub fn row_offset(left: &GrayImage, right: &GrayImage, stereo: &StereoMatchConfi
                     gy += i64::from(ey * ey);
                 }
             }
-            let n = i64::from((2 * HALF + 1) * (2 * HALF + 1));
-            if gx.min(gy) >= 64 * n {
-                let a = block(left, x, y);
-                let mut best_per_row = vec![i64::MAX; (2 * MAX_ROW_SHIFT + 1) as usize];
-                for (k, dy) in (-MAX_ROW_SHIFT..=MAX_ROW_SHIFT).enumerate() {
-                    for d in d0..d0 + nd {
-                        let xr = x - d;
-                        if xr < margin {
-                            break;
-                        }
-                        let b = block(right, xr, y + dy);
-                        let cost: i64 = a.iter().zip(&b).map(|(p, q)| i64::from((p - q).abs())).sum();
-                        best_per_row[k] = best_per_row[k].min(cost);
-                    }
-                }
-                if let Some((k, &best)) = best_per_row.iter().enumerate().min_by_key(|(_, c)| **c) {
-                    let runner_up = best_per_row.iter().enumerate().filter(|(j, _)| (*j as i32 - k as i32).abs() >= 2).map(|(_, c)| *c).min().unwrap_or(i64::MAX);
-                    if best < i64::MAX && (best as f64) < 0.7 * runner_up as f64 {
-                        shifts.push(k as i32 - MAX_ROW_SHIFT);
-                    }
-                }
+            if gx.min(gy) >= 9 * n {
+                candidates.push((gx.min(gy), x, y));
             }
             x += step;
         }
         y += step;
+    }
+    candidates.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    candidates.truncate(MAX_POINTS);
+    let mut shifts = Vec::new();
+    for &(_, x, y) in &candidates {
+        let a = block(left, x, y);
+        let mut best_per_row = vec![i64::MAX; (2 * MAX_ROW_SHIFT + 1) as usize];
+        for (k, dy) in (-MAX_ROW_SHIFT..=MAX_ROW_SHIFT).enumerate() {
+            for d in d0..d0 + nd {
+                let xr = x - d;
+                if xr < margin {
+                    break;
+                }
+                let b = block(right, xr, y + dy);
+                let cost: i64 = a.iter().zip(&b).map(|(p, q)| i64::from((p - q).abs())).sum();
+                best_per_row[k] = best_per_row[k].min(cost);
+            }
+        }
+        if let Some((k, &best)) = best_per_row.iter().enumerate().min_by_key(|(_, c)| **c) {
+            let runner_up = best_per_row.iter().enumerate().filter(|(j, _)| (*j as i32 - k as i32).abs() >= 2).map(|(_, c)| *c).min().unwrap_or(i64::MAX);
+            if best < i64::MAX && (best as f64) < 0.8 * runner_up as f64 {
+                shifts.push(k as i32 - MAX_ROW_SHIFT);
+            }
+        }
     }
     if shifts.len() < 12 {
         return None;

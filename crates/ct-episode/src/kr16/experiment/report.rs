@@ -75,6 +75,31 @@ pub struct LightingCondition {
     pub clock: String,
     /// The lighting the world was given.
     pub lighting: ct_types::Lighting,
+    /// Factor on the set-up exposure that recognition's camera used under it (1 unless
+    /// recalibrated per lighting).
+    #[serde(default)]
+    pub exposure_factor: f64,
+    /// The light direction recognition assumed under it, camera frame.
+    #[serde(default)]
+    pub light_direction_in_camera: [f64; 3],
+}
+
+/// One feature set's rate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FeatureRate {
+    /// Feature set.
+    pub features: String,
+    /// Its rate.
+    pub rate: Rate,
+}
+
+/// The base set's rates at one time of day (all days).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TimeRow {
+    /// Time of day.
+    pub time: TimeOfDay,
+    /// Per feature set.
+    pub features: Vec<FeatureRate>,
 }
 
 /// A workpiece's rate.
@@ -197,6 +222,8 @@ pub struct ExperimentReport {
     pub conditions: Vec<ConditionResult>,
     /// Fig. 14: every feature set on the base set.
     pub fig14: Vec<Fig14Row>,
+    /// The base set split by time of day.
+    pub base_by_time: Vec<TimeRow>,
     /// Table 4: the full vector per slope, keyed by whole degrees.
     pub full_vector_by_slope: BTreeMap<u32, TableRow>,
     /// Table 5: the full vector per scale, keyed by whole percent closer.
@@ -248,6 +275,20 @@ impl ExperimentReport {
         let _ = writeln!(s, "  {:<15} {:>14} {:>8}", "features", "ours", "paper");
         for r in &self.fig14 {
             let _ = writeln!(s, "  {:<15} {:>6.2} % {:>3}/{:<3} {:>6.2} %", r.features, r.rate.percent, r.rate.correct, r.rate.total, r.paper_percent);
+        }
+        if !self.base_by_time.is_empty() {
+            let _ = write!(s, "  by time of day:");
+            for f in &self.feature_sets {
+                let _ = write!(s, " {:>13}", f);
+            }
+            let _ = writeln!(s);
+            for row in &self.base_by_time {
+                let _ = write!(s, "  {:<15}", format!("{} ({})", row.time.name(), row.time.clock()));
+                for f in &row.features {
+                    let _ = write!(s, " {:>13.2}", f.rate.percent);
+                }
+                let _ = writeln!(s);
+            }
         }
         let table = |s: &mut String, title: &str, unit: &str, rows: &BTreeMap<u32, TableRow>| {
             let _ = writeln!(s, "\n{title} (full vector BOF+SFS+Depth; ours / paper, percent)");

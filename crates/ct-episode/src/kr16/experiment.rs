@@ -341,8 +341,9 @@ fn view_seed(seed: u64, condition: &Condition, view: &TestView) -> u64 {
     h.finish()
 }
 
-/// The workpiece of `view` laid out under its condition and lighting, rendered.
-fn render_view(setup: &Setup, view: &TestView, seed: u64) -> Result<StereoImages, EpisodeError> {
+/// The workpiece of `view` laid out under its condition and lighting, rendered; with how far
+/// the part moved while it settled (ground truth, for the report only), metres.
+fn render_view(setup: &Setup, view: &TestView, seed: u64) -> Result<(StereoImages, f64), EpisodeError> {
     let cond = &setup.conditions[view.condition];
     let seed = view_seed(seed, &cond.condition, view);
     let mut world = SimWorld::build(cond.world.clone(), seed)?;
@@ -352,15 +353,16 @@ fn render_view(setup: &Setup, view: &TestView, seed: u64) -> Result<StereoImages
     let mut rng = stream_rng(seed, "kr16-recognition/place");
     let pose = place_in_region(table, region, cond.axis_xy, cond.closer, &mut rng);
     let kind = setup.classes[view.class];
-    world.add_part(kind, &pose, &format!("test_{}", kind.name()))?;
+    let id = world.add_part(kind, &pose, &format!("test_{}", kind.name()))?;
     world.step_for(setup.settle_s);
+    let moved = world.parts().into_iter().find(|p| p.0 == id).map(|p| (p.2.translation.vector - pose.translation.vector).norm()).unwrap_or(f64::NAN);
     let mut renderer = Renderer::new();
     let mut sensor = cond.sensor.clone();
     if let SensorModel::Stereo(s) = &mut sensor.model {
         s.exposure *= setup.sessions[view.lighting].exposure_factor;
     }
     let (_, pair) = render_pair(&mut renderer, &world, &sensor, seed, 3_000_000)?;
-    Ok(pair)
+    Ok((pair, moved))
 }
 
 /// Recognition of one pair, from the images and calibrations only: the pair is matched and
@@ -389,9 +391,13 @@ fn run_view(setup: &Setup, nets: &[FuzzyArtmap], view: &TestView, config: &Exper
         objects_seen: 0,
         failure: None,
         predicted: vec![None; nets.len()],
+        settled_moved_m: 0.0,
     };
     let pair = match render_view(setup, view, config.seed) {
-        Ok(p) => p,
+        Ok((p, moved)) => {
+            result.settled_moved_m = moved;
+            p
+        }
         Err(e) => {
             result.failure = Some(format!("render: {e}"));
             return result;
@@ -600,6 +606,7 @@ fn aggregate(world: &WorldSpec, config: &ExperimentConfig, setup: &Setup, traini
                 views: mine.len(),
                 no_object: mine.iter().filter(|v| v.failure.as_deref().is_some_and(|f| !f.starts_with("descriptor"))).count(),
                 no_descriptor: mine.iter().filter(|v| v.failure.as_deref().is_some_and(|f| f.starts_with("descriptor"))).count(),
+                max_settled_moved_m: mine.iter().map(|v| v.settled_moved_m).fold(0.0, f64::max),
                 features,
             }
         })
@@ -716,7 +723,7 @@ pub fn export_views(world: &WorldSpec, config: &ExperimentConfig, test_views: us
     for (k, (view, pair)) in picked.iter().zip(rendered).enumerate() {
         let kind = setup.classes[view.class];
         let l = &setup.lightings[view.lighting];
-        test.push(LabelledPair { kind, name: format!("test{k:03}_day{}_{}_{}", l.day, l.time.name(), setup.conditions[0].world.regions[view.region].name), pair: pair? });
+        test.push(LabelledPair { kind, name: format!("test{k:03}_day{}_{}_{}", l.day, l.time.name(), setup.conditions[0].world.regions[view.region].name), pair: pair?.0 });
     }
     let mut count = BTreeMap::new();
     let training = prepared

@@ -137,6 +137,8 @@ pub struct ConditionResult {
     pub no_object: usize,
     /// Views whose object had no descriptor (e.g. too few disparities; counted wrong).
     pub no_descriptor: usize,
+    /// Largest distance a part moved while it settled, metres (ground truth).
+    pub max_settled_moved_m: f64,
     /// Per feature set, in the order of Fig. 14.
     pub features: Vec<FeatureResult>,
 }
@@ -181,6 +183,9 @@ pub struct ViewResult {
     /// Prediction per feature set (order of [`ExperimentReport::feature_sets`]); `None` when
     /// there was no descriptor or no category matched.
     pub predicted: Vec<Option<String>>,
+    /// How far the part moved (slid) between being put down and the picture, metres
+    /// (ground truth, reported to show the slopes hold the parts).
+    pub settled_moved_m: f64,
 }
 
 /// How the networks were trained.
@@ -317,13 +322,13 @@ impl ExperimentReport {
         for f in &self.feature_sets {
             let _ = write!(s, " {:>13}", f);
         }
-        let _ = writeln!(s);
+        let _ = writeln!(s, "  {:>5} {:>5}  {}", "views", "lost", "parts slid at most");
         for c in &self.conditions {
             let _ = write!(s, "  {:<12}", c.label);
             for f in &c.features {
                 let _ = write!(s, " {:>13.2}", f.overall.percent);
             }
-            let _ = writeln!(s);
+            let _ = writeln!(s, "  {:>5} {:>5}  {:.1} mm", c.views, c.no_object + c.no_descriptor, c.max_settled_moved_m * 1000.0);
         }
         s
     }
@@ -369,7 +374,7 @@ impl ExperimentReport {
     /// Every view as CSV: condition, lighting (day, time), location, truth, objects seen,
     /// failure, and one prediction column per feature set.
     pub fn views_csv(&self) -> String {
-        let mut s = String::from("condition,day,time,location,truth,objects_seen,failure");
+        let mut s = String::from("condition,day,time,location,truth,objects_seen,settled_moved_m,failure");
         for f in &self.feature_sets {
             let _ = write!(s, ",{f}");
         }
@@ -377,7 +382,7 @@ impl ExperimentReport {
         for v in &self.views {
             let (day, time) = self.lightings.get(v.lighting).map(|l| (l.day, l.time.name())).unwrap_or((0, "?"));
             let failure = v.failure.as_deref().unwrap_or("").replace([',', '\n'], ";");
-            let _ = write!(s, "{},{day},{time},{},{},{},{failure}", v.condition, v.location, v.truth, v.objects_seen);
+            let _ = write!(s, "{},{day},{time},{},{},{},{:.4},{failure}", v.condition, v.location, v.truth, v.objects_seen, v.settled_moved_m);
             for p in &v.predicted {
                 let _ = write!(s, ",{}", p.as_deref().unwrap_or(""));
             }

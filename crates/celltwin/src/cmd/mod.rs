@@ -1,6 +1,8 @@
 //! One module per subcommand.
 
+pub mod experiment;
 pub mod inspect;
 pub mod render;
 pub mod run;
+pub mod vision;
 pub mod world;

@@ -4,9 +4,12 @@
 //! worst cue, contour and depth together beat each alone, the training set-up itself is
 //! recognised mostly right, and the report is a function of the seed whatever the threads.
 //!
-//! Measured at seed 16 when this test was written (percent; chance is 12.5): control
-//! BOF+SFS+Depth 87.5, BOF+Depth 100; base BOF 45.8, SFS 12.5, Depth 37.5, BOF+Depth 70.8,
-//! BOF+SFS+Depth 50.0.
+//! Measured at seed 16 (percent; chance is 12.5), segmenting with the pixels that rise
+//! above the table and binning heights above the local plane: control BOF+SFS+Depth 87.5,
+//! BOF+Depth 87.5; base BOF 70.8, SFS 20.8, Depth 41.7, BOF+Depth 91.7, BOF+SFS+Depth 79.2.
+//! The first version (grey level alone, depths below the top) had base BOF+Depth 70.8 and
+//! BOF+SFS+Depth 50.0, under the base-set floor of 75 % for contour and depth below; the
+//! grey level alone with heights above the local plane has 83.3 and 62.5.
 
 use std::sync::OnceLock;
 
@@ -54,6 +57,8 @@ fn the_full_vector_is_far_above_chance_and_no_worse_than_its_worst_cue() {
     // Contour and depth together beat each alone (the look-alike pairs share a contour).
     let both = rate(r, "base", "BOF+Depth");
     assert!(both > rate(r, "base", "BOF") && both > rate(r, "base", "Depth"), "{table}");
+    // Across the nine lightings, contour and depth recognise three parts in four.
+    assert!(both >= 75.0, "BOF+Depth {both} %\n{table}");
     // Under the lighting it was trained in, most parts are recognised.
     assert!(rate(r, "control", "BOF+SFS+Depth") >= 75.0, "{table}");
 }

@@ -40,6 +40,15 @@ pub enum DepthBinning {
         /// Top of the last bin, metres.
         range_m: f64,
     },
+    /// Height above the plane of the surround ring, `[0, max_height_m)`, metres, measured
+    /// along the plane's normal ([`crate::support::fit_plane`] on the ring's disparities):
+    /// invariant to where the part lies, to the camera height and to the slope of the
+    /// support. Falls back to [`DepthBinning::DepthBelowTop`] over the same range when the
+    /// ring does not hold a plane (an untextured support).
+    HeightAboveLocalPlane {
+        /// Top of the last bin, metres.
+        max_height_m: f64,
+    },
     /// Height above the surround, `[0, max_height_m)`, metres (higher values go in the last
     /// bin, lower ones in the first).
     HeightAboveSurround {
@@ -129,7 +138,7 @@ fn supported(disparity: &DisparityMap, x: usize, y: usize, d: f32) -> bool {
 const MIN_SUPPORT: usize = 3;
 
 /// Valid, supported `(x, y, disparity)` of the blob's pixels and the surround's disparities.
-fn samples(blob: &Blob, disparity: &DisparityMap, ring: usize) -> (Vec<(usize, usize, f32)>, Vec<f32>) {
+fn samples(blob: &Blob, disparity: &DisparityMap, ring: usize) -> (Vec<(usize, usize, f32)>, Vec<(usize, usize, f32)>) {
     let inside: Vec<(usize, usize, f32)> = blob
         .pixels()
         .filter_map(|(x, y)| disparity.get(x, y).filter(|&d| supported(disparity, x, y, d)).map(|d| (x, y, d)))
@@ -144,7 +153,7 @@ fn samples(blob: &Blob, disparity: &DisparityMap, ring: usize) -> (Vec<(usize, u
             if !b.contains(x, y)
                 && let Some(d) = disparity.get(x, y)
             {
-                around.push(d);
+                around.push((x, y, d));
             }
         }
     }
@@ -181,7 +190,8 @@ fn check_inputs(blob: &Blob, disparity: &DisparityMap, calibration: &StereoCalib
 /// Depth facts of `blob` from a left-referenced disparity map.
 pub fn object_depth(blob: &Blob, disparity: &DisparityMap, calibration: &StereoCalibration, config: &DepthConfig) -> Result<ObjectDepth> {
     check_inputs(blob, disparity, calibration)?;
-    let (mut inside, mut around) = samples(blob, disparity, config.ring_px);
+    let (mut inside, around) = samples(blob, disparity, config.ring_px);
+    let mut around: Vec<f32> = around.into_iter().map(|s| s.2).collect();
     let valid_fraction = inside.len() as f64 / blob.area_px.max(1) as f64;
     let need = ((config.min_valid_fraction * blob.area_px as f64).ceil() as usize).max(1);
     if inside.len() < need {
@@ -221,7 +231,8 @@ pub fn disparity_histogram(
     config: &DepthConfig,
 ) -> Result<[f32; DEPTH_BINS]> {
     check_inputs(blob, disparity, calibration)?;
-    let (inside, mut around) = samples(blob, disparity, config.ring_px);
+    let (inside, ring) = samples(blob, disparity, config.ring_px);
+    let mut around: Vec<f32> = ring.iter().map(|s| s.2).collect();
     let need = ((config.min_valid_fraction * blob.area_px as f64).ceil() as usize).max(1);
     if inside.len() < need {
         return Err(VisionError::TooFewPixels { what: "valid disparities in the object", got: inside.len(), need });
@@ -233,27 +244,42 @@ pub fn disparity_histogram(
         v.sort_by(f32::total_cmp);
         v[v.len() / 10]
     });
-    let (value, lo, hi): (Box<dyn Fn(f32) -> f64>, f64, f64) = match config.binning {
-        DepthBinning::DepthBelowTop { range_m } => {
-            let mut v: Vec<f32> = inside.iter().map(|s| s.2).collect();
-            v.sort_by(|a, b| b.total_cmp(a));
-            let k = ((config.highest_quantile.clamp(0.0, 1.0) * (v.len() - 1) as f64).round()) as usize;
-            let z_top = fb / f64::from(v[k]).max(1e-3);
-            (Box::new(move |d: f32| fb / f64::from(d).max(1e-3) - z_top), 0.0, range_m)
+    let below_top = |range_m: f64| -> (Box<dyn Fn(usize, usize, f32) -> f64>, f64, f64) {
+        let mut v: Vec<f32> = inside.iter().map(|s| s.2).collect();
+        v.sort_by(|a, b| b.total_cmp(a));
+        let k = ((config.highest_quantile.clamp(0.0, 1.0) * (v.len() - 1) as f64).round()) as usize;
+        let z_top = fb / f64::from(v[k]).max(1e-3);
+        (Box::new(move |_, _, d: f32| fb / f64::from(d).max(1e-3) - z_top), 0.0, range_m)
+    };
+    let (value, lo, hi): (Box<dyn Fn(usize, usize, f32) -> f64>, f64, f64) = match config.binning {
+        DepthBinning::DepthBelowTop { range_m } => below_top(range_m),
+        DepthBinning::HeightAboveLocalPlane { max_height_m } => {
+            let ring: Vec<(f64, f64, f64)> = ring.iter().map(|s| (s.0 as f64, s.1 as f64, f64::from(s.2))).collect();
+            match crate::support::fit_plane(&ring) {
+                Ok(plane) => {
+                    let cal = *calibration;
+                    (Box::new(move |x, y, d: f32| plane.height_m(x as f64, y as f64, f64::from(d), &cal)), 0.0, max_height_m)
+                }
+                // Max height measured from the top down: the same profile, upside down.
+                Err(_) => {
+                    let (f, _, hi) = below_top(max_height_m);
+                    (Box::new(move |x, y, d| max_height_m - f(x, y, d)), 0.0, hi)
+                }
+            }
         }
         DepthBinning::HeightAboveSurround { max_height_m } => {
             let z0 = fb / f64::from(base_disparity).max(1e-3);
-            (Box::new(move |d: f32| z0 - fb / f64::from(d).max(1e-3)), 0.0, max_height_m)
+            (Box::new(move |_, _, d: f32| z0 - fb / f64::from(d).max(1e-3)), 0.0, max_height_m)
         }
-        DepthBinning::RelativeDisparity { range_px } => (Box::new(move |d: f32| f64::from(d - base_disparity)), 0.0, range_px),
-        DepthBinning::Disparity { min_px, max_px } => (Box::new(|d: f32| f64::from(d)), min_px, max_px),
+        DepthBinning::RelativeDisparity { range_px } => (Box::new(move |_, _, d: f32| f64::from(d - base_disparity)), 0.0, range_px),
+        DepthBinning::Disparity { min_px, max_px } => (Box::new(|_, _, d: f32| f64::from(d)), min_px, max_px),
     };
     if !(hi > lo && lo.is_finite() && hi.is_finite()) {
         return Err(VisionError::Config { field: "DepthConfig.binning", value: format!("{:?}", config.binning), expected: "a finite, non-empty range" });
     }
     let mut hist = [0f32; DEPTH_BINS];
     for s in &inside {
-        let t = (value(s.2) - lo) / (hi - lo);
+        let t = (value(s.0, s.1, s.2) - lo) / (hi - lo);
         let bin = ((t * DEPTH_BINS as f64).floor().max(0.0) as usize).min(DEPTH_BINS - 1);
         hist[bin] += 1.0;
     }
@@ -335,6 +361,45 @@ mod tests {
         assert_eq!(v.len(), 176);
         assert_eq!(v[11 * 3], h[3]);
         assert!(v.iter().all(|x| (0.0..=1.0).contains(x)));
+    }
+
+    /// [`scene`]'s pyramid on a table tilted by `tilt_deg` about the camera's x axis
+    /// through the point 1 m ahead: each pixel's height above the table is the level
+    /// scene's, measured along the table's normal.
+    fn tilted_scene(tilt_deg: f64) -> (Blob, DisparityMap) {
+        let (blob, _) = scene();
+        let cal = rig();
+        let (fb, k) = (cal.focal_baseline_px_m(), cal.intrinsics);
+        let t = tilt_deg.to_radians();
+        let n = [0.0, t.sin(), -t.cos()];
+        let disp = Image::from_fn(120, 100, |x, y| {
+            let h = if blob.contains(x, y) { 0.04 * (1.0 - ((x as f64 - 60.0).abs().max((y as f64 - 50.0).abs()) / 20.0).min(1.0)) } else { 0.0 };
+            let r = [(x as f64 - k.cx) / k.fx, (y as f64 - k.cy) / k.fy, 1.0];
+            let z = (h - t.cos()) / (n[0] * r[0] + n[1] * r[1] + n[2] * r[2]);
+            (fb / z) as f32
+        });
+        (blob, DisparityMap { disparity: disp })
+    }
+
+    #[test]
+    fn heights_above_the_local_plane_do_not_change_with_the_slope() {
+        let l1 = |a: &[f32; DEPTH_BINS], b: &[f32; DEPTH_BINS]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum::<f32>();
+        let plane = DepthConfig { binning: DepthBinning::HeightAboveLocalPlane { max_height_m: 0.05 }, ..DepthConfig::default() };
+        let surround = DepthConfig { binning: DepthBinning::HeightAboveSurround { max_height_m: 0.05 }, ..DepthConfig::default() };
+        let (blob, level) = tilted_scene(0.0);
+        let (_, tilted) = tilted_scene(25.0);
+        let hist = |map: &DisparityMap, c: &DepthConfig| disparity_histogram(&blob, map, &rig(), c).expect("hist");
+        // On a level table the local plane is the surround.
+        assert!(l1(&hist(&level, &plane), &hist(&level, &surround)) < 1e-3);
+        // Tilted 25°: the heights above the local plane stay; the depth below the top and
+        // the height above the surround's median do not.
+        let kept = l1(&hist(&level, &plane), &hist(&tilted, &plane));
+        assert!(kept < 0.05, "local plane moved by {kept}");
+        let below = DepthConfig::default();
+        let moved = l1(&hist(&level, &below), &hist(&tilted, &below));
+        assert!(moved > 0.5, "depth below the top moved by only {moved}");
+        let moved = l1(&hist(&level, &surround), &hist(&tilted, &surround));
+        assert!(moved > 0.5, "height above the surround moved by only {moved}");
     }
 
     #[test]

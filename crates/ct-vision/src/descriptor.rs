@@ -27,6 +27,7 @@ use crate::error::{Result, VisionError, check_nonempty, check_size};
 use crate::segment::{Blob, SegmentConfig, segment_objects};
 use crate::sfs::{LightCalibration, SFS_LEN, SfsConfig, analyse_blob};
 use crate::stereo::{DisparityMap, StereoMatchConfig, block_match};
+use crate::support::{SupportConfig, segment_with_support};
 
 /// Full descriptor length.
 pub const DESCRIPTOR_LEN: usize = BOF_LEN + SFS_LEN + DEPTH_LEN;
@@ -231,6 +232,10 @@ pub struct PairConfig {
     pub stereo: StereoMatchConfig,
     /// Descriptor.
     pub descriptor: DescriptorConfig,
+    /// Join the pixels that rise above the support (from the disparity map) to the grey
+    /// level's objects ([`crate::support::segment_with_support`]); `None`: grey level only.
+    #[serde(default)]
+    pub support: Option<SupportConfig>,
 }
 
 impl PairConfig {
@@ -245,7 +250,7 @@ impl PairConfig {
 
 impl Default for PairConfig {
     fn default() -> Self {
-        Self { segment: SegmentConfig::default(), stereo: StereoMatchConfig::peer_default(), descriptor: DescriptorConfig::default() }
+        Self { segment: SegmentConfig::default(), stereo: StereoMatchConfig::peer_default(), descriptor: DescriptorConfig::default(), support: None }
     }
 }
 
@@ -262,7 +267,10 @@ pub fn describe_pair(
     check_pair_inputs(left, calibration, light)?;
     check_size("right image", right, "the left image", left.width(), left.height())?;
     let disparity = block_match(left, right, &config.stereo)?;
-    let blobs = segment_objects(left, &config.segment)?;
+    let blobs = match &config.support {
+        Some(support) => segment_with_support(left, &disparity, &config.segment, support)?.0,
+        None => segment_objects(left, &config.segment)?,
+    };
     // Objects are independent: described in parallel, collected in the paper's order.
     let observations = blobs
         .into_par_iter()

@@ -106,6 +106,7 @@ pub mod segment;
 pub mod sfs;
 pub mod shape_index;
 pub mod stereo;
+pub mod support;
 pub mod synth;
 
 pub use error::{Result, VisionError};

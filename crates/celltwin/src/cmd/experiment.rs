@@ -68,6 +68,10 @@ pub struct Kr16RecognitionArgs {
     /// Redo the exposure and light calibrations from the sphere under each test lighting.
     #[arg(long)]
     pub recalibrate: bool,
+    /// Segment by the grey level alone (the paper's), without the pixels that rise above the
+    /// table in the disparity map.
+    #[arg(long)]
+    pub grey_only: bool,
     /// The calibration sphere's brightest grey the exposure is set for (default 200).
     #[arg(long, conflicts_with = "installed_exposure")]
     pub sphere_grey: Option<f64>,
@@ -143,6 +147,9 @@ fn config_of(args: &Kr16RecognitionArgs, seed: u64) -> ExperimentConfig {
     }
     if args.recalibrate {
         c.recalibrate_per_lighting = true;
+    }
+    if args.grey_only {
+        c.support = None;
     }
     if let Some(g) = args.sphere_grey {
         c.sphere_grey = Some(g);

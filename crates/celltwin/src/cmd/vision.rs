@@ -94,6 +94,9 @@ pub struct RangeArgs {
     /// The level above the table: median + SPREAD x (99th percentile - median) of the image.
     #[arg(long, default_value_t = 2.0, conflicts_with = "otsu")]
     pub spread: f64,
+    /// Segment by the grey level alone, without the pixels that rise above the table.
+    #[arg(long)]
+    pub grey_only: bool,
 }
 
 impl RangeArgs {
@@ -105,7 +108,11 @@ impl RangeArgs {
             bail!("--spread {}: must be a positive number", self.spread);
         }
         let threshold = if self.otsu { ThresholdRule::Otsu } else { ThresholdRule::AboveBackground { spread: self.spread } };
-        Ok(Settings { pair_config: PairConfig::for_rig(cal, self.near_m, self.far_m), threshold })
+        let mut experiment = ExperimentConfig { near_m: self.near_m, far_m: self.far_m, ..ExperimentConfig::paper(0) };
+        if self.grey_only {
+            experiment.support = None;
+        }
+        Ok(Settings { pair_config: experiment.pair_config(cal), threshold })
     }
 }
 

@@ -55,8 +55,12 @@
 //! else: the left image is binarised at a level chosen from the image itself
 //! ([`settings::ThresholdRule`]: the table's median grey plus twice its spread by default;
 //! Otsu's level, the paper's, splits the table instead when a part covers under 1 % of the
-//! view and the light comes from one side), [`describe_pair`] observes every object, and
-//! the largest one is classified (each view holds one part). A view counts as correct when
+//! view and the light comes from one side); the pixels that rise above the table in the
+//! disparity map join the bright ones ([`ExperimentConfig::support`],
+//! [`ct_vision::support`]), so a part's unlit flanks, as dark as the table under a low side
+//! light, stay in its silhouette; the depth histogram bins the height above the plane
+//! around the part ([`ExperimentConfig::depth_binning`]), the same on a sloped table;
+//! [`describe_pair`] observes every object, and the largest one is classified (each view holds one part). A view counts as correct when
 //! the predicted class is the workpiece laid out; a view where nothing was segmented, the
 //! object had no descriptor or no category matched counts as wrong, and the report says
 //! how many there were.
@@ -84,6 +88,8 @@ use ct_types::sensor::{SensorConfig, SensorModel};
 use ct_types::{Fnv64, GrayImage, PartKind, StereoCalibration, stream_rng};
 use ct_vision::artmap::{FuzzyArtmap, FuzzyArtmapConfig};
 use ct_vision::descriptor::{FeatureSet, Kr16Descriptor, PairConfig, describe_pair};
+use ct_vision::depth::DepthBinning;
+use ct_vision::support::SupportConfig;
 use ct_vision::sfs::LightCalibration;
 use serde::{Deserialize, Serialize};
 
@@ -128,6 +134,21 @@ pub struct ExperimentConfig {
     /// set-up's, as the cell does between calibrations. Training is always the installed one.
     #[serde(default)]
     pub recalibrate_per_lighting: bool,
+    /// Join the pixels that rise above the table in the disparity map to the grey level's
+    /// objects ([`ct_vision::support`]), so unlit flanks stay in the silhouette; `None`:
+    /// the grey level alone, as the paper.
+    #[serde(default)]
+    pub support: Option<SupportConfig>,
+    /// What the depth histogram's bins span (the paper does not say; see
+    /// [`ct_vision::depth::DepthBinning`]).
+    #[serde(default = "height_above_local_plane")]
+    pub depth_binning: DepthBinning,
+}
+
+/// Height above the plane around the part, up to 4 cm (the workpieces are 3.5 cm tall):
+/// the same for a part on a level or a sloped table and at any camera distance.
+fn height_above_local_plane() -> DepthBinning {
+    DepthBinning::HeightAboveLocalPlane { max_height_m: 0.04 }
 }
 
 impl ExperimentConfig {
@@ -146,6 +167,8 @@ impl ExperimentConfig {
             threshold: ThresholdRule::AboveBackground { spread: 2.0 },
             sphere_grey: Some(200.0),
             recalibrate_per_lighting: false,
+            support: Some(SupportConfig::default()),
+            depth_binning: height_above_local_plane(),
         }
     }
 
@@ -153,6 +176,15 @@ impl ExperimentConfig {
     /// scale row (312 test views, about a sixth of [`Self::paper`]).
     pub fn quick(seed: u64) -> Self {
         Self { days: 1, locations: 3, robustness_lightings: 1, ..Self::paper(seed) }
+    }
+
+    /// How a pair is matched, segmented and described for a rig: the stereo search over
+    /// `near_m..far_m`, the support segmentation and the depth binning of this experiment
+    /// (the binarisation level is chosen per image by [`Self::threshold`]).
+    pub fn pair_config(&self, calibration: &StereoCalibration) -> PairConfig {
+        let mut c = PairConfig { support: self.support, ..PairConfig::for_rig(calibration, self.near_m, self.far_m) };
+        c.descriptor.depth.binning = self.depth_binning;
+        c
     }
 
     /// Checks the ranges.
@@ -430,7 +462,7 @@ struct Prepared {
 /// lighting): the light from the sphere, the training views and one network per feature set.
 fn prepare(world: &WorldSpec, config: &ExperimentConfig, base: &Arc<WorldSpec>, sensor: &SensorConfig) -> Result<Prepared, EpisodeError> {
     let calibration = stereo_calibration(sensor)?;
-    let pair_config = PairConfig::for_rig(&calibration, config.near_m, config.far_m);
+    let pair_config = config.pair_config(&calibration);
     let mut renderer = Renderer::new();
     let light = calibrate_light(base, sensor, &mut renderer, config.seed)?;
     let classes = PartKind::WORKPIECES.to_vec();

@@ -68,6 +68,10 @@ pub struct Kr16RecognitionArgs {
     /// Redo the exposure and light calibrations from the sphere under each test lighting.
     #[arg(long)]
     pub recalibrate: bool,
+    /// Baseline vigilance of the Fuzzy ARTMAP networks, 0..1 (default 0: categories as large
+    /// as the map field allows).
+    #[arg(long)]
+    pub rho_a: Option<f32>,
     /// Segment by the grey level alone (the paper's), without the pixels that rise above the
     /// table in the disparity map.
     #[arg(long)]
@@ -147,6 +151,9 @@ fn config_of(args: &Kr16RecognitionArgs, seed: u64) -> ExperimentConfig {
     }
     if args.recalibrate {
         c.recalibrate_per_lighting = true;
+    }
+    if let Some(rho) = args.rho_a {
+        c.artmap.rho_a_baseline = rho;
     }
     if args.grey_only {
         c.support = None;

@@ -143,6 +143,9 @@ pub struct ExperimentConfig {
     /// [`ct_vision::depth::DepthBinning`]).
     #[serde(default = "height_above_local_plane")]
     pub depth_binning: DepthBinning,
+    /// The Fuzzy ARTMAP networks' parameters (one network per feature set, all alike).
+    #[serde(default = "FuzzyArtmapConfig::paper")]
+    pub artmap: FuzzyArtmapConfig,
 }
 
 /// Height above the plane around the part, up to 4 cm (the workpieces are 3.5 cm tall):
@@ -169,6 +172,7 @@ impl ExperimentConfig {
             recalibrate_per_lighting: false,
             support: Some(SupportConfig::default()),
             depth_binning: height_above_local_plane(),
+            artmap: FuzzyArtmapConfig::paper(),
         }
     }
 
@@ -480,7 +484,7 @@ fn prepare(world: &WorldSpec, config: &ExperimentConfig, base: &Arc<WorldSpec>, 
     let mut nets = Vec::new();
     for features in FeatureSet::PAPER {
         let samples: Vec<(Vec<f32>, usize)> = training.iter().filter_map(|(c, _, d)| d.as_ref().map(|d| (d.vector(features), *c))).collect();
-        let mut net = FuzzyArtmap::new(FuzzyArtmapConfig::paper(), features.len()).map_err(|e| EpisodeError::Vision(e.to_string()))?;
+        let mut net = FuzzyArtmap::new(config.artmap, features.len()).map_err(|e| EpisodeError::Vision(e.to_string()))?;
         net.train(&samples).map_err(|e| EpisodeError::Vision(e.to_string()))?;
         nets.push(net);
     }

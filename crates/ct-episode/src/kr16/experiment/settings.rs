@@ -56,10 +56,12 @@ pub fn percentile(image: &GrayImage, q: f64) -> f64 {
 }
 
 /// The grey level of the calibration sphere's brightest pixels (99th percentile of the
-/// largest bright object of `left`), or `None` when nothing was segmented.
+/// largest bright object of `left`), or `None` when nothing was segmented. The sphere is
+/// found above the table's spread or, when it covers more than 1 % of the view (a camera
+/// close to the table: the 99th percentile is then the sphere's own), by Otsu's level.
 pub fn sphere_grey(left: &GrayImage) -> Option<f64> {
-    let config = ThresholdRule::AboveBackground { spread: 3.0 }.segment_config(left, &SegmentConfig::default());
-    let blobs = segment_objects(left, &config).ok()?;
+    let segment = |rule: ThresholdRule| segment_objects(left, &rule.segment_config(left, &SegmentConfig::default())).ok().filter(|b| !b.is_empty());
+    let blobs = segment(ThresholdRule::AboveBackground { spread: 3.0 }).or_else(|| segment(ThresholdRule::Otsu))?;
     let sphere = blobs.iter().max_by_key(|b| b.area_px)?;
     let mut greys: Vec<u8> = sphere.pixels().map(|(x, y)| *left.get(x, y)).collect();
     greys.sort_unstable();
@@ -92,5 +94,19 @@ mod tests {
         assert_eq!(blobs.len(), 1);
         assert_eq!(blobs[0].area_px, 400);
         assert_eq!(sphere_grey(&img), Some(200.0));
+    }
+
+    #[test]
+    fn a_sphere_filling_more_than_a_percent_of_the_view_is_still_found() {
+        // A disc of radius 40 px (5 % of the view) with greys 150..230 on a table at 40..60:
+        // the 99th percentile is inside the disc, so the level above the table finds nothing.
+        let img = Image::from_fn(400, 250, |x, y| {
+            let r2 = (x as f64 - 200.0).powi(2) + (y as f64 - 125.0).powi(2);
+            if r2 < 1600.0 { (230.0 - 80.0 * r2 / 1600.0) as u8 } else { (40 + (x * 7 + y * 13) % 21) as u8 }
+        });
+        let above = ThresholdRule::AboveBackground { spread: 3.0 }.segment_config(&img, &SegmentConfig::default());
+        assert!(segment_objects(&img, &above).expect("segments").is_empty());
+        let grey = sphere_grey(&img).expect("found by Otsu's level");
+        assert!((228.0..=230.0).contains(&grey), "{grey}");
     }
 }

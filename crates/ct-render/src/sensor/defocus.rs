@@ -35,7 +35,7 @@ use crate::error::{RenderError, check_range};
 use crate::noise::{camera_image, validate_camera_noise};
 use crate::psf;
 use crate::renderer::Frame;
-use crate::sensor::{DefocusImages, GroundTruth, SensorOutput, instance_poses};
+use crate::sensor::{DefocusImages, GroundTruth, SensorOutput};
 use crate::shading::{Projector, ProjectorMount, Shader, StripePattern, light_shadow_maps};
 use crate::view::{self, image_of};
 
@@ -102,18 +102,7 @@ pub(crate) fn render(frame: &mut Frame<'_>, cfg: &DefocusConfig, world_from_sens
     let (w, h) = (g.width, g.height);
     let (blur_near, blur_far) = (image_of(w, h, blur_near), image_of(w, h, blur_far));
     let (depth, instance, normal) = g.into_images();
-    let instances = instance_poses(frame.snapshot, world_from_sensor, &instance);
-    let ground_truth = GroundTruth {
-        intrinsics: k_near,
-        world_from_camera: *world_from_sensor,
-        depth,
-        instance,
-        normal,
-        instances,
-        disparity_px: None,
-        blur_diameter_px: Some([blur_near, blur_far]),
-        range_m: None,
-    };
+    let ground_truth = GroundTruth { blur_diameter_px: Some([blur_near, blur_far]), ..GroundTruth::of_view(frame.snapshot, k_near, world_from_sensor, depth, instance, normal) };
     let images = DefocusImages { near, far, far_intrinsics: k_far, sensor_distance_near_m: s_near, sensor_distance_far_m: s_far };
     Ok((SensorOutput::Defocus(images), ground_truth))
 }

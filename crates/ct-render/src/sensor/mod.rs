@@ -118,6 +118,15 @@ pub struct GroundTruth {
     pub range_m: Option<Image<f32>>,
 }
 
+impl GroundTruth {
+    /// The ground truth of one view without the sensor-specific images: the pixel images,
+    /// and every body of `snapshot` with its visible pixel count.
+    pub(crate) fn of_view(snapshot: &SceneSnapshot, intrinsics: CameraIntrinsics, world_from_camera: &Iso3, depth: DepthImage, instance: Image<u32>, normal: Image<[f32; 3]>) -> Self {
+        let instances = instance_poses(snapshot, world_from_camera, &instance);
+        Self { intrinsics, world_from_camera: *world_from_camera, depth, instance, normal, instances, disparity_px: None, blur_diameter_px: None, range_m: None }
+    }
+}
+
 /// One body as the ground truth reports it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct InstancePose {

@@ -14,7 +14,7 @@ use crate::error::{RenderError, check_range};
 use crate::noise::{camera_image, validate_camera_noise};
 use crate::gbuffer::{GBuffer, Keep};
 use crate::renderer::Frame;
-use crate::sensor::{GroundTruth, SensorOutput, StereoImages, instance_poses};
+use crate::sensor::{GroundTruth, SensorOutput, StereoImages};
 use crate::shading::{Shader, light_shadow_maps};
 use crate::view::{self, image_of};
 
@@ -45,17 +45,6 @@ pub(crate) fn render(frame: &mut Frame<'_>, cfg: &StereoConfig, world_from_senso
     let (w, h) = (g.width, g.height);
     let disparity = image_of(w, h, g.depth.iter().map(|&z| if z > 0.0 { fb / z } else { 0.0 }).collect());
     let (depth, instance, normal) = g.into_images();
-    let instances = instance_poses(frame.snapshot, world_from_sensor, &instance);
-    let ground_truth = GroundTruth {
-        intrinsics: k,
-        world_from_camera: *world_from_sensor,
-        depth,
-        instance,
-        normal,
-        instances,
-        disparity_px: Some(disparity),
-        blur_diameter_px: None,
-        range_m: None,
-    };
+    let ground_truth = GroundTruth { disparity_px: Some(disparity), ..GroundTruth::of_view(frame.snapshot, k, world_from_sensor, depth, instance, normal) };
     Ok((SensorOutput::Stereo(StereoImages { left: left_image, right: right_image, calibration }), ground_truth))
 }

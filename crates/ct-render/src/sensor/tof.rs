@@ -49,7 +49,7 @@ use crate::noise::{normal_from_word, row_rng};
 use crate::raster::{BAND_ROWS, ShadeTri, VisBand};
 use crate::renderer::Frame;
 use crate::scene::ShadeMaterial;
-use crate::sensor::{GroundTruth, SensorOutput, TofImages, instance_poses};
+use crate::sensor::{GroundTruth, SensorOutput, TofImages};
 use crate::view::image_of;
 
 /// Sub-samples of one instance that lie within this distance of the plane of the pixel's
@@ -566,18 +566,7 @@ pub(crate) fn render(frame: &mut Frame<'_>, cfg: &TofConfig, world_from_sensor: 
     let depth = image_of(w, h, g.depth);
     let instance = image_of(w, h, g.instance);
     let normal = image_of(w, h, g.normal);
-    let instances = instance_poses(frame.snapshot, world_from_sensor, &instance);
-    let ground_truth = GroundTruth {
-        intrinsics: k,
-        world_from_camera: *world_from_sensor,
-        depth,
-        instance,
-        normal,
-        instances,
-        disparity_px: None,
-        blur_diameter_px: None,
-        range_m: Some(image_of(w, h, range)),
-    };
+    let ground_truth = GroundTruth { range_m: Some(image_of(w, h, range)), ..GroundTruth::of_view(frame.snapshot, k, world_from_sensor, depth, instance, normal) };
     let images = TofImages {
         distance: image_of(w, h, distance),
         amplitude: image_of(w, h, amplitude),

@@ -6,10 +6,11 @@
 //!
 //! Measured at seed 16 (percent; chance is 12.5), segmenting with the pixels that rise
 //! above the table and binning heights above the local plane: control BOF+SFS+Depth 87.5,
-//! BOF+Depth 87.5; base BOF 70.8, SFS 20.8, Depth 41.7, BOF+Depth 91.7, BOF+SFS+Depth 79.2.
-//! The first version (grey level alone, depths below the top) had base BOF+Depth 70.8 and
-//! BOF+SFS+Depth 50.0, under the base-set floor of 75 % for contour and depth below; the
-//! grey level alone with heights above the local plane has 83.3 and 62.5.
+//! BOF+Depth 87.5, factored BOF/Depth 100; base BOF 70.8, SFS 20.8, Depth 41.7, BOF+Depth
+//! 91.7, BOF+SFS+Depth 79.2, BOF/Depth 100. The first version (grey level alone, depths
+//! below the top) had base BOF+Depth 70.8 and BOF+SFS+Depth 50.0, under the base-set floor
+//! of 75 % for contour and depth below; the grey level alone with heights above the local
+//! plane has 83.3 and 62.5.
 
 use std::sync::OnceLock;
 
@@ -39,6 +40,8 @@ fn the_small_experiment_tests_every_condition_it_was_asked_for() {
     assert_eq!(r.views.len(), 48);
     assert_eq!(r.training.samples, 24, "{:?}", r.training);
     assert_eq!(r.fig14.len(), 6);
+    assert_eq!(r.feature_sets.len(), 7, "the six of Fig. 14 and the factored classifier");
+    assert!(r.factored_by_slope.contains_key(&25) && r.factored_by_scale.contains_key(&40));
     assert!(r.full_vector_by_slope.contains_key(&25) && r.full_vector_by_scale.contains_key(&40));
     // Every view is of one part, and segmentation finds it.
     let lost: Vec<_> = r.views.iter().filter(|v| v.failure.is_some()).collect();
@@ -59,6 +62,10 @@ fn the_full_vector_is_far_above_chance_and_no_worse_than_its_worst_cue() {
     assert!(both > rate(r, "base", "BOF") && both > rate(r, "base", "Depth"), "{table}");
     // Across the nine lightings, contour and depth recognise three parts in four.
     assert!(both >= 75.0, "BOF+Depth {both} %\n{table}");
+    // The factored classifier (section by BOF, top by depth) does at least as well as the
+    // concatenation and gets nine parts in ten across the lightings.
+    let factored = rate(r, "base", "BOF/Depth");
+    assert!(factored >= 90.0 && factored >= both, "BOF/Depth {factored} %\n{table}");
     // Under the lighting it was trained in, most parts are recognised.
     assert!(rate(r, "control", "BOF+SFS+Depth") >= 75.0, "{table}");
 }

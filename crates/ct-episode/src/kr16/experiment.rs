@@ -60,7 +60,10 @@
 //! [`ct_vision::support`]), so a part's unlit flanks, as dark as the table under a low side
 //! light, stay in its silhouette; the depth histogram bins the height above the plane
 //! around the part ([`ExperimentConfig::depth_binning`]), the same on a sloped table;
-//! [`describe_pair`] observes every object, and the largest one is classified (each view holds one part). A view counts as correct when
+//! [`describe_pair`] observes every object, and the largest one is classified (each view
+//! holds one part) by each feature set's network and by the factored classifier
+//! ([`FACTORED`]: the section from the BOF, the top from the depth histogram; not in the
+//! paper). A view counts as correct when
 //! the predicted class is the workpiece laid out; a view where nothing was segmented, the
 //! object had no descriptor or no category matched counts as wrong, and the report says
 //! how many there were.
@@ -85,7 +88,7 @@ use ct_physics::SimWorld;
 use ct_render::{Renderer, StereoImages};
 use ct_scene::WorldSpec;
 use ct_types::sensor::{SensorConfig, SensorModel};
-use ct_types::{Fnv64, GrayImage, PartKind, StereoCalibration, stream_rng};
+use ct_types::{Fnv64, GrayImage, PartKind, Section, StereoCalibration, Top, stream_rng};
 use ct_vision::artmap::{FuzzyArtmap, FuzzyArtmapConfig};
 use ct_vision::descriptor::{FeatureSet, Kr16Descriptor, PairConfig, describe_pair};
 use ct_vision::depth::DepthBinning;
@@ -415,9 +418,59 @@ fn recognise(pair: &StereoImages, light: &LightCalibration, pair_config: &PairCo
     (observations.len(), obs.descriptor.clone().map_err(|e| format!("descriptor: {e}")))
 }
 
+/// The report's name of the factored classifier's row (not in the paper; see [`Factored`]).
+pub const FACTORED: &str = "BOF/Depth";
+
+/// A factored classifier, beside the paper's one network on the concatenated vector: one
+/// Fuzzy ARTMAP network learns the cross-section from the BOF, another the top (rounded or
+/// pyramidal) from the depth histogram, and the workpiece is the one with both. The paper
+/// motivates each cue by exactly that job (§3: BOF "considers only the object's contour";
+/// §5: depth "to differentiate similar objects with different height"); the networks see
+/// only their own cue, and the labels come from the part catalog's section and top.
+struct Factored {
+    section: FuzzyArtmap,
+    top: FuzzyArtmap,
+    sections: Vec<Section>,
+    tops: Vec<Top>,
+}
+
+impl Factored {
+    /// Trains both networks on the labelled training descriptors.
+    fn train(config: FuzzyArtmapConfig, classes: &[PartKind], samples: &[(usize, &Kr16Descriptor)]) -> Result<Self, EpisodeError> {
+        let attrs: Vec<(Section, Top)> = classes.iter().map(|k| k.section_and_top().ok_or_else(|| EpisodeError::Vision(format!("{} has no section and top", k.name())))).collect::<Result<_, _>>()?;
+        let mut sections: Vec<Section> = attrs.iter().map(|a| a.0).collect();
+        sections.sort();
+        sections.dedup();
+        let mut tops: Vec<Top> = attrs.iter().map(|a| a.1).collect();
+        tops.sort();
+        tops.dedup();
+        let vision = |e: ct_vision::VisionError| EpisodeError::Vision(e.to_string());
+        let mut section = FuzzyArtmap::new(config, FeatureSet::BOF.len()).map_err(vision)?;
+        let mut top = FuzzyArtmap::new(config, FeatureSet::DEPTH.len()).map_err(vision)?;
+        let index = |v: &[Section], x: Section| v.iter().position(|&y| y == x).unwrap_or(0);
+        section.train(&samples.iter().map(|(c, d)| (d.vector(FeatureSet::BOF), index(&sections, attrs[*c].0))).collect::<Vec<_>>()).map_err(vision)?;
+        top.train(&samples.iter().map(|(c, d)| (d.vector(FeatureSet::DEPTH), tops.iter().position(|&t| t == attrs[*c].1).unwrap_or(0))).collect::<Vec<_>>()).map_err(vision)?;
+        Ok(Self { section, top, sections, tops })
+    }
+
+    /// The workpiece of `classes` with the predicted section and top, if both networks
+    /// answered and such a workpiece exists.
+    fn predict(&self, d: &Kr16Descriptor, classes: &[PartKind]) -> Option<PartKind> {
+        let s = self.section.predict(&d.vector(FeatureSet::BOF)).ok().flatten()?;
+        let t = self.top.predict(&d.vector(FeatureSet::DEPTH)).ok().flatten()?;
+        let want = (*self.sections.get(s.class)?, *self.tops.get(t.class)?);
+        classes.iter().copied().find(|k| k.section_and_top() == Some(want))
+    }
+
+    /// Categories of the section and of the top network.
+    fn categories(&self) -> [usize; 2] {
+        [self.section.categories(), self.top.categories()]
+    }
+}
+
 /// Renders and recognises one test view with every network; the truth is used only to name
 /// the view in the result.
-fn run_view(setup: &Setup, nets: &[FuzzyArtmap], view: &TestView, config: &ExperimentConfig) -> ViewResult {
+fn run_view(setup: &Setup, nets: &[FuzzyArtmap], factored: &Factored, view: &TestView, config: &ExperimentConfig) -> ViewResult {
     let cond = &setup.conditions[view.condition];
     let mut result = ViewResult {
         condition: cond.condition.label(),
@@ -426,7 +479,7 @@ fn run_view(setup: &Setup, nets: &[FuzzyArtmap], view: &TestView, config: &Exper
         truth: setup.classes[view.class].short_name().to_string(),
         objects_seen: 0,
         failure: None,
-        predicted: vec![None; nets.len()],
+        predicted: vec![None; nets.len() + 1],
         settled_moved_m: 0.0,
     };
     let pair = match render_view(setup, view, config.seed) {
@@ -444,9 +497,11 @@ fn run_view(setup: &Setup, nets: &[FuzzyArtmap], view: &TestView, config: &Exper
     result.objects_seen = seen;
     match descriptor {
         Ok(d) => {
+            let name = |class: usize| setup.classes.get(class).map(|c| c.short_name().to_string());
             for (k, (net, features)) in nets.iter().zip(FeatureSet::PAPER).enumerate() {
-                result.predicted[k] = net.predict(&d.vector(features)).ok().flatten().and_then(|p| setup.classes.get(p.class)).map(|c| c.short_name().to_string());
+                result.predicted[k] = net.predict(&d.vector(features)).ok().flatten().and_then(|p| name(p.class));
             }
+            result.predicted[nets.len()] = factored.predict(&d, &setup.classes).map(|k| k.short_name().to_string());
         }
         Err(e) => result.failure = Some(e),
     }
@@ -460,6 +515,7 @@ struct Prepared {
     /// Training pairs (class, pair) and their descriptors, if any.
     training: Vec<(usize, StereoImages, Option<Kr16Descriptor>)>,
     nets: Vec<FuzzyArtmap>,
+    factored: Factored,
 }
 
 /// Calibration and training on the installed cell (level table, installed camera and
@@ -488,7 +544,9 @@ fn prepare(world: &WorldSpec, config: &ExperimentConfig, base: &Arc<WorldSpec>, 
         net.train(&samples).map_err(|e| EpisodeError::Vision(e.to_string()))?;
         nets.push(net);
     }
-    Ok(Prepared { light, pair_config, training, nets })
+    let described: Vec<(usize, &Kr16Descriptor)> = training.iter().filter_map(|(c, _, d)| d.as_ref().map(|d| (*c, d))).collect();
+    let factored = Factored::train(config.artmap, &classes, &described)?;
+    Ok(Prepared { light, pair_config, training, nets, factored })
 }
 
 fn stereo_calibration(sensor: &SensorConfig) -> Result<StereoCalibration, EpisodeError> {
@@ -590,7 +648,7 @@ pub fn run_experiment(world: &WorldSpec, config: &ExperimentConfig, threads: usi
     let nets = &prepared.nets;
     let total = setup.views.len();
     let mut done = 0;
-    let results = run_batch(total, threads, |k| run_view(&setup, nets, &setup.views[k], config), |_, _| {
+    let results = run_batch(total, threads, |k| run_view(&setup, nets, &prepared.factored, &setup.views[k], config), |_, _| {
         done += 1;
         progress(done, total);
     })
@@ -599,7 +657,7 @@ pub fn run_experiment(world: &WorldSpec, config: &ExperimentConfig, threads: usi
         views: prepared.training.len(),
         samples: prepared.training.iter().filter(|t| t.2.is_some()).count(),
         light_direction_in_camera: setup.light.direction_in_camera,
-        categories: nets.iter().map(FuzzyArtmap::categories).collect(),
+        categories: nets.iter().map(FuzzyArtmap::categories).chain(prepared.factored.categories()).collect(),
         exposure: match &sensor.model {
             SensorModel::Stereo(s) => s.exposure,
             _ => 0.0,
@@ -612,7 +670,7 @@ pub fn run_experiment(world: &WorldSpec, config: &ExperimentConfig, threads: usi
 /// Counts the views into the report.
 fn aggregate(world: &WorldSpec, config: &ExperimentConfig, setup: &Setup, training: TrainingSummary, views: Vec<ViewResult>) -> ExperimentReport {
     let names: Vec<String> = setup.classes.iter().map(|c| c.short_name().to_string()).collect();
-    let feature_sets: Vec<String> = FeatureSet::PAPER.iter().map(FeatureSet::name).collect();
+    let feature_sets: Vec<String> = FeatureSet::PAPER.iter().map(FeatureSet::name).chain([FACTORED.to_string()]).collect();
     let conditions: Vec<ConditionResult> = setup
         .conditions
         .iter()
@@ -653,22 +711,25 @@ fn aggregate(world: &WorldSpec, config: &ExperimentConfig, setup: &Setup, traini
         .find(|c| c.condition == Condition::Base)
         .map(|b| b.features.iter().zip(paper::FIG14).map(|(f, p)| Fig14Row { features: f.features.clone(), rate: f.overall, paper_percent: p }).collect())
         .unwrap_or_default();
-    let table_row = |c: &ConditionResult, paper_row: Option<([f64; 8], f64)>| TableRow {
-        overall: c.features[full].overall,
+    let factored = feature_sets.len() - 1;
+    let table_row = |c: &ConditionResult, f: usize, paper_row: Option<([f64; 8], f64)>| TableRow {
+        overall: c.features[f].overall,
         paper_average_percent: paper_row.map(|r| r.1),
-        by_workpiece: c.features[full].by_workpiece.iter().enumerate().map(|(i, w)| WorkpieceRate { paper_percent: paper_row.map(|r| r.0[i]), ..w.clone() }).collect(),
+        by_workpiece: c.features[f].by_workpiece.iter().enumerate().map(|(i, w)| WorkpieceRate { paper_percent: paper_row.map(|r| r.0[i]), ..w.clone() }).collect(),
     };
-    let mut by_slope = BTreeMap::new();
-    let mut by_scale = BTreeMap::new();
+    let (mut by_slope, mut by_scale) = (BTreeMap::new(), BTreeMap::new());
+    let (mut factored_by_slope, mut factored_by_scale) = (BTreeMap::new(), BTreeMap::new());
     for c in &conditions {
         match c.condition {
             Condition::Slope { deg } => {
                 let key = deg.round() as u32;
-                by_slope.insert(key, table_row(c, paper::row(&paper::TABLE4, key)));
+                by_slope.insert(key, table_row(c, full, paper::row(&paper::TABLE4, key)));
+                factored_by_slope.insert(key, table_row(c, factored, paper::row(&paper::TABLE4, key)));
             }
             Condition::Scale { closer } => {
                 let key = (closer * 100.0).round() as u32;
-                by_scale.insert(key, table_row(c, paper::row(&paper::TABLE5, key)));
+                by_scale.insert(key, table_row(c, full, paper::row(&paper::TABLE5, key)));
+                factored_by_scale.insert(key, table_row(c, factored, paper::row(&paper::TABLE5, key)));
             }
             Condition::Base | Condition::Control => {}
         }
@@ -706,6 +767,8 @@ fn aggregate(world: &WorldSpec, config: &ExperimentConfig, setup: &Setup, traini
         base_by_time,
         full_vector_by_slope: by_slope,
         full_vector_by_scale: by_scale,
+        factored_by_slope,
+        factored_by_scale,
         views,
     }
 }

@@ -197,7 +197,8 @@ pub struct TrainingSummary {
     pub samples: usize,
     /// Light direction found from the calibration sphere, camera frame.
     pub light_direction_in_camera: [f64; 3],
-    /// Fuzzy ARTMAP categories per feature set.
+    /// Fuzzy ARTMAP categories per feature set, then of the factored classifier's section
+    /// and top networks.
     pub categories: Vec<usize>,
     /// The camera exposure used (grey of a white surface under unit irradiance).
     pub exposure: f64,
@@ -233,6 +234,12 @@ pub struct ExperimentReport {
     pub full_vector_by_slope: BTreeMap<u32, TableRow>,
     /// Table 5: the full vector per scale, keyed by whole percent closer.
     pub full_vector_by_scale: BTreeMap<u32, TableRow>,
+    /// Table 4 for the factored classifier (section by BOF, top by depth; not in the paper).
+    #[serde(default)]
+    pub factored_by_slope: BTreeMap<u32, TableRow>,
+    /// Table 5 for the factored classifier.
+    #[serde(default)]
+    pub factored_by_scale: BTreeMap<u32, TableRow>,
     /// Every test view.
     pub views: Vec<ViewResult>,
 }
@@ -281,6 +288,12 @@ impl ExperimentReport {
         for r in &self.fig14 {
             let _ = writeln!(s, "  {:<15} {:>6.2} % {:>3}/{:<3} {:>6.2} %", r.features, r.rate.percent, r.rate.correct, r.rate.total, r.paper_percent);
         }
+        // The factored classifier (section from BOF, top from depth): ours only.
+        if let Some(b) = base {
+            for f in b.features.iter().skip(self.fig14.len()) {
+                let _ = writeln!(s, "  {:<15} {:>6.2} % {:>3}/{:<3}   (section by BOF, top by Depth; not in the paper)", f.features, f.overall.percent, f.overall.correct, f.overall.total);
+            }
+        }
         if !self.base_by_time.is_empty() {
             let _ = write!(s, "  by time of day:");
             for f in &self.feature_sets {
@@ -295,8 +308,11 @@ impl ExperimentReport {
                 let _ = writeln!(s);
             }
         }
-        let table = |s: &mut String, title: &str, unit: &str, rows: &BTreeMap<u32, TableRow>| {
-            let _ = writeln!(s, "\n{title} (full vector BOF+SFS+Depth; ours / paper, percent)");
+        let table = |s: &mut String, title: &str, what: &str, unit: &str, rows: &BTreeMap<u32, TableRow>| {
+            if rows.is_empty() {
+                return;
+            }
+            let _ = writeln!(s, "\n{title} ({what}; ours / paper, percent)");
             let _ = write!(s, "  {:>6}", unit);
             for w in &self.workpieces {
                 let _ = write!(s, " {:>11}", w);
@@ -315,8 +331,11 @@ impl ExperimentReport {
                 let _ = writeln!(s, "  ({} views per workpiece and row)", n.rate.total);
             }
         };
-        table(&mut s, "Table 4: recognition rate at different slopes", "slope", &self.full_vector_by_slope);
-        table(&mut s, "Table 5: recognition rate with the camera closer", "closer", &self.full_vector_by_scale);
+        let (full, factored) = ("full vector BOF+SFS+Depth", "factored classifier: section by BOF, top by Depth");
+        table(&mut s, "Table 4: recognition rate at different slopes", full, "slope", &self.full_vector_by_slope);
+        table(&mut s, "Table 4: recognition rate at different slopes", factored, "slope", &self.factored_by_slope);
+        table(&mut s, "Table 5: recognition rate with the camera closer", full, "closer", &self.full_vector_by_scale);
+        table(&mut s, "Table 5: recognition rate with the camera closer", factored, "closer", &self.factored_by_scale);
         let _ = writeln!(s, "\nEvery feature set under every condition (percent):");
         let _ = write!(s, "  {:<12}", "condition");
         for f in &self.feature_sets {

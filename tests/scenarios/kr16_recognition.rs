@@ -5,9 +5,10 @@
 //! recognised mostly right, and the report is a function of the seed whatever the threads.
 //!
 //! Measured at seed 16 (percent; chance is 12.5), segmenting with the pixels that rise
-//! above the table and binning heights above the local plane: control BOF+SFS+Depth 87.5,
-//! BOF+Depth 87.5, factored BOF/Depth 100; base BOF 70.8, SFS 20.8, Depth 41.7, BOF+Depth
-//! 91.7, BOF+SFS+Depth 79.2, BOF/Depth 100. The first version (grey level alone, depths
+//! above the table, binning heights above the local plane and voting over five orderings:
+//! control BOF+SFS+Depth 87.5, BOF+Depth 87.5, factored BOF/Depth 100; base BOF 70.8, SFS
+//! 16.7, Depth 45.8, BOF+Depth 91.7, BOF+SFS+Depth 79.2, BOF/Depth 100. The first version
+//! (grey level alone, depths
 //! below the top) had base BOF+Depth 70.8 and BOF+SFS+Depth 50.0, under the base-set floor
 //! of 75 % for contour and depth below; the grey level alone with heights above the local
 //! plane has 83.3 and 62.5.

@@ -4,9 +4,9 @@
 //! Bumblebee2.
 //!
 //! **Architecture invariant:** this crate depends on `ct-types` only (plus serde,
-//! serde_json, rayon and thiserror; `tests/layering.rs` checks it). It sees images and
-//! calibration, never ground truth: nothing that holds the world's state is in its
-//! dependency graph.
+//! serde_json, rayon, thiserror, and rand for seeded shuffles; `tests/layering.rs` checks
+//! it). It sees images and calibration, never ground truth: nothing that holds the world's
+//! state is in its dependency graph.
 //!
 //! # Brief overview
 //! The pipeline of the paper, one module per step:
@@ -26,7 +26,10 @@
 //! - [`descriptor`]: the 531-element [`descriptor::Kr16Descriptor`], any
 //!   [`descriptor::FeatureSet`], [`descriptor::describe_pair`], which observes every object
 //!   of a pair, and [`descriptor::find_part`], which picks "part X" among them.
-//! - [`artmap`]: Fuzzy ARTMAP ([`artmap::FuzzyArtmap`]) with JSON save/load.
+//! - [`artmap`]: Fuzzy ARTMAP ([`artmap::FuzzyArtmap`]) with JSON save/load;
+//!   [`voting`]: several networks trained on shuffled orders, by majority (order
+//!   robustness); [`factored`]: one network per attribute of the classes (section by BOF,
+//!   top by depth), beside the paper's single network.
 //! - [`synth`]: analytic test patterns (polygons, Lambertian surfaces, random-dot pairs, and
 //!   a stand-in table scene of the eight workpieces for tests and benchmarks).
 //!
@@ -100,6 +103,7 @@ pub mod bof;
 pub mod depth;
 pub mod descriptor;
 pub mod error;
+pub mod factored;
 pub mod light;
 pub mod marker;
 pub mod segment;
@@ -108,5 +112,6 @@ pub mod shape_index;
 pub mod stereo;
 pub mod support;
 pub mod synth;
+pub mod voting;
 
 pub use error::{Result, VisionError};

@@ -4,7 +4,7 @@
 #[test]
 fn vision_depends_on_ct_types_only() {
     let manifest = include_str!("../Cargo.toml");
-    let allowed = ["ct-types", "serde", "serde_json", "thiserror", "rayon"];
+    let allowed = ["ct-types", "serde", "serde_json", "thiserror", "rayon", "rand"];
     let mut section = "";
     let mut deps = Vec::new();
     for line in manifest.lines().map(str::trim) {

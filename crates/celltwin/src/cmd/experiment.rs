@@ -72,6 +72,10 @@ pub struct Kr16RecognitionArgs {
     /// as the map field allows).
     #[arg(long)]
     pub rho_a: Option<f32>,
+    /// Networks per classifier, trained on shuffled orders and voting (default 5; 1 = the
+    /// paper's single network).
+    #[arg(long)]
+    pub voters: Option<usize>,
     /// Segment by the grey level alone (the paper's), without the pixels that rise above the
     /// table in the disparity map.
     #[arg(long)]
@@ -91,16 +95,27 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
 fn kr16_recognition(args: &Kr16RecognitionArgs) -> Result<()> {
     let (spec, origin) = crate::input::load_world(args.world.as_deref())?;
     let seed = args.seed.unwrap_or(spec.seed);
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let threads = args.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
     if threads == 0 {
         bail!("--threads must be at least 1");
     }
     let config = config_of(args, seed);
     let out = crate::input::output_dir(&args.out)?;
-    eprintln!("celltwin: {origin}: light calibration and training (3 views per workpiece), then the test views on {threads} threads");
+    eprintln!(
+        "celltwin: {origin}: light calibration and training (3 views per workpiece), then the test views on {threads} threads"
+    );
     let started = std::time::Instant::now();
     let progress = indicatif::ProgressBar::new(0);
-    progress.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} test views, {elapsed} elapsed, eta {eta}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    progress.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} test views, {elapsed} elapsed, eta {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
     let report = run_experiment(&spec, &config, threads, |done, total| {
         progress.set_length(total as u64);
         progress.set_position(done as u64);
@@ -110,21 +125,38 @@ fn kr16_recognition(args: &Kr16RecognitionArgs) -> Result<()> {
     let elapsed = started.elapsed().as_secs_f64();
     print!("{}", report.tables());
     let t = &report.training;
-    println!("\ntraining: {} of {} views gave a descriptor; light from the sphere {:?}; categories per feature set {:?}", t.samples, t.views, t.light_direction_in_camera.map(|v| (v * 1000.0).round() / 1000.0), t.categories);
+    println!(
+        "\ntraining: {} of {} views gave a descriptor; light from the sphere {:?}; categories per feature set {:?}",
+        t.samples,
+        t.views,
+        t.light_direction_in_camera
+            .map(|v| (v * 1000.0).round() / 1000.0),
+        t.categories
+    );
     match t.sphere_grey_at_installed_exposure {
-        Some(g) => println!("camera exposure {:.1} (set up from the calibration sphere, which read {g:.0} at the world's exposure)", t.exposure),
+        Some(g) => println!(
+            "camera exposure {:.1} (set up from the calibration sphere, which read {g:.0} at the world's exposure)",
+            t.exposure
+        ),
         None => println!("camera exposure {:.1} (the world's)", t.exposure),
     }
     for (path, text) in write_files(&out, &report)? {
         println!("{:<12} {}", text, path.display());
     }
-    eprintln!("celltwin: {} test views in {elapsed:.0} s", report.views.len());
+    eprintln!(
+        "celltwin: {} test views in {elapsed:.0} s",
+        report.views.len()
+    );
     Ok(())
 }
 
 /// The experiment's configuration from the arguments.
 fn config_of(args: &Kr16RecognitionArgs, seed: u64) -> ExperimentConfig {
-    let mut c = if args.quick { ExperimentConfig::quick(seed) } else { ExperimentConfig::paper(seed) };
+    let mut c = if args.quick {
+        ExperimentConfig::quick(seed)
+    } else {
+        ExperimentConfig::paper(seed)
+    };
     if let Some(d) = args.days {
         c.days = d;
     }
@@ -155,6 +187,9 @@ fn config_of(args: &Kr16RecognitionArgs, seed: u64) -> ExperimentConfig {
     if let Some(rho) = args.rho_a {
         c.artmap.rho_a_baseline = rho;
     }
+    if let Some(v) = args.voters {
+        c.voters = v;
+    }
     if args.grey_only {
         c.support = None;
     }
@@ -165,13 +200,32 @@ fn config_of(args: &Kr16RecognitionArgs, seed: u64) -> ExperimentConfig {
 }
 
 /// Writes the report's JSON and CSV files into `out`; returns what was written.
-fn write_files(out: &std::path::Path, report: &ExperimentReport) -> Result<Vec<(PathBuf, &'static str)>> {
+fn write_files(
+    out: &std::path::Path,
+    report: &ExperimentReport,
+) -> Result<Vec<(PathBuf, &'static str)>> {
     let files: [(&str, &'static str, String); 6] = [
-        ("kr16_recognition.json", "report", serde_json::to_string_pretty(report)? + "\n"),
+        (
+            "kr16_recognition.json",
+            "report",
+            serde_json::to_string_pretty(report)? + "\n",
+        ),
         ("kr16_recognition_fig14.csv", "fig. 14", report.fig14_csv()),
-        ("kr16_recognition_slope.csv", "table 4", ExperimentReport::table_csv("slope_deg", &report.full_vector_by_slope)),
-        ("kr16_recognition_scale.csv", "table 5", ExperimentReport::table_csv("closer_percent", &report.full_vector_by_scale)),
-        ("kr16_recognition_conditions.csv", "conditions", report.conditions_csv()),
+        (
+            "kr16_recognition_slope.csv",
+            "table 4",
+            ExperimentReport::table_csv("slope_deg", &report.full_vector_by_slope),
+        ),
+        (
+            "kr16_recognition_scale.csv",
+            "table 5",
+            ExperimentReport::table_csv("closer_percent", &report.full_vector_by_scale),
+        ),
+        (
+            "kr16_recognition_conditions.csv",
+            "conditions",
+            report.conditions_csv(),
+        ),
         ("kr16_recognition_views.csv", "views", report.views_csv()),
     ];
     let mut written = Vec::new();

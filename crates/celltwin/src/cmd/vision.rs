@@ -3,8 +3,10 @@
 //!
 //! - `describe --left L.png --right R.png --calib rig.json [--light light.json] [--all]`:
 //!   the descriptor (BOF 180, SFS 175, Depth 176 values) of the largest object, as JSON.
-//! - `train DIR --out net.json [--features bof+sfs+depth]`: a Fuzzy ARTMAP network from a
-//!   folder of labelled pairs.
+//! - `train DIR --out net.json [--features bof+sfs+depth | --factored]`: a Fuzzy ARTMAP
+//!   network from a folder of labelled pairs, or the factored classifier (one network
+//!   learns the section from the BOF, one the top from the depth histogram; the class
+//!   folders must be named after KR16 workpieces).
 //! - `classify DIR --net net.json` or `classify --left L.png --right R.png --calib rig.json
 //!   --net net.json`: the class of the largest object of each pair (and the accuracy when
 //!   the folder is labelled).
@@ -30,9 +32,9 @@
 //! - A labelled folder: `DIR/rig.json`, optionally `DIR/light.json`, and
 //!   `DIR/<class>/<name>_left.png` + `DIR/<class>/<name>_right.png`; the class is the
 //!   subfolder's name.
-//! - `net.json`: `{"format": "celltwin-kr16-classifier/1", "classes": [...], "features":
+//! - `net.json`: `{"format": "celltwin-kr16-classifier/2", "classes": [...], "features":
 //!   {"bof", "sfs", "depth"}, "settings": {"pair_config": {...}, "threshold": {...}}, "net":
-//!   <Fuzzy ARTMAP>}` — the network with the recognition settings it was trained with, which
+//!   <voting Fuzzy ARTMAP>}` (or `"factored": <factored classifier>`) — the networks with the recognition settings it was trained with, which
 //!   `classify` uses again.
 //!
 //! Recognition settings default to the recognition experiment's: stereo search over
@@ -46,15 +48,17 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, Subcommand};
 use ct_episode::kr16::experiment::settings::ThresholdRule;
-use ct_episode::kr16::experiment::{ExperimentConfig, export_views};
-use ct_types::StereoCalibration;
-use ct_vision::artmap::{FuzzyArtmap, FuzzyArtmapConfig};
+use ct_episode::kr16::experiment::{ExperimentConfig, attribute_values, export_views};
+use ct_types::{PartKind, StereoCalibration};
+use ct_vision::artmap::FuzzyArtmapConfig;
 use ct_vision::descriptor::{FeatureSet, Kr16Descriptor, Observation, PairConfig, describe_pair};
+use ct_vision::factored::FactoredClassifier;
 use ct_vision::sfs::LightCalibration;
+use ct_vision::voting::VotingArtmap;
 use serde::{Deserialize, Serialize};
 
 /// Format tag of the model file.
-const MODEL_FORMAT: &str = "celltwin-kr16-classifier/1";
+const MODEL_FORMAT: &str = "celltwin-kr16-classifier/2";
 
 /// Arguments of `celltwin vision`.
 #[derive(Debug, Args)]
@@ -101,18 +105,39 @@ pub struct RangeArgs {
 
 impl RangeArgs {
     fn settings(&self, cal: &StereoCalibration) -> Result<Settings> {
-        if !(self.near_m.is_finite() && self.far_m.is_finite() && 0.0 < self.near_m && self.near_m < self.far_m) {
-            bail!("--near-m {} --far-m {}: not a depth range", self.near_m, self.far_m);
+        if !(self.near_m.is_finite()
+            && self.far_m.is_finite()
+            && 0.0 < self.near_m
+            && self.near_m < self.far_m)
+        {
+            bail!(
+                "--near-m {} --far-m {}: not a depth range",
+                self.near_m,
+                self.far_m
+            );
         }
         if !(self.spread.is_finite() && self.spread > 0.0) {
             bail!("--spread {}: must be a positive number", self.spread);
         }
-        let threshold = if self.otsu { ThresholdRule::Otsu } else { ThresholdRule::AboveBackground { spread: self.spread } };
-        let mut experiment = ExperimentConfig { near_m: self.near_m, far_m: self.far_m, ..ExperimentConfig::paper(0) };
+        let threshold = if self.otsu {
+            ThresholdRule::Otsu
+        } else {
+            ThresholdRule::AboveBackground {
+                spread: self.spread,
+            }
+        };
+        let mut experiment = ExperimentConfig {
+            near_m: self.near_m,
+            far_m: self.far_m,
+            ..ExperimentConfig::paper(0)
+        };
         if self.grey_only {
             experiment.support = None;
         }
-        Ok(Settings { pair_config: experiment.pair_config(cal), threshold })
+        Ok(Settings {
+            pair_config: experiment.pair_config(cal),
+            threshold,
+        })
     }
 }
 
@@ -156,6 +181,17 @@ pub struct TrainArgs {
     /// Descriptor parts: bof, sfs, depth joined by '+', or all.
     #[arg(long, default_value = "all")]
     pub features: String,
+    /// Train the factored classifier instead (section by BOF, top by depth; class folders
+    /// named after KR16 workpieces).
+    #[arg(long, conflicts_with = "features")]
+    pub factored: bool,
+    /// Networks trained on shuffled orders of the pairs, voting (1 = the paper's single
+    /// network).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u16).range(1..=100))]
+    pub voters: u16,
+    /// Seed of the shuffled orders.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
     /// Calibration (default: DIR/rig.json).
     #[arg(long)]
     pub calib: Option<PathBuf>,
@@ -232,14 +268,54 @@ pub fn run(args: &VisionArgs) -> Result<()> {
     }
 }
 
-/// The model file.
+/// The model file: either one network on `features`, or a factored classifier.
 #[derive(Debug, Serialize, Deserialize)]
 struct Model {
     format: String,
     classes: Vec<String>,
     features: FeatureSet,
     settings: Settings,
-    net: serde_json::Value,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    net: Option<serde_json::Value>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    factored: Option<serde_json::Value>,
+}
+
+/// What a model file classifies with.
+enum Classifier {
+    /// Fuzzy ARTMAP on the model's feature set (the paper's), voting over orderings.
+    Net(VotingArtmap),
+    /// The section from the BOF, the top from the depth histogram.
+    Factored(FactoredClassifier),
+}
+
+impl Classifier {
+    /// The class of `d` and, for a single network, the winner's match.
+    fn predict(
+        &self,
+        d: &Kr16Descriptor,
+        features: FeatureSet,
+    ) -> Result<Option<(usize, Option<f32>)>> {
+        Ok(match self {
+            Classifier::Net(net) => net
+                .predict(&d.vector(features))?
+                .map(|v| (v.class, Some(v.confidence))),
+            Classifier::Factored(f) => f.predict(d)?.map(|c| (c, None)),
+        })
+    }
+}
+
+/// Each class's section and top, from its folder name (a catalog part name).
+fn class_attributes(classes: &[String], dir: &Path) -> Result<Vec<Vec<usize>>> {
+    let attrs = classes
+        .iter()
+        .map(|c| {
+            c.parse::<PartKind>().ok().and_then(PartKind::section_and_top).ok_or_else(|| {
+                anyhow!("{}: --factored needs class folders named after KR16 workpieces (rounded_square, pyramidal_star, ...), found {c:?}", dir.display())
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(attribute_values(&attrs))
 }
 
 /// `bof`, `sfs`, `depth` joined by `+` (any case), or `all`.
@@ -247,13 +323,19 @@ fn parse_features(s: &str) -> Result<FeatureSet> {
     if s.eq_ignore_ascii_case("all") {
         return Ok(FeatureSet::ALL);
     }
-    let mut f = FeatureSet { bof: false, sfs: false, depth: false };
+    let mut f = FeatureSet {
+        bof: false,
+        sfs: false,
+        depth: false,
+    };
     for part in s.split('+') {
         match part.trim().to_ascii_lowercase().as_str() {
             "bof" => f.bof = true,
             "sfs" => f.sfs = true,
             "depth" => f.depth = true,
-            other => bail!("--features {s}: unknown part {other:?} (expected bof, sfs, depth joined by '+', or all)"),
+            other => bail!(
+                "--features {s}: unknown part {other:?} (expected bof, sfs, depth joined by '+', or all)"
+            ),
         }
     }
     Ok(f)
@@ -261,16 +343,36 @@ fn parse_features(s: &str) -> Result<FeatureSet> {
 
 /// The largest object of a pair (each labelled pair shows one part) and its descriptor.
 fn largest(observations: &[Observation], file: &Path) -> Result<(Observation, Kr16Descriptor)> {
-    let obs = observations.iter().max_by_key(|o| o.blob.area_px).ok_or_else(|| anyhow!("{}: no object segmented", file.display()))?;
-    let d = obs.descriptor.clone().map_err(|e| anyhow!("{}: the largest object has no descriptor: {e}", file.display()))?;
+    let obs = observations
+        .iter()
+        .max_by_key(|o| o.blob.area_px)
+        .ok_or_else(|| anyhow!("{}: no object segmented", file.display()))?;
+    let d = obs.descriptor.clone().map_err(|e| {
+        anyhow!(
+            "{}: the largest object has no descriptor: {e}",
+            file.display()
+        )
+    })?;
     Ok((obs.clone(), d))
 }
 
 /// Reads, checks and describes one pair.
-fn observe(left: &Path, right: &Path, cal: &StereoCalibration, light: &LightCalibration, settings: &Settings) -> Result<Vec<Observation>> {
+fn observe(
+    left: &Path,
+    right: &Path,
+    cal: &StereoCalibration,
+    light: &LightCalibration,
+    settings: &Settings,
+) -> Result<Vec<Observation>> {
     let (l, r) = load::pair(left, right, cal, &settings.pair_config.stereo)?;
-    let config = PairConfig { segment: settings.threshold.segment_config(&l, &settings.pair_config.segment), ..settings.pair_config };
-    let (_, observations) = describe_pair(&l, &r, cal, light, &config).map_err(|e| anyhow!("{}: {e}", left.display()))?;
+    let config = PairConfig {
+        segment: settings
+            .threshold
+            .segment_config(&l, &settings.pair_config.segment),
+        ..settings.pair_config
+    };
+    let (_, observations) = describe_pair(&l, &r, cal, light, &config)
+        .map_err(|e| anyhow!("{}: {e}", left.display()))?;
     Ok(observations)
 }
 
@@ -315,16 +417,23 @@ fn train(args: &TrainArgs) -> Result<()> {
     let config = args.range.settings(&cal)?;
     let pairs = load::folder(&args.dir)?;
     if let Some(p) = pairs.iter().find(|p| p.class.is_none()) {
-        bail!("{}: training needs labelled pairs in class subfolders (DIR/<class>/<name>_left.png), found {} directly in the folder", args.dir.display(), p.left.display());
+        bail!(
+            "{}: training needs labelled pairs in class subfolders (DIR/<class>/<name>_left.png), found {} directly in the folder",
+            args.dir.display(),
+            p.left.display()
+        );
     }
     let mut classes: Vec<String> = pairs.iter().filter_map(|p| p.class.clone()).collect();
     classes.dedup();
-    let mut samples = Vec::new();
+    let mut samples: Vec<(Kr16Descriptor, usize)> = Vec::new();
     let mut skipped = 0;
     for p in &pairs {
-        let class = classes.iter().position(|c| Some(c) == p.class.as_ref()).unwrap_or(0);
+        let class = classes
+            .iter()
+            .position(|c| Some(c) == p.class.as_ref())
+            .unwrap_or(0);
         match observe(&p.left, &p.right, &cal, &light, &config).and_then(|o| largest(&o, &p.left)) {
-            Ok((_, d)) => samples.push((d.vector(features), class)),
+            Ok((_, d)) => samples.push((d, class)),
             Err(e) => {
                 skipped += 1;
                 eprintln!("celltwin: {e:#}; skipped");
@@ -336,35 +445,120 @@ fn train(args: &TrainArgs) -> Result<()> {
             bail!("{}: no usable pair of class {c:?}", args.dir.display());
         }
     }
-    let mut net = FuzzyArtmap::new(FuzzyArtmapConfig::paper(), features.len())?;
-    net.train(&samples)?;
-    let model = Model { format: MODEL_FORMAT.into(), classes: classes.clone(), features, settings: config, net: serde_json::from_str(&net.to_json())? };
-    std::fs::write(&args.out, serde_json::to_string(&model)? + "\n").with_context(|| format!("{}: cannot write", args.out.display()))?;
+    let (model, what, categories) = if args.factored {
+        let values = class_attributes(&classes, &args.dir)?;
+        let refs: Vec<(&Kr16Descriptor, usize)> = samples.iter().map(|(d, c)| (d, *c)).collect();
+        let f = FactoredClassifier::train(
+            FuzzyArtmapConfig::paper(),
+            &[FeatureSet::BOF, FeatureSet::DEPTH],
+            &values,
+            &refs,
+            usize::from(args.voters),
+            args.seed,
+        )?;
+        let features = FeatureSet::BOF | FeatureSet::DEPTH;
+        let model = Model {
+            format: MODEL_FORMAT.into(),
+            classes: classes.clone(),
+            features,
+            settings: config,
+            net: None,
+            factored: Some(serde_json::from_str(&f.to_json())?),
+        };
+        (
+            model,
+            "the factored classifier (section by BOF, top by Depth)".to_string(),
+            format!("{:?} categories", f.categories()),
+        )
+    } else {
+        let net = VotingArtmap::train(
+            FuzzyArtmapConfig::paper(),
+            features.len(),
+            &samples
+                .iter()
+                .map(|(d, c)| (d.vector(features), *c))
+                .collect::<Vec<_>>(),
+            usize::from(args.voters),
+            args.seed,
+        )?;
+        let model = Model {
+            format: MODEL_FORMAT.into(),
+            classes: classes.clone(),
+            features,
+            settings: config,
+            net: Some(serde_json::from_str(&net.to_json())?),
+            factored: None,
+        };
+        (
+            model,
+            features.name(),
+            format!("{:?} categories", net.categories()),
+        )
+    };
+    std::fs::write(&args.out, serde_json::to_string(&model)? + "\n")
+        .with_context(|| format!("{}: cannot write", args.out.display()))?;
     println!(
-        "trained {} on {} pairs of {} classes ({skipped} skipped): {} categories -> {}",
-        features.name(),
+        "trained {what} on {} pairs of {} classes ({skipped} skipped): {categories} -> {}",
         samples.len(),
         classes.len(),
-        net.categories(),
         args.out.display()
     );
     Ok(())
 }
 
-fn read_model(path: &Path) -> Result<(Model, FuzzyArtmap)> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read the network", path.display()))?;
-    let model: Model = serde_json::from_str(&text).map_err(|e| anyhow!("{}: not a celltwin classifier file: {e}", path.display()))?;
+fn read_model(path: &Path) -> Result<(Model, Classifier)> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read the network", path.display()))?;
+    let model: Model = serde_json::from_str(&text)
+        .map_err(|e| anyhow!("{}: not a celltwin classifier file: {e}", path.display()))?;
     if model.format != MODEL_FORMAT {
-        bail!("{}: format {:?}, expected {MODEL_FORMAT:?}", path.display(), model.format);
+        bail!(
+            "{}: format {:?}, expected {MODEL_FORMAT:?}",
+            path.display(),
+            model.format
+        );
     }
-    let net = FuzzyArtmap::from_json(&model.net.to_string()).map_err(|e| anyhow!("{}: {e}", path.display()))?;
-    if net.input_len() != model.features.len() {
-        bail!("{}: the network takes {} values but {} has {}", path.display(), net.input_len(), model.features.name(), model.features.len());
-    }
-    if let Some(c) = net.category_classes().iter().find(|c| **c >= model.classes.len()) {
-        bail!("{}: a category predicts class {c}, but only {} classes are named", path.display(), model.classes.len());
-    }
-    Ok((model, net))
+    let classifier = match (&model.net, &model.factored) {
+        (Some(net), None) => {
+            let net = VotingArtmap::from_json(&net.to_string())
+                .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+            if net.input_len() != model.features.len() {
+                bail!(
+                    "{}: the network takes {} values but {} has {}",
+                    path.display(),
+                    net.input_len(),
+                    model.features.name(),
+                    model.features.len()
+                );
+            }
+            if let Some(c) = net.category_classes().find(|c| *c >= model.classes.len()) {
+                bail!(
+                    "{}: a category predicts class {c}, but only {} classes are named",
+                    path.display(),
+                    model.classes.len()
+                );
+            }
+            Classifier::Net(net)
+        }
+        (None, Some(f)) => {
+            let f = FactoredClassifier::from_json(&f.to_string())
+                .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+            if f.classes() != model.classes.len() {
+                bail!(
+                    "{}: the factored classifier knows {} classes, but {} are named",
+                    path.display(),
+                    f.classes(),
+                    model.classes.len()
+                );
+            }
+            Classifier::Factored(f)
+        }
+        _ => bail!(
+            "{}: expected exactly one of \"net\" and \"factored\"",
+            path.display()
+        ),
+    };
+    Ok((model, classifier))
 }
 
 /// One classified pair.
@@ -380,46 +574,91 @@ struct Classified {
 fn classify(args: &ClassifyArgs) -> Result<()> {
     let (model, net) = read_model(&args.net)?;
     let (pairs, cal, light) = match (&args.dir, &args.left, &args.right) {
-        (Some(dir), _, _) => (load::folder(dir)?, load::calibration_in(args.calib.as_deref(), dir)?, load::light_or_default(args.light.as_deref(), Some(dir))?),
+        (Some(dir), _, _) => (
+            load::folder(dir)?,
+            load::calibration_in(args.calib.as_deref(), dir)?,
+            load::light_or_default(args.light.as_deref(), Some(dir))?,
+        ),
         (None, Some(l), Some(r)) => {
-            let calib = args.calib.as_deref().ok_or_else(|| anyhow!("--calib is needed with --left/--right"))?;
-            let pair = load::PairFiles { stem: String::new(), class: None, left: l.clone(), right: r.clone() };
-            (vec![pair], load::calibration(calib)?, load::light_or_default(args.light.as_deref(), None)?)
+            let calib = args
+                .calib
+                .as_deref()
+                .ok_or_else(|| anyhow!("--calib is needed with --left/--right"))?;
+            let pair = load::PairFiles {
+                stem: String::new(),
+                class: None,
+                left: l.clone(),
+                right: r.clone(),
+            };
+            (
+                vec![pair],
+                load::calibration(calib)?,
+                load::light_or_default(args.light.as_deref(), None)?,
+            )
         }
         _ => bail!("give a folder, or --left and --right"),
     };
     let mut out = Vec::new();
     for p in &pairs {
-        let result = observe(&p.left, &p.right, &cal, &light, &model.settings).and_then(|o| largest(&o, &p.left)).and_then(|(_, d)| Ok(net.predict(&d.vector(model.features))?));
+        let result = observe(&p.left, &p.right, &cal, &light, &model.settings)
+            .and_then(|o| largest(&o, &p.left))
+            .and_then(|(_, d)| net.predict(&d, model.features));
         out.push(match result {
             Ok(pred) => Classified {
                 left: p.left.clone(),
                 truth: p.class.clone(),
-                predicted: pred.as_ref().and_then(|p| model.classes.get(p.class).cloned()),
-                confidence: pred.map(|p| p.confidence),
+                predicted: pred.and_then(|p| model.classes.get(p.0).cloned()),
+                confidence: pred.and_then(|p| p.1),
                 error: None,
             },
-            Err(e) => Classified { left: p.left.clone(), truth: p.class.clone(), predicted: None, confidence: None, error: Some(format!("{e:#}")) },
+            Err(e) => Classified {
+                left: p.left.clone(),
+                truth: p.class.clone(),
+                predicted: None,
+                confidence: None,
+                error: Some(format!("{e:#}")),
+            },
         });
     }
     let labelled: Vec<&Classified> = out.iter().filter(|c| c.truth.is_some()).collect();
-    let correct = labelled.iter().filter(|c| c.predicted.is_some() && c.predicted == c.truth).count();
+    let correct = labelled
+        .iter()
+        .filter(|c| c.predicted.is_some() && c.predicted == c.truth)
+        .count();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "features": model.features.name(), "pairs": out, "labelled": labelled.len(), "correct": correct }))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(
+                &serde_json::json!({ "features": model.features.name(), "pairs": out, "labelled": labelled.len(), "correct": correct })
+            )?
+        );
     } else {
         for c in &out {
             let predicted = c.predicted.as_deref().unwrap_or("-");
-            let confidence = c.confidence.map(|x| format!("{x:.3}")).unwrap_or_else(|| "-".into());
+            let confidence = c
+                .confidence
+                .map(|x| format!("{x:.3}"))
+                .unwrap_or_else(|| "-".into());
             let verdict = match (&c.truth, &c.error) {
                 (_, Some(e)) => format!("error: {e}"),
                 (Some(t), None) if c.predicted.as_ref() == Some(t) => format!("ok ({t})"),
                 (Some(t), None) => format!("WRONG (is {t})"),
                 (None, None) => String::new(),
             };
-            println!("{:<60} {:<20} {:>6}  {verdict}", c.left.display(), predicted, confidence);
+            println!(
+                "{:<60} {:<20} {:>6}  {verdict}",
+                c.left.display(),
+                predicted,
+                confidence
+            );
         }
         if !labelled.is_empty() {
-            println!("{correct}/{} correct ({:.1} %) with {}", labelled.len(), 100.0 * correct as f64 / labelled.len() as f64, model.features.name());
+            println!(
+                "{correct}/{} correct ({:.1} %) with {}",
+                labelled.len(),
+                100.0 * correct as f64 / labelled.len() as f64,
+                model.features.name()
+            );
         }
     }
     let errors: Vec<&Classified> = out.iter().filter(|c| c.error.is_some()).collect();
@@ -427,14 +666,22 @@ fn classify(args: &ClassifyArgs) -> Result<()> {
         for c in &errors {
             eprintln!("celltwin: {}", c.error.as_deref().unwrap_or_default());
         }
-        bail!("{} of {} pairs could not be classified", errors.len(), out.len());
+        bail!(
+            "{} of {} pairs could not be classified",
+            errors.len(),
+            out.len()
+        );
     }
     Ok(())
 }
 
 fn light(args: &LightArgs) -> Result<()> {
     let image = load::grey_png(&args.image)?;
-    let light = ct_vision::light::estimate_from_sphere(&image, &ct_vision::segment::SegmentConfig::default()).map_err(|e| anyhow!("{}: {e}", args.image.display()))?;
+    let light = ct_vision::light::estimate_from_sphere(
+        &image,
+        &ct_vision::segment::SegmentConfig::default(),
+    )
+    .map_err(|e| anyhow!("{}: {e}", args.image.display()))?;
     let json = serde_json::to_string_pretty(&light)? + "\n";
     print!("{json}");
     if let Some(out) = &args.out {
@@ -445,7 +692,8 @@ fn light(args: &LightArgs) -> Result<()> {
 
 fn write(path: &Path, bytes: &[u8]) -> Result<()> {
     if let Some(parent) = path.parent() {
-        std::fs::create_dir_all(parent).with_context(|| format!("{}: cannot create the folder", parent.display()))?;
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("{}: cannot create the folder", parent.display()))?;
     }
     std::fs::write(path, bytes).with_context(|| format!("{}: cannot write", path.display()))
 }
@@ -458,10 +706,26 @@ fn png(path: &Path, image: &ct_types::GrayImage) -> Result<()> {
 fn export(args: &ExportArgs) -> Result<()> {
     let (spec, origin) = crate::input::load_world(args.world.as_deref())?;
     let seed = args.seed.unwrap_or(spec.seed);
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
+    let threads = args
+        .threads
+        .unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
+        .max(1);
     let dir = crate::input::output_dir(&args.dir)?;
-    eprintln!("celltwin: {origin}: rendering the experiment's training views and {} test views", args.test_views);
-    let views = export_views(&spec, &ExperimentConfig::paper(seed), args.test_views, threads).with_context(|| format!("{origin}: cannot render the views"))?;
+    eprintln!(
+        "celltwin: {origin}: rendering the experiment's training views and {} test views",
+        args.test_views
+    );
+    let views = export_views(
+        &spec,
+        &ExperimentConfig::paper(seed),
+        args.test_views,
+        threads,
+    )
+    .with_context(|| format!("{origin}: cannot render the views"))?;
     let rig = serde_json::to_string_pretty(&views.calibration)? + "\n";
     let light = serde_json::to_string_pretty(&views.light)? + "\n";
     for sub in [dir.clone(), dir.join("train"), dir.join("test")] {
@@ -476,7 +740,15 @@ fn export(args: &ExportArgs) -> Result<()> {
             png(&base.join(format!("{}_right.png", v.name)), &v.pair.right)?;
         }
     }
-    println!("{} training and {} test pairs, rig.json, light.json and calibration_sphere_left.png in {}", views.training.len(), views.test.len(), dir.display());
-    println!("try: celltwin vision train {0}/train --out {0}/net.json && celltwin vision classify {0}/test --net {0}/net.json", dir.display());
+    println!(
+        "{} training and {} test pairs, rig.json, light.json and calibration_sphere_left.png in {}",
+        views.training.len(),
+        views.test.len(),
+        dir.display()
+    );
+    println!(
+        "try: celltwin vision train {0}/train --out {0}/net.json && celltwin vision classify {0}/test --net {0}/net.json",
+        dir.display()
+    );
     Ok(())
 }

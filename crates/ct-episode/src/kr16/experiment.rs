@@ -89,16 +89,24 @@ use ct_render::{Renderer, StereoImages};
 use ct_scene::WorldSpec;
 use ct_types::sensor::{SensorConfig, SensorModel};
 use ct_types::{Fnv64, GrayImage, PartKind, Section, StereoCalibration, Top, stream_rng};
-use ct_vision::artmap::{FuzzyArtmap, FuzzyArtmapConfig};
-use ct_vision::descriptor::{FeatureSet, Kr16Descriptor, PairConfig, describe_pair};
+use ct_vision::artmap::FuzzyArtmapConfig;
 use ct_vision::depth::DepthBinning;
-use ct_vision::support::SupportConfig;
+use ct_vision::descriptor::{FeatureSet, Kr16Descriptor, PairConfig, describe_pair};
+use ct_vision::factored::FactoredClassifier;
 use ct_vision::sfs::LightCalibration;
+use ct_vision::support::SupportConfig;
+use ct_vision::voting::VotingArtmap;
 use serde::{Deserialize, Serialize};
 
-use self::conditions::{TimeOfDay, axis_point_on_top, closer_sensor, place_in_region, sloped_table, time_of_day_lighting};
+use self::conditions::{
+    TimeOfDay, axis_point_on_top, closer_sensor, place_in_region, sloped_table,
+    time_of_day_lighting,
+};
+use self::report::{
+    Condition, ConditionResult, FeatureRate, FeatureResult, Fig14Row, LightingCondition, Rate,
+    TableRow, TimeRow, TrainingSummary, ViewResult, WorkpieceRate, paper,
+};
 use self::settings::ThresholdRule;
-use self::report::{Condition, ConditionResult, FeatureRate, FeatureResult, TimeRow, Fig14Row, LightingCondition, Rate, TableRow, TrainingSummary, ViewResult, WorkpieceRate, paper};
 use super::cell::{calibrate_light, empty_world, render_pair, sphere_pair, training_pairs};
 use crate::batch::run_batch;
 use crate::error::EpisodeError;
@@ -149,6 +157,15 @@ pub struct ExperimentConfig {
     /// The Fuzzy ARTMAP networks' parameters (one network per feature set, all alike).
     #[serde(default = "FuzzyArtmapConfig::paper")]
     pub artmap: FuzzyArtmapConfig,
+    /// Networks per classifier, trained on shuffled orders of the training views and voting
+    /// ([`VotingArtmap`]); 1 = the paper's single network.
+    #[serde(default = "default_voters")]
+    pub voters: usize,
+}
+
+/// Five voters, as in Carpenter et al.'s (1992) simulations.
+fn default_voters() -> usize {
+    5
 }
 
 /// Height above the plane around the part, up to 4 cm (the workpieces are 3.5 cm tall):
@@ -176,20 +193,29 @@ impl ExperimentConfig {
             support: Some(SupportConfig::default()),
             depth_binning: height_above_local_plane(),
             artmap: FuzzyArtmapConfig::paper(),
+            voters: default_voters(),
         }
     }
 
     /// A small run for a first look: one day, three locations, one lighting per slope and
     /// scale row (312 test views, about a sixth of [`Self::paper`]).
     pub fn quick(seed: u64) -> Self {
-        Self { days: 1, locations: 3, robustness_lightings: 1, ..Self::paper(seed) }
+        Self {
+            days: 1,
+            locations: 3,
+            robustness_lightings: 1,
+            ..Self::paper(seed)
+        }
     }
 
     /// How a pair is matched, segmented and described for a rig: the stereo search over
     /// `near_m..far_m`, the support segmentation and the depth binning of this experiment
     /// (the binarisation level is chosen per image by [`Self::threshold`]).
     pub fn pair_config(&self, calibration: &StereoCalibration) -> PairConfig {
-        let mut c = PairConfig { support: self.support, ..PairConfig::for_rig(calibration, self.near_m, self.far_m) };
+        let mut c = PairConfig {
+            support: self.support,
+            ..PairConfig::for_rig(calibration, self.near_m, self.far_m)
+        };
         c.descriptor.depth.binning = self.depth_binning;
         c
     }
@@ -199,34 +225,79 @@ impl ExperimentConfig {
         if self.days == 0 {
             return Err("days must be at least 1".into());
         }
+        if self.voters == 0 || self.voters > 100 {
+            return Err(format!("voters must be 1..=100, got {}", self.voters));
+        }
         if self.locations == 0 || self.locations > regions {
-            return Err(format!("locations must be 1..={regions} (the world's regions), got {}", self.locations));
+            return Err(format!(
+                "locations must be 1..={regions} (the world's regions), got {}",
+                self.locations
+            ));
         }
         if self.robustness_lightings == 0 || self.robustness_lightings > 3 * self.days {
-            return Err(format!("robustness_lightings must be 1..={} (3 per day), got {}", 3 * self.days, self.robustness_lightings));
+            return Err(format!(
+                "robustness_lightings must be 1..={} (3 per day), got {}",
+                3 * self.days,
+                self.robustness_lightings
+            ));
         }
-        if let Some(s) = self.slopes_deg.iter().find(|s| !(s.is_finite() && (0.0..45.0).contains(*s))) {
+        if let Some(s) = self
+            .slopes_deg
+            .iter()
+            .find(|s| !(s.is_finite() && (0.0..45.0).contains(*s)))
+        {
             return Err(format!("slopes must be in [0, 45) degrees, got {s}"));
         }
-        if let Some(c) = self.closer.iter().find(|c| !(c.is_finite() && (0.0..0.9).contains(*c))) {
+        if let Some(c) = self
+            .closer
+            .iter()
+            .find(|c| !(c.is_finite() && (0.0..0.9).contains(*c)))
+        {
             return Err(format!("the camera can move 0 to 90 % closer, got {c}"));
         }
-        let distinct = |v: &[u32]| v.iter().collect::<std::collections::BTreeSet<_>>().len() == v.len();
-        if !distinct(&self.slopes_deg.iter().map(|s| s.round() as u32).collect::<Vec<_>>()) || !distinct(&self.closer.iter().map(|c| (c * 100.0).round() as u32).collect::<Vec<_>>()) {
-            return Err("slopes (whole degrees) and scales (whole percent) must be distinct".into());
+        let distinct =
+            |v: &[u32]| v.iter().collect::<std::collections::BTreeSet<_>>().len() == v.len();
+        if !distinct(
+            &self
+                .slopes_deg
+                .iter()
+                .map(|s| s.round() as u32)
+                .collect::<Vec<_>>(),
+        ) || !distinct(
+            &self
+                .closer
+                .iter()
+                .map(|c| (c * 100.0).round() as u32)
+                .collect::<Vec<_>>(),
+        ) {
+            return Err(
+                "slopes (whole degrees) and scales (whole percent) must be distinct".into(),
+            );
         }
-        if !(self.near_m.is_finite() && self.far_m.is_finite() && 0.05 < self.near_m && self.near_m < self.far_m) {
-            return Err(format!("the stereo depth range {}..{} m is not a range", self.near_m, self.far_m));
+        if !(self.near_m.is_finite()
+            && self.far_m.is_finite()
+            && 0.05 < self.near_m
+            && self.near_m < self.far_m)
+        {
+            return Err(format!(
+                "the stereo depth range {}..{} m is not a range",
+                self.near_m, self.far_m
+            ));
         }
         if !(self.settle_s.is_finite() && (0.0..=5.0).contains(&self.settle_s)) {
-            return Err(format!("settle_s must be in [0, 5] s, got {}", self.settle_s));
+            return Err(format!(
+                "settle_s must be in [0, 5] s, got {}",
+                self.settle_s
+            ));
         }
         Ok(())
     }
 
     /// The lightings, day-major (index `3 · day + time`).
     fn lighting_ids(&self) -> Vec<(usize, TimeOfDay)> {
-        (0..self.days).flat_map(|d| TimeOfDay::ALL.map(|t| (d, t))).collect()
+        (0..self.days)
+            .flat_map(|d| TimeOfDay::ALL.map(|t| (d, t)))
+            .collect()
     }
 
     /// The lightings of the slope and scale rows: one per day and time first (day `d` at
@@ -289,39 +360,93 @@ struct Session {
 }
 
 fn fail(world: &WorldSpec, message: impl Into<String>) -> EpisodeError {
-    EpisodeError::World { world: world.name.clone(), message: message.into() }
+    EpisodeError::World {
+        world: world.name.clone(),
+        message: message.into(),
+    }
 }
 
 /// The stereo sensor of `world`.
 fn stereo_sensor(world: &WorldSpec) -> Result<SensorConfig, EpisodeError> {
-    world.sensors.iter().find(|s| matches!(s.model, SensorModel::Stereo(_))).cloned().ok_or_else(|| fail(world, "no stereo sensor"))
+    world
+        .sensors
+        .iter()
+        .find(|s| matches!(s.model, SensorModel::Stereo(_)))
+        .cloned()
+        .ok_or_else(|| fail(world, "no stereo sensor"))
 }
 
 /// The condition worlds, lightings and test views of `config` on `world` (light calibration
 /// and pair configuration still to fill in).
-fn plan(world: &WorldSpec, config: &ExperimentConfig) -> Result<(Vec<ConditionWorld>, Vec<LightingCondition>, Vec<TestView>), EpisodeError> {
-    let table = world.tables.first().ok_or_else(|| fail(world, "no table"))?.clone();
-    let regions: Vec<usize> = (0..world.regions.len()).filter(|&r| world.regions[r].table == 0).collect();
-    config.validate(regions.len()).map_err(|m| fail(world, format!("experiment: {m}")))?;
+fn plan(
+    world: &WorldSpec,
+    config: &ExperimentConfig,
+) -> Result<(Vec<ConditionWorld>, Vec<LightingCondition>, Vec<TestView>), EpisodeError> {
+    let table = world
+        .tables
+        .first()
+        .ok_or_else(|| fail(world, "no table"))?
+        .clone();
+    let regions: Vec<usize> = (0..world.regions.len())
+        .filter(|&r| world.regions[r].table == 0)
+        .collect();
+    config
+        .validate(regions.len())
+        .map_err(|m| fail(world, format!("experiment: {m}")))?;
     let sensor = stereo_sensor(world)?;
-    let sensor_index = world.sensors.iter().position(|s| s.name == sensor.name).ok_or_else(|| fail(world, "no stereo sensor"))?;
+    let sensor_index = world
+        .sensors
+        .iter()
+        .position(|s| s.name == sensor.name)
+        .ok_or_else(|| fail(world, "no stereo sensor"))?;
     let base = empty_world(world);
     let centre = table.world_from_top.translation.vector;
-    let axis_xy = axis_point_on_top(&sensor, &table).ok_or_else(|| fail(world, format!("the optical axis of {:?} does not meet the table", sensor.name)))?;
+    let axis_xy = axis_point_on_top(&sensor, &table).ok_or_else(|| {
+        fail(
+            world,
+            format!(
+                "the optical axis of {:?} does not meet the table",
+                sensor.name
+            ),
+        )
+    })?;
 
-    let level = |condition| ConditionWorld { condition, world: Arc::new(base.clone()), sensor: sensor.clone(), axis_xy, closer: 0.0 };
+    let level = |condition| ConditionWorld {
+        condition,
+        world: Arc::new(base.clone()),
+        sensor: sensor.clone(),
+        axis_xy,
+        closer: 0.0,
+    };
     let mut conditions = vec![level(Condition::Control), level(Condition::Base)];
     for &deg in &config.slopes_deg {
         let mut w = base.clone();
         w.tables[0] = sloped_table(&table, deg);
-        let axis = axis_point_on_top(&sensor, &w.tables[0]).ok_or_else(|| fail(world, format!("at a {deg}° slope the optical axis does not meet the table")))?;
-        conditions.push(ConditionWorld { condition: Condition::Slope { deg }, world: Arc::new(w), sensor: sensor.clone(), axis_xy: axis, closer: 0.0 });
+        let axis = axis_point_on_top(&sensor, &w.tables[0]).ok_or_else(|| {
+            fail(
+                world,
+                format!("at a {deg}° slope the optical axis does not meet the table"),
+            )
+        })?;
+        conditions.push(ConditionWorld {
+            condition: Condition::Slope { deg },
+            world: Arc::new(w),
+            sensor: sensor.clone(),
+            axis_xy: axis,
+            closer: 0.0,
+        });
     }
     for &closer in &config.closer {
         let moved = closer_sensor(&sensor, &table, closer).map_err(|m| fail(world, m))?;
         let mut w = base.clone();
         w.sensors[sensor_index] = moved.clone();
-        conditions.push(ConditionWorld { condition: Condition::Scale { closer }, world: Arc::new(w), sensor: moved, axis_xy, closer });
+        conditions.push(ConditionWorld {
+            condition: Condition::Scale { closer },
+            world: Arc::new(w),
+            sensor: moved,
+            axis_xy,
+            closer,
+        });
     }
 
     let mut lightings: Vec<LightingCondition> = config
@@ -331,7 +456,13 @@ fn plan(world: &WorldSpec, config: &ExperimentConfig) -> Result<(Vec<ConditionWo
             day: day + 1,
             time,
             clock: time.clock().to_string(),
-            lighting: time_of_day_lighting(&world.lighting, [centre.x, centre.y, centre.z], day, time, config.seed),
+            lighting: time_of_day_lighting(
+                &world.lighting,
+                [centre.x, centre.y, centre.z],
+                day,
+                time,
+                config.seed,
+            ),
             exposure_factor: 1.0,
             light_direction_in_camera: [0.0; 3],
         })
@@ -348,7 +479,9 @@ fn plan(world: &WorldSpec, config: &ExperimentConfig) -> Result<(Vec<ConditionWo
     });
     let robustness = config.robustness_ids();
     // Locations spread evenly over the regions.
-    let locations: Vec<usize> = (0..config.locations).map(|i| regions[i * regions.len() / config.locations]).collect();
+    let locations: Vec<usize> = (0..config.locations)
+        .map(|i| regions[i * regions.len() / config.locations])
+        .collect();
     let classes = PartKind::WORKPIECES.len();
     let mut views = Vec::new();
     for (c, cond) in conditions.iter().enumerate() {
@@ -360,7 +493,12 @@ fn plan(world: &WorldSpec, config: &ExperimentConfig) -> Result<(Vec<ConditionWo
         for &lighting in &lights {
             for &region in &locations {
                 for class in 0..classes {
-                    views.push(TestView { condition: c, lighting, region, class });
+                    views.push(TestView {
+                        condition: c,
+                        lighting,
+                        region,
+                        class,
+                    });
                 }
             }
         }
@@ -382,7 +520,11 @@ fn view_seed(seed: u64, condition: &Condition, view: &TestView) -> u64 {
 
 /// The workpiece of `view` laid out under its condition and lighting, rendered; with how far
 /// the part moved while it settled (ground truth, for the report only), metres.
-fn render_view(setup: &Setup, view: &TestView, seed: u64) -> Result<(StereoImages, f64), EpisodeError> {
+fn render_view(
+    setup: &Setup,
+    view: &TestView,
+    seed: u64,
+) -> Result<(StereoImages, f64), EpisodeError> {
     let cond = &setup.conditions[view.condition];
     let seed = view_seed(seed, &cond.condition, view);
     let mut world = SimWorld::build(cond.world.clone(), seed)?;
@@ -394,7 +536,12 @@ fn render_view(setup: &Setup, view: &TestView, seed: u64) -> Result<(StereoImage
     let kind = setup.classes[view.class];
     let id = world.add_part(kind, &pose, &format!("test_{}", kind.name()))?;
     world.step_for(setup.settle_s);
-    let moved = world.parts().into_iter().find(|p| p.0 == id).map(|p| (p.2.translation.vector - pose.translation.vector).norm()).unwrap_or(f64::NAN);
+    let moved = world
+        .parts()
+        .into_iter()
+        .find(|p| p.0 == id)
+        .map(|p| (p.2.translation.vector - pose.translation.vector).norm())
+        .unwrap_or(f64::NAN);
     let mut renderer = Renderer::new();
     let mut sensor = cond.sensor.clone();
     if let SensorModel::Stereo(s) = &mut sensor.model {
@@ -408,69 +555,91 @@ fn render_view(setup: &Setup, view: &TestView, seed: u64) -> Result<(StereoImage
 /// segmented (the grey level chosen from the left image by the experiment's rule) and the
 /// largest object described. Returns the number of objects seen and the descriptor, or why
 /// there was none.
-fn recognise(pair: &StereoImages, light: &LightCalibration, pair_config: &PairConfig, rule: &ThresholdRule) -> (usize, Result<Kr16Descriptor, String>) {
-    let config = PairConfig { segment: rule.segment_config(&pair.left, &pair_config.segment), ..*pair_config };
-    let observations = match describe_pair(&pair.left, &pair.right, &pair.calibration, light, &config) {
-        Ok((_, o)) => o,
-        Err(e) => return (0, Err(format!("recognition: {e}"))),
+fn recognise(
+    pair: &StereoImages,
+    light: &LightCalibration,
+    pair_config: &PairConfig,
+    rule: &ThresholdRule,
+) -> (usize, Result<Kr16Descriptor, String>) {
+    let config = PairConfig {
+        segment: rule.segment_config(&pair.left, &pair_config.segment),
+        ..*pair_config
     };
-    let Some(obs) = observations.iter().max_by_key(|o| o.blob.area_px) else { return (0, Err("no object segmented".into())) };
-    (observations.len(), obs.descriptor.clone().map_err(|e| format!("descriptor: {e}")))
+    let observations =
+        match describe_pair(&pair.left, &pair.right, &pair.calibration, light, &config) {
+            Ok((_, o)) => o,
+            Err(e) => return (0, Err(format!("recognition: {e}"))),
+        };
+    let Some(obs) = observations.iter().max_by_key(|o| o.blob.area_px) else {
+        return (0, Err("no object segmented".into()));
+    };
+    (
+        observations.len(),
+        obs.descriptor
+            .clone()
+            .map_err(|e| format!("descriptor: {e}")),
+    )
 }
 
-/// The report's name of the factored classifier's row (not in the paper; see [`Factored`]).
+/// The report's name of the factored classifier's row (not in the paper; see
+/// [`FactoredClassifier`]).
 pub const FACTORED: &str = "BOF/Depth";
 
-/// A factored classifier, beside the paper's one network on the concatenated vector: one
-/// Fuzzy ARTMAP network learns the cross-section from the BOF, another the top (rounded or
-/// pyramidal) from the depth histogram, and the workpiece is the one with both. The paper
-/// motivates each cue by exactly that job (§3: BOF "considers only the object's contour";
-/// §5: depth "to differentiate similar objects with different height"); the networks see
-/// only their own cue, and the labels come from the part catalog's section and top.
-struct Factored {
-    section: FuzzyArtmap,
-    top: FuzzyArtmap,
-    sections: Vec<Section>,
-    tops: Vec<Top>,
+/// The factored classifier of the experiment: the section from the BOF, the top from the
+/// depth histogram ([`FactoredClassifier`]), with each workpiece's section and top from the
+/// part catalog.
+fn train_factored(
+    config: &ExperimentConfig,
+    classes: &[PartKind],
+    samples: &[(&Kr16Descriptor, usize)],
+) -> Result<FactoredClassifier, EpisodeError> {
+    let attrs: Vec<(Section, Top)> = classes
+        .iter()
+        .map(|k| {
+            k.section_and_top()
+                .ok_or_else(|| EpisodeError::Vision(format!("{} has no section and top", k.name())))
+        })
+        .collect::<Result<_, _>>()?;
+    let values = attribute_values(&attrs);
+    FactoredClassifier::train(
+        config.artmap,
+        &[FeatureSet::BOF, FeatureSet::DEPTH],
+        &values,
+        samples,
+        config.voters,
+        config.seed,
+    )
+    .map_err(|e| EpisodeError::Vision(e.to_string()))
 }
 
-impl Factored {
-    /// Trains both networks on the labelled training descriptors.
-    fn train(config: FuzzyArtmapConfig, classes: &[PartKind], samples: &[(usize, &Kr16Descriptor)]) -> Result<Self, EpisodeError> {
-        let attrs: Vec<(Section, Top)> = classes.iter().map(|k| k.section_and_top().ok_or_else(|| EpisodeError::Vision(format!("{} has no section and top", k.name())))).collect::<Result<_, _>>()?;
-        let mut sections: Vec<Section> = attrs.iter().map(|a| a.0).collect();
-        sections.sort();
-        sections.dedup();
-        let mut tops: Vec<Top> = attrs.iter().map(|a| a.1).collect();
-        tops.sort();
-        tops.dedup();
-        let vision = |e: ct_vision::VisionError| EpisodeError::Vision(e.to_string());
-        let mut section = FuzzyArtmap::new(config, FeatureSet::BOF.len()).map_err(vision)?;
-        let mut top = FuzzyArtmap::new(config, FeatureSet::DEPTH.len()).map_err(vision)?;
-        let index = |v: &[Section], x: Section| v.iter().position(|&y| y == x).unwrap_or(0);
-        section.train(&samples.iter().map(|(c, d)| (d.vector(FeatureSet::BOF), index(&sections, attrs[*c].0))).collect::<Vec<_>>()).map_err(vision)?;
-        top.train(&samples.iter().map(|(c, d)| (d.vector(FeatureSet::DEPTH), tops.iter().position(|&t| t == attrs[*c].1).unwrap_or(0))).collect::<Vec<_>>()).map_err(vision)?;
-        Ok(Self { section, top, sections, tops })
-    }
-
-    /// The workpiece of `classes` with the predicted section and top, if both networks
-    /// answered and such a workpiece exists.
-    fn predict(&self, d: &Kr16Descriptor, classes: &[PartKind]) -> Option<PartKind> {
-        let s = self.section.predict(&d.vector(FeatureSet::BOF)).ok().flatten()?;
-        let t = self.top.predict(&d.vector(FeatureSet::DEPTH)).ok().flatten()?;
-        let want = (*self.sections.get(s.class)?, *self.tops.get(t.class)?);
-        classes.iter().copied().find(|k| k.section_and_top() == Some(want))
-    }
-
-    /// Categories of the section and of the top network.
-    fn categories(&self) -> [usize; 2] {
-        [self.section.categories(), self.top.categories()]
-    }
+/// Each class's (section, top) as indices into the sorted distinct sections and tops.
+pub fn attribute_values(attrs: &[(Section, Top)]) -> Vec<Vec<usize>> {
+    let mut sections: Vec<Section> = attrs.iter().map(|a| a.0).collect();
+    sections.sort();
+    sections.dedup();
+    let mut tops: Vec<Top> = attrs.iter().map(|a| a.1).collect();
+    tops.sort();
+    tops.dedup();
+    attrs
+        .iter()
+        .map(|(s, t)| {
+            vec![
+                sections.binary_search(s).unwrap_or(0),
+                tops.binary_search(t).unwrap_or(0),
+            ]
+        })
+        .collect()
 }
 
 /// Renders and recognises one test view with every network; the truth is used only to name
 /// the view in the result.
-fn run_view(setup: &Setup, nets: &[FuzzyArtmap], factored: &Factored, view: &TestView, config: &ExperimentConfig) -> ViewResult {
+fn run_view(
+    setup: &Setup,
+    nets: &[VotingArtmap],
+    factored: &FactoredClassifier,
+    view: &TestView,
+    config: &ExperimentConfig,
+) -> ViewResult {
     let cond = &setup.conditions[view.condition];
     let mut result = ViewResult {
         condition: cond.condition.label(),
@@ -493,15 +662,24 @@ fn run_view(setup: &Setup, nets: &[FuzzyArtmap], factored: &Factored, view: &Tes
         }
     };
     // Perception: the images and the calibrations only.
-    let (seen, descriptor) = recognise(&pair, &setup.sessions[view.lighting].light, &setup.pair_config, &config.threshold);
+    let (seen, descriptor) = recognise(
+        &pair,
+        &setup.sessions[view.lighting].light,
+        &setup.pair_config,
+        &config.threshold,
+    );
     result.objects_seen = seen;
     match descriptor {
         Ok(d) => {
             let name = |class: usize| setup.classes.get(class).map(|c| c.short_name().to_string());
             for (k, (net, features)) in nets.iter().zip(FeatureSet::PAPER).enumerate() {
-                result.predicted[k] = net.predict(&d.vector(features)).ok().flatten().and_then(|p| name(p.class));
+                result.predicted[k] = net
+                    .predict(&d.vector(features))
+                    .ok()
+                    .flatten()
+                    .and_then(|p| name(p.class));
             }
-            result.predicted[nets.len()] = factored.predict(&d, &setup.classes).map(|k| k.short_name().to_string());
+            result.predicted[nets.len()] = factored.predict(&d).ok().flatten().and_then(name);
         }
         Err(e) => result.failure = Some(e),
     }
@@ -514,45 +692,78 @@ struct Prepared {
     pair_config: PairConfig,
     /// Training pairs (class, pair) and their descriptors, if any.
     training: Vec<(usize, StereoImages, Option<Kr16Descriptor>)>,
-    nets: Vec<FuzzyArtmap>,
-    factored: Factored,
+    nets: Vec<VotingArtmap>,
+    factored: FactoredClassifier,
 }
 
 /// Calibration and training on the installed cell (level table, installed camera and
 /// lighting): the light from the sphere, the training views and one network per feature set.
-fn prepare(world: &WorldSpec, config: &ExperimentConfig, base: &Arc<WorldSpec>, sensor: &SensorConfig) -> Result<Prepared, EpisodeError> {
+fn prepare(
+    world: &WorldSpec,
+    config: &ExperimentConfig,
+    base: &Arc<WorldSpec>,
+    sensor: &SensorConfig,
+) -> Result<Prepared, EpisodeError> {
     let calibration = stereo_calibration(sensor)?;
     let pair_config = config.pair_config(&calibration);
     let mut renderer = Renderer::new();
     let light = calibrate_light(base, sensor, &mut renderer, config.seed)?;
     let classes = PartKind::WORKPIECES.to_vec();
-    let training: Vec<(usize, StereoImages, Option<Kr16Descriptor>)> = training_pairs(base, sensor, &mut renderer, &classes, config.seed)?
-        .into_iter()
-        .map(|(class, pair)| {
-            let d = recognise(&pair, &light, &pair_config, &config.threshold).1.ok();
-            (class, pair, d)
-        })
-        .collect();
+    let training: Vec<(usize, StereoImages, Option<Kr16Descriptor>)> =
+        training_pairs(base, sensor, &mut renderer, &classes, config.seed)?
+            .into_iter()
+            .map(|(class, pair)| {
+                let d = recognise(&pair, &light, &pair_config, &config.threshold)
+                    .1
+                    .ok();
+                (class, pair, d)
+            })
+            .collect();
     let described = training.iter().filter(|t| t.2.is_some()).count();
     if described < classes.len() {
-        return Err(fail(world, format!("only {described} training views gave a descriptor")));
+        return Err(fail(
+            world,
+            format!("only {described} training views gave a descriptor"),
+        ));
     }
     let mut nets = Vec::new();
     for features in FeatureSet::PAPER {
-        let samples: Vec<(Vec<f32>, usize)> = training.iter().filter_map(|(c, _, d)| d.as_ref().map(|d| (d.vector(features), *c))).collect();
-        let mut net = FuzzyArtmap::new(config.artmap, features.len()).map_err(|e| EpisodeError::Vision(e.to_string()))?;
-        net.train(&samples).map_err(|e| EpisodeError::Vision(e.to_string()))?;
+        let samples: Vec<(Vec<f32>, usize)> = training
+            .iter()
+            .filter_map(|(c, _, d)| d.as_ref().map(|d| (d.vector(features), *c)))
+            .collect();
+        let net = VotingArtmap::train(
+            config.artmap,
+            features.len(),
+            &samples,
+            config.voters,
+            config.seed,
+        )
+        .map_err(|e| EpisodeError::Vision(e.to_string()))?;
         nets.push(net);
     }
-    let described: Vec<(usize, &Kr16Descriptor)> = training.iter().filter_map(|(c, _, d)| d.as_ref().map(|d| (*c, d))).collect();
-    let factored = Factored::train(config.artmap, &classes, &described)?;
-    Ok(Prepared { light, pair_config, training, nets, factored })
+    let described: Vec<(&Kr16Descriptor, usize)> = training
+        .iter()
+        .filter_map(|(c, _, d)| d.as_ref().map(|d| (d, *c)))
+        .collect();
+    let factored = train_factored(config, &classes, &described)?;
+    Ok(Prepared {
+        light,
+        pair_config,
+        training,
+        nets,
+        factored,
+    })
 }
 
 fn stereo_calibration(sensor: &SensorConfig) -> Result<StereoCalibration, EpisodeError> {
     match &sensor.model {
         SensorModel::Stereo(s) => Ok(s.calibration()),
-        other => Err(EpisodeError::Render(format!("sensor {:?} is a {} sensor, not stereo", sensor.name, other.kind_name()))),
+        other => Err(EpisodeError::Render(format!(
+            "sensor {:?} is a {} sensor, not stereo",
+            sensor.name,
+            other.kind_name()
+        ))),
     }
 }
 
@@ -560,9 +771,17 @@ fn stereo_calibration(sensor: &SensorConfig) -> Result<StereoCalibration, Episod
 /// brightest pixels read `target` grey under the installed lighting (halved first while
 /// they are clipped). Returns the world with that exposure, the exposure and the sphere's
 /// grey at the installed exposure.
-fn set_exposure(world: &WorldSpec, target: f64, seed: u64) -> Result<(WorldSpec, f64, f64), EpisodeError> {
+fn set_exposure(
+    world: &WorldSpec,
+    target: f64,
+    seed: u64,
+) -> Result<(WorldSpec, f64, f64), EpisodeError> {
     let sensor = stereo_sensor(world)?;
-    let index = world.sensors.iter().position(|s| s.name == sensor.name).ok_or_else(|| fail(world, "no stereo sensor"))?;
+    let index = world
+        .sensors
+        .iter()
+        .position(|s| s.name == sensor.name)
+        .ok_or_else(|| fail(world, "no stereo sensor"))?;
     let with = |exposure: f64| {
         let mut w = empty_world(world);
         if let SensorModel::Stereo(s) = &mut w.sensors[index].model {
@@ -580,7 +799,9 @@ fn set_exposure(world: &WorldSpec, target: f64, seed: u64) -> Result<(WorldSpec,
     for _ in 0..8 {
         let w = Arc::new(with(exposure));
         let pair = sphere_pair(&w, &w.sensors[index], &mut renderer, seed)?;
-        let grey = settings::sphere_grey(&pair.left).ok_or_else(|| EpisodeError::Calibration("exposure: the calibration sphere was not segmented".into()))?;
+        let grey = settings::sphere_grey(&pair.left).ok_or_else(|| {
+            EpisodeError::Calibration("exposure: the calibration sphere was not segmented".into())
+        })?;
         first.get_or_insert(grey);
         if grey < 250.0 {
             exposure *= target / grey.max(1.0);
@@ -592,12 +813,17 @@ fn set_exposure(world: &WorldSpec, target: f64, seed: u64) -> Result<(WorldSpec,
         }
         exposure /= 2.0;
     }
-    Err(EpisodeError::Calibration("exposure: the calibration sphere stays clipped at 1/256 of the exposure".into()))
+    Err(EpisodeError::Calibration(
+        "exposure: the calibration sphere stays clipped at 1/256 of the exposure".into(),
+    ))
 }
 
 /// The world the experiment runs on: the exposure set up if asked, and that exposure and the
 /// sphere's grey at the installed one.
-fn set_up_world(world: &WorldSpec, config: &ExperimentConfig) -> Result<(WorldSpec, Option<(f64, f64)>), EpisodeError> {
+fn set_up_world(
+    world: &WorldSpec,
+    config: &ExperimentConfig,
+) -> Result<(WorldSpec, Option<(f64, f64)>), EpisodeError> {
     match config.sphere_grey {
         Some(target) => {
             let (w, e, g) = set_exposure(world, target, config.seed)?;
@@ -610,9 +836,21 @@ fn set_up_world(world: &WorldSpec, config: &ExperimentConfig) -> Result<(WorldSp
 /// The session of each lighting: the installed set-up's exposure and light, or (with
 /// [`ExperimentConfig::recalibrate_per_lighting`]) both measured again from the sphere under
 /// that lighting.
-fn sessions(base: &WorldSpec, lightings: &[LightingCondition], light: LightCalibration, config: &ExperimentConfig, threads: usize) -> Result<Vec<Session>, EpisodeError> {
+fn sessions(
+    base: &WorldSpec,
+    lightings: &[LightingCondition],
+    light: LightCalibration,
+    config: &ExperimentConfig,
+    threads: usize,
+) -> Result<Vec<Session>, EpisodeError> {
     if !config.recalibrate_per_lighting {
-        return Ok(vec![Session { exposure_factor: 1.0, light }; lightings.len()]);
+        return Ok(vec![
+            Session {
+                exposure_factor: 1.0,
+                light
+            };
+            lightings.len()
+        ]);
     }
     let exposure_of = |w: &WorldSpec| match stereo_sensor(w).map(|s| s.model) {
         Ok(SensorModel::Stereo(s)) => Ok(s.exposure),
@@ -627,16 +865,35 @@ fn sessions(base: &WorldSpec, lightings: &[LightingCondition], light: LightCalib
             None => w,
         };
         let sensor = stereo_sensor(&w)?;
-        let light = calibrate_light(&Arc::new(w.clone()), &sensor, &mut Renderer::new(), config.seed)?;
-        Ok(Session { exposure_factor: exposure_of(&w)? / installed, light })
+        let light = calibrate_light(
+            &Arc::new(w.clone()),
+            &sensor,
+            &mut Renderer::new(),
+            config.seed,
+        )?;
+        Ok(Session {
+            exposure_factor: exposure_of(&w)? / installed,
+            light,
+        })
     };
-    run_batch(lightings.len(), threads, one, |_, _| {}).map_err(|m| fail(base, m))?.into_iter().collect()
+    run_batch(lightings.len(), threads, one, |_, _| {})
+        .map_err(|m| fail(base, m))?
+        .into_iter()
+        .collect()
 }
 
 /// Runs the experiment of `config` on `world` with `threads` worker threads, calling
 /// `progress(done, total)` as test views end.
-pub fn run_experiment(world: &WorldSpec, config: &ExperimentConfig, threads: usize, mut progress: impl FnMut(usize, usize)) -> Result<ExperimentReport, EpisodeError> {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().map_err(|e| fail(world, format!("cannot start {threads} threads: {e}")))?;
+pub fn run_experiment(
+    world: &WorldSpec,
+    config: &ExperimentConfig,
+    threads: usize,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<ExperimentReport, EpisodeError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .map_err(|e| fail(world, format!("cannot start {threads} threads: {e}")))?;
     let (world, exposure) = pool.install(|| set_up_world(world, config))?;
     let world = &world;
     let (conditions, lightings, views) = plan(world, config)?;
@@ -644,20 +901,38 @@ pub fn run_experiment(world: &WorldSpec, config: &ExperimentConfig, threads: usi
     let sensor = conditions[0].sensor.clone();
     let prepared = pool.install(|| prepare(world, config, &base, &sensor))?;
     let sessions = sessions(&base, &lightings, prepared.light, config, threads)?;
-    let setup = Setup { conditions, lightings, views, classes: PartKind::WORKPIECES.to_vec(), pair_config: prepared.pair_config, light: prepared.light, settle_s: config.settle_s, sessions };
+    let setup = Setup {
+        conditions,
+        lightings,
+        views,
+        classes: PartKind::WORKPIECES.to_vec(),
+        pair_config: prepared.pair_config,
+        light: prepared.light,
+        settle_s: config.settle_s,
+        sessions,
+    };
     let nets = &prepared.nets;
     let total = setup.views.len();
     let mut done = 0;
-    let results = run_batch(total, threads, |k| run_view(&setup, nets, &prepared.factored, &setup.views[k], config), |_, _| {
-        done += 1;
-        progress(done, total);
-    })
+    let results = run_batch(
+        total,
+        threads,
+        |k| run_view(&setup, nets, &prepared.factored, &setup.views[k], config),
+        |_, _| {
+            done += 1;
+            progress(done, total);
+        },
+    )
     .map_err(|m| fail(world, m))?;
     let training = TrainingSummary {
         views: prepared.training.len(),
         samples: prepared.training.iter().filter(|t| t.2.is_some()).count(),
         light_direction_in_camera: setup.light.direction_in_camera,
-        categories: nets.iter().map(FuzzyArtmap::categories).chain(prepared.factored.categories()).collect(),
+        categories: nets
+            .iter()
+            .map(|n| n.categories()[0])
+            .chain(prepared.factored.categories())
+            .collect(),
         exposure: match &sensor.model {
             SensorModel::Stereo(s) => s.exposure,
             _ => 0.0,
@@ -668,9 +943,23 @@ pub fn run_experiment(world: &WorldSpec, config: &ExperimentConfig, threads: usi
 }
 
 /// Counts the views into the report.
-fn aggregate(world: &WorldSpec, config: &ExperimentConfig, setup: &Setup, training: TrainingSummary, views: Vec<ViewResult>) -> ExperimentReport {
-    let names: Vec<String> = setup.classes.iter().map(|c| c.short_name().to_string()).collect();
-    let feature_sets: Vec<String> = FeatureSet::PAPER.iter().map(FeatureSet::name).chain([FACTORED.to_string()]).collect();
+fn aggregate(
+    world: &WorldSpec,
+    config: &ExperimentConfig,
+    setup: &Setup,
+    training: TrainingSummary,
+    views: Vec<ViewResult>,
+) -> ExperimentReport {
+    let names: Vec<String> = setup
+        .classes
+        .iter()
+        .map(|c| c.short_name().to_string())
+        .collect();
+    let feature_sets: Vec<String> = FeatureSet::PAPER
+        .iter()
+        .map(FeatureSet::name)
+        .chain([FACTORED.to_string()])
+        .collect();
     let conditions: Vec<ConditionResult> = setup
         .conditions
         .iter()
@@ -690,7 +979,14 @@ fn aggregate(world: &WorldSpec, config: &ExperimentConfig, setup: &Setup, traini
                     FeatureResult {
                         features: feature_sets[f].clone(),
                         overall: rate_of(&mut mine.iter()),
-                        by_workpiece: names.iter().map(|w| WorkpieceRate { workpiece: w.clone(), rate: rate_of(&mut mine.iter().filter(|v| &v.truth == w)), paper_percent: None }).collect(),
+                        by_workpiece: names
+                            .iter()
+                            .map(|w| WorkpieceRate {
+                                workpiece: w.clone(),
+                                rate: rate_of(&mut mine.iter().filter(|v| &v.truth == w)),
+                                paper_percent: None,
+                            })
+                            .collect(),
                     }
                 })
                 .collect();
@@ -698,8 +994,22 @@ fn aggregate(world: &WorldSpec, config: &ExperimentConfig, setup: &Setup, traini
                 condition: cond.condition,
                 label,
                 views: mine.len(),
-                no_object: mine.iter().filter(|v| v.failure.as_deref().is_some_and(|f| !f.starts_with("descriptor"))).count(),
-                no_descriptor: mine.iter().filter(|v| v.failure.as_deref().is_some_and(|f| f.starts_with("descriptor"))).count(),
+                no_object: mine
+                    .iter()
+                    .filter(|v| {
+                        v.failure
+                            .as_deref()
+                            .is_some_and(|f| !f.starts_with("descriptor"))
+                    })
+                    .count(),
+                no_descriptor: mine
+                    .iter()
+                    .filter(|v| {
+                        v.failure
+                            .as_deref()
+                            .is_some_and(|f| f.starts_with("descriptor"))
+                    })
+                    .count(),
                 max_settled_moved_m: mine.iter().map(|v| v.settled_moved_m).fold(0.0, f64::max),
                 features,
             }
@@ -709,13 +1019,31 @@ fn aggregate(world: &WorldSpec, config: &ExperimentConfig, setup: &Setup, traini
     let fig14 = conditions
         .iter()
         .find(|c| c.condition == Condition::Base)
-        .map(|b| b.features.iter().zip(paper::FIG14).map(|(f, p)| Fig14Row { features: f.features.clone(), rate: f.overall, paper_percent: p }).collect())
+        .map(|b| {
+            b.features
+                .iter()
+                .zip(paper::FIG14)
+                .map(|(f, p)| Fig14Row {
+                    features: f.features.clone(),
+                    rate: f.overall,
+                    paper_percent: p,
+                })
+                .collect()
+        })
         .unwrap_or_default();
     let factored = feature_sets.len() - 1;
     let table_row = |c: &ConditionResult, f: usize, paper_row: Option<([f64; 8], f64)>| TableRow {
         overall: c.features[f].overall,
         paper_average_percent: paper_row.map(|r| r.1),
-        by_workpiece: c.features[f].by_workpiece.iter().enumerate().map(|(i, w)| WorkpieceRate { paper_percent: paper_row.map(|r| r.0[i]), ..w.clone() }).collect(),
+        by_workpiece: c.features[f]
+            .by_workpiece
+            .iter()
+            .enumerate()
+            .map(|(i, w)| WorkpieceRate {
+                paper_percent: paper_row.map(|r| r.0[i]),
+                ..w.clone()
+            })
+            .collect(),
     };
     let (mut by_slope, mut by_scale) = (BTreeMap::new(), BTreeMap::new());
     let (mut factored_by_slope, mut factored_by_scale) = (BTreeMap::new(), BTreeMap::new());
@@ -724,25 +1052,46 @@ fn aggregate(world: &WorldSpec, config: &ExperimentConfig, setup: &Setup, traini
             Condition::Slope { deg } => {
                 let key = deg.round() as u32;
                 by_slope.insert(key, table_row(c, full, paper::row(&paper::TABLE4, key)));
-                factored_by_slope.insert(key, table_row(c, factored, paper::row(&paper::TABLE4, key)));
+                factored_by_slope
+                    .insert(key, table_row(c, factored, paper::row(&paper::TABLE4, key)));
             }
             Condition::Scale { closer } => {
                 let key = (closer * 100.0).round() as u32;
                 by_scale.insert(key, table_row(c, full, paper::row(&paper::TABLE5, key)));
-                factored_by_scale.insert(key, table_row(c, factored, paper::row(&paper::TABLE5, key)));
+                factored_by_scale
+                    .insert(key, table_row(c, factored, paper::row(&paper::TABLE5, key)));
             }
             Condition::Base | Condition::Control => {}
         }
     }
-    let base_views: Vec<&ViewResult> = views.iter().filter(|v| v.condition == Condition::Base.label()).collect();
+    let base_views: Vec<&ViewResult> = views
+        .iter()
+        .filter(|v| v.condition == Condition::Base.label())
+        .collect();
     let base_by_time = TimeOfDay::ALL
         .iter()
         .map(|&time| {
-            let at: Vec<&&ViewResult> = base_views.iter().filter(|v| setup.lightings.get(v.lighting).is_some_and(|l| l.time == time)).collect();
+            let at: Vec<&&ViewResult> = base_views
+                .iter()
+                .filter(|v| {
+                    setup
+                        .lightings
+                        .get(v.lighting)
+                        .is_some_and(|l| l.time == time)
+                })
+                .collect();
             let features = feature_sets
                 .iter()
                 .enumerate()
-                .map(|(f, name)| FeatureRate { features: name.clone(), rate: Rate::of(at.iter().filter(|v| v.predicted[f].as_deref() == Some(v.truth.as_str())).count(), at.len()) })
+                .map(|(f, name)| FeatureRate {
+                    features: name.clone(),
+                    rate: Rate::of(
+                        at.iter()
+                            .filter(|v| v.predicted[f].as_deref() == Some(v.truth.as_str()))
+                            .count(),
+                        at.len(),
+                    ),
+                })
                 .collect();
             TimeRow { time, features }
         })
@@ -752,7 +1101,11 @@ fn aggregate(world: &WorldSpec, config: &ExperimentConfig, setup: &Setup, traini
         .lightings
         .iter()
         .zip(&setup.sessions)
-        .map(|(l, s)| LightingCondition { exposure_factor: s.exposure_factor, light_direction_in_camera: s.light.direction_in_camera, ..l.clone() })
+        .map(|(l, s)| LightingCondition {
+            exposure_factor: s.exposure_factor,
+            light_direction_in_camera: s.light.direction_in_camera,
+            ..l.clone()
+        })
         .collect();
     ExperimentReport {
         format: REPORT_FORMAT.to_string(),
@@ -802,8 +1155,16 @@ pub struct ViewExport {
 
 /// Renders the training views and `test_views` base-set test views of `config`'s experiment
 /// on `world` (the same images the experiment sees), for the `vision` commands.
-pub fn export_views(world: &WorldSpec, config: &ExperimentConfig, test_views: usize, threads: usize) -> Result<ViewExport, EpisodeError> {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().map_err(|e| fail(world, format!("cannot start {threads} threads: {e}")))?;
+pub fn export_views(
+    world: &WorldSpec,
+    config: &ExperimentConfig,
+    test_views: usize,
+    threads: usize,
+) -> Result<ViewExport, EpisodeError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .map_err(|e| fail(world, format!("cannot start {threads} threads: {e}")))?;
     let (world, _) = pool.install(|| set_up_world(world, config))?;
     let world = &world;
     let (conditions, lightings, views) = plan(world, config)?;
@@ -812,17 +1173,47 @@ pub fn export_views(world: &WorldSpec, config: &ExperimentConfig, test_views: us
     let prepared = pool.install(|| prepare(world, config, &base, &sensor))?;
     let sphere = pool.install(|| sphere_pair(&base, &sensor, &mut Renderer::new(), config.seed))?;
     let sessions = sessions(&base, &lightings, prepared.light, config, threads)?;
-    let setup = Setup { conditions, lightings, views, classes: PartKind::WORKPIECES.to_vec(), pair_config: prepared.pair_config, light: prepared.light, settle_s: config.settle_s, sessions };
-    let base_views: Vec<&TestView> = setup.views.iter().filter(|v| setup.conditions[v.condition].condition == Condition::Base).collect();
+    let setup = Setup {
+        conditions,
+        lightings,
+        views,
+        classes: PartKind::WORKPIECES.to_vec(),
+        pair_config: prepared.pair_config,
+        light: prepared.light,
+        settle_s: config.settle_s,
+        sessions,
+    };
+    let base_views: Vec<&TestView> = setup
+        .views
+        .iter()
+        .filter(|v| setup.conditions[v.condition].condition == Condition::Base)
+        .collect();
     let n = test_views.min(base_views.len());
     // Consecutive base views cycle through the workpieces; stride over lightings and places.
-    let picked: Vec<&TestView> = (0..n).map(|i| base_views[(i * base_views.len() / n.max(1) + i) % base_views.len()]).collect();
-    let rendered = run_batch(picked.len(), threads, |k| render_view(&setup, picked[k], config.seed), |_, _| {}).map_err(|m| fail(world, m))?;
+    let picked: Vec<&TestView> = (0..n)
+        .map(|i| base_views[(i * base_views.len() / n.max(1) + i) % base_views.len()])
+        .collect();
+    let rendered = run_batch(
+        picked.len(),
+        threads,
+        |k| render_view(&setup, picked[k], config.seed),
+        |_, _| {},
+    )
+    .map_err(|m| fail(world, m))?;
     let mut test = Vec::new();
     for (k, (view, pair)) in picked.iter().zip(rendered).enumerate() {
         let kind = setup.classes[view.class];
         let l = &setup.lightings[view.lighting];
-        test.push(LabelledPair { kind, name: format!("test{k:03}_day{}_{}_{}", l.day, l.time.name(), setup.conditions[0].world.regions[view.region].name), pair: pair?.0 });
+        test.push(LabelledPair {
+            kind,
+            name: format!(
+                "test{k:03}_day{}_{}_{}",
+                l.day,
+                l.time.name(),
+                setup.conditions[0].world.regions[view.region].name
+            ),
+            pair: pair?.0,
+        });
     }
     let mut count = BTreeMap::new();
     let training = prepared
@@ -832,10 +1223,20 @@ pub fn export_views(world: &WorldSpec, config: &ExperimentConfig, test_views: us
             let kind = setup.classes[class];
             let k = count.entry(class).or_insert(0);
             *k += 1;
-            LabelledPair { kind, name: format!("train{k}"), pair }
+            LabelledPair {
+                kind,
+                name: format!("train{k}"),
+                pair,
+            }
         })
         .collect();
-    Ok(ViewExport { calibration: stereo_calibration(&sensor)?, light: setup.light, sphere_left: sphere.left, training, test })
+    Ok(ViewExport {
+        calibration: stereo_calibration(&sensor)?,
+        light: setup.light,
+        sphere_left: sphere.left,
+        training,
+        test,
+    })
 }
 
 #[cfg(test)]
@@ -848,26 +1249,68 @@ mod tests {
         assert_eq!(c.lighting_ids().len(), 9);
         // One lighting per day and per time of day first.
         assert_eq!(c.robustness_ids(), vec![0, 4, 8]);
-        let all = ExperimentConfig { robustness_lightings: 9, ..c.clone() };
+        let all = ExperimentConfig {
+            robustness_lightings: 9,
+            ..c.clone()
+        };
         let mut ids = all.robustness_ids();
         ids.sort_unstable();
         assert_eq!(ids, (0..9).collect::<Vec<_>>());
         assert!(c.validate(6).is_ok());
         assert!(c.validate(5).is_err());
-        assert!(ExperimentConfig { slopes_deg: vec![45.0], ..c.clone() }.validate(6).is_err());
-        assert!(ExperimentConfig { closer: vec![0.1, 0.104], ..c.clone() }.validate(6).is_err());
-        assert!(ExperimentConfig { robustness_lightings: 10, ..c }.validate(6).is_err());
+        assert!(
+            ExperimentConfig {
+                slopes_deg: vec![45.0],
+                ..c.clone()
+            }
+            .validate(6)
+            .is_err()
+        );
+        assert!(
+            ExperimentConfig {
+                closer: vec![0.1, 0.104],
+                ..c.clone()
+            }
+            .validate(6)
+            .is_err()
+        );
+        assert!(
+            ExperimentConfig {
+                robustness_lightings: 10,
+                ..c
+            }
+            .validate(6)
+            .is_err()
+        );
     }
 
     #[test]
     fn view_seeds_depend_on_the_view_only() {
-        let v = TestView { condition: 3, lighting: 2, region: 1, class: 5 };
-        let other_index = TestView { condition: 7, ..v.clone() };
+        let v = TestView {
+            condition: 3,
+            lighting: 2,
+            region: 1,
+            class: 5,
+        };
+        let other_index = TestView {
+            condition: 7,
+            ..v.clone()
+        };
         let a = view_seed(9, &Condition::Slope { deg: 10.0 }, &v);
         // The condition counts by what it is, not by where it is in the list.
-        assert_eq!(a, view_seed(9, &Condition::Slope { deg: 10.0 }, &other_index));
+        assert_eq!(
+            a,
+            view_seed(9, &Condition::Slope { deg: 10.0 }, &other_index)
+        );
         assert_ne!(a, view_seed(9, &Condition::Slope { deg: 15.0 }, &v));
         assert_ne!(a, view_seed(10, &Condition::Slope { deg: 10.0 }, &v));
-        assert_ne!(a, view_seed(9, &Condition::Slope { deg: 10.0 }, &TestView { class: 4, ..v }));
+        assert_ne!(
+            a,
+            view_seed(
+                9,
+                &Condition::Slope { deg: 10.0 },
+                &TestView { class: 4, ..v }
+            )
+        );
     }
 }

@@ -90,16 +90,21 @@ impl FactoredClassifier {
         })
     }
 
-    /// The class whose attribute values every network predicts, if any.
-    pub fn predict(&self, d: &Kr16Descriptor) -> Result<Option<ClassId>> {
+    /// The class whose attribute values every network predicts, if any, with the mean of
+    /// the attribute votes' matches as its confidence.
+    pub fn predict(&self, d: &Kr16Descriptor) -> Result<Option<(ClassId, f32)>> {
         let mut values = Vec::with_capacity(self.attributes.len());
+        let mut confidence = 0.0;
         for a in &self.attributes {
             match a.net.predict(&d.vector(a.features))? {
-                Some(p) => values.push(p.class),
+                Some(v) => {
+                    values.push(v.class);
+                    confidence += v.confidence / self.attributes.len() as f32;
+                }
                 None => return Ok(None),
             }
         }
-        Ok(self.classes.iter().position(|v| *v == values))
+        Ok(self.classes.iter().position(|v| *v == values).map(|c| (c, confidence)))
     }
 
     /// Number of classes.
@@ -191,11 +196,9 @@ mod tests {
         assert_eq!(c.classes(), 4);
         assert_eq!(c.categories(), vec![2, 2]);
         for class in 0..4 {
-            assert_eq!(
-                c.predict(&descriptor(class / 2, class % 2, 0.1))
-                    .expect("predicts"),
-                Some(class)
-            );
+            let (p, confidence) = c.predict(&descriptor(class / 2, class % 2, 0.1)).expect("predicts").expect("a class");
+            assert_eq!(p, class);
+            assert!(confidence > 0.0 && confidence <= 1.0);
         }
     }
 

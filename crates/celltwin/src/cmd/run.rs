@@ -74,7 +74,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let cell = Kr16Cell::prepare(spec.clone(), seed).with_context(|| format!("{origin}: cannot prepare the cell"))?;
     let r = &cell.report;
     eprintln!(
-        "celltwin: hand-eye from {} marker views: RMS {:.2} mm; classifier: {} categories from {} views",
+        "celltwin: hand-eye from {} marker views: RMS {:.2} mm; classifier (section by BOF, top by depth): {:?} categories from {} views",
         r.hand_eye_views,
         r.hand_eye_rms_m * 1000.0,
         r.categories,

@@ -48,7 +48,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, Subcommand};
 use ct_episode::kr16::experiment::settings::ThresholdRule;
-use ct_episode::kr16::experiment::{ExperimentConfig, attribute_values, export_views};
+use ct_episode::kr16::cell::attribute_values;
+use ct_episode::kr16::experiment::{ExperimentConfig, export_views};
 use ct_types::{PartKind, StereoCalibration};
 use ct_vision::artmap::FuzzyArtmapConfig;
 use ct_vision::descriptor::{FeatureSet, Kr16Descriptor, Observation, PairConfig, describe_pair};
@@ -300,7 +301,7 @@ impl Classifier {
             Classifier::Net(net) => net
                 .predict(&d.vector(features))?
                 .map(|v| (v.class, Some(v.confidence))),
-            Classifier::Factored(f) => f.predict(d)?.map(|c| (c, None)),
+            Classifier::Factored(f) => f.predict(d)?.map(|(c, m)| (c, Some(m))),
         })
     }
 }

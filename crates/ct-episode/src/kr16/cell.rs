@@ -12,9 +12,10 @@ use ct_physics::SimWorld;
 use ct_render::{Renderer, SensorOutput, StereoImages};
 use ct_scene::WorldSpec;
 use ct_types::sensor::{SensorConfig, SensorModel};
-use ct_types::{Iso3, PartKind, Point3, UnitQuat, Vec3, stream_rng};
-use ct_vision::artmap::{FuzzyArtmap, FuzzyArtmapConfig};
-use ct_vision::descriptor::{FeatureSet, PairConfig, describe_pair};
+use ct_types::{Iso3, PartKind, Point3, Section, Top, UnitQuat, Vec3, stream_rng};
+use ct_vision::artmap::FuzzyArtmapConfig;
+use ct_vision::descriptor::{FeatureSet, Kr16Descriptor, PairConfig, describe_pair};
+use ct_vision::factored::FactoredClassifier;
 use ct_vision::sfs::LightCalibration;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
@@ -51,8 +52,9 @@ pub struct PreparationReport {
     pub light_direction_in_camera: [f64; 3],
     /// Training samples (views) used.
     pub training_samples: usize,
-    /// Fuzzy ARTMAP categories after training.
-    pub categories: usize,
+    /// Fuzzy ARTMAP categories after training: of the section and of the top network (the
+    /// first voter of each).
+    pub categories: Vec<usize>,
 }
 
 /// A prepared KR16 cell: what every episode of a batch shares.
@@ -72,10 +74,9 @@ pub struct Kr16Cell {
     pub world_from_base: Iso3,
     /// Light calibration for shape from shading.
     pub light: LightCalibration,
-    /// The trained network and the features it was trained on.
-    pub classifier: FuzzyArtmap,
-    /// Features of the descriptor the classifier uses.
-    pub features: FeatureSet,
+    /// The trained classifier: the section from the BOF, the top from the depth histogram,
+    /// each a voting Fuzzy ARTMAP ([`FactoredClassifier`]).
+    pub classifier: FactoredClassifier,
     /// Class index → part kind.
     pub classes: Vec<PartKind>,
     /// Recognition settings.
@@ -123,10 +124,9 @@ impl Kr16Cell {
         let mut renderer = Renderer::new();
         let light = calibrate_light(&empty, &sensor, &mut renderer, seed)?;
         let (fit, views) = calibrate_hand_eye(&empty, &robot.name, &chain, &ik, &sensor, &mut renderer, seed)?;
-        let features = FeatureSet::ALL;
         let classes: Vec<PartKind> = PartKind::WORKPIECES.to_vec();
         let pair_config = pair_config(&sensor);
-        let (classifier, samples) = train(&empty, &sensor, &mut renderer, &light, &pair_config, features, &classes, seed)?;
+        let (classifier, samples) = train(&empty, &sensor, &mut renderer, &light, &pair_config, &classes, seed)?;
         // Scored only: how far the estimate is from the truth.
         let world_from_camera = match &sensor.mount {
             ct_types::sensor::Mount::World => sensor.mount_from_sensor,
@@ -151,7 +151,6 @@ impl Kr16Cell {
             world_from_base: robot.world_from_base,
             light,
             classifier,
-            features,
             classes,
             pair_config,
             home: robot.initial_positions.clone(),
@@ -167,9 +166,12 @@ impl Kr16Cell {
     }
 }
 
-/// Recognition settings for this camera: block matching over the depth range of the table.
+/// Recognition settings for this camera: block matching over the depth range of the table,
+/// segmentation joined by what rises above the table ([`ct_vision::support`]), and depth
+/// histograms of heights above the plane around each part (as the recognition experiment).
 pub fn pair_config(sensor: &SensorConfig) -> PairConfig {
-    let mut config = PairConfig::default();
+    let mut config = PairConfig { support: Some(ct_vision::support::SupportConfig::default()), ..PairConfig::default() };
+    config.descriptor.depth.binning = ct_vision::depth::DepthBinning::HeightAboveLocalPlane { max_height_m: 0.04 };
     if let SensorModel::Stereo(s) = &sensor.model {
         config.stereo = ct_vision::stereo::StereoMatchConfig::for_depth_range(&s.calibration(), 0.45, 1.2);
     }
@@ -252,18 +254,44 @@ fn train(
     renderer: &mut Renderer,
     light: &LightCalibration,
     config: &PairConfig,
-    features: FeatureSet,
     classes: &[PartKind],
     seed: u64,
-) -> Result<(FuzzyArtmap, usize), EpisodeError> {
-    let samples: Vec<(Vec<f32>, usize)> =
-        training_views(empty, sensor, renderer, light, config, classes, seed)?.into_iter().map(|v| (v.descriptor.vector(features), v.class)).collect();
-    if samples.len() < classes.len() {
-        return Err(EpisodeError::Vision(format!("only {} training views gave a descriptor", samples.len())));
+) -> Result<(FactoredClassifier, usize), EpisodeError> {
+    let views = training_views(empty, sensor, renderer, light, config, classes, seed)?;
+    if views.len() < classes.len() {
+        return Err(EpisodeError::Vision(format!("only {} training views gave a descriptor", views.len())));
     }
-    let mut net = FuzzyArtmap::new(FuzzyArtmapConfig::paper(), features.len()).map_err(|e| EpisodeError::Vision(e.to_string()))?;
-    net.train(&samples).map_err(|e| EpisodeError::Vision(e.to_string()))?;
-    Ok((net, samples.len()))
+    let samples: Vec<(&Kr16Descriptor, usize)> = views.iter().map(|v| (&v.descriptor, v.class)).collect();
+    let classifier = train_factored(FuzzyArtmapConfig::paper(), VOTERS, classes, &samples, seed)?;
+    Ok((classifier, samples.len()))
+}
+
+/// Networks per attribute of the cell's classifier, voting over shuffled training orders.
+pub const VOTERS: usize = 5;
+
+/// A factored classifier of `classes` (KR16 workpieces): the section from the BOF, the top
+/// from the depth histogram, with each workpiece's section and top from the part catalog.
+pub(crate) fn train_factored(
+    config: FuzzyArtmapConfig,
+    voters: usize,
+    classes: &[PartKind],
+    samples: &[(&Kr16Descriptor, usize)],
+    seed: u64,
+) -> Result<FactoredClassifier, EpisodeError> {
+    let attrs: Vec<(Section, Top)> =
+        classes.iter().map(|k| k.section_and_top().ok_or_else(|| EpisodeError::Vision(format!("{} has no section and top", k.name())))).collect::<Result<_, _>>()?;
+    FactoredClassifier::train(config, &[FeatureSet::BOF, FeatureSet::DEPTH], &attribute_values(&attrs), samples, voters, seed).map_err(|e| EpisodeError::Vision(e.to_string()))
+}
+
+/// Each class's (section, top) as indices into the sorted distinct sections and tops.
+pub fn attribute_values(attrs: &[(Section, Top)]) -> Vec<Vec<usize>> {
+    let mut sections: Vec<Section> = attrs.iter().map(|a| a.0).collect();
+    sections.sort();
+    sections.dedup();
+    let mut tops: Vec<Top> = attrs.iter().map(|a| a.1).collect();
+    tops.sort();
+    tops.dedup();
+    attrs.iter().map(|(s, t)| vec![sections.binary_search(s).unwrap_or(0), tops.binary_search(t).unwrap_or(0)]).collect()
 }
 
 /// Training views per workpiece.

@@ -12,7 +12,7 @@ use ct_control::{JointTrajectory, WaypointTrajectory, cartesian_line};
 use ct_physics::{JointCommand, SimWorld};
 use ct_render::Renderer;
 use ct_types::{BodyClass, InstanceId, Iso3, PartKind, Point3, Vec3, stream_rng};
-use ct_vision::descriptor::{classify, describe_pair};
+use ct_vision::descriptor::describe_pair;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
@@ -189,12 +189,19 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     record.wall_profile.render_s = lap(&mut clock);
     let (disparity, observations) = describe_pair(&pair.left, &pair.right, &pair.calibration, &cell.light, &cell.pair_config).map_err(|e| format!("recognition: {e}"))?;
     record.objects_seen = observations.len();
-    let predictions = classify(&observations, &cell.classifier, cell.features).map_err(|e| format!("classification: {e}"))?;
+    let predictions: Vec<Option<(usize, f32)>> = observations
+        .iter()
+        .map(|o| o.descriptor.as_ref().ok().map(|d| cell.classifier.predict(d)).transpose())
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| format!("classification: {e}"))?
+        .into_iter()
+        .map(Option::flatten)
+        .collect();
     let class = cell.class_of(target_kind).ok_or("target is not a trained class")?;
     let chosen = predictions
         .iter()
         .enumerate()
-        .filter_map(|(i, p)| p.as_ref().filter(|p| p.class == class).map(|p| (i, p.confidence)))
+        .filter_map(|(i, p)| p.filter(|p| p.0 == class).map(|p| (i, p.1)))
         .fold(None, |best: Option<(usize, f32)>, cur| if best.is_some_and(|b| b.1 >= cur.1) { best } else { Some(cur) });
     let seen: Vec<SeenObject> = observations
         .iter()
@@ -203,8 +210,8 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
         .map(|(i, (o, p))| SeenObject {
             contour_px: o.blob.boundary.iter().map(|b| [b[0] as f32, b[1] as f32]).collect(),
             centroid_px: [o.blob.centroid_px[0] as f32, o.blob.centroid_px[1] as f32],
-            class: p.as_ref().and_then(|p| cell.classes.get(p.class)).map(|k| k.short_name().to_string()),
-            confidence: p.as_ref().map(|p| f64::from(p.confidence)),
+            class: p.and_then(|p| cell.classes.get(p.0)).map(|k| k.short_name().to_string()),
+            confidence: p.map(|p| f64::from(p.1)),
             chosen: chosen.is_some_and(|c| c.0 == i),
         })
         .collect();

@@ -88,7 +88,7 @@ use ct_physics::SimWorld;
 use ct_render::{Renderer, StereoImages};
 use ct_scene::WorldSpec;
 use ct_types::sensor::{SensorConfig, SensorModel};
-use ct_types::{Fnv64, GrayImage, PartKind, Section, StereoCalibration, Top, stream_rng};
+use ct_types::{Fnv64, GrayImage, PartKind, StereoCalibration, stream_rng};
 use ct_vision::artmap::FuzzyArtmapConfig;
 use ct_vision::depth::DepthBinning;
 use ct_vision::descriptor::{FeatureSet, Kr16Descriptor, PairConfig, describe_pair};
@@ -585,52 +585,6 @@ fn recognise(
 /// [`FactoredClassifier`]).
 pub const FACTORED: &str = "BOF/Depth";
 
-/// The factored classifier of the experiment: the section from the BOF, the top from the
-/// depth histogram ([`FactoredClassifier`]), with each workpiece's section and top from the
-/// part catalog.
-fn train_factored(
-    config: &ExperimentConfig,
-    classes: &[PartKind],
-    samples: &[(&Kr16Descriptor, usize)],
-) -> Result<FactoredClassifier, EpisodeError> {
-    let attrs: Vec<(Section, Top)> = classes
-        .iter()
-        .map(|k| {
-            k.section_and_top()
-                .ok_or_else(|| EpisodeError::Vision(format!("{} has no section and top", k.name())))
-        })
-        .collect::<Result<_, _>>()?;
-    let values = attribute_values(&attrs);
-    FactoredClassifier::train(
-        config.artmap,
-        &[FeatureSet::BOF, FeatureSet::DEPTH],
-        &values,
-        samples,
-        config.voters,
-        config.seed,
-    )
-    .map_err(|e| EpisodeError::Vision(e.to_string()))
-}
-
-/// Each class's (section, top) as indices into the sorted distinct sections and tops.
-pub fn attribute_values(attrs: &[(Section, Top)]) -> Vec<Vec<usize>> {
-    let mut sections: Vec<Section> = attrs.iter().map(|a| a.0).collect();
-    sections.sort();
-    sections.dedup();
-    let mut tops: Vec<Top> = attrs.iter().map(|a| a.1).collect();
-    tops.sort();
-    tops.dedup();
-    attrs
-        .iter()
-        .map(|(s, t)| {
-            vec![
-                sections.binary_search(s).unwrap_or(0),
-                tops.binary_search(t).unwrap_or(0),
-            ]
-        })
-        .collect()
-}
-
 /// Renders and recognises one test view with every network; the truth is used only to name
 /// the view in the result.
 fn run_view(
@@ -679,7 +633,7 @@ fn run_view(
                     .flatten()
                     .and_then(|p| name(p.class));
             }
-            result.predicted[nets.len()] = factored.predict(&d).ok().flatten().and_then(name);
+            result.predicted[nets.len()] = factored.predict(&d).ok().flatten().and_then(|(c, _)| name(c));
         }
         Err(e) => result.failure = Some(e),
     }
@@ -746,7 +700,7 @@ fn prepare(
         .iter()
         .filter_map(|(c, _, d)| d.as_ref().map(|d| (d, *c)))
         .collect();
-    let factored = train_factored(config, &classes, &described)?;
+    let factored = super::cell::train_factored(config.artmap, config.voters, &classes, &described, config.seed)?;
     Ok(Prepared {
         light,
         pair_config,

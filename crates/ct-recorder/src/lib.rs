@@ -97,7 +97,7 @@ impl Recorder {
     pub fn in_memory(application: &'static str, recording_id: &str) -> Result<Self, RecorderError> {
         let (rec, storage) = rerun::RecordingStreamBuilder::new(application).recording_id(recording_id.to_string()).recording_name(recording_id.to_string()).memory().map_err(rr_err)?;
         let r = Self { rec, memory: Some(storage), meshes_logged: BTreeSet::new() };
-        r.log_world_frame()?;
+        r.log_header(recording_id)?;
         Ok(r)
     }
 
@@ -105,11 +105,14 @@ impl Recorder {
     pub fn connect(application: &'static str, recording_id: &str, url: &str) -> Result<Self, RecorderError> {
         let rec = rerun::RecordingStreamBuilder::new(application).recording_id(recording_id.to_string()).recording_name(recording_id.to_string()).connect_grpc_opts(url).map_err(rr_err)?;
         let r = Self { rec, memory: None, meshes_logged: BTreeSet::new() };
-        r.log_world_frame()?;
+        r.log_header(recording_id)?;
         Ok(r)
     }
 
-    fn log_world_frame(&self) -> Result<(), RecorderError> {
+    /// The recording's name (an explicit recording id stops the builder from sending its
+    /// properties, so the viewer listed every episode as `<unknown>`) and the world's axes.
+    fn log_header(&self, name: &str) -> Result<(), RecorderError> {
+        self.rec.send_recording_name(name).map_err(rr_err)?;
         self.rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP()).map_err(rr_err)
     }
 

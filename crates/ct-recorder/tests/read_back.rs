@@ -72,6 +72,8 @@ fn recordings_read_back_with_their_entities() {
         assert_eq!(r.sim_time_s, Some((0.0, 0.2)), "{}", r.recording_id);
         assert!(r.entities["world/bodies/table"].rows >= 3, "{:?}", r.entities["world/bodies/table"]);
         assert!(r.entities["scores/success"].components.iter().any(|c| c.contains("calar")), "{:?}", r.entities["scores/success"]);
+        // Named, so that the viewer lists the episode by its id rather than `<unknown>`.
+        assert!(r.entities.get("__properties").is_some_and(|e| e.components.iter().any(|c| c == "RecordingInfo:name")), "{:?}", r.entities.keys().collect::<Vec<_>>());
     }
     assert_ne!(contents.recordings[0].recording_id, contents.recordings[1].recording_id);
     let _ = std::fs::remove_dir_all(&dir);

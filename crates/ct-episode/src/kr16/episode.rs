@@ -45,9 +45,10 @@ const LIFT_M: f64 = 0.15;
 const LIFTED_M: f64 = 0.10;
 /// Holding time, seconds.
 const HOLD_S: f64 = 2.0;
-/// Gripper closing speed and force per finger.
+/// Gripper closing speed and force per finger (the URDF's effort limit is 80 N; at 40 N the
+/// pads let crosses and triangles slip during the lift).
 const CLOSE_SPEED_MPS: f64 = 0.05;
-const GRIP_FORCE_N: f64 = 40.0;
+const GRIP_FORCE_N: f64 = 70.0;
 /// Tool speed and acceleration of straight moves.
 const LINE_SPEED_MPS: f64 = 0.15;
 const LINE_ACCEL_MPS2: f64 = 0.6;

@@ -9,8 +9,10 @@ use ct_types::{Iso3, Point3, UnitQuat, Vec3, na};
 pub const GRASP_BELOW_TOP_M: f64 = 0.016;
 
 /// Height of the tool centre point above the support the part rests on, metres: the finger
-/// tips (1 cm below the TCP) stop 1 cm above the table and grip the part's wall.
-pub const GRASP_ABOVE_SUPPORT_M: f64 = 0.02;
+/// tips (1 cm below the TCP) stop 5 mm above the table and grip the part's wall low, where
+/// it is vertical (at 2 cm, 8 of 30 all-eight episodes at seed 3 slipped on crosses and
+/// triangles).
+pub const GRASP_ABOVE_SUPPORT_M: f64 = 0.015;
 
 /// The narrowest width of a 2-D point set (pixels) and the unit direction across it.
 pub fn min_width(points: &[[f64; 2]]) -> Option<(f64, [f64; 2])> {

@@ -252,6 +252,14 @@ impl FuzzyArtmap {
     /// A model from [`FuzzyArtmap::to_json`] output, checked for consistency.
     pub fn from_json(json: &str) -> Result<Self> {
         let net: Self = serde_json::from_str(json).map_err(|e| VisionError::Json(e.to_string()))?;
+        net.validate()?;
+        Ok(net)
+    }
+
+    /// Checks a deserialised model: its parameters, that its weights fit its input length and
+    /// categories, and that every weight is in `[0, 1]`.
+    pub fn validate(&self) -> Result<()> {
+        let net = self;
         net.config.validate()?;
         let n = 2 * net.input_len;
         if net.input_len == 0 || net.weights.len() != n * net.classes.len() || net.norms.len() != net.classes.len() {
@@ -266,7 +274,7 @@ impl FuzzyArtmap {
         if let Some(index) = net.weights.iter().position(|w| !(w.is_finite() && (0.0..=1.0).contains(w))) {
             return Err(VisionError::BadValue { what: "artmap weights", index, value: f64::from(net.weights[index]), expected: "in [0, 1]" });
         }
-        Ok(net)
+        Ok(())
     }
 }
 

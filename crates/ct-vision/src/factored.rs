@@ -125,29 +125,26 @@ impl FactoredClassifier {
         serde_json::to_string(self).unwrap_or_default()
     }
 
-    /// Reads [`Self::to_json`]'s output, checking that every network fits its cue and that
-    /// every class has a value for every attribute.
+    /// Reads [`Self::to_json`]'s output, checked by [`Self::validate`].
     pub fn from_json(json: &str) -> Result<Self> {
         let c: Self = serde_json::from_str(json).map_err(|e| VisionError::Json(e.to_string()))?;
-        for a in &c.attributes {
-            // Round-trip through the networks' own checks.
-            VotingArtmap::from_json(&a.net.to_json())?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Checks a deserialised classifier: every network is valid and fits its cue, and every
+    /// class has a value for every attribute.
+    pub fn validate(&self) -> Result<()> {
+        for a in &self.attributes {
+            a.net.validate()?;
             if a.net.input_len() != a.features.len() {
-                return Err(VisionError::Length {
-                    what: "attribute network input",
-                    got: a.net.input_len(),
-                    expected: a.features.len(),
-                });
+                return Err(VisionError::Length { what: "attribute network input", got: a.net.input_len(), expected: a.features.len() });
             }
         }
-        if let Some(v) = c.classes.iter().find(|v| v.len() != c.attributes.len()) {
-            return Err(VisionError::Length {
-                what: "attribute values of a class",
-                got: v.len(),
-                expected: c.attributes.len(),
-            });
+        if let Some(v) = self.classes.iter().find(|v| v.len() != self.attributes.len()) {
+            return Err(VisionError::Length { what: "attribute values of a class", got: v.len(), expected: self.attributes.len() });
         }
-        Ok(c)
+        Ok(())
     }
 }
 

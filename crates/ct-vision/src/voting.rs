@@ -128,27 +128,25 @@ impl VotingArtmap {
         serde_json::to_string(self).unwrap_or_default()
     }
 
-    /// Reads [`Self::to_json`]'s output with every voter's own checks.
+    /// Reads [`Self::to_json`]'s output, checked by [`Self::validate`].
     pub fn from_json(json: &str) -> Result<Self> {
         let v: Self = serde_json::from_str(json).map_err(|e| VisionError::Json(e.to_string()))?;
-        let Some(first) = v.voters.first() else {
-            return Err(VisionError::Length {
-                what: "voters",
-                got: 0,
-                expected: 1,
-            });
+        v.validate()?;
+        Ok(v)
+    }
+
+    /// Checks a deserialised model: at least one voter, each valid, all of one input length.
+    pub fn validate(&self) -> Result<()> {
+        let Some(first) = self.voters.first() else {
+            return Err(VisionError::Length { what: "voters", got: 0, expected: 1 });
         };
-        for net in &v.voters {
-            FuzzyArtmap::from_json(&net.to_json())?;
+        for net in &self.voters {
+            net.validate()?;
             if net.input_len() != first.input_len() {
-                return Err(VisionError::Length {
-                    what: "voter input",
-                    got: net.input_len(),
-                    expected: first.input_len(),
-                });
+                return Err(VisionError::Length { what: "voter input", got: net.input_len(), expected: first.input_len() });
             }
         }
-        Ok(v)
+        Ok(())
     }
 }
 

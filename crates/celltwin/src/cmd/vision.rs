@@ -277,9 +277,9 @@ struct Model {
     features: FeatureSet,
     settings: Settings,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    net: Option<serde_json::Value>,
+    net: Option<VotingArtmap>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    factored: Option<serde_json::Value>,
+    factored: Option<FactoredClassifier>,
 }
 
 /// What a model file classifies with.
@@ -458,18 +458,19 @@ fn train(args: &TrainArgs) -> Result<()> {
             args.seed,
         )?;
         let features = FeatureSet::BOF | FeatureSet::DEPTH;
+        let categories = format!("{:?} categories", f.categories());
         let model = Model {
             format: MODEL_FORMAT.into(),
             classes: classes.clone(),
             features,
             settings: config,
             net: None,
-            factored: Some(serde_json::from_str(&f.to_json())?),
+            factored: Some(f),
         };
         (
             model,
             "the factored classifier (section by BOF, top by Depth)".to_string(),
-            format!("{:?} categories", f.categories()),
+            categories,
         )
     } else {
         let net = VotingArtmap::train(
@@ -482,19 +483,16 @@ fn train(args: &TrainArgs) -> Result<()> {
             usize::from(args.voters),
             args.seed,
         )?;
+        let categories = format!("{:?} categories", net.categories());
         let model = Model {
             format: MODEL_FORMAT.into(),
             classes: classes.clone(),
             features,
             settings: config,
-            net: Some(serde_json::from_str(&net.to_json())?),
+            net: Some(net),
             factored: None,
         };
-        (
-            model,
-            features.name(),
-            format!("{:?} categories", net.categories()),
-        )
+        (model, features.name(), categories)
     };
     std::fs::write(&args.out, serde_json::to_string(&model)? + "\n")
         .with_context(|| format!("{}: cannot write", args.out.display()))?;
@@ -510,7 +508,7 @@ fn train(args: &TrainArgs) -> Result<()> {
 fn read_model(path: &Path) -> Result<(Model, Classifier)> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("{}: cannot read the network", path.display()))?;
-    let model: Model = serde_json::from_str(&text)
+    let mut model: Model = serde_json::from_str(&text)
         .map_err(|e| anyhow!("{}: not a celltwin classifier file: {e}", path.display()))?;
     if model.format != MODEL_FORMAT {
         bail!(
@@ -519,10 +517,9 @@ fn read_model(path: &Path) -> Result<(Model, Classifier)> {
             model.format
         );
     }
-    let classifier = match (&model.net, &model.factored) {
+    let classifier = match (model.net.take(), model.factored.take()) {
         (Some(net), None) => {
-            let net = VotingArtmap::from_json(&net.to_string())
-                .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+            net.validate().map_err(|e| anyhow!("{}: {e}", path.display()))?;
             if net.input_len() != model.features.len() {
                 bail!(
                     "{}: the network takes {} values but {} has {}",
@@ -542,8 +539,7 @@ fn read_model(path: &Path) -> Result<(Model, Classifier)> {
             Classifier::Net(net)
         }
         (None, Some(f)) => {
-            let f = FactoredClassifier::from_json(&f.to_string())
-                .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+            f.validate().map_err(|e| anyhow!("{}: {e}", path.display()))?;
             if f.classes() != model.classes.len() {
                 bail!(
                     "{}: the factored classifier knows {} classes, but {} are named",

@@ -136,14 +136,28 @@ impl Blob {
     pub fn eroded_mask(&self, radius_px: usize) -> Image<bool> {
         let mut mask = self.mask.clone();
         for _ in 0..radius_px {
-            let prev = mask.clone();
-            mask = Image::from_fn(prev.width(), prev.height(), |x, y| {
-                let (x, y) = (x as isize, y as isize);
-                (-1..=1).all(|dy| (-1..=1).all(|dx| matches!(prev.try_get(x + dx, y + dy), Some(true))))
-            });
+            mask = erode3(&mask);
         }
         mask
     }
+}
+
+/// `mask` eroded once with a 3×3 square: pixels whose whole 3×3 neighbourhood is set
+/// (outside the image counts as unset).
+pub(crate) fn erode3(mask: &Image<bool>) -> Image<bool> {
+    Image::from_fn(mask.width(), mask.height(), |x, y| {
+        let (x, y) = (x as isize, y as isize);
+        (-1..=1).all(|dy| (-1..=1).all(|dx| matches!(mask.try_get(x + dx, y + dy), Some(true))))
+    })
+}
+
+/// `mask` dilated once with a 3×3 square: pixels with any set pixel in their 3×3
+/// neighbourhood.
+pub(crate) fn dilate3(mask: &Image<bool>) -> Image<bool> {
+    Image::from_fn(mask.width(), mask.height(), |x, y| {
+        let (x, y) = (x as isize, y as isize);
+        (-1..=1).any(|dy| (-1..=1).any(|dx| matches!(mask.try_get(x + dx, y + dy), Some(true))))
+    })
 }
 
 /// Otsu's threshold: the level `t` maximising the between-class variance of `{≤ t}` and `{> t}`.

@@ -26,7 +26,7 @@ use ct_types::{GrayImage, Image, StereoCalibration};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, VisionError, check_size};
-use crate::segment::{Blob, SegmentConfig, binarize, blobs_from_mask};
+use crate::segment::{Blob, SegmentConfig, binarize, blobs_from_mask, dilate3, erode3};
 use crate::stereo::DisparityMap;
 
 /// Parameters of [`raised_mask`] and [`segment_with_support`].
@@ -118,19 +118,26 @@ pub fn fit_plane(samples: &[(f64, f64, f64)]) -> Result<SupportPlane> {
     let mut ds: Vec<f64> = samples.iter().map(|s| s.2).collect();
     let mut plane = SupportPlane { a: 0.0, b: 0.0, c: median(&mut ds), sigma_px: 0.0, inliers: 0 };
     for _ in 0..5 {
-        let mut res: Vec<f64> = samples.iter().map(|s| (s.2 - plane.disparity_at(s.0, s.1)).abs()).collect();
-        // 1.4826 × MAD is σ for Gaussian noise; the floor keeps a noise-free map usable.
-        let sigma = (1.4826 * median(&mut res)).max(0.02);
-        let inliers: Vec<&(f64, f64, f64)> = samples.iter().filter(|s| (s.2 - plane.disparity_at(s.0, s.1)).abs() <= 3.0 * sigma).collect();
+        let (res, sigma) = residuals(samples, &plane);
+        let inliers: Vec<&(f64, f64, f64)> = samples.iter().zip(&res).filter(|(_, r)| **r <= 3.0 * sigma).map(|(s, _)| s).collect();
         let Some((a, b, c)) = least_squares_plane(&inliers) else { break };
         plane = SupportPlane { a, b, c, sigma_px: sigma, inliers: inliers.len() };
     }
-    let mut res: Vec<f64> = samples.iter().map(|s| (s.2 - plane.disparity_at(s.0, s.1)).abs()).collect();
-    plane.sigma_px = (1.4826 * median(&mut res)).max(0.02);
+    plane.sigma_px = residuals(samples, &plane).1;
     if plane.inliers < MIN_SAMPLES {
         return Err(VisionError::TooFewPixels { what: "disparities on one support plane", got: plane.inliers, need: MIN_SAMPLES });
     }
     Ok(plane)
+}
+
+/// The samples' absolute residuals from `plane`, and their robust σ: 1.4826 × the median
+/// absolute deviation (σ for Gaussian noise), at least 0.02 px so that a noise-free map
+/// stays usable.
+fn residuals(samples: &[(f64, f64, f64)], plane: &SupportPlane) -> (Vec<f64>, f64) {
+    let res: Vec<f64> = samples.iter().map(|s| (s.2 - plane.disparity_at(s.0, s.1)).abs()).collect();
+    let mut sorted = res.clone();
+    let sigma = (1.4826 * median(&mut sorted)).max(0.02);
+    (res, sigma)
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -173,25 +180,11 @@ pub fn raised_mask(disparity: &DisparityMap, plane: &SupportPlane, config: &Supp
         disparity.get(x, y).is_some_and(|d| f64::from(d) - plane.disparity_at(x as f64, y as f64) > rise)
     });
     // Close the gaps of sparse matches on dark flanks, then drop isolated mismatches.
-    let mut mask = dilate(&erode(&erode(&dilate(&raw))));
+    let mut mask = dilate3(&erode3(&erode3(&dilate3(&raw))));
     for _ in 0..config.shrink_px {
-        mask = erode(&mask);
+        mask = erode3(&mask);
     }
     mask
-}
-
-fn erode(mask: &Image<bool>) -> Image<bool> {
-    Image::from_fn(mask.width(), mask.height(), |x, y| {
-        let (x, y) = (x as isize, y as isize);
-        (-1..=1).all(|dy| (-1..=1).all(|dx| matches!(mask.try_get(x + dx, y + dy), Some(true))))
-    })
-}
-
-fn dilate(mask: &Image<bool>) -> Image<bool> {
-    Image::from_fn(mask.width(), mask.height(), |x, y| {
-        let (x, y) = (x as isize, y as isize);
-        (-1..=1).any(|dy| (-1..=1).any(|dx| matches!(mask.try_get(x + dx, y + dy), Some(true))))
-    })
 }
 
 /// Segments `left` as [`crate::segment::segment_objects`] does, with the raised pixels of

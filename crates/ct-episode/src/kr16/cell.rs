@@ -14,6 +14,7 @@ use ct_scene::WorldSpec;
 use ct_types::sensor::{SensorConfig, SensorModel};
 use ct_types::{Iso3, PartKind, Point3, Section, Top, UnitQuat, Vec3, stream_rng};
 use ct_vision::artmap::FuzzyArtmapConfig;
+use ct_vision::depth::DepthBinning;
 use ct_vision::descriptor::{FeatureSet, Kr16Descriptor, PairConfig, describe_pair};
 use ct_vision::factored::FactoredClassifier;
 use ct_vision::sfs::LightCalibration;
@@ -166,12 +167,17 @@ impl Kr16Cell {
     }
 }
 
+/// What the cell's depth histograms bin: the height above the plane around the part, up to
+/// 4 cm (the workpieces are 3.5 cm tall), the same for a part on a level or a sloped table
+/// and at any camera distance. The recognition experiment's default too.
+pub const DEPTH_BINNING: DepthBinning = DepthBinning::HeightAboveLocalPlane { max_height_m: 0.04 };
+
 /// Recognition settings for this camera: block matching over the depth range of the table,
 /// segmentation joined by what rises above the table ([`ct_vision::support`]), and depth
-/// histograms of heights above the plane around each part (as the recognition experiment).
+/// histograms binned by [`DEPTH_BINNING`] (as the recognition experiment).
 pub fn pair_config(sensor: &SensorConfig) -> PairConfig {
     let mut config = PairConfig { support: Some(ct_vision::support::SupportConfig::default()), ..PairConfig::default() };
-    config.descriptor.depth.binning = ct_vision::depth::DepthBinning::HeightAboveLocalPlane { max_height_m: 0.04 };
+    config.descriptor.depth.binning = DEPTH_BINNING;
     if let SensorModel::Stereo(s) = &sensor.model {
         config.stereo = ct_vision::stereo::StereoMatchConfig::for_depth_range(&s.calibration(), 0.45, 1.2);
     }

@@ -190,14 +190,15 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     record.wall_profile.render_s = lap(&mut clock);
     let (disparity, observations) = describe_pair(&pair.left, &pair.right, &pair.calibration, &cell.light, &cell.pair_config).map_err(|e| format!("recognition: {e}"))?;
     record.objects_seen = observations.len();
-    let predictions: Vec<Option<(usize, f32)>> = observations
-        .iter()
-        .map(|o| o.descriptor.as_ref().ok().map(|d| cell.classifier.predict(d)).transpose())
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| format!("classification: {e}"))?
-        .into_iter()
-        .map(Option::flatten)
-        .collect();
+    // Class and confidence per object; `None` without a descriptor or a matching class.
+    let mut predictions: Vec<Option<(usize, f32)>> = Vec::with_capacity(observations.len());
+    for o in &observations {
+        let p = match &o.descriptor {
+            Ok(d) => cell.classifier.predict(d).map_err(|e| format!("classification: {e}"))?,
+            Err(_) => None,
+        };
+        predictions.push(p);
+    }
     let class = cell.class_of(target_kind).ok_or("target is not a trained class")?;
     let chosen = predictions
         .iter()

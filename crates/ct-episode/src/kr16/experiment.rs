@@ -168,10 +168,9 @@ fn default_voters() -> usize {
     5
 }
 
-/// Height above the plane around the part, up to 4 cm (the workpieces are 3.5 cm tall):
-/// the same for a part on a level or a sloped table and at any camera distance.
+/// The cell's binning, [`super::cell::DEPTH_BINNING`] (serde's default needs a function).
 fn height_above_local_plane() -> DepthBinning {
-    DepthBinning::HeightAboveLocalPlane { max_height_m: 0.04 }
+    super::cell::DEPTH_BINNING
 }
 
 impl ExperimentConfig {

@@ -6,7 +6,7 @@ use std::sync::{Arc, OnceLock};
 
 use celltwin_scenarios::world;
 use ct_episode::kr16::{Kr16Cell, Kr16EpisodeConfig, run_episode};
-use ct_episode::{NoObserver, Outcome, PartSet, run_batch};
+use ct_episode::{EpisodeDetail, NoObserver, Outcome, PartSet, run_batch};
 
 /// The cell, prepared once for every test of this module (calibrations and training).
 fn cell() -> &'static Kr16Cell {
@@ -32,7 +32,13 @@ fn ten_square_pair_episodes_pick_the_right_part_without_collisions() {
     assert!(successes >= 9, "{successes}/10 succeeded:\n{}", report.join("\n"));
     assert!(records.iter().all(|r| r.collisions == 0), "collisions:\n{}", report.join("\n"));
     // Both look-alikes were asked for: the test exercises recognition, not luck.
-    let targets: std::collections::BTreeSet<&str> = records.iter().map(|r| r.target.as_str()).collect();
+    let targets: std::collections::BTreeSet<&str> = records
+        .iter()
+        .map(|r| match &r.detail {
+            EpisodeDetail::Pick(p) => p.target.as_str(),
+            other => panic!("a KR16 episode reports a pick, not {other:?}"),
+        })
+        .collect();
     assert_eq!(targets.len(), 2, "{targets:?}");
 }
 

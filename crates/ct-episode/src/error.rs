@@ -26,6 +26,9 @@ pub enum EpisodeError {
     /// Kinematics or planning failed during set-up.
     #[error(transparent)]
     Control(#[from] ct_control::ControlError),
+    /// A batch option that does not apply to the cell, or an impossible one.
+    #[error("{0}")]
+    Options(String),
     /// Calibration could not be computed.
     #[error("calibration: {0}")]
     Calibration(String),

@@ -1,18 +1,27 @@
 //! celltwin's closed loop: episodes that wire physics, sensors, recognition and motion
 //! together, score them against ground truth, and run them in batches.
 //!
+//! Every cell implements one interface, [`Cell`]: [`prepare`] sets up the cell a world
+//! describes (calibrations, training), and [`Cell::run_episode`] runs and scores one episode
+//! into an [`EpisodeRecord`], the same record type for every cell. Batches
+//! ([`run_batch`]), summaries ([`Summary`]), recordings (through [`Observer`]) and the
+//! command line work on any cell through it.
+//!
 //! Data flow of one KR16 episode: the world ([`ct_physics::SimWorld`]) → a stereo pair
 //! ([`ct_render`]) → recognition ([`ct_vision`]: contour, form and depth, Fuzzy ARTMAP) → a
 //! grasp through the hand–eye estimate → motion ([`ct_control`]: IK, trajectories) → the
 //! world, stepped in physics until the part is lifted and held → an [`EpisodeRecord`].
 //! Observers ([`Observer`]) watch it all; the recorder crate is one.
 //!
-//! **Architecture invariant:** `score` (with the scoring code at the end of an episode) is
-//! the only place where perception's output and the ground truth meet. Recognition is handed
+//! **Architecture invariant:** the scoring code of each cell's episode (and the scoring
+//! helpers it calls) is the only place where perception's output and the ground truth meet. Recognition is handed
 //! images and calibrations; the controller is handed recognition's output and measured joint
 //! positions.
 //!
 //! # Brief overview
+//! - [`prepare`] → `Box<dyn Cell>`; [`Cell::run_episode`] → [`EpisodeRecord`].
+//! - [`drive::Drive`]: an arm moved in physics along trajectories, collisions booked,
+//!   the scene observed; [`contacts::Collisions`].
 //! - [`kr16::Kr16Cell::prepare`]: light calibration, hand–eye calibration, classifier
 //!   training — once per batch.
 //! - [`kr16::run_episode`]: one episode → [`EpisodeRecord`].
@@ -20,16 +29,25 @@
 //! - [`Summary`]: success rate with its 95 % interval, outcomes, failure reasons.
 
 pub mod batch;
+pub mod binpick;
 pub mod calibration;
+pub mod cell;
+mod clock;
+pub mod contacts;
+pub mod drive;
 mod error;
 pub mod kr16;
 pub mod observer;
 pub mod placement;
-pub mod score;
+pub mod record;
 pub mod stats;
+pub mod summary;
 
 pub use batch::{episode_seed, run_batch};
+pub use cell::{Cell, CellOptions, cell_kind, prepare};
+pub use clock::Lap;
 pub use error::EpisodeError;
-pub use observer::{NoObserver, Observer, SeenObject};
+pub use observer::{Boxes3D, ImageLayer, NoObserver, Observer, Overlay2D};
 pub use placement::PartSet;
-pub use score::{EpisodeRecord, Outcome, Summary, WallProfile};
+pub use record::{Attempt, BinDetail, CellKind, EpisodeDetail, EpisodeRecord, Outcome, PickDetail, TrackingDetail, WallProfile};
+pub use summary::{MetricSummary, Summary};

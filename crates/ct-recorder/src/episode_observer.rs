@@ -1,13 +1,12 @@
-//! An episode observer that records what it sees.
+//! An episode observer that records what it is shown.
 
-use ct_episode::{Observer, SeenObject};
-use ct_render::{SensorFrame, SensorOutput};
-use ct_types::{Image, Iso3, Point3, SceneSnapshot};
+use ct_episode::{Boxes3D, ImageLayer, Observer, Overlay2D};
+use ct_types::{CameraIntrinsics, Iso3, Point3, SceneSnapshot};
 
 use crate::Recorder;
 
-/// Records an episode: the scene at the observer's rate, the stereo pair with its disparity,
-/// depth and recognition overlays, the planned and the executed tool paths, and the scores.
+/// Records an episode: the scene at the observer's rate, cameras with their images and
+/// overlays, 3-D points, paths, boxes and axes, the executed tool path, and the scores.
 pub struct EpisodeRecorder {
     recorder: Recorder,
     executed: Vec<Point3>,
@@ -18,6 +17,11 @@ impl std::fmt::Debug for EpisodeRecorder {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("EpisodeRecorder").field("executed_points", &self.executed.len()).field("errors", &self.errors).finish()
     }
+}
+
+/// Entity path of camera `camera`.
+fn camera_path(camera: &str) -> String {
+    format!("world/sensors/{camera}")
 }
 
 impl EpisodeRecorder {
@@ -50,46 +54,51 @@ impl Observer for EpisodeRecorder {
         self.check(r);
     }
 
-    fn stereo(&mut self, sensor: &str, frame: &SensorFrame, disparity: Option<&Image<f32>>, objects: &[SeenObject]) {
-        let SensorOutput::Stereo(pair) = &frame.output else { return };
-        let base = format!("world/sensors/{sensor}");
-        let k = pair.calibration.intrinsics;
-        let world_from_left = frame.ground_truth.world_from_camera;
-        let world_from_right = world_from_left * Iso3::translation(pair.calibration.baseline_m, 0.0, 0.0);
-        let left = format!("{base}/left");
-        let right = format!("{base}/right");
-        let mut results = vec![
-            self.recorder.log_camera(&left, &k, &world_from_left),
-            self.recorder.log_camera(&right, &k, &world_from_right),
-            self.recorder.log_gray(&format!("{left}/image"), &pair.left),
-            self.recorder.log_gray(&format!("{right}/image"), &pair.right),
-            self.recorder.log_depth(&format!("{left}/true_depth"), &frame.ground_truth.depth),
-        ];
-        if let Some(d) = disparity {
-            // Stereo depth from the measured disparity: z = f·b / d.
-            let fb = pair.calibration.focal_baseline_px_m() as f32;
-            let depth = d.map(|&v| if v > 0.0 && v.is_finite() { fb / v } else { 0.0 });
-            results.push(self.recorder.log_depth(&format!("{left}/stereo_depth"), &depth));
-        }
-        let contours: Vec<Vec<[f32; 2]>> = objects.iter().map(|o| o.contour_px.clone()).collect();
-        let labels: Vec<String> = objects
-            .iter()
-            .map(|o| format!("{} {}{}", o.class.as_deref().unwrap_or("?"), o.confidence.map(|c| format!("{c:.2}")).unwrap_or_default(), if o.chosen { " ← pick" } else { "" }))
-            .collect();
-        results.push(self.recorder.log_contours(&format!("{left}/image/contours"), &contours, &labels, [60, 220, 90]));
-        let centroids: Vec<[f32; 2]> = objects.iter().map(|o| o.centroid_px).collect();
-        results.push(self.recorder.log_points2d(&format!("{left}/image/centroids"), &centroids, &labels, [250, 200, 40]));
-        for r in results {
-            self.check(r);
-        }
+    fn camera(&mut self, camera: &str, intrinsics: &CameraIntrinsics, world_from_camera: &Iso3) {
+        let r = self.recorder.log_camera(&camera_path(camera), intrinsics, world_from_camera);
+        self.check(r);
     }
 
-    fn plan(&mut self, tool_path: &[Point3], grasp: &Iso3) {
-        let r1 = self.recorder.log_path3d("world/plan/tool_path", tool_path, [80, 160, 255]);
-        let g = Point3::from(grasp.translation.vector);
-        let r2 = self.recorder.log_points3d("world/plan/grasp", &[g], &["grasp".to_string()], [255, 80, 80]);
-        self.check(r1);
-        self.check(r2);
+    fn image(&mut self, camera: &str, name: &str, image: ImageLayer<'_>) {
+        let path = format!("{}/{name}", camera_path(camera));
+        let r = match image {
+            ImageLayer::Gray(g) => self.recorder.log_gray(&path, g),
+            ImageLayer::Depth(d) => self.recorder.log_depth(&path, d),
+            ImageLayer::Scalar(s) => self.recorder.log_scalar_image(&path, s),
+            ImageLayer::Labels(l) => self.recorder.log_labels(&path, l),
+            ImageLayer::Mask(m) => self.recorder.log_labels(&path, &m.map(|&b| u32::from(b))),
+        };
+        self.check(r);
+    }
+
+    fn overlay(&mut self, camera: &str, image: &str, name: &str, overlay: &Overlay2D) {
+        let path = format!("{}/{image}/{name}", camera_path(camera));
+        let r = if overlay.contours.is_empty() {
+            self.recorder.log_points2d(&path, &overlay.points, &overlay.labels, overlay.rgb)
+        } else {
+            self.recorder.log_contours(&path, &overlay.contours, &overlay.labels, overlay.rgb)
+        };
+        self.check(r);
+    }
+
+    fn points(&mut self, name: &str, points: &[Point3], labels: &[String], rgb: [u8; 3]) {
+        let r = self.recorder.log_points3d(&format!("world/{name}"), points, labels, rgb);
+        self.check(r);
+    }
+
+    fn path(&mut self, name: &str, points: &[Point3], rgb: [u8; 3]) {
+        let r = self.recorder.log_path3d(&format!("world/{name}"), points, rgb);
+        self.check(r);
+    }
+
+    fn boxes(&mut self, name: &str, boxes: &Boxes3D) {
+        let r = self.recorder.log_boxes3d(&format!("world/{name}"), &boxes.poses, &boxes.half_extents, &boxes.labels, boxes.rgb);
+        self.check(r);
+    }
+
+    fn axes(&mut self, name: &str, poses: &[Iso3], length_m: f64) {
+        let r = self.recorder.log_axes(&format!("world/{name}"), poses, length_m);
+        self.check(r);
     }
 
     fn tool(&mut self, tcp: &Iso3) {

@@ -169,6 +169,49 @@ impl Recorder {
         self.rec.log(path, &img).map_err(rr_err)
     }
 
+    /// A scalar image (amplitude, confidence), shown with the viewer's colour map.
+    pub fn log_scalar_image(&self, path: &str, image: &ct_types::Image<f32>) -> Result<(), RecorderError> {
+        let img = rerun::Image::from_elements(image.as_slice(), [image.width() as u32, image.height() as u32], rerun::ColorModel::L);
+        self.rec.log(path, &img).map_err(rr_err)
+    }
+
+    /// A label image (0 = none): regions or classes, one colour per label.
+    pub fn log_labels(&self, path: &str, labels: &ct_types::Image<u32>) -> Result<(), RecorderError> {
+        // Rerun's class ids are 16-bit; labels beyond are folded (they only colour the view).
+        let bytes: Vec<u8> = labels.as_slice().iter().flat_map(|&l| (if l == 0 { 0 } else { (((l - 1) % 65535) + 1) as u16 }).to_le_bytes()).collect();
+        let format = rerun::datatypes::ImageFormat::segmentation([labels.width() as u32, labels.height() as u32], rerun::datatypes::ChannelDatatype::U16);
+        self.rec.log(path, &rerun::SegmentationImage::new(bytes, format)).map_err(rr_err)
+    }
+
+    /// Oriented 3-D boxes in the world frame.
+    pub fn log_boxes3d(&self, path: &str, centres: &[Iso3], half_extents: &[[f64; 3]], labels: &[String], rgb: [u8; 3]) -> Result<(), RecorderError> {
+        let b = rerun::Boxes3D::from_centers_and_half_sizes(centres.iter().map(position), half_extents.iter().map(|h| [h[0] as f32, h[1] as f32, h[2] as f32]))
+            .with_quaternions(centres.iter().map(|c| {
+                let q = c.rotation.quaternion();
+                rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32])
+            }))
+            .with_colors([rerun::Color::from_rgb(rgb[0], rgb[1], rgb[2])])
+            .with_labels(labels.iter().map(String::as_str));
+        self.rec.log(path, &b).map_err(rr_err)
+    }
+
+    /// Coordinate axes (x red, y green, z blue) at poses in the world frame.
+    pub fn log_axes(&self, path: &str, poses: &[Iso3], length_m: f64) -> Result<(), RecorderError> {
+        let mut origins = Vec::new();
+        let mut vectors = Vec::new();
+        let mut colors = Vec::new();
+        for p in poses {
+            for (k, rgb) in [[230u8, 60, 60], [60, 200, 60], [60, 110, 240]].iter().enumerate() {
+                let v = p.rotation * ct_types::Vec3::ith(k, length_m);
+                origins.push(position(p));
+                vectors.push([v.x as f32, v.y as f32, v.z as f32]);
+                colors.push(rerun::Color::from_rgb(rgb[0], rgb[1], rgb[2]));
+            }
+        }
+        let a = rerun::Arrows3D::from_vectors(vectors).with_origins(origins).with_colors(colors);
+        self.rec.log(path, &a).map_err(rr_err)
+    }
+
     /// Closed 2-D contours (pixel coordinates of the image at the parent path), with labels.
     pub fn log_contours(&self, path: &str, contours: &[Vec<[f32; 2]>], labels: &[String], rgb: [u8; 3]) -> Result<(), RecorderError> {
         let strips: Vec<Vec<[f32; 2]>> = contours

@@ -7,8 +7,7 @@ use std::sync::{Arc, Mutex};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
-use ct_episode::kr16::{Kr16Cell, Kr16EpisodeConfig, run_episode};
-use ct_episode::{EpisodeRecord, NoObserver, PartSet, Summary, run_batch};
+use ct_episode::{CellOptions, EpisodeRecord, NoObserver, PartSet, Summary, run_batch};
 use ct_recorder::{EpisodeRecorder, Recorder};
 use ct_types::PartKind;
 
@@ -24,7 +23,8 @@ pub enum Parts {
 /// Arguments of `celltwin run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// World file (default: the embedded worlds/kr16_stereo.toml).
+    /// World file (default: the embedded worlds/kr16_stereo.toml). The world's sensor says
+    /// which cell it is: stereo (KR16), depth from defocus (bin picking), time of flight (Meka).
     pub world: Option<PathBuf>,
     /// Number of episodes.
     #[arg(long, default_value_t = 10)]
@@ -47,10 +47,10 @@ pub struct RunArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Parts laid out in each episode.
-    #[arg(long, value_enum, default_value = "square-pair")]
-    pub parts: Parts,
-    /// The part to pick (default: drawn per episode among those laid out).
+    /// KR16 cell: parts laid out in each episode (default: square-pair).
+    #[arg(long, value_enum)]
+    pub parts: Option<Parts>,
+    /// KR16 cell: the part to pick (default: drawn per episode among those laid out).
     #[arg(long)]
     pub target: Option<String>,
 }
@@ -70,28 +70,18 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let out = crate::input::output_dir(&args.out)?;
     let world_name = spec.name.clone();
     let spec = Arc::new(spec);
-    eprintln!("celltwin: {origin}: preparing the cell (light and hand-eye calibration, classifier training)");
-    let cell = Kr16Cell::prepare(spec.clone(), seed).with_context(|| format!("{origin}: cannot prepare the cell"))?;
-    let r = &cell.report;
-    eprintln!(
-        "celltwin: hand-eye from {} marker views: RMS {:.2} mm; classifier (section by BOF, top by depth): {:?} categories from {} views",
-        r.hand_eye_views,
-        r.hand_eye_rms_m * 1000.0,
-        r.categories,
-        r.training_samples
-    );
-    let config = Kr16EpisodeConfig {
-        parts: match args.parts {
+    let options = CellOptions {
+        parts: args.parts.map(|p| match p {
             Parts::SquarePair => PartSet::SquarePair,
             Parts::AllEight => PartSet::AllEight,
-        },
+        }),
         target,
     };
-    if let Some(t) = target
-        && !config.parts.kinds().contains(&t)
-    {
-        bail!("--target {t}: not among the parts laid out by --parts {:?}", args.parts);
-    }
+    let kind = ct_episode::cell_kind(&spec).with_context(|| origin.clone())?;
+    eprintln!("celltwin: {origin}: preparing the {kind} cell (calibrations, training)");
+    let cell = ct_episode::prepare(spec.clone(), seed, &options).with_context(|| format!("{origin}: cannot prepare the cell"))?;
+    eprintln!("celltwin: {}", cell.preparation_summary());
+    let cell = cell.as_ref();
 
     let jsonl_path = out.join("episodes.jsonl");
     let jsonl = Mutex::new(std::fs::File::create(&jsonl_path).with_context(|| format!("{}: cannot create", jsonl_path.display()))?);
@@ -107,7 +97,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         threads,
         |k| {
             if !record {
-                return (run_episode(&cell, &config, k, seed, &mut NoObserver), None);
+                return (cell.run_episode(k, seed, &mut NoObserver), None);
             }
             let id = format!("{world_name}-seed{seed}-episode{k:03}");
             let recorder = match &connect {
@@ -117,10 +107,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
             match recorder {
                 Ok(rec) => {
                     let mut obs = EpisodeRecorder::new(rec);
-                    let rec_out = run_episode(&cell, &config, k, seed, &mut obs);
+                    let rec_out = cell.run_episode(k, seed, &mut obs);
                     (rec_out, obs.finish().ok().and_then(|(m, _)| m))
                 }
-                Err(_) => (run_episode(&cell, &config, k, seed, &mut NoObserver), None),
+                Err(_) => (cell.run_episode(k, seed, &mut NoObserver), None),
             }
         },
         |_, (rec, _): &(EpisodeRecord, Option<ct_recorder::MemorySinkStorage>)| {

@@ -21,6 +21,7 @@ use ct_vision::sfs::LightCalibration;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
+use super::episode::Kr16EpisodeConfig;
 use crate::calibration::{RigidFit, fit_rigid_robust};
 use crate::error::EpisodeError;
 use crate::placement::{PartSet, place};
@@ -86,6 +87,8 @@ pub struct Kr16Cell {
     pub home: Vec<f64>,
     /// How preparation went.
     pub report: PreparationReport,
+    /// What the batch's episodes do (parts laid out, part asked for).
+    pub episode: Kr16EpisodeConfig,
 }
 
 /// The world with no parts: what calibration and training start from.
@@ -158,12 +161,42 @@ impl Kr16Cell {
             report,
             sensor,
             world,
+            episode: Kr16EpisodeConfig::default(),
         })
     }
 
     /// The class index of `kind`.
     pub fn class_of(&self, kind: PartKind) -> Option<usize> {
         self.classes.iter().position(|k| *k == kind)
+    }
+}
+
+impl crate::cell::Cell for Kr16Cell {
+    fn kind(&self) -> crate::record::CellKind {
+        crate::record::CellKind::Kr16Stereo
+    }
+
+    fn world(&self) -> &WorldSpec {
+        &self.world
+    }
+
+    fn preparation(&self) -> serde_json::Value {
+        serde_json::to_value(&self.report).unwrap_or(serde_json::Value::Null)
+    }
+
+    fn preparation_summary(&self) -> String {
+        let r = &self.report;
+        format!(
+            "hand-eye from {} marker views: RMS {:.2} mm; classifier (section by BOF, top by depth): {:?} categories from {} views",
+            r.hand_eye_views,
+            r.hand_eye_rms_m * 1000.0,
+            r.categories,
+            r.training_samples
+        )
+    }
+
+    fn run_episode(&self, index: usize, batch_seed: u64, observer: &mut dyn crate::observer::Observer) -> crate::record::EpisodeRecord {
+        super::episode::run_episode(self, &self.episode, index, batch_seed, observer)
     }
 }
 

@@ -5,22 +5,21 @@
 //! true poses, the world's contacts) is read by the scoring code in this module and nowhere
 //! else.
 
-use std::collections::BTreeSet;
-use std::time::Instant;
-
-use ct_control::{JointTrajectory, WaypointTrajectory, cartesian_line};
+use ct_control::{JointTrajectory, cartesian_line};
 use ct_physics::{JointCommand, SimWorld};
 use ct_render::Renderer;
-use ct_types::{BodyClass, InstanceId, Iso3, PartKind, Point3, Vec3, stream_rng};
+use ct_types::{InstanceId, Iso3, PartKind, Point3, Vec3, stream_rng};
 use ct_vision::descriptor::describe_pair;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::cell::{FINGER_JOINT, Kr16Cell, TCP_LINK, empty_world, render_pair};
 use super::grasp::{GRASP_ABOVE_SUPPORT_M, GRASP_BELOW_TOP_M, min_width, top_down_grasp};
-use crate::observer::{Observer, SeenObject};
+use crate::clock::Lap;
+use crate::drive::Drive;
+use crate::observer::{Observer, Overlay2D};
 use crate::placement::{PartSet, place};
-use crate::score::{EpisodeRecord, Outcome};
+use crate::record::{CellKind, EpisodeDetail, EpisodeRecord, Outcome, PickDetail};
 
 /// What an episode does.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -52,53 +51,20 @@ const GRIP_FORCE_N: f64 = 70.0;
 /// Tool speed and acceleration of straight moves.
 const LINE_SPEED_MPS: f64 = 0.15;
 const LINE_ACCEL_MPS2: f64 = 0.6;
-/// Bodies closer than this are touching, metres.
-const TOUCH_M: f64 = 1e-3;
-/// Scene snapshots reported to the observer per simulated second.
-const OBSERVE_HZ: f64 = 30.0;
 
 /// Runs episode `index` of a batch seeded with `seed`.
 pub fn run_episode(cell: &Kr16Cell, config: &Kr16EpisodeConfig, index: usize, seed: u64, observer: &mut dyn Observer) -> EpisodeRecord {
-    let wall = Instant::now();
+    let wall = Lap::start();
     let episode_seed = crate::batch::episode_seed(seed, index);
-    let mut record = EpisodeRecord {
-        episode: index,
-        seed: episode_seed,
-        world: cell.world.name.clone(),
-        task: String::new(),
-        target: String::new(),
-        success: false,
-        outcome: Outcome::Error,
-        failure_reason: None,
-        collisions: 0,
-        collision_pairs: Vec::new(),
-        picked: None,
-        recognized: None,
-        recognition_confidence: None,
-        objects_seen: 0,
-        grasp_position_error_m: None,
-        grasp_error_xyz_m: None,
-        lift_height_m: 0.0,
-        held_s: 0.0,
-        sim_time_s: 0.0,
-        wall_time_s: 0.0,
-        wall_profile: Default::default(),
-    };
-    if let Err(reason) = run(cell, config, episode_seed, observer, &mut record) {
-        record.outcome = Outcome::Error;
-        record.failure_reason = Some(reason);
+    let mut record = EpisodeRecord::new(index, episode_seed, &cell.world.name, CellKind::Kr16Stereo, EpisodeDetail::Pick(PickDetail::default()));
+    let mut detail = PickDetail::default();
+    if let Err(reason) = run(cell, config, episode_seed, observer, &mut record, &mut detail) {
+        record.finish(Outcome::Error, Some(reason));
     }
-    record.success = record.outcome == Outcome::Success;
-    record.wall_time_s = wall.elapsed().as_secs_f64();
+    record.detail = EpisodeDetail::Pick(detail);
+    let mut wall = wall;
+    record.wall_time_s = wall.lap();
     record
-}
-
-/// Seconds since `clock`, which restarts.
-fn lap(clock: &mut Instant) -> f64 {
-    let now = Instant::now();
-    let s = (now - *clock).as_secs_f64();
-    *clock = now;
-    s
 }
 
 /// Ground truth of the laid-out parts: what the scorer compares with.
@@ -107,53 +73,16 @@ struct Truth {
     start: Vec<Iso3>,
 }
 
-/// Contact bookkeeping: robot links against the table or parts other than the grasped one.
-struct Collisions {
-    robot: String,
-    active: BTreeSet<(InstanceId, InstanceId)>,
-    events: usize,
-    names: BTreeSet<String>,
-}
-
-impl Collisions {
-    fn update(&mut self, world: &SimWorld, target: InstanceId) {
-        let mut now = BTreeSet::new();
-        for c in world.contacts() {
-            let info = |id| world.body_info(id);
-            let (Some((na, ca)), Some((nb, cb))) = (info(c.a), info(c.b)) else { continue };
-            let link_of = |class: &BodyClass| match class {
-                BodyClass::RobotLink { robot, link } if *robot == self.robot => Some(link.clone()),
-                _ => None,
-            };
-            let (link, other, other_id, other_name) = match (link_of(ca), link_of(cb)) {
-                (Some(l), None) => (l, cb, c.b, nb),
-                (None, Some(l)) => (l, ca, c.a, na),
-                _ => continue,
-            };
-            // Speculative contacts (kept a few millimetres apart) are not touches.
-            if c.distance_m > TOUCH_M {
-                continue;
-            }
-            let finger = link.starts_with("finger_");
-            // The fingers on the intended part are the grasp, not a collision.
-            if other_id == target && finger {
-                continue;
-            }
-            let _ = other;
-            let key = if c.a < c.b { (c.a, c.b) } else { (c.b, c.a) };
-            now.insert(key);
-            if !self.active.contains(&key) {
-                self.events += 1;
-                self.names.insert(format!("{}/{link} - {other_name}", self.robot));
-            }
-        }
-        self.active = now;
-    }
+/// Ends the episode early with `outcome`.
+fn stop(record: &mut EpisodeRecord, world: &SimWorld, outcome: Outcome, reason: String) -> Result<(), String> {
+    record.finish(outcome, Some(reason));
+    record.sim_time_s = world.time_s();
+    Ok(())
 }
 
 /// The episode body; `Err` is a set-up failure (the record says `error`).
-fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dyn Observer, record: &mut EpisodeRecord) -> Result<(), String> {
-    let mut clock = Instant::now();
+fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dyn Observer, record: &mut EpisodeRecord, detail: &mut PickDetail) -> Result<(), String> {
+    let mut clock = Lap::start();
     let spec = std::sync::Arc::new(empty_world(&cell.world));
     let mut world = SimWorld::build(spec.clone(), seed).map_err(|e| e.to_string())?;
     let robot = cell.robot.clone();
@@ -173,7 +102,7 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
         Some(k) => k,
         None => placements[rng.random_range(0..placements.len())].kind,
     };
-    record.target = target_kind.name().to_string();
+    detail.target = target_kind.name().to_string();
     record.task = format!("pick {}", target_kind.name());
     let target_id = truth.ids.iter().find(|(_, k)| *k == target_kind).map(|(id, _)| *id).ok_or_else(|| format!("{target_kind} is not among the laid-out parts"))?;
     world.command_positions(&robot, &cell.home).map_err(|e| e.to_string())?;
@@ -182,14 +111,14 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     observer.time(world.time_s());
     observer.scene(&world.snapshot());
     observer.note(&record.task);
-    record.wall_profile.setup_s = lap(&mut clock);
+    record.wall_profile.setup_s = clock.lap();
 
     // Look.
     let mut renderer = Renderer::new();
     let (frame, pair) = render_pair(&mut renderer, &world, &cell.sensor, seed, 0).map_err(|e| e.to_string())?;
-    record.wall_profile.render_s = lap(&mut clock);
+    record.wall_profile.render_s = clock.lap();
     let (disparity, observations) = describe_pair(&pair.left, &pair.right, &pair.calibration, &cell.light, &cell.pair_config).map_err(|e| format!("recognition: {e}"))?;
-    record.objects_seen = observations.len();
+    record.set_metric("objects_seen", observations.len() as f64);
     // Class and confidence per object; `None` without a descriptor or a matching class.
     let mut predictions: Vec<Option<(usize, f32)>> = Vec::with_capacity(observations.len());
     for o in &observations {
@@ -205,29 +134,14 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
         .enumerate()
         .filter_map(|(i, p)| p.filter(|p| p.0 == class).map(|p| (i, p.1)))
         .fold(None, |best: Option<(usize, f32)>, cur| if best.is_some_and(|b| b.1 >= cur.1) { best } else { Some(cur) });
-    let seen: Vec<SeenObject> = observations
-        .iter()
-        .zip(&predictions)
-        .enumerate()
-        .map(|(i, (o, p))| SeenObject {
-            contour_px: o.blob.boundary.iter().map(|b| [b[0] as f32, b[1] as f32]).collect(),
-            centroid_px: [o.blob.centroid_px[0] as f32, o.blob.centroid_px[1] as f32],
-            class: p.and_then(|p| cell.classes.get(p.0)).map(|k| k.short_name().to_string()),
-            confidence: p.map(|p| f64::from(p.1)),
-            chosen: chosen.is_some_and(|c| c.0 == i),
-        })
-        .collect();
-    record.wall_profile.perception_s = lap(&mut clock);
-    observer.stereo(&cell.sensor.name, &frame, Some(&disparity.disparity), &seen);
-    record.wall_profile.observe_s += lap(&mut clock);
+    record.wall_profile.perception_s = clock.lap();
+    show_stereo(observer, cell, &frame, &pair, &disparity.disparity, &observations, &predictions, chosen.map(|c| c.0));
+    record.wall_profile.observe_s += clock.lap();
     let Some((chosen, confidence)) = chosen else {
-        record.outcome = Outcome::NotFound;
-        record.failure_reason = Some(format!("no object recognised as {target_kind} among {}", observations.len()));
-        record.sim_time_s = world.time_s();
-        return Ok(());
+        return stop(record, &world, Outcome::NotFound, format!("no object recognised as {target_kind} among {}", observations.len()));
     };
-    record.recognized = Some(target_kind.name().to_string());
-    record.recognition_confidence = Some(f64::from(confidence));
+    detail.recognized = Some(target_kind.name().to_string());
+    record.set_metric("recognition_confidence", f64::from(confidence));
     let obs = &observations[chosen];
     let depth = obs.depth.as_ref().ok_or("the chosen object has no stereo depth")?;
 
@@ -263,8 +177,10 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
         None => Point3::new(true_top.x, true_top.y, true_top.z - GRASP_BELOW_TOP_M),
     };
     let e = grasp_point - true_grasp;
-    record.grasp_position_error_m = Some(e.norm());
-    record.grasp_error_xyz_m = Some([e.x, e.y, e.z]);
+    record.set_metric("grasp_position_error_m", e.norm());
+    record.set_metric("grasp_error_x_m", e.x);
+    record.set_metric("grasp_error_y_m", e.y);
+    record.set_metric("grasp_error_z_m", e.z);
 
     // Plan: approach above the part (both finger orientations; keep the nearer IK branch).
     let (q_now, _) = world.joint_state(&robot).map_err(|e| e.to_string())?;
@@ -281,10 +197,7 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
         }
     }
     let Some((grasp, q_above, _)) = best else {
-        record.outcome = Outcome::Unreachable;
-        record.failure_reason = Some("no IK solution above the part".into());
-        record.sim_time_s = world.time_s();
-        return Ok(());
+        return stop(record, &world, Outcome::Unreachable, "no IK solution above the part".into());
     };
     let above = Iso3::translation(0.0, 0.0, APPROACH_M) * grasp;
     let lifted = Iso3::translation(0.0, 0.0, LIFT_M) * grasp;
@@ -292,107 +205,61 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     let amax: Vec<f64> = chain.joints.iter().map(|j| 0.8 * j.acceleration).collect();
     let approach = JointTrajectory::plan(&start, &q_above, &vmax, &amax);
     let solve = |pose: &Iso3, prev: &[f64]| cell.ik.solve_nearest(pose, prev).map(|q| q.to_vec());
-    let descend = cartesian_line(&chain, &above, &grasp, &q_above, 0.005, LINE_SPEED_MPS, LINE_ACCEL_MPS2, solve);
-    let Ok(descend) = descend else {
-        record.outcome = Outcome::Unreachable;
-        record.failure_reason = Some("the straight descent onto the part is not reachable".into());
-        record.sim_time_s = world.time_s();
-        return Ok(());
+    let Ok(descend) = cartesian_line(&chain, &above, &grasp, &q_above, 0.005, LINE_SPEED_MPS, LINE_ACCEL_MPS2, solve) else {
+        return stop(record, &world, Outcome::Unreachable, "the straight descent onto the part is not reachable".into());
     };
     let q_grasp: Vec<f64> = descend.trajectory.end().map(<[f64]>::to_vec).unwrap_or_default();
     let Ok(lift) = cartesian_line(&chain, &grasp, &lifted, &q_grasp, 0.005, LINE_SPEED_MPS, LINE_ACCEL_MPS2, solve) else {
-        record.outcome = Outcome::Unreachable;
-        record.failure_reason = Some("the straight lift is not reachable".into());
-        record.sim_time_s = world.time_s();
-        return Ok(());
+        return stop(record, &world, Outcome::Unreachable, "the straight lift is not reachable".into());
     };
     let world_path: Vec<Point3> = std::iter::once(cell.world_from_base * Point3::from(chain.forward(&start).translation.vector))
         .chain(descend.poses.iter().chain(&lift.poses).map(|p| cell.world_from_base * Point3::from(p.translation.vector)))
         .collect();
-    record.wall_profile.planning_s = lap(&mut clock);
-    observer.plan(&world_path, &(cell.world_from_base * grasp));
-    record.wall_profile.observe_s += lap(&mut clock);
-    let mut physics_s = 0.0;
-    let mut observe_s = 0.0;
+    record.wall_profile.planning_s = clock.lap();
+    observer.path("plan/tool_path", &world_path, [80, 160, 255]);
+    observer.points("plan/grasp", &[cell.world_from_base * grasp_point], &["grasp".to_string()], [255, 80, 80]);
+    record.wall_profile.observe_s += clock.lap();
 
     // Execute.
     world.command_joint(&robot, FINGER_JOINT, JointCommand::Position(opening)).map_err(|e| e.to_string())?;
-    let mut collisions = Collisions { robot: robot.clone(), active: BTreeSet::new(), events: 0, names: BTreeSet::new() };
     let finger = model.joint_index(FINGER_JOINT).ok_or("no finger joint")?;
-    let dt = world.timestep_s();
-    let observe_every = ((1.0 / OBSERVE_HZ) / dt).round().max(1.0) as u64;
-    let mut step = |world: &mut SimWorld, q_chain: Option<&[f64]>, collisions: &mut Collisions, observer: &mut dyn Observer| -> Result<(), String> {
-        if let Some(q) = q_chain {
-            let mut full = world.joint_state(&robot).map_err(|e| e.to_string())?.0;
-            // Keep the current finger command: only the arm's joints are set here.
-            let keep = full[finger];
-            chain.into_full(q, &mut full);
-            full[finger] = keep;
-            for j in &chain.joints {
-                world.command_joint(&robot, &j.name, JointCommand::Position(full[j.urdf_index])).map_err(|e| e.to_string())?;
-            }
-        }
-        world.step();
-        collisions.update(world, target_id);
-        physics_s += lap(&mut clock);
-        if world.steps() % observe_every == 0 {
-            observer.time(world.time_s());
-            let snap = world.snapshot();
-            observer.scene(&snap);
-            if let Ok(poses) = world.link_poses(&robot) {
-                observer.tool(&poses[tcp_link]);
-            }
-            observe_s += lap(&mut clock);
-        }
-        Ok(())
-    };
-    let run_traj = |world: &mut SimWorld, duration: f64, sample: &dyn Fn(f64) -> Vec<f64>, collisions: &mut Collisions, observer: &mut dyn Observer, step: &mut dyn FnMut(&mut SimWorld, Option<&[f64]>, &mut Collisions, &mut dyn Observer) -> Result<(), String>| -> Result<(), String> {
-        let t0 = world.time_s();
-        loop {
-            let t = world.time_s() - t0 + dt;
-            let q = sample(t.min(duration));
-            step(world, Some(&q), collisions, observer)?;
-            if t >= duration + 0.15 {
-                return Ok(());
-            }
-        }
-    };
-    run_traj(&mut world, approach.duration_s(), &|t| approach.sample(t).0, &mut collisions, observer, &mut step)?;
-    let traj: &WaypointTrajectory = &descend.trajectory;
-    run_traj(&mut world, traj.duration_s(), &|t| traj.sample(t).0, &mut collisions, observer, &mut step)?;
+    let mut drive = Drive::new(world, &robot, chain, tcp_link, &["finger_"], clock, observer);
+    // The fingers on the intended part are the grasp, not a collision.
+    drive.grasped = Some(target_id);
+    drive.follow(approach.duration_s(), &|t| approach.sample(t).0)?;
+    let traj = &descend.trajectory;
+    drive.follow(traj.duration_s(), &|t| traj.sample(t).0)?;
     // Close on the part with the force limit; wait until the fingers stop.
-    world.command_joint(&robot, FINGER_JOINT, JointCommand::Push { velocity: -CLOSE_SPEED_MPS, effort: GRIP_FORCE_N }).map_err(|e| e.to_string())?;
-    let t_close = world.time_s();
+    drive.world.command_joint(&robot, FINGER_JOINT, JointCommand::Push { velocity: -CLOSE_SPEED_MPS, effort: GRIP_FORCE_N }).map_err(|e| e.to_string())?;
+    let t_close = drive.world.time_s();
+    let dt = drive.world.timestep_s();
     let mut still = 0.0;
-    while world.time_s() - t_close < 2.0 {
-        step(&mut world, None, &mut collisions, observer)?;
-        let (_, v) = world.joint_state(&robot).map_err(|e| e.to_string())?;
-        still = if v[finger].abs() < 2e-3 { still + dt } else { 0.0 };
-        if world.time_s() - t_close > 0.2 && still > 0.15 {
-            break;
-        }
-    }
+    drive.wait(2.0, |w| {
+        let v = w.joint_state(&robot).map(|(_, v)| v[finger]).unwrap_or(0.0);
+        still = if v.abs() < 2e-3 { still + dt } else { 0.0 };
+        w.time_s() - t_close > 0.2 && still > 0.15
+    })?;
     let traj = &lift.trajectory;
-    run_traj(&mut world, traj.duration_s(), &|t| traj.sample(t).0, &mut collisions, observer, &mut step)?;
+    drive.follow(traj.duration_s(), &|t| traj.sample(t).0)?;
     // Hold and watch the intended part.
     let z0 = truth.start[part_index].translation.vector.z;
     let target_z = |world: &SimWorld| world.parts().into_iter().find(|p| p.0 == target_id).map(|p| p.2.translation.vector.z).unwrap_or(f64::NEG_INFINITY);
-    let mut max_lift: f64 = target_z(&world) - z0;
+    let mut max_lift: f64 = target_z(&drive.world) - z0;
     let mut held = 0.0;
-    let t_hold = world.time_s();
-    while world.time_s() - t_hold < HOLD_S {
-        step(&mut world, None, &mut collisions, observer)?;
-        let lift_now = target_z(&world) - z0;
+    drive.wait(HOLD_S, |w| {
+        let lift_now = target_z(w) - z0;
         max_lift = max_lift.max(lift_now);
         if lift_now >= LIFTED_M {
             held += dt;
         }
-    }
-    let final_lift = target_z(&world) - z0;
-    record.wall_profile.physics_s = physics_s;
-    record.wall_profile.observe_s += observe_s;
-    record.lift_height_m = max_lift.max(0.0);
-    record.held_s = held;
+        false
+    })?;
+    let world = &drive.world;
+    let final_lift = target_z(world) - z0;
+    record.wall_profile.physics_s = drive.physics_s;
+    record.wall_profile.observe_s += drive.observe_s;
+    record.set_metric("lift_height_m", max_lift.max(0.0));
+    record.set_metric("held_s", held);
     // What is in the gripper: any part raised well above where it lay.
     let raised: Vec<PartKind> = truth
         .ids
@@ -401,9 +268,9 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
         .filter(|((id, _), start)| world.parts().into_iter().find(|p| p.0 == *id).is_some_and(|p| p.2.translation.vector.z - start.translation.vector.z >= 0.05))
         .map(|((_, k), _)| *k)
         .collect();
-    record.picked = raised.first().map(|k| k.name().to_string());
-    record.collisions = collisions.events;
-    record.collision_pairs = collisions.names.into_iter().collect();
+    detail.picked = raised.first().map(|k| k.name().to_string());
+    record.collisions = drive.collisions.events;
+    record.collision_pairs = drive.collisions.pairs();
     record.sim_time_s = world.time_s();
     let (outcome, reason) = if final_lift >= LIFTED_M && held >= HOLD_S - 2.0 * dt {
         (Outcome::Success, None)
@@ -414,14 +281,62 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     } else {
         (Outcome::Missed, Some(format!("the part rose only {:.0} mm", max_lift.max(0.0) * 1000.0)))
     };
-    record.outcome = outcome;
-    record.failure_reason = reason;
-    observer.time(world.time_s());
+    record.finish(outcome, reason);
+    let time = drive.world.time_s();
+    let observer = drive.observer();
+    observer.time(time);
     observer.score("success", if outcome == Outcome::Success { 1.0 } else { 0.0 });
     observer.score("collisions", record.collisions as f64);
-    if let Some(e) = record.grasp_position_error_m {
+    if let Some(e) = record.metric("grasp_position_error_m") {
         observer.score("grasp_position_error_m", e);
     }
     observer.note(&format!("{:?}{}", outcome, record.failure_reason.as_ref().map(|r| format!(": {r}")).unwrap_or_default()));
     Ok(())
+}
+
+/// Shows the stereo pair, its depth, and what recognition made of each object.
+#[allow(clippy::too_many_arguments)]
+fn show_stereo(
+    observer: &mut dyn Observer,
+    cell: &Kr16Cell,
+    frame: &ct_render::SensorFrame,
+    pair: &ct_render::StereoImages,
+    disparity: &ct_types::Image<f32>,
+    observations: &[ct_vision::descriptor::Observation],
+    predictions: &[Option<(usize, f32)>],
+    chosen: Option<usize>,
+) {
+    let k = pair.calibration.intrinsics;
+    let world_from_left = frame.ground_truth.world_from_camera;
+    let world_from_right = world_from_left * Iso3::translation(pair.calibration.baseline_m, 0.0, 0.0);
+    let left = format!("{}/left", cell.sensor.name);
+    let right = format!("{}/right", cell.sensor.name);
+    observer.camera(&left, &k, &world_from_left);
+    observer.camera(&right, &k, &world_from_right);
+    observer.image(&left, "image", crate::observer::ImageLayer::Gray(&pair.left));
+    observer.image(&right, "image", crate::observer::ImageLayer::Gray(&pair.right));
+    observer.image(&left, "true_depth", crate::observer::ImageLayer::Depth(&frame.ground_truth.depth));
+    // Stereo depth from the measured disparity: z = f·b / d.
+    let fb = pair.calibration.focal_baseline_px_m() as f32;
+    let depth = disparity.map(|&v| if v > 0.0 && v.is_finite() { fb / v } else { 0.0 });
+    observer.image(&left, "stereo_depth", crate::observer::ImageLayer::Depth(&depth));
+    let labels: Vec<String> = observations
+        .iter()
+        .zip(predictions)
+        .enumerate()
+        .map(|(i, (_, p))| {
+            let class = p.and_then(|p| cell.classes.get(p.0)).map(|k| k.short_name()).unwrap_or("?");
+            let conf = p.map(|p| format!("{:.2}", p.1)).unwrap_or_default();
+            format!("{class} {conf}{}", if chosen == Some(i) { " ← pick" } else { "" })
+        })
+        .collect();
+    let contours = Overlay2D {
+        contours: observations.iter().map(|o| o.blob.boundary.iter().map(|b| [b[0] as f32, b[1] as f32]).collect()).collect(),
+        points: Vec::new(),
+        labels: labels.clone(),
+        rgb: [60, 220, 90],
+    };
+    observer.overlay(&left, "image", "contours", &contours);
+    let centroids = Overlay2D { contours: Vec::new(), points: observations.iter().map(|o| [o.blob.centroid_px[0] as f32, o.blob.centroid_px[1] as f32]).collect(), labels, rgb: [250, 200, 40] };
+    observer.overlay(&left, "image", "centroids", &centroids);
 }

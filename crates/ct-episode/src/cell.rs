@@ -1,0 +1,88 @@
+//! One interface for every cell: [`prepare`] sets a cell up from its world (calibrations,
+//! training), and the prepared [`Cell`] runs episodes, each scored into an
+//! [`EpisodeRecord`]. Batches, summaries, recordings and the command line work on any cell
+//! through it; adding a cell means writing its stack and its `Cell` implementation.
+
+use std::sync::Arc;
+
+use ct_scene::WorldSpec;
+use ct_types::PartKind;
+use ct_types::sensor::SensorModel;
+
+use crate::error::EpisodeError;
+use crate::observer::Observer;
+use crate::placement::PartSet;
+use crate::record::{CellKind, EpisodeRecord};
+
+/// A prepared cell: what every episode of a batch shares.
+pub trait Cell: Sync {
+    /// Which cell this is.
+    fn kind(&self) -> CellKind;
+    /// The world it was prepared from.
+    fn world(&self) -> &WorldSpec;
+    /// How preparation went (calibration residuals, training), for reports.
+    fn preparation(&self) -> serde_json::Value;
+    /// The same in one line for a person.
+    fn preparation_summary(&self) -> String;
+    /// Runs episode `index` of a batch seeded with `batch_seed`, showing it to `observer`.
+    fn run_episode(&self, index: usize, batch_seed: u64, observer: &mut dyn Observer) -> EpisodeRecord;
+}
+
+/// Choices a batch makes about its episodes. Each applies to some cells only; a cell given
+/// one that does not apply refuses it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CellOptions {
+    /// KR16: which parts are laid out.
+    pub parts: Option<PartSet>,
+    /// KR16: the part to pick (default: drawn per episode).
+    pub target: Option<PartKind>,
+}
+
+/// The cell a world describes, from its sensor: a stereo pair is the KR16 cell, a
+/// depth-from-defocus sensor the bin-picking cell, a time-of-flight camera the Meka cell.
+pub fn cell_kind(world: &WorldSpec) -> Result<CellKind, EpisodeError> {
+    let kinds: Vec<CellKind> = world
+        .sensors
+        .iter()
+        .map(|s| match s.model {
+            SensorModel::Stereo(_) => CellKind::Kr16Stereo,
+            SensorModel::Defocus(_) => CellKind::BinPicking,
+            SensorModel::Tof(_) => CellKind::MekaConveyor,
+        })
+        .collect();
+    match kinds.as_slice() {
+        [] => Err(EpisodeError::World { world: world.name.clone(), message: "has no sensor, so it is none of the cells (a stereo pair, a depth-from-defocus or a time-of-flight sensor)".into() }),
+        [first, rest @ ..] if rest.iter().all(|k| k == first) => Ok(*first),
+        _ => Err(EpisodeError::World { world: world.name.clone(), message: "has sensors of different cells; a world is one cell".into() }),
+    }
+}
+
+/// Prepares the cell `world` describes, drawing from `seed`.
+pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions) -> Result<Box<dyn Cell>, EpisodeError> {
+    let kind = cell_kind(&world)?;
+    let refuse = |what: &str| EpisodeError::Options(format!("{what} applies to the KR16 cell only, not to the {kind} cell of world {:?}", world.name));
+    match kind {
+        CellKind::Kr16Stereo => {
+            let mut cell = crate::kr16::Kr16Cell::prepare(world, seed)?;
+            if let Some(parts) = options.parts {
+                cell.episode.parts = parts;
+            }
+            if let Some(target) = options.target {
+                if !cell.episode.parts.kinds().contains(&target) {
+                    return Err(EpisodeError::Options(format!("target {target} is not among the parts laid out ({:?})", cell.episode.parts)));
+                }
+                cell.episode.target = Some(target);
+            }
+            Ok(Box::new(cell))
+        }
+        CellKind::BinPicking | CellKind::MekaConveyor => {
+            if options.parts.is_some() {
+                return Err(refuse("--parts"));
+            }
+            if options.target.is_some() {
+                return Err(refuse("--target"));
+            }
+            Err(EpisodeError::World { world: world.name.clone(), message: format!("the {kind} cell's closed loop is not built yet") })
+        }
+    }
+}

@@ -1,0 +1,311 @@
+//! What one episode reports: the [`EpisodeRecord`], one row of `episodes.jsonl`, the same
+//! type for every cell.
+//!
+//! A record has the fields every cell shares (task, outcome, collisions, times), every number
+//! the episode measured under a name in [`EpisodeRecord::metrics`] (what batch summaries and
+//! comparisons read, whatever the cell), and the cell's own structured account in
+//! [`EpisodeRecord::detail`].
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+/// The three cells of the twin.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CellKind {
+    /// The KR16 stereo recognition cell: pick the asked-for look-alike part.
+    Kr16Stereo,
+    /// The bin-picking cell: empty a heap through active depth from defocus.
+    BinPicking,
+    /// The Meka conveyor cell: track a cylinder on a belt without touching the belt.
+    MekaConveyor,
+}
+
+impl CellKind {
+    /// The cell's name as written in records and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            CellKind::Kr16Stereo => "kr16_stereo",
+            CellKind::BinPicking => "bin_picking",
+            CellKind::MekaConveyor => "meka_conveyor",
+        }
+    }
+}
+
+impl std::fmt::Display for CellKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// How an episode (or one pick attempt of a bin-picking episode) ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The cell's task was done: the intended part lifted and held (KR16), the bin emptied
+    /// (bin picking), every target tracked without touching the belt (Meka).
+    Success,
+    /// Another part was picked.
+    WrongPart,
+    /// The gripper closed on nothing, or the part was not lifted.
+    Missed,
+    /// The part was lifted, then slipped out.
+    Dropped,
+    /// Recognition did not find the requested part.
+    NotFound,
+    /// No collision-free, reachable grasp could be planned.
+    Unreachable,
+    /// The cell refused to act (nothing recognised well enough to pick).
+    Refused,
+    /// The robot (or its payload) struck something it must not touch.
+    Collision,
+    /// The task was not finished: parts left in the bin after the attempts allowed.
+    Incomplete,
+    /// A tracking target was not followed closely enough.
+    Lost,
+    /// The cell failed before it could act (a sensor or vision error).
+    Error,
+}
+
+impl Outcome {
+    /// The outcome's name as written in records.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Success => "success",
+            Outcome::WrongPart => "wrong_part",
+            Outcome::Missed => "missed",
+            Outcome::Dropped => "dropped",
+            Outcome::NotFound => "not_found",
+            Outcome::Unreachable => "unreachable",
+            Outcome::Refused => "refused",
+            Outcome::Collision => "collision",
+            Outcome::Incomplete => "incomplete",
+            Outcome::Lost => "lost",
+            Outcome::Error => "error",
+        }
+    }
+}
+
+/// One episode's result: a row of `episodes.jsonl`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRecord {
+    /// Episode index in its batch.
+    pub episode: usize,
+    /// The episode's seed (derived from the batch seed and the index).
+    pub seed: u64,
+    /// World name.
+    pub world: String,
+    /// Which cell ran it.
+    pub cell: CellKind,
+    /// The task, e.g. `pick rounded_square`.
+    pub task: String,
+    /// Whether the episode succeeded.
+    pub success: bool,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Why it failed, in words (`None` on success).
+    pub failure_reason: Option<String>,
+    /// Collision events of the robot with what it must not touch (contacts that start; the
+    /// gripper on the part it grasps is the grasp, not a collision).
+    pub collisions: usize,
+    /// The distinct `robot/link - body` pairs that collided.
+    pub collision_pairs: Vec<String>,
+    /// Every number the episode measured, by name (SI units, the unit in the name's suffix).
+    /// Summaries and comparisons read these, whatever the cell.
+    pub metrics: BTreeMap<String, f64>,
+    /// The cell's own account of the episode.
+    pub detail: EpisodeDetail,
+    /// Simulated duration, seconds.
+    pub sim_time_s: f64,
+    /// Wall-clock duration, seconds (with `wall_profile`, the only fields that are not a
+    /// function of the seed).
+    pub wall_time_s: f64,
+    /// Where the wall time went.
+    #[serde(default)]
+    pub wall_profile: WallProfile,
+}
+
+impl EpisodeRecord {
+    /// A record of episode `episode` that has not run yet: outcome `error`, no metrics.
+    pub fn new(episode: usize, seed: u64, world: &str, cell: CellKind, detail: EpisodeDetail) -> Self {
+        Self {
+            episode,
+            seed,
+            world: world.to_string(),
+            cell,
+            task: String::new(),
+            success: false,
+            outcome: Outcome::Error,
+            failure_reason: None,
+            collisions: 0,
+            collision_pairs: Vec::new(),
+            metrics: BTreeMap::new(),
+            detail,
+            sim_time_s: 0.0,
+            wall_time_s: 0.0,
+            wall_profile: WallProfile::default(),
+        }
+    }
+
+    /// The record without its wall time: what must be identical between two runs of a seed.
+    pub fn deterministic(&self) -> EpisodeRecord {
+        EpisodeRecord { wall_time_s: 0.0, wall_profile: WallProfile::default(), ..self.clone() }
+    }
+
+    /// The metric `name`, if the episode measured it.
+    pub fn metric(&self, name: &str) -> Option<f64> {
+        self.metrics.get(name).copied()
+    }
+
+    /// Sets the metric `name` (non-finite values are not recorded: JSON has no NaN).
+    pub fn set_metric(&mut self, name: &str, value: f64) {
+        if value.is_finite() {
+            self.metrics.insert(name.to_string(), value);
+        }
+    }
+
+    /// Ends the record with `outcome` and its reason; `success` follows the outcome.
+    pub fn finish(&mut self, outcome: Outcome, reason: Option<String>) {
+        self.outcome = outcome;
+        self.success = outcome == Outcome::Success;
+        self.failure_reason = reason;
+    }
+}
+
+/// The cell-specific part of a record.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum EpisodeDetail {
+    /// A single pick (KR16 cell).
+    Pick(PickDetail),
+    /// A sequence of picks that empties a bin.
+    Bin(BinDetail),
+    /// Tracking of targets on a conveyor.
+    Tracking(TrackingDetail),
+}
+
+/// What a single pick was about.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PickDetail {
+    /// The part asked for.
+    pub target: String,
+    /// The part that ended up in the gripper, if any.
+    pub picked: Option<String>,
+    /// Class recognition gave the chosen object.
+    pub recognized: Option<String>,
+}
+
+/// One pick attempt of a bin-picking episode.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Attempt {
+    /// Attempt index in the episode.
+    pub attempt: usize,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Why it failed, if it did.
+    pub failure_reason: Option<String>,
+    /// The class recognition gave the chosen surface.
+    pub recognized: Option<String>,
+    /// The part (body name) the cell meant to pick, by ground truth (the body under the
+    /// planned grasp point), if any.
+    pub intended: Option<String>,
+    /// The part that left the bin, if any.
+    pub picked: Option<String>,
+    /// Numbers of this attempt (grasp error, rotation error, clearance...).
+    pub metrics: BTreeMap<String, f64>,
+    /// Simulated time at the end of the attempt, seconds.
+    pub end_time_s: f64,
+}
+
+/// A bin-picking episode: its attempts.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BinDetail {
+    /// Parts in the bin at the start.
+    pub parts_at_start: usize,
+    /// Parts placed in the out-tray.
+    pub parts_cleared: usize,
+    /// Every attempt in order.
+    pub attempts: Vec<Attempt>,
+}
+
+/// A tracking episode: what was tracked.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrackingDetail {
+    /// Controller name (`mpc` or `ik`).
+    pub controller: String,
+    /// Objects that arrived on the belt, by kind, in order.
+    pub arrivals: Vec<String>,
+    /// The belt and frame bodies the arm must not touch.
+    pub obstacles: Vec<String>,
+}
+
+/// Wall-clock seconds an episode spent per stage. Measurement, not result: it varies from run
+/// to run and is zeroed by [`EpisodeRecord::deterministic`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct WallProfile {
+    /// Building the world and laying out the parts.
+    pub setup_s: f64,
+    /// Rendering sensor frames (rasterising, shading, shadows, sensor noise).
+    pub render_s: f64,
+    /// Recognition.
+    pub perception_s: f64,
+    /// Grasp choice, IK, trajectory planning, control solves.
+    pub planning_s: f64,
+    /// Physics steps with the servo commands and contact bookkeeping.
+    pub physics_s: f64,
+    /// Observer hooks (snapshots for a recorder).
+    pub observe_s: f64,
+}
+
+impl WallProfile {
+    /// The stages as (name, seconds), in episode order.
+    pub fn stages(&self) -> [(&'static str, f64); 6] {
+        [
+            ("setup", self.setup_s),
+            ("render", self.render_s),
+            ("perception", self.perception_s),
+            ("planning", self.planning_s),
+            ("physics", self.physics_s),
+            ("observe", self.observe_s),
+        ]
+    }
+
+    /// The sum of two profiles.
+    pub fn add(&self, other: &WallProfile) -> WallProfile {
+        WallProfile {
+            setup_s: self.setup_s + other.setup_s,
+            render_s: self.render_s + other.render_s,
+            perception_s: self.perception_s + other.perception_s,
+            planning_s: self.planning_s + other.planning_s,
+            physics_s: self.physics_s + other.physics_s,
+            observe_s: self.observe_s + other.observe_s,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_record_round_trips_through_json_with_its_detail() {
+        let mut r = EpisodeRecord::new(3, 42, "kr16_stereo", CellKind::Kr16Stereo, EpisodeDetail::Pick(PickDetail { target: "cube".into(), ..Default::default() }));
+        r.set_metric("grasp_position_error_m", 0.002);
+        r.set_metric("nan_is_dropped", f64::NAN);
+        r.finish(Outcome::Success, None);
+        let line = serde_json::to_string(&r).expect("serialises");
+        assert!(line.contains("\"kind\":\"pick\"") && line.contains("\"cell\":\"kr16_stereo\""), "{line}");
+        let back: EpisodeRecord = serde_json::from_str(&line).expect("parses");
+        assert_eq!(back, r);
+        assert!(back.success);
+        assert_eq!(back.metric("nan_is_dropped"), None);
+    }
+
+    #[test]
+    fn outcome_names_match_their_serialisation() {
+        for o in [Outcome::Success, Outcome::WrongPart, Outcome::Missed, Outcome::Dropped, Outcome::NotFound, Outcome::Unreachable, Outcome::Refused, Outcome::Collision, Outcome::Incomplete, Outcome::Lost, Outcome::Error] {
+            assert_eq!(serde_json::to_value(o).expect("serialises"), serde_json::Value::String(o.name().to_string()));
+        }
+    }
+}

@@ -1,0 +1,193 @@
+//! Batch summaries: `summary.json` and the table printed at the end of a run, the same for
+//! every cell (they read the records' common fields and named metrics only).
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::record::{EpisodeRecord, WallProfile};
+use crate::stats::wilson_95;
+
+/// How one named metric spread over a batch.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MetricSummary {
+    /// Episodes that measured it.
+    pub count: usize,
+    /// Mean over those episodes.
+    pub mean: f64,
+    /// Smallest value.
+    pub min: f64,
+    /// Largest value.
+    pub max: f64,
+    /// Sum (for counts such as attempts or parts cleared).
+    pub sum: f64,
+}
+
+/// A batch summary.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// World name.
+    pub world: String,
+    /// Batch seed.
+    pub seed: u64,
+    /// Episodes run.
+    pub episodes: usize,
+    /// Successful episodes.
+    pub successes: usize,
+    /// Success rate.
+    pub success_rate: f64,
+    /// 95 % Wilson interval of the success rate.
+    pub success_rate_95ci: [f64; 2],
+    /// Episodes per outcome.
+    pub outcomes: BTreeMap<String, usize>,
+    /// Failure reasons and how often.
+    pub failure_reasons: BTreeMap<String, usize>,
+    /// Episodes with at least one collision.
+    pub episodes_with_collisions: usize,
+    /// Sum of collisions.
+    pub collisions: usize,
+    /// Every metric the episodes measured.
+    pub metrics: BTreeMap<String, MetricSummary>,
+    /// Total simulated time, seconds.
+    pub sim_time_s: f64,
+    /// Total wall time of the episodes, seconds.
+    pub wall_time_s: f64,
+    /// Total wall time per stage, seconds.
+    #[serde(default)]
+    pub wall_profile: WallProfile,
+}
+
+impl Summary {
+    /// Summarises `records` (any order).
+    pub fn of(world: &str, seed: u64, records: &[EpisodeRecord]) -> Self {
+        let n = records.len();
+        let successes = records.iter().filter(|r| r.success).count();
+        let (lo, hi) = wilson_95(successes, n);
+        let mut outcomes = BTreeMap::new();
+        let mut failure_reasons = BTreeMap::new();
+        let mut metrics: BTreeMap<String, MetricSummary> = BTreeMap::new();
+        // Records in episode order, so that sums are the same whatever order they came in.
+        let mut ordered: Vec<&EpisodeRecord> = records.iter().collect();
+        ordered.sort_by_key(|r| r.episode);
+        for r in &ordered {
+            *outcomes.entry(r.outcome.name().to_string()).or_insert(0) += 1;
+            if let Some(reason) = &r.failure_reason {
+                *failure_reasons.entry(reason.clone()).or_insert(0) += 1;
+            }
+            for (name, &v) in &r.metrics {
+                let m = metrics.entry(name.clone()).or_insert(MetricSummary { count: 0, mean: 0.0, min: f64::INFINITY, max: f64::NEG_INFINITY, sum: 0.0 });
+                m.count += 1;
+                m.sum += v;
+                m.min = m.min.min(v);
+                m.max = m.max.max(v);
+            }
+        }
+        for m in metrics.values_mut() {
+            m.mean = m.sum / m.count as f64;
+        }
+        Summary {
+            world: world.to_string(),
+            seed,
+            episodes: n,
+            successes,
+            success_rate: if n > 0 { successes as f64 / n as f64 } else { 0.0 },
+            success_rate_95ci: [lo, hi],
+            outcomes,
+            failure_reasons,
+            episodes_with_collisions: records.iter().filter(|r| r.collisions > 0).count(),
+            collisions: records.iter().map(|r| r.collisions).sum(),
+            metrics,
+            sim_time_s: ordered.iter().map(|r| r.sim_time_s).sum(),
+            wall_time_s: ordered.iter().map(|r| r.wall_time_s).sum(),
+            wall_profile: ordered.iter().fold(WallProfile::default(), |acc, r| acc.add(&r.wall_profile)),
+        }
+    }
+
+    /// The summary of metric `name`, if any episode measured it.
+    pub fn metric(&self, name: &str) -> Option<&MetricSummary> {
+        self.metrics.get(name)
+    }
+
+    /// The summary as a text table.
+    pub fn table(&self) -> String {
+        let mut s = String::new();
+        use std::fmt::Write as _;
+        let _ = writeln!(s, "world        {}", self.world);
+        let _ = writeln!(s, "episodes     {} (seed {})", self.episodes, self.seed);
+        let _ = writeln!(
+            s,
+            "success      {}/{} = {:.1} % (95 % CI {:.1}–{:.1} %)",
+            self.successes,
+            self.episodes,
+            100.0 * self.success_rate,
+            100.0 * self.success_rate_95ci[0],
+            100.0 * self.success_rate_95ci[1]
+        );
+        let _ = writeln!(s, "collisions   {} in {} episodes", self.collisions, self.episodes_with_collisions);
+        let _ = writeln!(s, "outcomes     {}", self.outcomes.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join(", "));
+        for (reason, count) in &self.failure_reasons {
+            let _ = writeln!(s, "  {count} × {reason}");
+        }
+        if !self.metrics.is_empty() {
+            let _ = writeln!(s, "metrics      (mean, min–max over the episodes that measured them)");
+            for (name, m) in &self.metrics {
+                let _ = writeln!(s, "  {name:<34} {} ({}–{}){}", human(name, m.mean), human(name, m.min), human(name, m.max), if m.count < self.episodes { format!(" in {} episodes", m.count) } else { String::new() });
+            }
+        }
+        if self.wall_time_s > 0.0 {
+            let _ = writeln!(s, "time         {:.1} s simulated in {:.2} s of episode wall time ({:.0}× real time)", self.sim_time_s, self.wall_time_s, self.sim_time_s / self.wall_time_s);
+            let stages: Vec<String> = self.wall_profile.stages().iter().map(|(name, t)| format!("{name} {:.0} %", 100.0 * t / self.wall_time_s)).collect();
+            let _ = writeln!(s, "  wall time  {}", stages.join(", "));
+        }
+        s
+    }
+}
+
+/// A metric value in the unit its name ends with, scaled for reading (metres as mm).
+fn human(name: &str, v: f64) -> String {
+    if name.ends_with("_m") {
+        format!("{:.1} mm", v * 1000.0)
+    } else if name.ends_with("_deg") {
+        format!("{v:.2}°")
+    } else if name.ends_with("_s") {
+        format!("{v:.2} s")
+    } else if v.fract() == 0.0 && v.abs() < 1e9 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.3}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::record::{CellKind, EpisodeDetail, Outcome, PickDetail};
+
+    fn record(k: usize, success: bool, error_m: Option<f64>) -> EpisodeRecord {
+        let mut r = EpisodeRecord::new(k, k as u64, "w", CellKind::Kr16Stereo, EpisodeDetail::Pick(PickDetail::default()));
+        r.finish(if success { Outcome::Success } else { Outcome::Missed }, (!success).then(|| "missed".to_string()));
+        if let Some(e) = error_m {
+            r.set_metric("grasp_position_error_m", e);
+        }
+        r
+    }
+
+    #[test]
+    fn metrics_are_summarised_over_the_episodes_that_measured_them() {
+        let records = [record(0, true, Some(0.001)), record(1, false, None), record(2, true, Some(0.003))];
+        let s = Summary::of("w", 1, &records);
+        assert_eq!((s.successes, s.episodes), (2, 3));
+        let m = s.metric("grasp_position_error_m").expect("measured");
+        assert_eq!(m.count, 2);
+        assert!((m.mean - 0.002).abs() < 1e-12 && m.min == 0.001 && m.max == 0.003);
+        assert_eq!(s.outcomes.get("missed"), Some(&1));
+        assert!(s.table().contains("2.0 mm (1.0 mm–3.0 mm) in 2 episodes"), "{}", s.table());
+    }
+
+    #[test]
+    fn the_summary_does_not_depend_on_record_order() {
+        let a = [record(0, true, Some(0.1)), record(1, true, Some(0.2)), record(2, false, Some(0.3))];
+        let b = [a[2].clone(), a[0].clone(), a[1].clone()];
+        assert_eq!(Summary::of("w", 1, &a), Summary::of("w", 1, &b));
+    }
+}

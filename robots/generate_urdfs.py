@@ -1,4 +1,4 @@
-"""Writes robots/kr16/kr16.urdf and robots/meka/meka.urdf (and their package.xml) from the
+"""Writes robots/kr16/kr16.urdf, robots/kr16/kr16_suction.urdf and robots/meka/meka.urdf (and their package.xml) from the
 kinematic facts in shared/reference/robots_and_sensors.md: joint origins, axes and limits as
 published; collision and visual boxes enveloping each link's bounding box (+5 mm); inertias of
 those boxes. Run from robots/: python3 generate_urdfs.py. The URDFs are the source of truth;
@@ -14,12 +14,13 @@ def inertia(m, s):
         r, L = s; return (m*r*r/2, m*(3*r*r+L*L)/12, m*(3*r*r+L*L)/12)
     sx, sy, sz = s
     return (m/12*(sy*sy+sz*sz), m/12*(sx*sx+sz*sz), m/12*(sx*sx+sy*sy))
-def box_link(name, m, boxes, mu=None, com=None, material='orange', cylinder_along_z=False):
+def box_link(name, m, boxes, mu=None, com=None, material='orange', cylinder_along_z=False, principal=None):
     (c, s, _) = boxes[0]
     com = com or c
     ixx, iyy, izz = inertia(m, s)
     if cylinder_along_z:
         r, L = s; ixx, iyy, izz = m*(3*r*r+L*L)/12, m*(3*r*r+L*L)/12, m*r*r/2
+    if principal: ixx, iyy, izz = principal
     out = [f'  <link name="{name}">',
            f'    <inertial>', f'      <origin xyz="{v(*com)}" rpy="0 0 0"/>', f'      <mass value="{f(m)}"/>',
            f'      <inertia ixx="{f(ixx)}" ixy="0" ixz="0" iyy="{f(iyy)}" iyz="0" izz="{f(izz)}"/>', '    </inertial>']
@@ -60,8 +61,9 @@ def env(lo, hi, pad=0.005):
     c = tuple((a+b)/2 for a, b in zip(lo, hi)); s = tuple(b-a+2*pad for a, b in zip(lo, hi)); return (c, s, (0,0,0))
 d2r = math.pi/180
 vel156 = 156*d2r; vel330 = 330*d2r; vel615 = 615*d2r
-kr = ['<?xml version="1.0"?>',
-'<!-- KUKA KR 16-2 with a parallel-jaw gripper, written for celltwin from the facts in',
+def kr_header(tool):
+    return ['<?xml version="1.0"?>',
+f'<!-- KUKA KR 16-2 with {tool}, written for celltwin from the facts in',
 '     shared/reference/robots_and_sensors.md §1 (not derived from any vendor mesh or file).',
 '     Kinematic chain, joint names, axes, position and velocity limits and the flange/tool0',
 '     frames are exactly those of ros-industrial kuka_kr16_support (kr16_2_macro.xacro).',
@@ -69,7 +71,8 @@ kr = ['<?xml version="1.0"?>',
 '     5 mm). Masses: our estimates summing to about 233 kg (KUKA quotes about 235 kg);',
 '     inertias are those of the envelope boxes. Efforts and accelerations are plausible',
 '     values for a 16 kg-payload arm, not datasheet figures (none was available). -->',
-'<robot name="kr16">',
+'<robot name="kr16">']
+kr_arm = [
 '  <material name="orange"><color rgba="1 0.4 0 1"/></material>',
 '  <material name="black"><color rgba="0.12 0.12 0.12 1"/></material>',
 '  <material name="grey"><color rgba="0.55 0.55 0.58 1"/></material>',
@@ -94,7 +97,13 @@ joint('joint_a5', 'revolute', 'link_4', 'link_5', axis=(0,1,0), lim=(-2.26892802
 joint('joint_a6', 'revolute', 'link_5', 'link_6', axis=(-1,0,0), lim=(-6.10865238198, 6.10865238198, vel615, 220, 30), damping=1),
 joint('joint_a6-flange', 'fixed', 'link_6', 'flange', (0.158,0,0)),
 
-joint('flange-tool0', 'fixed', 'flange', 'tool0', rpy=(0,math.pi/2,0)),
+joint('flange-tool0', 'fixed', 'flange', 'tool0', rpy=(0,math.pi/2,0))]
+def calib_marker(parent, bracket_box):
+    return [box_link('calib_bracket', 0.05, [bracket_box], material='grey'),
+box_link('calib_marker', 0.005, [((0,0,0),(0.015,0.002),(0,0,0))], material='white', cylinder_along_z=True),
+joint(f'{parent}-calib_bracket', 'fixed', parent, 'calib_bracket'),
+joint('calib_bracket-calib_marker', 'fixed', 'calib_bracket', 'calib_marker', (0,0.13,0.028))]
+kr_gripper = [
 '  <!-- Parallel-jaw gripper on tool0: two fingers sliding along ±y, 0–100 mm opening,',
 '       80 N per finger, rubber pads (friction 1.2). `tcp` lies between the pads, 10 mm',
 '       above the finger tips. -->',
@@ -106,16 +115,43 @@ empty_link('tcp', 'tool centre point between the pads'),
 '       from the fingers, on a bracket reaching 13 cm along the tool\'s +y from the top of the',
 '       gripper: seen from above it is clear of the wrist and evenly lit, so its image centroid',
 '       is its centre. The calib_marker frame is the disc\'s centre. -->',
-box_link('calib_bracket', 0.05, [((0,0.095,0.035),(0.012,0.05,0.012),(0,0,0))], material='grey'),
-box_link('calib_marker', 0.005, [((0,0,0),(0.015,0.002),(0,0,0))], material='white', cylinder_along_z=True),
-joint('gripper_base-calib_bracket', 'fixed', 'gripper_base', 'calib_bracket'),
-joint('calib_bracket-calib_marker', 'fixed', 'calib_bracket', 'calib_marker', (0,0.13,0.028)),
+*calib_marker('gripper_base', ((0,0.095,0.035),(0.012,0.05,0.012),(0,0,0))),
 joint('tool0-gripper_base', 'fixed', 'tool0', 'gripper_base'),
 joint('gripper_finger_left', 'prismatic', 'gripper_base', 'finger_left', (0,0,0.07), axis=(0,1,0), lim=(0.0, 0.05, 0.15, 80, 1.5), damping=5),
 joint('gripper_finger_right', 'prismatic', 'gripper_base', 'finger_right', (0,0,0.07), axis=(0,-1,0), lim=(0.0, 0.05, 0.15, 80, 1.5), damping=5, mimic='gripper_finger_left'),
 joint('gripper_base-tcp', 'fixed', 'gripper_base', 'tcp', (0,0,0.15)),
 '</robot>', '']
-open('kr16/kr16.urdf','w').write('\n'.join(kr))
+open('kr16/kr16.urdf','w').write('\n'.join(kr_header('a parallel-jaw gripper') + kr_arm + kr_gripper))
+# The suction variant: the same arm with a vacuum lance for bin picking (a parallel-jaw
+# gripper cannot get its fingers between heaped parts).
+SUCTION_CUP_Z = 0.29   # cup face from tool0 (the flange), m
+def stacked_cylinders(parts):
+    # (mass, radius, z0, z1) cylinders along z -> total mass, centre of mass, principal inertias.
+    m = sum(p[0] for p in parts); zc = sum(p[0]*(p[2]+p[3])/2 for p in parts)/m
+    ixx = sum(mi*(3*r*r+(z1-z0)**2)/12 + mi*((z0+z1)/2-zc)**2 for mi, r, z0, z1 in parts)
+    izz = sum(mi*r*r/2 for mi, r, z0, z1 in parts)
+    return m, zc, (ixx, ixx, izz)
+tool_m, tool_zc, tool_i = stacked_cylinders([(0.45, 0.04, 0.0, 0.05), (0.15, 0.008, 0.05, 0.27)])
+kr_suction = [
+'  <!-- Vacuum suction tool on tool0: a flange adapter (80 mm diameter, 50 mm long, carrying',
+'       the vacuum connection), a slim lance (16 mm tube, 220 mm) that reaches between heaped',
+'       parts and over the bin walls, and a 20 mm bellows cup (20 mm long). The collision',
+'       shapes are these cylinders. `suction_cup` is the centre of the sealing lip with z along',
+'       the cup axis out of the face (290 mm from the flange); `tcp` is the same frame. The',
+'       vacuum (cup radius, pressure, seal tolerances) is set in the world file',
+'       ([robots.suction], worlds/README.md). Rubber lip: friction 1.0. -->',
+box_link('suction_tool', tool_m, [((0,0,0.025),(0.04,0.05),(0,0,0)), ((0,0,0.16),(0.008,0.22),(0,0,0))], com=(0,0,tool_zc), material='grey', principal=tool_i),
+box_link('suction_cup', 0.02, [((0,0,-0.01),(0.01,0.02),(0,0,0))], mu=1.0, material='pad', cylinder_along_z=True),
+empty_link('tcp', 'tool centre point: the centre of the cup lip'),
+'  <!-- Hand-eye calibration marker: the same matte white disc on the same bracket as the',
+'       parallel-jaw gripper\'s, at the same place relative to tool0 (13 cm along +y, 28 mm',
+'       from the flange), clear of the wrist when seen from above. -->',
+*calib_marker('suction_tool', ((0,0.079,0.035),(0.012,0.082,0.012),(0,0,0))),
+joint('tool0-suction_tool', 'fixed', 'tool0', 'suction_tool'),
+joint('suction_tool-suction_cup', 'fixed', 'suction_tool', 'suction_cup', (0,0,SUCTION_CUP_Z)),
+joint('suction_cup-tcp', 'fixed', 'suction_cup', 'tcp'),
+'</robot>', '']
+open('kr16/kr16_suction.urdf','w').write('\n'.join(kr_header('a vacuum suction tool') + kr_arm + kr_suction))
 mk = ['<?xml version="1.0"?>',
 '<!-- Meka T2 torso + A2 7-DOF right arm + S2 head, with a SwissRanger SR4000 on the trunk and a',
 '     simple two-finger hand at the palm, written for celltwin from the facts in',

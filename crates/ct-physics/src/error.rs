@@ -34,4 +34,25 @@ pub enum PhysicsError {
         /// The value.
         value: f64,
     },
+    /// A robot that carries no suction cup was asked to use one.
+    #[error("robot {0:?} has no suction cup (give it a [robots.suction] table in the world file)")]
+    NoSuction(String),
+    /// A body or link named in a query that the world does not hold.
+    #[error("no {what} named {name:?} in this world")]
+    Unknown {
+        /// What kind of thing (`"body"`, `"link of robot \"meka\""`).
+        what: String,
+        /// The name given.
+        name: String,
+    },
+    /// A body's pose or velocity became NaN or infinite.
+    #[error("body {body:?} diverged at t = {time_s:.4} s: {what}")]
+    Diverged {
+        /// The body (or `robot/joint` for a joint coordinate).
+        body: String,
+        /// Simulated time at which it was found, seconds.
+        time_s: f64,
+        /// What was not finite.
+        what: String,
+    },
 }

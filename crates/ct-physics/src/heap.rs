@@ -18,6 +18,10 @@ pub struct SettleReport {
     pub max_speed_mps: f64,
     /// Parts considered.
     pub parts: usize,
+    /// The body whose state went non-finite, if one did (settling then stops at once;
+    /// [`SimWorld::check_finite`] says what and when). Every body of a world is registered, so
+    /// this is never [`ct_types::InstanceId::BACKGROUND`] in practice.
+    pub diverged: Option<ct_types::InstanceId>,
 }
 
 /// A uniformly random rotation (Shoemake's method).
@@ -55,7 +59,8 @@ pub(crate) fn drop_heap(world: &mut SimWorld, heap: &HeapSpec) -> Result<(), Phy
 
 impl SimWorld {
     /// Steps until every part moves slower than the heap's settle speed (1 cm/s by default),
-    /// or the heap's longest settling time (3 s by default) has passed.
+    /// or the heap's longest settling time (3 s by default) has passed, or a body's state goes
+    /// non-finite (then `settled` is false and `diverged` names it).
     pub fn settle(&mut self) -> SettleReport {
         let (speed, max_s) = self.spec.heap.as_ref().map(|h| (h.settle_speed_mps, h.settle_max_s)).unwrap_or((0.01, 3.0));
         let start = self.time_s();
@@ -65,12 +70,15 @@ impl SimWorld {
         loop {
             self.step();
             let elapsed = self.time_s() - start;
+            if let Some((id, _)) = self.first_divergence() {
+                return SettleReport { settled: false, time_s: elapsed, max_speed_mps: f64::NAN, parts: self.parts().len(), diverged: Some(id.unwrap_or(ct_types::InstanceId::BACKGROUND)) };
+            }
             let max = fastest(self);
             if elapsed >= 0.1 && max < speed {
-                return SettleReport { settled: true, time_s: elapsed, max_speed_mps: max, parts: self.parts().len() };
+                return SettleReport { settled: true, time_s: elapsed, max_speed_mps: max, parts: self.parts().len(), diverged: None };
             }
             if elapsed >= max_s {
-                return SettleReport { settled: false, time_s: elapsed, max_speed_mps: max, parts: self.parts().len() };
+                return SettleReport { settled: false, time_s: elapsed, max_speed_mps: max, parts: self.parts().len(), diverged: None };
             }
         }
     }

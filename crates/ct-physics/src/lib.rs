@@ -6,16 +6,27 @@
 //! control on Rapier's implicit motor). Parts are dynamic bodies made of exact convex pieces;
 //! bins, tables, floors and conveyors are fixed bodies; conveyor belts move what rests on them
 //! through a contact-modification hook ([`ConveyorHooks`]). Heaps are dropped from seeded poses
-//! and settled; spawners put objects on belts at seeded times.
+//! and settled; spawners put objects on belts at seeded times. A robot may carry a vacuum
+//! suction cup, modelled as forces: a seal test by ray casts every step, and while sealed the
+//! vacuum's pull `ΔP·π·r²` on the part and its reaction on the cup link (never a joint).
 //!
 //! Nothing of Rapier leaves this crate: callers read a [`ct_types::SceneSnapshot`] (plain data,
-//! ground truth), joint states, and [`Contact`] reports.
+//! ground truth), joint states, [`Contact`] reports, [`SuctionState`]s and [`Clearance`]s.
 //!
 //! # Brief overview
 //! - [`SimWorld::build`], [`SimWorld::step`], [`SimWorld::settle`], [`SimWorld::snapshot`],
 //!   [`SimWorld::state_digest`].
 //! - [`SimWorld::command_joint`] with a [`JointCommand`] (a position, or a force-limited push
 //!   for grippers), [`SimWorld::joint_state`], [`SimWorld::link_poses`].
+//! - [`SimWorld::set_suction`] and [`SimWorld::suction_state`] (a [`SuctionState`]: on, sealed,
+//!   the part held, the force, why a seal failed as a [`Seal`]).
+//! - Exact clearance queries (parry's GJK/EPA; negative = penetration depth):
+//!   [`SimWorld::min_distance`] and [`SimWorld::min_distance_at`] (a robot's links, chosen by a
+//!   [`LinkFilter`], against bodies chosen by a [`BodyFilter`]) give a [`Clearance`];
+//!   [`SimWorld::shape_clearance`] and [`SimWorld::distance_to_fixtures`] (any
+//!   [`ct_types::Shape`] at a pose) give a [`ShapeClearance`].
+//! - [`SimWorld::check_finite`]: the first body whose state went NaN or infinite (Rapier
+//!   freezes such a body; [`SettleReport::diverged`] flags it too).
 //!
 //! # Example
 //! ```
@@ -36,18 +47,28 @@
 //! - URDF `<dynamics damping>` is not applied to the multibody (the servo's damping dominates).
 //! - A mesh collision shape is its convex hull.
 //! - Self-collisions within a robot are disabled.
+//! - The suction seal test sees the broad phase as of the last step: a part added or a body
+//!   teleported since is found there one step late. The vacuum switches off instantly (no
+//!   blow-off delay) and only seals on parts, not on fixtures.
 
+mod clearance;
 mod conveyor;
 mod convert;
 mod error;
+mod finite;
 mod fixtures;
 mod heap;
+mod raycast;
 mod robot;
 mod servo;
 mod shapes;
 mod spawner;
+mod suction;
+#[cfg(test)]
+mod test_worlds;
 mod world;
 
+pub use clearance::{BodyFilter, Clearance, LinkFilter, ShapeClearance};
 pub use conveyor::ConveyorHooks;
 pub use convert::{from_pose, to_pose};
 pub use error::PhysicsError;
@@ -55,4 +76,5 @@ pub use heap::SettleReport;
 pub use robot::RobotInstance;
 pub use servo::{JointCommand, JointServo, VELOCITY_MARGIN};
 pub use spawner::Spawner;
+pub use suction::{Seal, SuctionState};
 pub use world::{Contact, SimWorld};

@@ -20,6 +20,7 @@ use crate::robot::RobotInstance;
 use crate::servo::JointCommand;
 use crate::shapes::part_shapes;
 use crate::spawner::Spawner;
+use crate::suction::SuctionCup;
 
 /// Natural frequency of the contact springs, Hz (twice this against fixed bodies).
 const CONTACT_NATURAL_FREQUENCY_HZ: f32 = 120.0;
@@ -63,10 +64,10 @@ pub struct Contact {
 pub struct SimWorld {
     gravity: Vector,
     params: IntegrationParameters,
-    pipeline: PhysicsPipeline,
+    pub(crate) pipeline: PhysicsPipeline,
     islands: IslandManager,
-    broad_phase: DefaultBroadPhase,
-    narrow_phase: NarrowPhase,
+    pub(crate) broad_phase: DefaultBroadPhase,
+    pub(crate) narrow_phase: NarrowPhase,
     pub(crate) bodies: RigidBodySet,
     pub(crate) colliders: ColliderSet,
     impulse_joints: ImpulseJointSet,
@@ -75,8 +76,11 @@ pub struct SimWorld {
     ccd: CCDSolver,
     hooks: ConveyorHooks,
     pub(crate) records: Vec<BodyRecord>,
-    record_of_body: HashMap<RigidBodyHandle, usize>,
+    pub(crate) record_of_body: HashMap<RigidBodyHandle, usize>,
     pub(crate) robots: Vec<RobotInstance>,
+    pub(crate) suction: Vec<SuctionCup>,
+    /// The first non-finite state Rapier quarantined, kept until the world is rebuilt.
+    pub(crate) divergence: Option<(Option<InstanceId>, PhysicsError)>,
     part_assets: BTreeMap<PartKind, PartAssets>,
     pub(crate) spawner: Option<Spawner>,
     sensors: Vec<SensorConfig>,
@@ -128,6 +132,8 @@ impl SimWorld {
             records: Vec::new(),
             record_of_body: HashMap::new(),
             robots: Vec::new(),
+            suction: Vec::new(),
+            divergence: None,
             part_assets: BTreeMap::new(),
             spawner: None,
             sensors: spec.sensors.clone(),
@@ -162,6 +168,9 @@ impl SimWorld {
                     let visuals = Arc::new(link.visuals.clone());
                     world.register(format!("{}/{}", r.name, link.name), BodyClass::RobotLink { robot: r.name.clone(), link: link.name.clone() }, handle, visuals);
                 }
+            }
+            if let Some(s) = &r.suction {
+                world.suction.push(SuctionCup::new(world.robots.len(), s.clone(), &robot.link_bodies, &r.name)?);
             }
             world.robots.push(robot);
         }
@@ -236,7 +245,9 @@ impl SimWorld {
         true
     }
 
-    /// Advances the world by one time step.
+    /// Advances the world by one time step: spawns, drives the joints, tests the suction
+    /// cups' seals and applies their vacuum forces, then steps Rapier. A body whose state
+    /// went non-finite is reported by [`Self::check_finite`].
     pub fn step(&mut self) {
         if let Some(mut spawner) = self.spawner.take() {
             spawner.update(self);
@@ -245,6 +256,7 @@ impl SimWorld {
         for robot in &mut self.robots {
             robot.drive(self.dt, &mut self.multibodies);
         }
+        self.update_suction();
         self.pipeline.step(
             self.gravity,
             &self.params,
@@ -261,6 +273,7 @@ impl SimWorld {
             &(),
         );
         self.steps += 1;
+        self.note_quarantine();
     }
 
     /// Steps for `seconds` of simulated time (rounded to whole steps).

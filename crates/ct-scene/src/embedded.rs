@@ -11,6 +11,7 @@ pub const FILES: &[(&str, &str)] = &[
     ("worlds/bin_picking.toml", include_str!("../../../worlds/bin_picking.toml")),
     ("worlds/meka_conveyor.toml", include_str!("../../../worlds/meka_conveyor.toml")),
     ("robots/kr16/kr16.urdf", include_str!("../../../robots/kr16/kr16.urdf")),
+    ("robots/kr16/kr16_suction.urdf", include_str!("../../../robots/kr16/kr16_suction.urdf")),
     ("robots/kr16/package.xml", include_str!("../../../robots/kr16/package.xml")),
     ("robots/meka/meka.urdf", include_str!("../../../robots/meka/meka.urdf")),
     ("robots/meka/package.xml", include_str!("../../../robots/meka/package.xml")),

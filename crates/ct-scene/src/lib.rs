@@ -42,5 +42,5 @@ pub use urdf::{
 };
 pub use world::{
     BinSpec, ConveyorSpec, HeapSpec, PartPlacement, PhysicsSettings, RegionSpec, RobotSpec, ServoGains, SpawnerSpec,
-    TableSpec, WorldSpec, load_world, parse_world,
+    SuctionSpec, TableSpec, WorldSpec, load_world, parse_world,
 };

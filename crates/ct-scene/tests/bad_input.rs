@@ -178,3 +178,23 @@ fn negative_mass_and_two_roots_are_rejected() {
     let e = robot_error("<robot name=\"t\"><link name=\"a\"/><link name=\"b\"/></robot>", &[]);
     assert!(e.to_string().contains("found 2 roots: a, b"), "{e}");
 }
+
+#[test]
+fn suction_cups_are_checked_against_the_urdf_and_physics() {
+    let base = format!("{MINIMAL}\n[[robots]]\nname = \"kr16\"\nurdf = \"../robots/kr16/kr16_suction.urdf\"\n[robots.suction]\n");
+    let e = world_error(&format!("{base}link = \"suction_lip\"\n"));
+    check(&e, WORLD, "robots[0].suction.link", "no link \"suction_lip\"");
+    // `tcp` is an empty frame: no body to hold a part against.
+    let e = world_error(&format!("{base}link = \"tcp\"\n"));
+    check(&e, WORLD, "robots[0].suction.link", "needs an <inertial> and a <collision>");
+    let e = world_error(&format!("{base}link = \"suction_cup\"\nvacuum_kpa = 150.0\n"));
+    check(&e, WORLD, "robots[0].suction.vacuum_kpa", "no vacuum exceeds one atmosphere");
+    let e = world_error(&format!("{base}link = \"suction_cup\"\ncup_radius_m = nan\n"));
+    check(&e, WORLD, "robots[0].suction.cup_radius_m", "got NaN");
+    let e = world_error(&format!("{base}link = \"suction_cup\"\nseal_angle_deg = 95.0\n"));
+    check(&e, WORLD, "robots[0].suction.seal_angle_deg", "got 95");
+    let e = world_error(&format!("{base}link = \"suction_cup\"\nrim_points = 2\n"));
+    check(&e, WORLD, "robots[0].suction.rim_points", "between 3 and 64, got 2");
+    let e = world_error(&format!("{base}link = \"suction_cup\"\nseal_distance = 0.004\n"));
+    check(&e, WORLD, "robots[0].suction.seal_distance", "unknown field");
+}

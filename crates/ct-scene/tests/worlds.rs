@@ -43,3 +43,25 @@ fn bin_world_puts_the_dfd_sensor_86_cm_above_the_bin_floor() {
     assert_eq!(heap.count, 30);
     assert_eq!(heap.kinds.len(), 5);
 }
+
+#[test]
+fn bin_world_has_a_suction_kr16_and_an_out_tray() {
+    let w = load_world(&embedded::source(), Path::new("worlds/bin_picking.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let robot = &w.robots[0];
+    let suction = robot.suction.as_ref().expect("the KR16 carries a suction cup");
+    assert_eq!(robot.model.links[suction.link_index].name, "suction_cup");
+    // A 20 mm cup at 60 kPa: about 19 N, far more than a 50 g part weighs.
+    let force = suction.holding_force_n();
+    assert!((force - 60e3 * std::f64::consts::PI * 1e-4).abs() < 1e-9 && force > 18.0, "{force}");
+    assert!(robot.model.link_index("calib_marker").is_some() && robot.model.link_index("tcp").is_some());
+    // The arm is the KR16's: same joints as the parallel-jaw variant's arm.
+    let pj = load_world(&embedded::source(), Path::new("worlds/kr16_stereo.toml")).unwrap_or_else(|e| panic!("{e}"));
+    for name in ["joint_a1", "joint_a2", "joint_a3", "joint_a4", "joint_a5", "joint_a6"] {
+        let a = &robot.model.joints[robot.model.joint_index(name).expect("joint")];
+        let b = &pj.robots[0].model.joints[pj.robots[0].model.joint_index(name).expect("joint")];
+        assert_eq!((a.parent_from_joint, a.axis, a.limits), (b.parent_from_joint, b.axis, b.limits), "{name}");
+    }
+    assert_eq!(w.bins.len(), 2, "the heap's bin and the out-tray");
+    assert_eq!(w.bins[1].name, "out_tray");
+    assert_eq!(w.heap.as_ref().map(|h| h.bin), Some(0));
+}

@@ -68,6 +68,23 @@ pub(crate) struct RobotEntry {
     pub initial_positions_m: BTreeMap<String, f64>,
     #[serde(default)]
     pub servo: ServoEntry,
+    pub suction: Option<SuctionEntry>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct SuctionEntry {
+    pub link: String,
+    #[serde(default = "d_cup_radius")]
+    pub cup_radius_m: f64,
+    #[serde(default = "d_vacuum_kpa")]
+    pub vacuum_kpa: f64,
+    #[serde(default = "d_seal_distance")]
+    pub seal_distance_m: f64,
+    #[serde(default = "d_seal_angle")]
+    pub seal_angle_deg: f64,
+    #[serde(default = "d_rim_points")]
+    pub rim_points: usize,
 }
 
 #[derive(Debug, Deserialize)]
@@ -324,4 +341,19 @@ fn d_max_objects() -> usize {
 }
 fn d_penumbra() -> f64 {
     10.0
+}
+fn d_cup_radius() -> f64 {
+    0.010
+}
+fn d_vacuum_kpa() -> f64 {
+    60.0
+}
+fn d_seal_distance() -> f64 {
+    0.004
+}
+fn d_seal_angle() -> f64 {
+    15.0
+}
+fn d_rim_points() -> usize {
+    12
 }

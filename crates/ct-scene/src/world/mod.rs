@@ -9,8 +9,10 @@
 
 mod file;
 mod spec;
+mod suction;
 
 pub use spec::{
     BinSpec, ConveyorSpec, HeapSpec, PartPlacement, PhysicsSettings, RegionSpec, RobotSpec, ServoGains, SpawnerSpec,
     TableSpec, WorldSpec, load_world, parse_world,
 };
+pub use suction::SuctionSpec;

@@ -9,6 +9,7 @@ use ct_types::sensor::{Mount, SensorConfig, SensorModel};
 use ct_types::{Iso3, PartKind, PoseSpec, UnitQuat, Vec3, na};
 
 use super::file::{self, WorldFile};
+use super::suction::{self, SuctionSpec};
 use crate::error::SceneError;
 use crate::source::{Source, normalize};
 use crate::urdf::{JointKind, RobotModel, load_robot};
@@ -59,6 +60,8 @@ pub struct RobotSpec {
     pub initial_positions: Vec<f64>,
     /// Drive tuning.
     pub servo: ServoGains,
+    /// The vacuum suction cup, if the robot carries one (`[robots.suction]`).
+    pub suction: Option<SuctionSpec>,
 }
 
 /// A table: a top slab on four legs, optionally tilted.
@@ -422,7 +425,8 @@ impl Checker<'_> {
             acceleration_per_velocity: self.positive(&f("servo.acceleration_per_velocity"), s.acceleration_per_velocity)?,
         };
         let initial_positions = model.complete_positions(&q);
-        Ok(RobotSpec { name: r.name.clone(), model: Arc::new(model), world_from_base, initial_positions, servo })
+        let suction = r.suction.as_ref().map(|e| suction::check(&self.file, &f("suction"), e, &model)).transpose()?;
+        Ok(RobotSpec { name: r.name.clone(), model: Arc::new(model), world_from_base, initial_positions, servo, suction })
     }
 
     fn table(&self, i: usize, t: &file::TableEntry) -> Result<TableSpec, SceneError> {

@@ -1,0 +1,69 @@
+//! Non-finite state: which body diverged, and when.
+//!
+//! Rapier contains NaN and infinite state itself: a body whose pose or velocity goes
+//! non-finite during a step is rolled back to its last finite pose, zeroed and disabled, and
+//! reported for that step only. The world keeps the first such report (the body would
+//! otherwise hang frozen in mid-air with nothing saying why) and also scans the state it can
+//! see, including every robot joint coordinate.
+
+use ct_types::InstanceId;
+
+use crate::error::PhysicsError;
+use crate::world::SimWorld;
+
+impl SimWorld {
+    /// Records the first body or collider Rapier quarantined in the last step.
+    pub(crate) fn note_quarantine(&mut self) {
+        if self.divergence.is_some() {
+            return;
+        }
+        let quarantine = self.pipeline.quarantine();
+        let body = quarantine.bodies().first().copied().map(|h| (h, "its pose or velocity became non-finite; Rapier froze it at its last finite pose"));
+        let collider = quarantine.colliders().first().and_then(|c| self.colliders.get(*c)).and_then(|c| c.parent()).map(|h| (h, "its collision geometry became non-finite; Rapier disabled it"));
+        if let Some((handle, what)) = body.or(collider) {
+            let record = self.record_of_body.get(&handle).map(|&i| &self.records[i]);
+            let (id, name) = record.map(|r| (Some(r.id), r.name.clone())).unwrap_or((None, format!("{handle:?}")));
+            self.divergence = Some((id, PhysicsError::Diverged { body: name, time_s: self.time_s(), what: what.to_string() }));
+        }
+    }
+
+    /// `Ok` while every body's pose and velocity and every joint coordinate are finite and no
+    /// body has diverged since the world was built; otherwise the first body found, with when
+    /// and what.
+    pub fn check_finite(&self) -> Result<(), PhysicsError> {
+        match self.first_divergence() {
+            Some((_, e)) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    /// The first diverged body (its id when it is one the world knows) and the error naming it.
+    pub(crate) fn first_divergence(&self) -> Option<(Option<InstanceId>, PhysicsError)> {
+        if let Some(d) = &self.divergence {
+            return Some(d.clone());
+        }
+        let diverged = |body: String, what: String| PhysicsError::Diverged { body, time_s: self.time_s(), what };
+        for r in &self.records {
+            let Some(rb) = self.bodies.get(r.handle) else { continue };
+            let p = rb.position();
+            if !(p.translation.is_finite() && p.rotation.is_finite()) {
+                return Some((Some(r.id), diverged(r.name.clone(), "its pose is not finite".into())));
+            }
+            if !(rb.linvel().is_finite() && rb.angvel().is_finite()) {
+                return Some((Some(r.id), diverged(r.name.clone(), "its velocity is not finite".into())));
+            }
+        }
+        for robot in &self.robots {
+            let (q, v) = robot.joint_state(&self.multibodies);
+            for (j, joint) in robot.model.joints.iter().enumerate() {
+                if q[j].is_finite() && v[j].is_finite() {
+                    continue;
+                }
+                let child = robot.link_bodies[joint.child].and_then(|h| self.record_of_body.get(&h)).map(|&i| self.records[i].id);
+                let what = format!("joint {:?} position {} velocity {}", joint.name, q[j], v[j]);
+                return Some((child, diverged(format!("{}/{}", robot.name, robot.model.links[joint.child].name), what)));
+            }
+        }
+        None
+    }
+}

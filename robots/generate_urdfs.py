@@ -124,23 +124,23 @@ joint('gripper_base-tcp', 'fixed', 'gripper_base', 'tcp', (0,0,0.15)),
 open('kr16/kr16.urdf','w').write('\n'.join(kr_header('a parallel-jaw gripper') + kr_arm + kr_gripper))
 # The suction variant: the same arm with a vacuum lance for bin picking (a parallel-jaw
 # gripper cannot get its fingers between heaped parts).
-SUCTION_CUP_Z = 0.29   # cup face from tool0 (the flange), m
+SUCTION_CUP_Z = 0.34   # cup face from tool0 (the flange), m
 def stacked_cylinders(parts):
     # (mass, radius, z0, z1) cylinders along z -> total mass, centre of mass, principal inertias.
     m = sum(p[0] for p in parts); zc = sum(p[0]*(p[2]+p[3])/2 for p in parts)/m
     ixx = sum(mi*(3*r*r+(z1-z0)**2)/12 + mi*((z0+z1)/2-zc)**2 for mi, r, z0, z1 in parts)
     izz = sum(mi*r*r/2 for mi, r, z0, z1 in parts)
     return m, zc, (ixx, ixx, izz)
-tool_m, tool_zc, tool_i = stacked_cylinders([(0.45, 0.04, 0.0, 0.05), (0.15, 0.008, 0.05, 0.27)])
+tool_m, tool_zc, tool_i = stacked_cylinders([(0.45, 0.04, 0.0, 0.05), (0.18, 0.008, 0.05, 0.32)])
 kr_suction = [
 '  <!-- Vacuum suction tool on tool0: a flange adapter (80 mm diameter, 50 mm long, carrying',
-'       the vacuum connection), a slim lance (16 mm tube, 220 mm) that reaches between heaped',
-'       parts and over the bin walls, and a 20 mm bellows cup (20 mm long). The collision',
-'       shapes are these cylinders. `suction_cup` is the centre of the sealing lip with z along',
-'       the cup axis out of the face (290 mm from the flange); `tcp` is the same frame. The',
-'       vacuum (cup radius, pressure, seal tolerances) is set in the world file',
-'       ([robots.suction], worlds/README.md). Rubber lip: friction 1.0. -->',
-box_link('suction_tool', tool_m, [((0,0,0.025),(0.04,0.05),(0,0,0)), ((0,0,0.16),(0.008,0.22),(0,0,0))], com=(0,0,tool_zc), material='grey', principal=tool_i),
+'       the vacuum connection), a slim lance (16 mm tube, 270 mm) that reaches between heaped',
+'       parts and keeps the wrist above the bin walls, and a 20 mm bellows cup (20 mm long).',
+'       The collision shapes are these cylinders. `suction_cup` is the centre of the sealing',
+'       lip with z along the cup axis out of the face (340 mm from the flange); `tcp` is the',
+'       same frame. The vacuum (cup radius, pressure, seal tolerances) is set in the world',
+'       file ([robots.suction], worlds/README.md). Rubber lip: friction 1.0. -->',
+box_link('suction_tool', tool_m, [((0,0,0.025),(0.04,0.05),(0,0,0)), ((0,0,0.185),(0.008,0.27),(0,0,0))], com=(0,0,tool_zc), material='grey', principal=tool_i),
 box_link('suction_cup', 0.02, [((0,0,-0.01),(0.01,0.02),(0,0,0))], mu=1.0, material='pad', cylinder_along_z=True),
 empty_link('tcp', 'tool centre point: the centre of the cup lip'),
 '  <!-- Hand-eye calibration marker: the same matte white disc on the same bracket as the',

@@ -195,17 +195,17 @@
     <child link="tool0"/>
   </joint>
   <!-- Vacuum suction tool on tool0: a flange adapter (80 mm diameter, 50 mm long, carrying
-       the vacuum connection), a slim lance (16 mm tube, 220 mm) that reaches between heaped
-       parts and over the bin walls, and a 20 mm bellows cup (20 mm long). The collision
-       shapes are these cylinders. `suction_cup` is the centre of the sealing lip with z along
-       the cup axis out of the face (290 mm from the flange); `tcp` is the same frame. The
-       vacuum (cup radius, pressure, seal tolerances) is set in the world file
-       ([robots.suction], worlds/README.md). Rubber lip: friction 1.0. -->
+       the vacuum connection), a slim lance (16 mm tube, 270 mm) that reaches between heaped
+       parts and keeps the wrist above the bin walls, and a 20 mm bellows cup (20 mm long).
+       The collision shapes are these cylinders. `suction_cup` is the centre of the sealing
+       lip with z along the cup axis out of the face (340 mm from the flange); `tcp` is the
+       same frame. The vacuum (cup radius, pressure, seal tolerances) is set in the world
+       file ([robots.suction], worlds/README.md). Rubber lip: friction 1.0. -->
   <link name="suction_tool">
     <inertial>
-      <origin xyz="0 0 0.05875" rpy="0 0 0"/>
-      <mass value="0.6"/>
-      <inertia ixx="0.002931" ixy="0" ixz="0" iyy="0.002931" iyz="0" izz="0.0003648"/>
+      <origin xyz="0 0 0.070714" rpy="0 0 0"/>
+      <mass value="0.63"/>
+      <inertia ixx="0.004662" ixy="0" ixz="0" iyy="0.004662" iyz="0" izz="0.00036576"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.025" rpy="0 0 0"/>
@@ -217,13 +217,13 @@
       <geometry><cylinder radius="0.04" length="0.05"/></geometry>
     </collision>
     <visual>
-      <origin xyz="0 0 0.16" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.008" length="0.22"/></geometry>
+      <origin xyz="0 0 0.185" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.008" length="0.27"/></geometry>
       <material name="grey"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0.16" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.008" length="0.22"/></geometry>
+      <origin xyz="0 0 0.185" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.008" length="0.27"/></geometry>
     </collision>
   </link>
   <link name="suction_cup">
@@ -299,7 +299,7 @@
     <child link="suction_tool"/>
   </joint>
   <joint name="suction_tool-suction_cup" type="fixed">
-    <origin xyz="0 0 0.29" rpy="0 0 0"/>
+    <origin xyz="0 0 0.34" rpy="0 0 0"/>
     <parent link="suction_tool"/>
     <child link="suction_cup"/>
   </joint>

@@ -131,6 +131,16 @@ fn closest(queries: &[Placed], targets: &[(usize, Placed)]) -> Option<Best> {
 }
 
 impl SimWorld {
+    /// Where collider `co` is now: its body's pose times its offset. (Rapier moves colliders
+    /// with their bodies only when it steps, so after a teleport `Collider::position` lags.)
+    pub(crate) fn collider_pose(&self, co: &Collider) -> Pose {
+        let body = co.parent().and_then(|b| self.bodies.get(b)).map(|rb| *rb.position());
+        match (body, co.position_wrt_parent()) {
+            (Some(body), Some(offset)) => body * *offset,
+            _ => *co.position(),
+        }
+    }
+
     /// The smallest distance between the collision shapes of `links` of robot `robot`, as it
     /// stands now, and the bodies `others` admits (never the robot's own links). `None` when
     /// there is no pair to measure (no link with a shape, or no body).
@@ -245,10 +255,13 @@ impl SimWorld {
                 if !co.is_enabled() {
                     continue;
                 }
-                let pose = *co.position();
+                let pose = self.collider_pose(co);
                 out.push((i, Placed { owner: 0, pose, shape: co.shape(), aabb: co.shape().compute_aabb(&pose) }));
             }
         }
         Ok(out)
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -67,3 +67,50 @@ impl SimWorld {
         None
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::PhysicsError;
+    use crate::test_worlds::gantry_world;
+
+    const PART: &str = "[[parts]]\nname = \"p\"\nkind = \"square_prism\"\non = \"table\"\n";
+
+    #[test]
+    fn a_healthy_world_is_finite_and_settles_without_a_divergence() {
+        let mut w = gantry_world(0.0, 15.0, PART);
+        w.step_for(0.2);
+        assert_eq!(w.check_finite(), Ok(()));
+        let report = w.settle();
+        assert!(report.settled && report.diverged.is_none(), "{report:?}");
+    }
+
+    #[test]
+    fn a_part_whose_velocity_goes_nan_is_named_and_stops_the_settling() {
+        let mut w = gantry_world(0.0, 15.0, PART);
+        w.step_for(0.1);
+        let id = w.parts()[0].0;
+        let handle = w.records.iter().find(|r| r.id == id).map(|r| r.handle).expect("part");
+        w.bodies[handle].set_linvel(rapier3d::math::Vector::new(f32::NAN, 0.0, 0.0), true);
+        let report = w.settle();
+        assert!(!report.settled, "{report:?}");
+        assert_eq!(report.diverged, Some(id));
+        let e = w.check_finite().expect_err("the part diverged");
+        assert!(matches!(&e, PhysicsError::Diverged { body, .. } if body == "p"), "{e}");
+        assert!(e.to_string().starts_with("body \"p\" diverged at t = 0.1"), "{e}");
+        // Rapier froze it at its last finite pose; the report stays.
+        w.step_for(0.1);
+        assert_eq!(w.check_finite(), Err(e));
+        assert!(w.parts()[0].2.translation.vector.iter().all(|x| x.is_finite()));
+    }
+
+    #[test]
+    fn a_joint_velocity_gone_nan_names_the_robot_link() {
+        let mut w = gantry_world(0.0, 15.0, "");
+        let dof = w.robots[0].dofs.iter().flatten().next().copied().expect("a moving joint");
+        if let Some((mb, _)) = w.multibodies.get_mut(dof.handle) {
+            mb.generalized_velocity_mut()[0] = f32::INFINITY;
+        }
+        let e = w.check_finite().expect_err("a joint velocity is infinite");
+        assert!(matches!(&e, PhysicsError::Diverged { body, what, .. } if body == "gantry/carriage_x" && what.contains("joint \"x\"")), "{e}");
+    }
+}

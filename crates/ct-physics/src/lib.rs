@@ -47,9 +47,14 @@
 //! - URDF `<dynamics damping>` is not applied to the multibody (the servo's damping dominates).
 //! - A mesh collision shape is its convex hull.
 //! - Self-collisions within a robot are disabled.
-//! - The suction seal test sees the broad phase as of the last step: a part added or a body
-//!   teleported since is found there one step late. The vacuum switches off instantly (no
-//!   blow-off delay) and only seals on parts, not on fixtures.
+//! - The suction seal test finds its candidates in the broad phase as of the last step: a part
+//!   added or teleported far since is found one step late. The vacuum switches off instantly
+//!   (no blow-off delay) and only seals on parts, not on fixtures. A held part sinks about
+//!   4 mm into the cup's collision shape under the vacuum's pull (the contacts' compliance;
+//!   read it as the bellows contracting).
+//! - parry's GJK ray casts on hulls and cylinders are wrong at the centimetre scale; the
+//!   crate casts its own (`raycast`). Distance queries (GJK/EPA) are exact at that scale
+//!   (tested against analytic distances).
 
 mod clearance;
 mod conveyor;

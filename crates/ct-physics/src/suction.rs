@@ -174,8 +174,9 @@ impl SimWorld {
         }
     }
 
-    /// The seal test of `cup` on the current state (ray casts against the broad phase as of the
-    /// last step: a body teleported since is seen where it was).
+    /// The seal test of `cup` on the current state: candidates from the broad phase (its boxes
+    /// as of the last step, loosened by Rapier's prediction margin), exact ray casts on their
+    /// shapes where their bodies are now.
     fn test_seal(&self, cup: &SuctionCup) -> SuctionState {
         let spec = &cup.spec;
         let Some(cup_pose) = self.bodies.get(cup.cup_body).map(|rb| *rb.position()) else { return SuctionState::off() };
@@ -188,13 +189,13 @@ impl SimWorld {
         let rays: Vec<Ray> = points.iter().map(|p| Ray::new(cup_pose.transform_point(*p) - axis * RAY_BACKOFF_M, axis)).collect();
         // Candidates from the broad phase, then exact casts (see `raycast`).
         let span = Aabb::from_points(rays.iter().flat_map(|r| [r.origin, r.point_at(reach)]));
-        let candidates: Vec<(ColliderHandle, &Collider)> = query.intersect_aabb_conservative(span).collect();
+        let candidates: Vec<(ColliderHandle, &Collider, Pose)> = query.intersect_aabb_conservative(span).map(|(h, co)| (h, co, self.collider_pose(co))).collect();
         let (mut hit, mut first_body, mut straddles, mut not_part) = (0usize, None, false, false);
         let (mut max_gap, mut max_tilt, mut centre) = (f64::NEG_INFINITY, 0.0f64, None);
         for (k, ray) in rays.iter().enumerate() {
             let nearest = candidates
                 .iter()
-                .filter_map(|(h, co)| raycast::cast(co.shape(), co.position(), ray, reach).map(|(t, n)| (t, n, *h)))
+                .filter_map(|(h, co, pose)| raycast::cast(co.shape(), pose, ray, reach).map(|(t, n)| (t, n, *h)))
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             let Some((toi, normal, collider)) = nearest else { continue };
             hit += 1;

@@ -122,9 +122,17 @@ fn closest(queries: &[Placed], targets: &[(usize, Placed)]) -> Option<Best> {
             break;
         }
         let (q, (record, t)) = (&queries[i], &targets[k]);
-        let Ok(Some(c)) = query::contact(&q.pose, q.shape, &t.pose, t.shape, limit.max(0.0)) else { continue };
+        let Ok(Some(c)) = query::contact(&q.pose, q.shape, &t.pose, t.shape, limit.max(0.0)) else {
+            continue;
+        };
         if best.as_ref().is_none_or(|b| c.dist < b.distance) {
-            best = Some(Best { distance: c.dist, owner: q.owner, record: *record, point_query: c.point1, point_target: c.point2 });
+            best = Some(Best {
+                distance: c.dist,
+                owner: q.owner,
+                record: *record,
+                point_query: c.point1,
+                point_target: c.point2,
+            });
         }
     }
     best
@@ -134,7 +142,10 @@ impl SimWorld {
     /// Where collider `co` is now: its body's pose times its offset. (Rapier moves colliders
     /// with their bodies only when it steps, so after a teleport `Collider::position` lags.)
     pub(crate) fn collider_pose(&self, co: &Collider) -> Pose {
-        let body = co.parent().and_then(|b| self.bodies.get(b)).map(|rb| *rb.position());
+        let body = co
+            .parent()
+            .and_then(|b| self.bodies.get(b))
+            .map(|rb| *rb.position());
         match (body, co.position_wrt_parent()) {
             (Some(body), Some(offset)) => body * *offset,
             _ => *co.position(),
@@ -144,34 +155,88 @@ impl SimWorld {
     /// The smallest distance between the collision shapes of `links` of robot `robot`, as it
     /// stands now, and the bodies `others` admits (never the robot's own links). `None` when
     /// there is no pair to measure (no link with a shape, or no body).
-    pub fn min_distance(&self, robot: &str, links: &LinkFilter, others: &BodyFilter) -> Result<Option<Clearance>, PhysicsError> {
+    pub fn min_distance(
+        &self,
+        robot: &str,
+        links: &LinkFilter,
+        others: &BodyFilter,
+    ) -> Result<Option<Clearance>, PhysicsError> {
         let r = self.robot(robot)?;
-        let poses: Vec<Option<Pose>> = r.body_poses_in(&self.bodies).iter().map(|p| p.as_ref().map(to_pose)).collect();
+        let poses: Vec<Option<Pose>> = r
+            .body_poses_in(&self.bodies)
+            .iter()
+            .map(|p| p.as_ref().map(to_pose))
+            .collect();
         self.robot_clearance(robot, &poses, links, others)
     }
 
     /// Like [`Self::min_distance`] with robot `robot` at joint positions `positions` (one per
     /// URDF joint, as [`Self::command_positions`] takes them) instead of where it stands:
     /// for checking a plan against the world. Other bodies are where they are now.
-    pub fn min_distance_at(&self, robot: &str, positions: &[f64], links: &LinkFilter, others: &BodyFilter) -> Result<Option<Clearance>, PhysicsError> {
+    pub fn min_distance_at(
+        &self,
+        robot: &str,
+        positions: &[f64],
+        links: &LinkFilter,
+        others: &BodyFilter,
+    ) -> Result<Option<Clearance>, PhysicsError> {
         let r = self.robot(robot)?;
         if positions.len() != r.model.joints.len() || positions.iter().any(|q| !q.is_finite()) {
-            return Err(PhysicsError::Joint { robot: robot.to_string(), message: format!("expected {} finite joint positions, got {:?}", r.model.joints.len(), positions) });
+            return Err(PhysicsError::Joint {
+                robot: robot.to_string(),
+                message: format!(
+                    "expected {} finite joint positions, got {:?}",
+                    r.model.joints.len(),
+                    positions
+                ),
+            });
         }
-        let poses: Vec<Option<Pose>> = r.model.forward_kinematics(positions).iter().map(|p| Some(to_pose(&(r.world_from_base * p)))).collect();
+        let poses: Vec<Option<Pose>> = r
+            .model
+            .forward_kinematics(positions)
+            .iter()
+            .map(|p| Some(to_pose(&(r.world_from_base * p))))
+            .collect();
         self.robot_clearance(robot, &poses, links, others)
     }
 
     /// The smallest distance between `shape` at `world_from_shape` and the bodies `others`
     /// admits.
-    pub fn shape_clearance(&self, shape: &Shape, world_from_shape: &Iso3, others: &BodyFilter) -> Result<Option<ShapeClearance>, PhysicsError> {
-        let (parry_shape, offset) = collider_shape(shape).map_err(|message| PhysicsError::Shape { body: "query shape".into(), message })?;
-        if !(world_from_shape.translation.vector.iter().all(|x| x.is_finite()) && world_from_shape.rotation.coords.iter().all(|x| x.is_finite())) {
-            return Err(PhysicsError::Shape { body: "query shape".into(), message: "its pose is not finite".into() });
+    pub fn shape_clearance(
+        &self,
+        shape: &Shape,
+        world_from_shape: &Iso3,
+        others: &BodyFilter,
+    ) -> Result<Option<ShapeClearance>, PhysicsError> {
+        let (parry_shape, offset) =
+            collider_shape(shape).map_err(|message| PhysicsError::Shape {
+                body: "query shape".into(),
+                message,
+            })?;
+        if !(world_from_shape
+            .translation
+            .vector
+            .iter()
+            .all(|x| x.is_finite())
+            && world_from_shape
+                .rotation
+                .coords
+                .iter()
+                .all(|x| x.is_finite()))
+        {
+            return Err(PhysicsError::Shape {
+                body: "query shape".into(),
+                message: "its pose is not finite".into(),
+            });
         }
         let pose = to_pose(world_from_shape) * offset;
         let aabb = parry_shape.compute_aabb(&pose);
-        let queries = [Placed { owner: 0, pose, shape: parry_shape.as_ref(), aabb }];
+        let queries = [Placed {
+            owner: 0,
+            pose,
+            shape: parry_shape.as_ref(),
+            aabb,
+        }];
         let targets = self.targets(None, others)?;
         Ok(closest(&queries, &targets).map(|b| ShapeClearance {
             distance_m: f64::from(b.distance),
@@ -184,14 +249,29 @@ impl SimWorld {
 
     /// The smallest distance between `shape` at `world_from_shape` and the fixtures (floor,
     /// tables, bins, conveyors): the static geometry a plan must clear.
-    pub fn distance_to_fixtures(&self, shape: &Shape, world_from_shape: &Iso3) -> Result<Option<ShapeClearance>, PhysicsError> {
+    pub fn distance_to_fixtures(
+        &self,
+        shape: &Shape,
+        world_from_shape: &Iso3,
+    ) -> Result<Option<ShapeClearance>, PhysicsError> {
         self.shape_clearance(shape, world_from_shape, &BodyFilter::Fixtures)
     }
 
-    fn robot_clearance(&self, robot: &str, link_poses: &[Option<Pose>], links: &LinkFilter, others: &BodyFilter) -> Result<Option<Clearance>, PhysicsError> {
+    fn robot_clearance(
+        &self,
+        robot: &str,
+        link_poses: &[Option<Pose>],
+        links: &LinkFilter,
+        others: &BodyFilter,
+    ) -> Result<Option<Clearance>, PhysicsError> {
         let r = self.robot(robot)?;
         let model = &r.model;
-        let index = |name: &str| model.link_index(name).ok_or_else(|| PhysicsError::Unknown { what: format!("link of robot {robot:?}"), name: name.to_string() });
+        let index = |name: &str| {
+            model.link_index(name).ok_or_else(|| PhysicsError::Unknown {
+                what: format!("link of robot {robot:?}"),
+                name: name.to_string(),
+            })
+        };
         let chosen: Vec<usize> = match links {
             LinkFilter::All => (0..model.links.len()).collect(),
             LinkFilter::Named(names) => names.iter().map(|n| index(n)).collect::<Result<_, _>>()?,
@@ -208,12 +288,25 @@ impl SimWorld {
         };
         let mut queries = Vec::new();
         for l in chosen {
-            let (Some(body), Some(link_pose)) = (r.link_bodies[l], link_poses.get(l).copied().flatten()) else { continue };
-            let Some(rb) = self.bodies.get(body) else { continue };
+            let (Some(body), Some(link_pose)) =
+                (r.link_bodies[l], link_poses.get(l).copied().flatten())
+            else {
+                continue;
+            };
+            let Some(rb) = self.bodies.get(body) else {
+                continue;
+            };
             for &c in rb.colliders() {
-                let Some(co) = self.colliders.get(c) else { continue };
+                let Some(co) = self.colliders.get(c) else {
+                    continue;
+                };
                 let pose = link_pose * co.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY);
-                queries.push(Placed { owner: l, pose, shape: co.shape(), aabb: co.shape().compute_aabb(&pose) });
+                queries.push(Placed {
+                    owner: l,
+                    pose,
+                    shape: co.shape(),
+                    aabb: co.shape().compute_aabb(&pose),
+                });
             }
         }
         let targets = self.targets(Some(robot), others)?;
@@ -229,19 +322,45 @@ impl SimWorld {
 
     /// The colliders of the bodies `filter` admits, with their record index, excluding robot
     /// `exclude`'s links.
-    fn targets(&self, exclude: Option<&str>, filter: &BodyFilter) -> Result<Vec<(usize, Placed<'_>)>, PhysicsError> {
+    fn targets(
+        &self,
+        exclude: Option<&str>,
+        filter: &BodyFilter,
+    ) -> Result<Vec<(usize, Placed<'_>)>, PhysicsError> {
         let own = |class: &BodyClass| matches!(class, BodyClass::RobotLink { robot, .. } if Some(robot.as_str()) == exclude);
         let admitted: Vec<usize> = match filter {
-            BodyFilter::Fixtures => (0..self.records.len()).filter(|&i| matches!(self.records[i].class, BodyClass::Fixture { .. })).collect(),
-            BodyFilter::Parts => (0..self.records.len()).filter(|&i| matches!(self.records[i].class, BodyClass::Part { .. })).collect(),
-            BodyFilter::AllOthers => (0..self.records.len()).filter(|&i| !own(&self.records[i].class)).collect(),
+            BodyFilter::Fixtures => (0..self.records.len())
+                .filter(|&i| matches!(self.records[i].class, BodyClass::Fixture { .. }))
+                .collect(),
+            BodyFilter::Parts => (0..self.records.len())
+                .filter(|&i| matches!(self.records[i].class, BodyClass::Part { .. }))
+                .collect(),
+            BodyFilter::AllOthers => (0..self.records.len())
+                .filter(|&i| !own(&self.records[i].class))
+                .collect(),
             BodyFilter::Named(names) => names
                 .iter()
-                .map(|n| self.records.iter().position(|r| &r.name == n).ok_or_else(|| PhysicsError::Unknown { what: "body".into(), name: n.clone() }))
+                .map(|n| {
+                    self.records
+                        .iter()
+                        .position(|r| &r.name == n)
+                        .ok_or_else(|| PhysicsError::Unknown {
+                            what: "body".into(),
+                            name: n.clone(),
+                        })
+                })
                 .collect::<Result<_, _>>()?,
             BodyFilter::Ids(ids) => ids
                 .iter()
-                .map(|id| self.records.iter().position(|r| r.id == *id).ok_or_else(|| PhysicsError::Unknown { what: "body".into(), name: format!("{id:?}") }))
+                .map(|id| {
+                    self.records
+                        .iter()
+                        .position(|r| r.id == *id)
+                        .ok_or_else(|| PhysicsError::Unknown {
+                            what: "body".into(),
+                            name: format!("{id:?}"),
+                        })
+                })
                 .collect::<Result<_, _>>()?,
         };
         let mut out = Vec::new();
@@ -249,14 +368,26 @@ impl SimWorld {
             if own(&self.records[i].class) {
                 continue;
             }
-            let Some(rb) = self.bodies.get(self.records[i].handle) else { continue };
+            let Some(rb) = self.bodies.get(self.records[i].handle) else {
+                continue;
+            };
             for &c in rb.colliders() {
-                let Some(co) = self.colliders.get(c) else { continue };
+                let Some(co) = self.colliders.get(c) else {
+                    continue;
+                };
                 if !co.is_enabled() {
                     continue;
                 }
                 let pose = self.collider_pose(co);
-                out.push((i, Placed { owner: 0, pose, shape: co.shape(), aabb: co.shape().compute_aabb(&pose) }));
+                out.push((
+                    i,
+                    Placed {
+                        owner: 0,
+                        pose,
+                        shape: co.shape(),
+                        aabb: co.shape().compute_aabb(&pose),
+                    },
+                ));
             }
         }
         Ok(out)

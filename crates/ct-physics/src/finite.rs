@@ -18,12 +18,36 @@ impl SimWorld {
             return;
         }
         let quarantine = self.pipeline.quarantine();
-        let body = quarantine.bodies().first().copied().map(|h| (h, "its pose or velocity became non-finite; Rapier froze it at its last finite pose"));
-        let collider = quarantine.colliders().first().and_then(|c| self.colliders.get(*c)).and_then(|c| c.parent()).map(|h| (h, "its collision geometry became non-finite; Rapier disabled it"));
+        let body = quarantine.bodies().first().copied().map(|h| {
+            (
+                h,
+                "its pose or velocity became non-finite; Rapier froze it at its last finite pose",
+            )
+        });
+        let collider = quarantine
+            .colliders()
+            .first()
+            .and_then(|c| self.colliders.get(*c))
+            .and_then(|c| c.parent())
+            .map(|h| {
+                (
+                    h,
+                    "its collision geometry became non-finite; Rapier disabled it",
+                )
+            });
         if let Some((handle, what)) = body.or(collider) {
             let record = self.record_of_body.get(&handle).map(|&i| &self.records[i]);
-            let (id, name) = record.map(|r| (Some(r.id), r.name.clone())).unwrap_or((None, format!("{handle:?}")));
-            self.divergence = Some((id, PhysicsError::Diverged { body: name, time_s: self.time_s(), what: what.to_string() }));
+            let (id, name) = record
+                .map(|r| (Some(r.id), r.name.clone()))
+                .unwrap_or((None, format!("{handle:?}")));
+            self.divergence = Some((
+                id,
+                PhysicsError::Diverged {
+                    body: name,
+                    time_s: self.time_s(),
+                    what: what.to_string(),
+                },
+            ));
         }
     }
 
@@ -42,15 +66,27 @@ impl SimWorld {
         if let Some(d) = &self.divergence {
             return Some(d.clone());
         }
-        let diverged = |body: String, what: String| PhysicsError::Diverged { body, time_s: self.time_s(), what };
+        let diverged = |body: String, what: String| PhysicsError::Diverged {
+            body,
+            time_s: self.time_s(),
+            what,
+        };
         for r in &self.records {
-            let Some(rb) = self.bodies.get(r.handle) else { continue };
+            let Some(rb) = self.bodies.get(r.handle) else {
+                continue;
+            };
             let p = rb.position();
             if !(p.translation.is_finite() && p.rotation.is_finite()) {
-                return Some((Some(r.id), diverged(r.name.clone(), "its pose is not finite".into())));
+                return Some((
+                    Some(r.id),
+                    diverged(r.name.clone(), "its pose is not finite".into()),
+                ));
             }
             if !(rb.linvel().is_finite() && rb.angvel().is_finite()) {
-                return Some((Some(r.id), diverged(r.name.clone(), "its velocity is not finite".into())));
+                return Some((
+                    Some(r.id),
+                    diverged(r.name.clone(), "its velocity is not finite".into()),
+                ));
             }
         }
         for robot in &self.robots {
@@ -59,9 +95,17 @@ impl SimWorld {
                 if q[j].is_finite() && v[j].is_finite() {
                     continue;
                 }
-                let child = robot.link_bodies[joint.child].and_then(|h| self.record_of_body.get(&h)).map(|&i| self.records[i].id);
+                let child = robot.link_bodies[joint.child]
+                    .and_then(|h| self.record_of_body.get(&h))
+                    .map(|&i| self.records[i].id);
                 let what = format!("joint {:?} position {} velocity {}", joint.name, q[j], v[j]);
-                return Some((child, diverged(format!("{}/{}", robot.name, robot.model.links[joint.child].name), what)));
+                return Some((
+                    child,
+                    diverged(
+                        format!("{}/{}", robot.name, robot.model.links[joint.child].name),
+                        what,
+                    ),
+                ));
             }
         }
         None
@@ -89,28 +133,55 @@ mod tests {
         let mut w = gantry_world(0.0, 15.0, PART);
         w.step_for(0.1);
         let id = w.parts()[0].0;
-        let handle = w.records.iter().find(|r| r.id == id).map(|r| r.handle).expect("part");
+        let handle = w
+            .records
+            .iter()
+            .find(|r| r.id == id)
+            .map(|r| r.handle)
+            .expect("part");
         w.bodies[handle].set_linvel(rapier3d::math::Vector::new(f32::NAN, 0.0, 0.0), true);
         let report = w.settle();
         assert!(!report.settled, "{report:?}");
         assert_eq!(report.diverged, Some(id));
         let e = w.check_finite().expect_err("the part diverged");
-        assert!(matches!(&e, PhysicsError::Diverged { body, .. } if body == "p"), "{e}");
-        assert!(e.to_string().starts_with("body \"p\" diverged at t = 0.1"), "{e}");
+        assert!(
+            matches!(&e, PhysicsError::Diverged { body, .. } if body == "p"),
+            "{e}"
+        );
+        assert!(
+            e.to_string().starts_with("body \"p\" diverged at t = 0.1"),
+            "{e}"
+        );
         // Rapier froze it at its last finite pose; the report stays.
         w.step_for(0.1);
         assert_eq!(w.check_finite(), Err(e));
-        assert!(w.parts()[0].2.translation.vector.iter().all(|x| x.is_finite()));
+        assert!(
+            w.parts()[0]
+                .2
+                .translation
+                .vector
+                .iter()
+                .all(|x| x.is_finite())
+        );
     }
 
     #[test]
     fn a_joint_velocity_gone_nan_names_the_robot_link() {
         let mut w = gantry_world(0.0, 15.0, "");
-        let dof = w.robots[0].dofs.iter().flatten().next().copied().expect("a moving joint");
+        let dof = w.robots[0]
+            .dofs
+            .iter()
+            .flatten()
+            .next()
+            .copied()
+            .expect("a moving joint");
         if let Some((mb, _)) = w.multibodies.get_mut(dof.handle) {
             mb.generalized_velocity_mut()[0] = f32::INFINITY;
         }
         let e = w.check_finite().expect_err("a joint velocity is infinite");
-        assert!(matches!(&e, PhysicsError::Diverged { body, what, .. } if body == "gantry/carriage_x" && what.contains("joint \"x\"")), "{e}");
+        assert!(
+            matches!(&e, PhysicsError::Diverged { body, what, .. } if body == "gantry/carriage_x" && what.contains("joint \"x\"")),
+            "{e}"
+        );
     }
 }

@@ -17,14 +17,24 @@ const PARALLEL: f32 = 1e-9;
 /// The first hit of `ray` (world frame, unit direction) on `shape` at `pose` within
 /// `max_toi`: `(time of impact, outward unit normal)`. A ray that starts inside the shape hits
 /// at 0 with a zero normal.
-pub(crate) fn cast(shape: &dyn Shape, pose: &Pose, ray: &Ray, max_toi: f32) -> Option<(f32, Vector)> {
-    let local = Ray::new(pose.inverse_transform_point(ray.origin), pose.rotation.inverse() * ray.dir);
+pub(crate) fn cast(
+    shape: &dyn Shape,
+    pose: &Pose,
+    ray: &Ray,
+    max_toi: f32,
+) -> Option<(f32, Vector)> {
+    let local = Ray::new(
+        pose.inverse_transform_point(ray.origin),
+        pose.rotation.inverse() * ray.dir,
+    );
     let hit = if let Some(hull) = shape.as_convex_polyhedron() {
         cast_hull(hull, &local, max_toi)
     } else if let Some(cylinder) = shape.as_cylinder() {
         cast_cylinder(cylinder, &local, max_toi)
     } else {
-        shape.cast_local_ray_and_get_normal(&local, max_toi, true).map(|h| (h.time_of_impact, h.normal))
+        shape
+            .cast_local_ray_and_get_normal(&local, max_toi, true)
+            .map(|h| (h.time_of_impact, h.normal))
     };
     hit.map(|(t, n)| (t, pose.rotation * n))
 }
@@ -130,32 +140,54 @@ mod tests {
             let a = std::f32::consts::TAU * k as f32 / 24.0;
             let local = Vector::new(0.02 * a.cos(), 0.007 * a.sin(), 0.027);
             let ray = Ray::new(pose.transform_point(local), -Vector::Z);
-            let (t, n) = cast(hull.as_ref(), &pose, &ray, 0.009).expect("a ray straight above the top face hits it");
+            let (t, n) = cast(hull.as_ref(), &pose, &ray, 0.009)
+                .expect("a ray straight above the top face hits it");
             assert!((t - 0.007).abs() < 1e-5, "ray {k}: {t}");
             assert!((n - Vector::Z).length() < 1e-5, "ray {k}: {n:?}");
         }
         // Beside the bar, short of its end, and from inside.
-        let miss = Ray::new(pose.transform_point(Vector::new(0.0, 0.009, 0.027)), -Vector::Z);
+        let miss = Ray::new(
+            pose.transform_point(Vector::new(0.0, 0.009, 0.027)),
+            -Vector::Z,
+        );
         assert!(cast(hull.as_ref(), &pose, &miss, 0.05).is_none());
-        let short = Ray::new(pose.transform_point(Vector::new(0.0, 0.0, 0.027)), -Vector::Z);
+        let short = Ray::new(
+            pose.transform_point(Vector::new(0.0, 0.0, 0.027)),
+            -Vector::Z,
+        );
         assert!(cast(hull.as_ref(), &pose, &short, 0.006).is_none());
-        let inside = Ray::new(pose.transform_point(Vector::new(0.0, 0.0, 0.01)), -Vector::Z);
-        assert_eq!(cast(hull.as_ref(), &pose, &inside, 0.05), Some((0.0, Vector::ZERO)));
+        let inside = Ray::new(
+            pose.transform_point(Vector::new(0.0, 0.0, 0.01)),
+            -Vector::Z,
+        );
+        assert_eq!(
+            cast(hull.as_ref(), &pose, &inside, 0.05),
+            Some((0.0, Vector::ZERO))
+        );
         // A slanted ray enters through the side face.
         let dir = Vector::new(0.0, -1.0, -1.0).normalize();
         let side = Ray::new(Vector::new(0.0, 0.018, 0.02), dir);
         let (t, n) = cast(hull.as_ref(), &Pose::IDENTITY, &side, 1.0).expect("hits the side");
-        assert!((t - 0.01 * 2f32.sqrt()).abs() < 1e-6 && (n - Vector::Y).length() < 1e-6, "{t} {n:?}");
+        assert!(
+            (t - 0.01 * 2f32.sqrt()).abs() < 1e-6 && (n - Vector::Y).length() < 1e-6,
+            "{t} {n:?}"
+        );
     }
 
     #[test]
     fn rays_onto_a_cylinder_hit_its_cap_and_its_side_exactly() {
         let c = SharedShape::cylinder(0.01, 0.02);
         let cap = Ray::new(Vector::new(0.005, 0.03, -0.01), -Vector::Y);
-        assert_eq!(cast(c.as_ref(), &Pose::IDENTITY, &cap, 1.0), Some((0.02, Vector::Y)));
+        assert_eq!(
+            cast(c.as_ref(), &Pose::IDENTITY, &cap, 1.0),
+            Some((0.02, Vector::Y))
+        );
         let side = Ray::new(Vector::new(0.05, 0.0, 0.0), -Vector::X);
         let (t, n) = cast(c.as_ref(), &Pose::IDENTITY, &side, 1.0).expect("hits the side");
-        assert!((t - 0.03).abs() < 1e-6 && (n - Vector::X).length() < 1e-6, "{t} {n:?}");
+        assert!(
+            (t - 0.03).abs() < 1e-6 && (n - Vector::X).length() < 1e-6,
+            "{t} {n:?}"
+        );
         let past = Ray::new(Vector::new(0.05, 0.0, 0.021), -Vector::X);
         assert!(cast(c.as_ref(), &Pose::IDENTITY, &past, 1.0).is_none());
     }

@@ -85,12 +85,14 @@ slope_deg = {slope_deg}
     );
     let mut source = MemorySource::new();
     source.insert("tests/gantry.urdf", GANTRY_URDF.as_bytes().to_vec());
-    ct_scene::parse_world(&source, Path::new("tests/gantry.toml"), &text).unwrap_or_else(|e| panic!("{e}"))
+    ct_scene::parse_world(&source, Path::new("tests/gantry.toml"), &text)
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The world of [`gantry_spec`], built.
 pub(crate) fn gantry_world(slope_deg: f64, seal_angle_deg: f64, parts: &str) -> SimWorld {
-    SimWorld::build(Arc::new(gantry_spec(slope_deg, seal_angle_deg, parts)), 1).unwrap_or_else(|e| panic!("{e}"))
+    SimWorld::build(Arc::new(gantry_spec(slope_deg, seal_angle_deg, parts)), 1)
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Gantry joint positions (x, y, z, fixed cup joint) putting the cup face at `(x, y, face_z)`.

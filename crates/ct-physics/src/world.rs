@@ -463,8 +463,8 @@ impl SimWorld {
         SceneSnapshot { time_s: self.time_s(), bodies, robots, sensors, lighting: self.lighting.clone() }
     }
 
-    /// A digest of the exact dynamic state (every body's pose and velocity bits and every
-    /// joint coordinate): equal digests mean bit-identical worlds.
+    /// A digest of the exact dynamic state (every body's pose and velocity bits, every joint
+    /// coordinate, every suction cup's vacuum switch): equal digests mean bit-identical worlds.
     pub fn state_digest(&self) -> u64 {
         let mut h = Fnv64::new();
         h.write_u64(self.steps);
@@ -487,6 +487,9 @@ impl SimWorld {
             for x in q.iter().chain(v.iter()) {
                 h.write_f64(*x);
             }
+        }
+        for cup in &self.suction {
+            h.write_u64(u64::from(cup.on));
         }
         h.finish()
     }

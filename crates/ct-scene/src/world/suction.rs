@@ -42,25 +42,65 @@ impl SuctionSpec {
 }
 
 /// Checks the `suction` table of robot entry `field` (`robots[0].suction`) against `model`.
-pub(crate) fn check(file: &str, field: &str, e: &SuctionEntry, model: &RobotModel) -> Result<SuctionSpec, SceneError> {
+pub(crate) fn check(
+    file: &str,
+    field: &str,
+    e: &SuctionEntry,
+    model: &RobotModel,
+) -> Result<SuctionSpec, SceneError> {
     let err = |name: &str, msg: String| SceneError::field(file, format!("{field}.{name}"), msg);
-    let link_index = model.link_index(&e.link).ok_or_else(|| err("link", format!("no link {:?} in {}", e.link, model.file)))?;
+    let link_index = model
+        .link_index(&e.link)
+        .ok_or_else(|| err("link", format!("no link {:?} in {}", e.link, model.file)))?;
     let link = &model.links[link_index];
     if link.collisions.is_empty() || link.inertial.is_none() {
-        return Err(err("link", format!("link {:?} needs an <inertial> and a <collision> (the cup is a body that holds the part against its shape)", e.link)));
+        return Err(err(
+            "link",
+            format!(
+                "link {:?} needs an <inertial> and a <collision> (the cup is a body that holds the part against its shape)",
+                e.link
+            ),
+        ));
     }
     let within = |name: &str, v: f64, lo: f64, hi: f64, unit: &str| {
-        if v.is_finite() && v > lo && v <= hi { Ok(v) } else { Err(err(name, format!("must be in ({lo}, {hi}] {unit}, got {v}"))) }
+        if v.is_finite() && v > lo && v <= hi {
+            Ok(v)
+        } else {
+            Err(err(
+                name,
+                format!("must be in ({lo}, {hi}] {unit}, got {v}"),
+            ))
+        }
     };
     let cup_radius_m = within("cup_radius_m", e.cup_radius_m, 0.0, 0.1, "m")?;
     if cup_radius_m < 0.001 {
-        return Err(err("cup_radius_m", format!("must be at least 1 mm, got {cup_radius_m}")));
+        return Err(err(
+            "cup_radius_m",
+            format!("must be at least 1 mm, got {cup_radius_m}"),
+        ));
     }
-    let vacuum_pa = within("vacuum_kpa", e.vacuum_kpa, 0.0, ATMOSPHERE_PA / 1000.0, "kPa (no vacuum exceeds one atmosphere)")? * 1000.0;
+    let vacuum_pa = within(
+        "vacuum_kpa",
+        e.vacuum_kpa,
+        0.0,
+        ATMOSPHERE_PA / 1000.0,
+        "kPa (no vacuum exceeds one atmosphere)",
+    )? * 1000.0;
     let seal_distance_m = within("seal_distance_m", e.seal_distance_m, 0.0, 0.05, "m")?;
     let seal_angle_deg = within("seal_angle_deg", e.seal_angle_deg, 0.0, 89.0, "degrees")?;
     if !(3..=64).contains(&e.rim_points) {
-        return Err(err("rim_points", format!("must be between 3 and 64, got {}", e.rim_points)));
+        return Err(err(
+            "rim_points",
+            format!("must be between 3 and 64, got {}", e.rim_points),
+        ));
     }
-    Ok(SuctionSpec { link: e.link.clone(), link_index, cup_radius_m, vacuum_pa, seal_distance_m, seal_angle_deg, rim_points: e.rim_points })
+    Ok(SuctionSpec {
+        link: e.link.clone(),
+        link_index,
+        cup_radius_m,
+        vacuum_pa,
+        seal_distance_m,
+        seal_angle_deg,
+        rim_points: e.rim_points,
+    })
 }

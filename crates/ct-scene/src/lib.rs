@@ -4,8 +4,9 @@
 //! This crate knows nothing about physics or rendering. It reads text through a [`Source`]
 //! (the file system, or the copies of `worlds/` and `robots/` embedded in the binary) and
 //! returns a [`WorldSpec`]: robots as [`RobotModel`]s (links, joints, limits, mimic
-//! couplings, meshes loaded and kept inside their package), tables, bins, conveyors, parts,
-//! heaps, spawners, lights and sensors, all validated.
+//! couplings, meshes loaded and kept inside their package) with their suction cups
+//! ([`SuctionSpec`]), tables, bins, conveyors, parts, heaps, spawners, lights and sensors, all
+//! validated.
 //!
 //! # Brief overview
 //! - [`load_world`] / [`parse_world`]: a world file into a [`WorldSpec`].

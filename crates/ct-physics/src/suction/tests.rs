@@ -347,3 +347,16 @@ fn a_robot_without_a_cup_says_so() {
         Err(crate::PhysicsError::NoSuction(_))
     ));
 }
+
+#[test]
+fn a_pick_is_a_function_of_the_world_and_its_seed() {
+    let run = || {
+        let parts = "[[parts]]\nname = \"p\"\nkind = \"star_prism\"\non = \"table\"\n";
+        let mut w = gantry_world(0.0, 15.0, parts);
+        let (seals, rise) = try_to_pick(&mut w, "p", 0.0, 0.0, TABLE_TOP + 0.02);
+        (w.state_digest(), seals.contains(&Seal::Sealed), rise)
+    };
+    let (a, b) = (run(), run());
+    assert!(a.1 && a.2 > 0.09, "the star is picked: {a:?}");
+    assert_eq!(a.0, b.0, "two runs of the same pick differ");
+}

@@ -20,6 +20,7 @@ use crate::robot::RobotInstance;
 use crate::servo::JointCommand;
 use crate::shapes::part_shapes;
 use crate::spawner::Spawner;
+use crate::suction::SuctionCup;
 
 /// Natural frequency of the contact springs, Hz (twice this against fixed bodies).
 const CONTACT_NATURAL_FREQUENCY_HZ: f32 = 120.0;
@@ -63,10 +64,10 @@ pub struct Contact {
 pub struct SimWorld {
     gravity: Vector,
     params: IntegrationParameters,
-    pipeline: PhysicsPipeline,
+    pub(crate) pipeline: PhysicsPipeline,
     islands: IslandManager,
-    broad_phase: DefaultBroadPhase,
-    narrow_phase: NarrowPhase,
+    pub(crate) broad_phase: DefaultBroadPhase,
+    pub(crate) narrow_phase: NarrowPhase,
     pub(crate) bodies: RigidBodySet,
     pub(crate) colliders: ColliderSet,
     impulse_joints: ImpulseJointSet,
@@ -75,8 +76,11 @@ pub struct SimWorld {
     ccd: CCDSolver,
     hooks: ConveyorHooks,
     pub(crate) records: Vec<BodyRecord>,
-    record_of_body: HashMap<RigidBodyHandle, usize>,
+    pub(crate) record_of_body: HashMap<RigidBodyHandle, usize>,
     pub(crate) robots: Vec<RobotInstance>,
+    pub(crate) suction: Vec<SuctionCup>,
+    /// The first non-finite state Rapier quarantined, kept until the world is rebuilt.
+    pub(crate) divergence: Option<(Option<InstanceId>, PhysicsError)>,
     part_assets: BTreeMap<PartKind, PartAssets>,
     pub(crate) spawner: Option<Spawner>,
     sensors: Vec<SensorConfig>,
@@ -128,6 +132,8 @@ impl SimWorld {
             records: Vec::new(),
             record_of_body: HashMap::new(),
             robots: Vec::new(),
+            suction: Vec::new(),
+            divergence: None,
             part_assets: BTreeMap::new(),
             spawner: None,
             sensors: spec.sensors.clone(),
@@ -162,6 +168,9 @@ impl SimWorld {
                     let visuals = Arc::new(link.visuals.clone());
                     world.register(format!("{}/{}", r.name, link.name), BodyClass::RobotLink { robot: r.name.clone(), link: link.name.clone() }, handle, visuals);
                 }
+            }
+            if let Some(s) = &r.suction {
+                world.suction.push(SuctionCup::new(world.robots.len(), s.clone(), &robot.link_bodies, &r.name)?);
             }
             world.robots.push(robot);
         }
@@ -236,7 +245,9 @@ impl SimWorld {
         true
     }
 
-    /// Advances the world by one time step.
+    /// Advances the world by one time step: spawns, drives the joints, tests the suction
+    /// cups' seals and applies their vacuum forces, then steps Rapier. A body whose state
+    /// went non-finite is reported by [`Self::check_finite`].
     pub fn step(&mut self) {
         if let Some(mut spawner) = self.spawner.take() {
             spawner.update(self);
@@ -245,6 +256,7 @@ impl SimWorld {
         for robot in &mut self.robots {
             robot.drive(self.dt, &mut self.multibodies);
         }
+        self.update_suction();
         self.pipeline.step(
             self.gravity,
             &self.params,
@@ -261,6 +273,7 @@ impl SimWorld {
             &(),
         );
         self.steps += 1;
+        self.note_quarantine();
     }
 
     /// Steps for `seconds` of simulated time (rounded to whole steps).
@@ -450,8 +463,8 @@ impl SimWorld {
         SceneSnapshot { time_s: self.time_s(), bodies, robots, sensors, lighting: self.lighting.clone() }
     }
 
-    /// A digest of the exact dynamic state (every body's pose and velocity bits and every
-    /// joint coordinate): equal digests mean bit-identical worlds.
+    /// A digest of the exact dynamic state (every body's pose and velocity bits, every joint
+    /// coordinate, every suction cup's vacuum switch): equal digests mean bit-identical worlds.
     pub fn state_digest(&self) -> u64 {
         let mut h = Fnv64::new();
         h.write_u64(self.steps);
@@ -474,6 +487,9 @@ impl SimWorld {
             for x in q.iter().chain(v.iter()) {
                 h.write_f64(*x);
             }
+        }
+        for cup in &self.suction {
+            h.write_u64(u64::from(cup.on));
         }
         h.finish()
     }

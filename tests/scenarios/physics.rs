@@ -42,13 +42,13 @@ fn a_thirty_part_heap_settles_inside_the_bin_within_three_seconds_over_twenty_se
         let mut outside = Vec::new();
         for (id, kind, pose, _) in w.parts() {
             let local = bin.world_from_floor.inverse() * pose;
-            let p = local.translation.vector;
             let [x, y, h] = bin.inner_size_m;
-            let inside = p.x.abs() <= x / 2.0 && p.y.abs() <= y / 2.0 && p.z <= h;
-            // The part origin lies on its base; any orientation keeps the centroid above the floor.
+            // The part's origin lies on its base face, which may rest against a wall; its
+            // centre is inside the bin whatever face it lies on.
             let centre = local * ct_types::Point3::new(0.0, 0.0, kind.model().height_m / 2.0);
+            let inside = centre.x.abs() <= x / 2.0 && centre.y.abs() <= y / 2.0 && centre.z <= h;
             if !inside || centre.z < 0.0 {
-                outside.push(format!("{id:?} {kind} at {:.3?}", p));
+                outside.push(format!("{id:?} {kind} centred at {:.3?}", centre.coords));
             }
         }
         (seed, report, outside)

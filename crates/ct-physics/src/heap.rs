@@ -24,6 +24,14 @@ pub struct SettleReport {
     pub diverged: Option<ct_types::InstanceId>,
 }
 
+/// Diameter of the smallest sphere about the model's origin region that holds it: twice the
+/// largest distance of a vertex from the centre of its bounding box.
+fn bounding_diameter(mesh: &ct_types::TriMesh) -> f64 {
+    let b = mesh.aabb();
+    let c = [(b.min[0] + b.max[0]) / 2.0, (b.min[1] + b.max[1]) / 2.0, (b.min[2] + b.max[2]) / 2.0];
+    2.0 * mesh.positions.iter().map(|p| ((f64::from(p[0]) - c[0]).powi(2) + (f64::from(p[1]) - c[1]).powi(2) + (f64::from(p[2]) - c[2]).powi(2)).sqrt()).fold(0.0, f64::max)
+}
+
 /// A uniformly random rotation (Shoemake's method).
 fn random_rotation(rng: &mut ct_types::SimRng) -> UnitQuat {
     let (u1, u2, u3): (f64, f64, f64) = (rng.random(), rng.random(), rng.random());
@@ -32,26 +40,35 @@ fn random_rotation(rng: &mut ct_types::SimRng) -> UnitQuat {
     UnitQuat::from_quaternion(na::Quaternion::new(b * (tau * u3).cos(), a * (tau * u2).sin(), a * (tau * u2).cos(), b * (tau * u3).sin()))
 }
 
-/// Adds the heap's parts above its bin: a jittered grid of about 12 × 10 cm cells per layer,
-/// layers `layer_spacing_m` apart from `drop_height_m` above the bin floor, uniformly random
-/// orientations. Draws come from the run's "heap" stream.
+/// Adds the heap's parts above its bin: a jittered grid per layer whose cells are just wide
+/// enough that no two parts of a layer can touch whatever their orientation (the largest
+/// part's bounding-sphere diameter plus twice the jitter), layers `layer_spacing_m` apart from
+/// `drop_height_m` above the bin floor, uniformly random orientations. Draws come from the
+/// run's "heap" stream.
 pub(crate) fn drop_heap(world: &mut SimWorld, heap: &HeapSpec) -> Result<(), PhysicsError> {
     let bin = world.spec.bins[heap.bin].clone();
     let [x, y, _] = bin.inner_size_m;
-    let nx = ((x / 0.12).floor() as usize).max(1);
-    let ny = ((y / 0.10).floor() as usize).max(1);
+    let jitter = 0.01;
+    let diameter = heap.kinds.iter().map(|k| bounding_diameter(&k.model().mesh)).fold(0.0, f64::max);
+    let cell = diameter + 2.0 * jitter + 0.002;
+    let nx = ((x / cell).floor() as usize).max(1);
+    let ny = ((y / cell).floor() as usize).max(1);
     let (dx, dy) = (x / nx as f64, y / ny as f64);
     let mut rng = stream_rng(world.seed(), "heap");
     for i in 0..heap.count {
         let (layer, cell) = (i / (nx * ny), i % (nx * ny));
         let (gx, gy) = (cell / ny, cell % ny);
-        let jitter = (0.25 * dx.min(dy)).min(0.01);
+        let jitter = jitter.min(0.25 * dx.min(dy));
         let px = -x / 2.0 + dx * (gx as f64 + 0.5) + rng.random_range(-jitter..=jitter);
         let py = -y / 2.0 + dy * (gy as f64 + 0.5) + rng.random_range(-jitter..=jitter);
         let pz = heap.drop_height_m + heap.layer_spacing_m * layer as f64 + rng.random_range(0.0..0.01);
         let rotation = random_rotation(&mut rng);
-        let pose = bin.world_from_floor * Iso3::from_parts(na::Translation3::new(px, py, pz), rotation);
         let kind = heap.kinds[i % heap.kinds.len()];
+        // The grid point is the centre of the part's bounding box, so that rotated parts keep
+        // their cells.
+        let b = kind.model().mesh.aabb();
+        let centre = na::Vector3::new((b.min[0] + b.max[0]) / 2.0, (b.min[1] + b.max[1]) / 2.0, (b.min[2] + b.max[2]) / 2.0);
+        let pose = bin.world_from_floor * Iso3::from_parts(na::Translation3::new(px, py, pz), rotation) * Iso3::translation(-centre.x, -centre.y, -centre.z);
         world.add_part(kind, &pose, &format!("{}_{i:02}", kind.name()))?;
     }
     Ok(())

@@ -50,6 +50,23 @@ pub enum BinVisionError {
     /// A model database or eigenspace is empty or inconsistent.
     #[error("model: {0}")]
     Model(String),
+    /// One surface (region) cannot be processed: too few valid depth points, a degenerate
+    /// or too steep plane, a mask too small to measure.
+    #[error("region {label}: {reason}")]
+    Surface {
+        /// The region's label.
+        label: u32,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A JSON document (models, database, eigenspace, configuration) cannot be parsed.
+    #[error("{what}: malformed JSON: {message}")]
+    Json {
+        /// Which document.
+        what: &'static str,
+        /// The parser's message (with line and column).
+        message: String,
+    },
 }
 
 /// Results of this crate.

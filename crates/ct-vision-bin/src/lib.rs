@@ -40,6 +40,9 @@ pub mod pipeline;
 pub mod plane;
 pub mod pose;
 pub mod regions;
+pub mod synth;
+#[cfg(test)]
+mod testutil;
 pub mod topmost;
 mod types;
 

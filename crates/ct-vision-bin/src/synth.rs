@@ -152,28 +152,21 @@ pub fn render(intrinsics: &CameraIntrinsics, faces: &[SynthFace], options: &Synt
     SynthCapture { depth: DepthMap { depth_m, confidence }, regions, face_ids: ids }
 }
 
-/// Mean of the valid depths in a `(2r+1)²` window (no-op for `r = 0`).
+/// Mean of the valid depths in a `(2r+1)²` window (no-op for `r = 0`); separable sums of
+/// depths and of valid counts.
 fn blur_depth(depth: &Image<f64>, r: usize) -> Image<f64> {
     if r == 0 {
         return depth.clone();
     }
     let (w, h) = (depth.width(), depth.height());
-    Image::from_fn(w, h, |x, y| {
-        if *depth.get(x, y) <= 0.0 {
-            return 0.0;
-        }
-        let (mut s, mut n) = (0.0, 0.0);
-        for yy in y.saturating_sub(r)..=(y + r).min(h - 1) {
-            for xx in x.saturating_sub(r)..=(x + r).min(w - 1) {
-                let z = *depth.get(xx, yy);
-                if z > 0.0 {
-                    s += z;
-                    n += 1.0;
-                }
-            }
-        }
-        s / n
-    })
+    let valid = depth.map(|&z| if z > 0.0 { 1.0 } else { 0.0 });
+    let horizontal =
+        |img: &Image<f64>| Image::from_fn(w, h, |x, y| img.row(y)[x.saturating_sub(r)..=(x + r).min(w - 1)].iter().sum::<f64>());
+    let vertical =
+        |img: &Image<f64>| Image::from_fn(w, h, |x, y| (y.saturating_sub(r)..=(y + r).min(h - 1)).map(|yy| *img.get(x, yy)).sum::<f64>());
+    let sum = vertical(&horizontal(depth));
+    let count = vertical(&horizontal(&valid));
+    Image::from_fn(w, h, |x, y| if *depth.get(x, y) > 0.0 { sum.get(x, y) / count.get(x, y) } else { 0.0 })
 }
 
 /// The region map of a face-id image: each 4-connected piece of one nonzero id is a region;

@@ -412,7 +412,7 @@ impl Derived {
         }
         for (i, s) in std.iter_mut().enumerate() {
             *s = s.sqrt();
-            if !(*s > 1e-9 * mean[i].abs()) {
+            if s.is_nan() || *s <= 1e-9 * mean[i].abs() {
                 return Err(BinVisionError::Model(format!(
                     "feature {} has no spread over the database (all {})",
                     MacroFeatures::NAMES[i],

@@ -70,8 +70,25 @@ impl MacroFeatures {
 /// Fewest cells a surface needs for its features to mean anything.
 pub const MIN_CELLS: usize = 16;
 
-/// The 8 neighbour offsets.
-const DIRS: [(isize, isize); 8] = [(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)];
+/// Background cells around the working copy of the surface.
+const PAD: usize = TV_RADIUS + 2;
+
+/// Half width of the smoothing kernel, cells (3σ).
+const TV_RADIUS: usize = 3;
+
+/// A run of set cells in one row: `y`, `x0 ..= x1`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Run {
+    y: usize,
+    x0: usize,
+    x1: usize,
+}
+
+impl Run {
+    fn len(&self) -> usize {
+        self.x1 - self.x0 + 1
+    }
+}
 
 /// The macro features of the surface in `mask` (cells of `metres_per_cell`).
 pub fn macro_features(mask: &Image<bool>, metres_per_cell: f64) -> Result<MacroFeatures> {
@@ -83,9 +100,12 @@ pub fn macro_features(mask: &Image<bool>, metres_per_cell: f64) -> Result<MacroF
             expected: "a finite number > 0",
         });
     }
-    let (w, h) = (mask.width(), mask.height());
-    let surface = largest_component_filled(mask);
-    let count = surface.iter().filter(|&&b| b).count();
+    let runs = row_runs(mask);
+    if runs.is_empty() {
+        return Err(BinVisionError::Surface { label: 0, reason: "the aligned mask is empty".into() });
+    }
+    let surface = fill_holes(&largest_component(&runs));
+    let count: usize = surface.iter().map(Run::len).sum();
     if count < MIN_CELLS {
         return Err(BinVisionError::Surface {
             label: 0,
@@ -93,23 +113,37 @@ pub fn macro_features(mask: &Image<bool>, metres_per_cell: f64) -> Result<MacroF
         });
     }
     let (mut sx, mut sy) = (0.0, 0.0);
-    for (k, _) in surface.iter().enumerate().filter(|(_, b)| **b) {
-        sx += (k % w) as f64;
-        sy += (k / w) as f64;
+    for r in &surface {
+        let n = r.len() as f64;
+        sx += n * (r.x0 + r.x1) as f64 / 2.0;
+        sy += n * r.y as f64;
     }
-    let (cx, cy) = (sx / count as f64, sy / count as f64);
-    let perimeter = metres_per_cell * total_variation(&surface, w, h);
-    let (mut rmin, mut rmax) = (f64::MAX, 0.0f64);
-    for (k, _) in surface.iter().enumerate().filter(|(_, b)| **b) {
-        let (x, y) = (k % w, k / w);
-        let border =
-            x == 0 || y == 0 || x + 1 == w || y + 1 == h || !surface[k - 1] || !surface[k + 1] || !surface[k - w] || !surface[k + w];
-        if border {
-            let r = (x as f64 - cx).hypot(y as f64 - cy);
-            rmin = rmin.min(r);
-            rmax = rmax.max(r);
+    // A working copy of the surface on its bounding box, padded with background so that no
+    // lookup needs a bounds check.
+    let (bx0, bx1) = (surface.iter().map(|r| r.x0).min().unwrap_or(0), surface.iter().map(|r| r.x1).max().unwrap_or(0));
+    let (by0, by1) = (surface.first().map_or(0, |r| r.y), surface.last().map_or(0, |r| r.y));
+    let (w, h) = (bx1 - bx0 + 1 + 2 * PAD, by1 - by0 + 1 + 2 * PAD);
+    let mut grid = vec![false; w * h];
+    for r in &surface {
+        let row = (r.y - by0 + PAD) * w;
+        grid[row + r.x0 - bx0 + PAD..=row + r.x1 - bx0 + PAD].fill(true);
+    }
+    let (cx, cy) = (sx / count as f64 - bx0 as f64 + PAD as f64, sy / count as f64 - by0 as f64 + PAD as f64);
+    let (mut r2min, mut r2max) = (f64::MAX, 0.0f64);
+    for r in &surface {
+        let y = r.y - by0 + PAD;
+        for x in r.x0 - bx0 + PAD..=r.x1 - bx0 + PAD {
+            let k = y * w + x;
+            if !(grid[k - 1] && grid[k + 1] && grid[k - w] && grid[k + w]) {
+                let (dx, dy) = (x as f64 - cx, y as f64 - cy);
+                let r2 = dx * dx + dy * dy;
+                r2min = r2min.min(r2);
+                r2max = r2max.max(r2);
+            }
         }
     }
+    let (rmin, rmax) = (r2min.sqrt(), r2max.sqrt());
+    let perimeter = metres_per_cell * total_variation(&grid, w, h);
     let area = count as f64 * metres_per_cell * metres_per_cell;
     let features = MacroFeatures {
         area_m2: area,
@@ -122,126 +156,191 @@ pub fn macro_features(mask: &Image<bool>, metres_per_cell: f64) -> Result<MacroF
     Ok(features)
 }
 
-/// The largest 8-connected component of `mask` (ties: the first in raster order) with its
-/// holes (background not 4-connected to the border) filled.
-fn largest_component_filled(mask: &Image<bool>) -> Vec<bool> {
-    let (w, h) = (mask.width(), mask.height());
-    let src = mask.as_slice();
-    let mut comp = vec![0u32; w * h];
-    let mut stack = Vec::new();
-    let (mut best, mut best_size, mut next) = (0u32, 0usize, 0u32);
-    for k in 0..w * h {
-        if !src[k] || comp[k] != 0 {
+/// The runs of set cells, in raster order.
+fn row_runs(mask: &Image<bool>) -> Vec<Run> {
+    let mut runs = Vec::new();
+    for y in 0..mask.height() {
+        let row = mask.row(y);
+        let mut x = 0;
+        while x < row.len() {
+            if !row[x] {
+                x += 1;
+                continue;
+            }
+            let x0 = x;
+            while x < row.len() && row[x] {
+                x += 1;
+            }
+            runs.push(Run { y, x0, x1: x - 1 });
+        }
+    }
+    runs
+}
+
+fn find(parent: &mut [usize], mut i: usize) -> usize {
+    while parent[i] != i {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    i
+}
+
+fn union(parent: &mut [usize], a: usize, b: usize) {
+    let (ra, rb) = (find(parent, a), find(parent, b));
+    if ra != rb {
+        // The smaller index stays the root: roots are the first run of their component.
+        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+        parent[hi] = lo;
+    }
+}
+
+/// Index ranges of the runs of each row in `runs` (raster order): `(y, start, end)`.
+fn rows_of(runs: &[Run]) -> Vec<(usize, usize, usize)> {
+    let mut rows = Vec::new();
+    let mut i = 0;
+    while i < runs.len() {
+        let y = runs[i].y;
+        let start = i;
+        while i < runs.len() && runs[i].y == y {
+            i += 1;
+        }
+        rows.push((y, start, i));
+    }
+    rows
+}
+
+/// The runs of the largest 8-connected component (ties: the first in raster order).
+fn largest_component(runs: &[Run]) -> Vec<Run> {
+    let mut parent: Vec<usize> = (0..runs.len()).collect();
+    let rows = rows_of(runs);
+    for pair in rows.windows(2) {
+        let ((ya, a0, a1), (yb, b0, b1)) = (pair[0], pair[1]);
+        if yb != ya + 1 {
             continue;
         }
-        next += 1;
-        comp[k] = next;
-        stack.push(k);
-        let mut size = 0;
-        while let Some(i) = stack.pop() {
-            size += 1;
-            let (x, y) = ((i % w) as isize, (i / w) as isize);
-            for (dx, dy) in DIRS {
-                let (xx, yy) = (x + dx, y + dy);
-                if xx >= 0 && yy >= 0 && (xx as usize) < w && (yy as usize) < h {
-                    let j = yy as usize * w + xx as usize;
-                    if src[j] && comp[j] == 0 {
-                        comp[j] = next;
-                        stack.push(j);
+        let (mut i, mut j) = (a0, b0);
+        while i < a1 && j < b1 {
+            let (a, b) = (runs[i], runs[j]);
+            if a.x0 <= b.x1 + 1 && b.x0 <= a.x1 + 1 {
+                union(&mut parent, i, j);
+            }
+            if a.x1 < b.x1 { i += 1 } else { j += 1 }
+        }
+    }
+    let mut size = vec![0usize; runs.len()];
+    for i in 0..runs.len() {
+        let r = find(&mut parent, i);
+        size[r] += runs[i].len();
+    }
+    // The first maximum: the component whose first run comes first.
+    let best = (0..runs.len()).fold(0, |b, i| if size[i] > size[b] { i } else { b });
+    (0..runs.len()).filter(|&i| find(&mut parent, i) == best).map(|i| runs[i]).collect()
+}
+
+/// The runs with the holes (background not 4-connected to the outside) filled.
+fn fill_holes(runs: &[Run]) -> Vec<Run> {
+    let rows = rows_of(runs);
+    // Gaps between consecutive runs of a row; node `gaps.len()` is the outside.
+    let mut gaps: Vec<Run> = Vec::new();
+    let mut row_gaps: Vec<(usize, usize)> = Vec::with_capacity(rows.len());
+    for &(y, a, b) in &rows {
+        let start = gaps.len();
+        for i in a + 1..b {
+            gaps.push(Run { y, x0: runs[i - 1].x1 + 1, x1: runs[i].x0 - 1 });
+        }
+        row_gaps.push((start, gaps.len()));
+    }
+    if gaps.is_empty() {
+        return runs.to_vec();
+    }
+    let outside = gaps.len();
+    let mut parent: Vec<usize> = (0..=outside).collect();
+    for (ri, &(y, _, _)) in rows.iter().enumerate() {
+        for gi in row_gaps[ri].0..row_gaps[ri].1 {
+            let g = gaps[gi];
+            for (dy, other) in [(-1isize, ri.checked_sub(1)), (1, Some(ri + 1).filter(|&k| k < rows.len()))] {
+                let neighbour_y = y as isize + dy;
+                match other.filter(|&k| rows[k].0 as isize == neighbour_y) {
+                    // No run in that row: everything there is outside.
+                    None => union(&mut parent, gi, outside),
+                    Some(k) => {
+                        let (_, a, b) = rows[k];
+                        let (first, last) = (runs[a], runs[b - 1]);
+                        if g.x0 < first.x0 || g.x1 > last.x1 {
+                            union(&mut parent, gi, outside);
+                        }
+                        for gj in row_gaps[k].0..row_gaps[k].1 {
+                            let o = gaps[gj];
+                            if g.x0 <= o.x1 && o.x0 <= g.x1 {
+                                union(&mut parent, gi, gj);
+                            }
+                        }
                     }
                 }
             }
         }
-        if size > best_size {
-            (best, best_size) = (next, size);
-        }
     }
-    let mut out: Vec<bool> = comp.iter().map(|&c| c == best && best != 0).collect();
-    // Background reachable from the border (4-connected) stays background.
-    let mut outside = vec![false; w * h];
-    for k in 0..w * h {
-        let (x, y) = (k % w, k / w);
-        if (x == 0 || y == 0 || x + 1 == w || y + 1 == h) && !out[k] && !outside[k] {
-            outside[k] = true;
-            stack.push(k);
-        }
-    }
-    while let Some(i) = stack.pop() {
-        let (x, y) = (i % w, i / w);
-        let mut visit = |j: usize| {
-            if !out[j] && !outside[j] {
-                outside[j] = true;
-                stack.push(j);
+    let out_root = find(&mut parent, outside);
+    let mut filled = Vec::with_capacity(runs.len());
+    for (ri, &(_, a, b)) in rows.iter().enumerate() {
+        let mut cur = runs[a];
+        for (k, i) in (a + 1..b).enumerate() {
+            let gi = row_gaps[ri].0 + k;
+            if find(&mut parent, gi) != out_root {
+                cur.x1 = runs[i].x1; // A hole: the runs join.
+            } else {
+                filled.push(cur);
+                cur = runs[i];
             }
-        };
-        if x > 0 {
-            visit(i - 1);
         }
-        if x + 1 < w {
-            visit(i + 1);
-        }
-        if y > 0 {
-            visit(i - w);
-        }
-        if y + 1 < h {
-            visit(i + w);
-        }
+        filled.push(cur);
     }
-    for k in 0..w * h {
-        if !outside[k] {
-            out[k] = true;
-        }
-    }
-    out
+    filled
 }
 
-/// Half width of the smoothing kernel, cells (3σ).
-const TV_RADIUS: usize = 3;
-
-/// `Σ|∇f|` (cells) of `f`, the indicator of `fg` smoothed with a Gaussian of σ = 1 cell,
-/// over the surface's bounding box with a margin (outside the mask counts as background).
+/// `Σ|∇f|` (cells) of `f`, the indicator of `fg` (a `w × h` grid with at least
+/// `TV_RADIUS + 2` background cells around the surface) smoothed with a Gaussian of σ = 1 cell,
+/// with central differences. Computed from the cracks: across a crack between cells `c` and
+/// `c + 1` the indicator jumps by `D = ±1`, and the smoothed central difference is
+/// `gx(X) = ½·Σ_c D(c)·(G(X − c) + G(X − c − 1))` (times `G` across), so each crack adds a
+/// small kernel to `gx` (or `gy`) near the border only.
 fn total_variation(fg: &[bool], w: usize, h: usize) -> f64 {
-    let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
-    for (k, _) in fg.iter().enumerate().filter(|(_, b)| **b) {
-        let (x, y) = (k % w, k / w);
-        (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
-    }
-    if x0 > x1 {
-        return 0.0;
-    }
-    let m = TV_RADIUS + 1;
-    // Field coordinates: cell (x, y) of the mask is (x - x0 + m, y - y0 + m).
-    let (fw, fh) = (x1 - x0 + 1 + 2 * m, y1 - y0 + 1 + 2 * m);
-    let kernel: Vec<f64> = {
-        let k: Vec<f64> = (0..=2 * TV_RADIUS).map(|i| (-0.5 * (i as f64 - TV_RADIUS as f64).powi(2)).exp()).collect();
+    let r = TV_RADIUS as isize;
+    let g: Vec<f64> = {
+        let k: Vec<f64> = (-r..=r).map(|i| (-0.5 * (i as f64).powi(2)).exp()).collect();
         let sum: f64 = k.iter().sum();
         k.into_iter().map(|v| v / sum).collect()
     };
-    let at = |fx: usize, fy: usize| -> f64 {
-        let (x, y) = (fx as isize + x0 as isize - m as isize, fy as isize + y0 as isize - m as isize);
-        if x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h && fg[y as usize * w + x as usize] { 1.0 } else { 0.0 }
-    };
-    let mut tmp = vec![0.0; fw * fh];
-    for fy in 0..fh {
-        for fx in TV_RADIUS..fw - TV_RADIUS {
-            tmp[fy * fw + fx] = kernel.iter().enumerate().map(|(i, k)| k * at(fx + i - TV_RADIUS, fy)).sum();
+    let gat = |t: isize| if (-r..=r).contains(&t) { g[(t + r) as usize] } else { 0.0 };
+    // Along the difference: t = X − c in −r ..= r + 1.
+    let along: Vec<f64> = (-r..=r + 1).map(|t| 0.5 * (gat(t) + gat(t - 1))).collect();
+    let (mut gx, mut gy) = (vec![0.0f64; w * h], vec![0.0f64; w * h]);
+    let ru = TV_RADIUS;
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let k = y * w + x;
+            let here = fg[k];
+            if here != fg[k + 1] {
+                let d = if here { -1.0 } else { 1.0 };
+                for (ty, gyv) in g.iter().enumerate() {
+                    let row = (y + ty - ru) * w;
+                    for (tx, a) in along.iter().enumerate() {
+                        gx[row + x + tx - ru] += d * a * gyv;
+                    }
+                }
+            }
+            if here != fg[k + w] {
+                let d = if here { -1.0 } else { 1.0 };
+                for (ty, a) in along.iter().enumerate() {
+                    let row = (y + ty - ru) * w;
+                    for (tx, gxv) in g.iter().enumerate() {
+                        gy[row + x + tx - ru] += d * a * gxv;
+                    }
+                }
+            }
         }
     }
-    let mut f = vec![0.0; fw * fh];
-    for fy in TV_RADIUS..fh - TV_RADIUS {
-        for fx in 0..fw {
-            f[fy * fw + fx] = kernel.iter().enumerate().map(|(i, k)| k * tmp[(fy + i - TV_RADIUS) * fw + fx]).sum();
-        }
-    }
-    let mut tv = 0.0;
-    for fy in 1..fh - 1 {
-        for fx in 1..fw - 1 {
-            let gx = 0.5 * (f[fy * fw + fx + 1] - f[fy * fw + fx - 1]);
-            let gy = 0.5 * (f[(fy + 1) * fw + fx] - f[(fy - 1) * fw + fx]);
-            tv += gx.hypot(gy);
-        }
-    }
-    tv
+    gx.iter().zip(&gy).filter(|(a, b)| **a != 0.0 || **b != 0.0).map(|(a, b)| (a * a + b * b).sqrt()).sum()
 }
 
 #[cfg(test)]
@@ -269,7 +368,9 @@ mod tests {
     }
 
     /// `(name, polygon, area, perimeter, min radius, max radius)`.
-    fn shapes() -> Vec<(&'static str, Vec<[f64; 2]>, f64, f64, f64, f64)> {
+    type Shape = (&'static str, Vec<[f64; 2]>, f64, f64, f64, f64);
+
+    fn shapes() -> Vec<Shape> {
         let side = 0.05;
         let star_edge = (0.030f64.powi(2) + 0.012f64.powi(2) - 2.0 * 0.030 * 0.012 * (PI / 5.0).cos()).sqrt();
         let star_area = 10.0 * 0.5 * 0.030 * 0.012 * (PI / 5.0).sin();
@@ -350,6 +451,39 @@ mod tests {
         dirty.set(2, 3, true); // A speck.
         dirty.set(120, 125, true);
         assert_eq!(macro_features(&clean, S).expect("clean"), macro_features(&dirty, S).expect("dirty"));
+    }
+
+    #[test]
+    fn rings_are_filled_but_open_notches_are_not() {
+        let disc = regular(360, 0.02, 0.0);
+        let full = macro_features(&polygon_mask(&disc, 0.0, 128, S), S).expect("disc");
+        // A ring: the disc with a 1 cm hole.
+        let mut ring = polygon_mask(&disc, 0.0, 128, S);
+        let hole = polygon_mask(&regular(360, 0.01, 0.0), 0.0, 128, S);
+        for (r, h) in ring.as_mut_slice().iter_mut().zip(hole.as_slice()) {
+            *r &= !*h;
+        }
+        assert_eq!(macro_features(&ring, S).expect("ring"), full);
+        // A notch cut from the border to the centre is not a hole.
+        let mut notched = polygon_mask(&disc, 0.0, 128, S);
+        for y in 62..66 {
+            for x in 64..128 {
+                notched.set(x, y, false);
+            }
+        }
+        let n = macro_features(&notched, S).expect("notched");
+        assert!(n.area_m2 < full.area_m2 - 100.0 * S * S && n.perimeter_m > full.perimeter_m + 0.03, "{n:?} vs {full:?}");
+        // Two pieces: the larger one is the surface.
+        let mut two = polygon_mask(&regular(4, 0.01, 0.3), 0.0, 128, S);
+        for y in 0..10 {
+            for x in 0..10 {
+                two.set(x, y, true);
+            }
+        }
+        assert_eq!(
+            macro_features(&two, S).expect("two"),
+            macro_features(&polygon_mask(&regular(4, 0.01, 0.3), 0.0, 128, S), S).expect("one")
+        );
     }
 
     #[test]

@@ -44,6 +44,7 @@ pub mod synth;
 #[cfg(test)]
 mod testutil;
 pub mod topmost;
+pub mod training;
 mod types;
 
 pub use error::{BinVisionError, Result};

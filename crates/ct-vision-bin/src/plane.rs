@@ -6,14 +6,16 @@
 //!    [`PlaneConfig::min_confidence`] gives a point `unproject(u, v, z)` in the camera frame.
 //!    Only pixels at least [`PlaneConfig::fit_erosion_px`] pixels inside the region are used
 //!    (depth from defocus mixes depths across discontinuities, so the boundary is the worst
-//!    data); if too few remain, all region pixels are used.
+//!    data); if too few remain, all region pixels are used. Regions with more than
+//!    [`PlaneConfig::max_fit_points`] points are thinned by an even stride.
 //! 2. **Plane** (eq. 2). The least-squares plane `z = a1·x + a2·y + a3` (vertical residuals),
 //!    solved on centred coordinates. **Robust re-fitting:** a plain least-squares start is
 //!    pulled towards outliers (a step of a neighbouring part's depth tilts it so that no
 //!    residual stands out), so the robust rounds start from the least-median-of-squares plane
 //!    of 48 deterministic pseudo-random point triples (tolerates up to half the points being
 //!    outliers). Each round then computes the residuals of all points, the scale
-//!    `σ = 1.4826·median|r|` of the current inliers, keeps the points with
+//!    `σ = 1.4826·median|r|` of the current inliers (an even stride of at most 256), keeps
+//!    the points with
 //!    `|r| ≤ max(k·σ, min_gate_m)` and fits eq. 2 to them, up to
 //!    [`PlaneConfig::robust_rounds`] times or until the inlier set no longer changes.
 //! 3. **Angles.** `N = [a1, a2, −1]` points towards the camera. `A_x = tan⁻¹(n_y/n_z)`,
@@ -64,6 +66,8 @@ pub struct PlaneConfig {
     pub metres_per_cell: f64,
     /// Side of the square aligned mask, cells.
     pub mask_cells: usize,
+    /// At most this many points are fitted (an even stride through larger regions).
+    pub max_fit_points: usize,
     /// The region is grown this many pixels into unlabelled (edge) pixels before
     /// rasterising its mask (0: the region as segmented).
     pub grow_px: usize,
@@ -71,8 +75,8 @@ pub struct PlaneConfig {
 
 impl Default for PlaneConfig {
     /// 0.5 mm cells on a 192-cell (9.6 cm) window: the largest face, the square prism's 5 cm
-    /// square, reaches 3.6 cm from its centroid. Fit erosion 2 px, three robust rounds at
-    /// 3σ (gate at least 1.5 mm), at most 70° of tilt.
+    /// square, reaches 3.6 cm from its centroid. Fit erosion 2 px, at most 2048 points, three
+    /// robust rounds at 3σ (gate at least 1.5 mm), at most 70° of tilt.
     fn default() -> Self {
         Self {
             min_confidence: 0.25,
@@ -84,6 +88,7 @@ impl Default for PlaneConfig {
             max_tilt_rad: 70f64.to_radians(),
             metres_per_cell: 0.5e-3,
             mask_cells: 192,
+            max_fit_points: 2048,
             grow_px: 0,
         }
     }
@@ -98,6 +103,9 @@ impl PlaneConfig {
         }
         if self.min_points < 3 {
             return bad("plane.min_points", self.min_points.to_string(), ">= 3");
+        }
+        if self.max_fit_points < self.min_points {
+            return bad("plane.max_fit_points", self.max_fit_points.to_string(), ">= min_points");
         }
         if !(self.outlier_k.is_finite() && self.outlier_k >= 1.0) {
             return bad("plane.outlier_k", self.outlier_k.to_string(), "a finite number >= 1");
@@ -198,23 +206,30 @@ fn fit_plane_for(label: u32, points: &[Point3], config: &PlaneConfig) -> Result<
     if let Some(i) = points.iter().position(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite())) {
         return Err(fail(format!("point {i} is not finite")));
     }
-    let all = vec![true; points.len()];
-    let mut plane = least_squares(points, &all).ok_or_else(|| fail("points are collinear (no plane)".into()))?;
-    let mut inlier = all;
-    if config.robust_rounds > 0 {
-        // A least-squares start is pulled towards the outliers (a step of another surface's
-        // depth tilts it), so the robust rounds start from the least-median-of-squares plane.
-        if let Some(start) = least_median_plane(points) {
-            plane = start;
-            inlier.clear();
+    // A least-squares start is pulled towards the outliers (a step of another surface's depth
+    // tilts it), so the robust rounds start from the least-median-of-squares plane.
+    let start = if config.robust_rounds > 0 { least_median_plane(points) } else { None };
+    let (mut plane, mut inlier) = match start {
+        Some(p) => (p, Vec::new()),
+        None => {
+            let all = vec![true; points.len()];
+            (least_squares(points, &all).ok_or_else(|| fail("points are collinear (no plane)".into()))?, all)
         }
-    }
+    };
     let mut abs_res = Vec::with_capacity(points.len());
     for _ in 0..config.robust_rounds {
         abs_res.clear();
         let current_all = inlier.is_empty();
-        abs_res
-            .extend(points.iter().enumerate().filter(|(i, _)| current_all || inlier[*i]).map(|(_, p)| (p.z - plane.z_at(p.x, p.y)).abs()));
+        // The scale from an even stride of at most LMEDS_EVAL_POINTS current inliers.
+        let stride = points.len().div_ceil(LMEDS_EVAL_POINTS).max(1);
+        abs_res.extend(
+            points
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| current_all || inlier[*i])
+                .step_by(stride)
+                .map(|(_, p)| (p.z - plane.z_at(p.x, p.y)).abs()),
+        );
         let sigma = 1.4826 * median(&mut abs_res);
         let gate = (config.outlier_k * sigma).max(config.min_gate_m);
         let next: Vec<bool> = points.iter().map(|p| (p.z - plane.z_at(p.x, p.y)).abs() <= gate).collect();
@@ -245,7 +260,7 @@ fn fit_plane_for(label: u32, points: &[Point3], config: &PlaneConfig) -> Result<
 /// Candidate planes tried by [`least_median_plane`].
 const LMEDS_SAMPLES: usize = 48;
 /// Points the median of each candidate is taken over (an even stride through the set).
-const LMEDS_EVAL_POINTS: usize = 400;
+const LMEDS_EVAL_POINTS: usize = 256;
 
 /// The least-median-of-squares plane (Rousseeuw): of planes through deterministic
 /// pseudo-random point triples, the one with the smallest median absolute residual. It
@@ -319,7 +334,7 @@ fn least_squares(points: &[Point3], keep: &[bool]) -> Option<Plane> {
         syz += dy * dz;
     }
     let det = sxx * syy - sxy * sxy;
-    if !(det > 1e-9 * sxx * syy) || sxx * syy <= 0.0 {
+    if det.is_nan() || det <= 1e-9 * sxx * syy || sxx * syy <= 0.0 {
         return None;
     }
     let a1 = (sxz * syy - syz * sxy) / det;
@@ -472,19 +487,29 @@ impl RegionCrop {
 
     /// `inside` eroded `r` times with the 8-neighbourhood (outside the crop counts as outside).
     pub fn eroded(&self, r: usize) -> Vec<u8> {
+        let (w, h) = (self.w, self.h);
         let mut cur = self.inside.clone();
         for _ in 0..r {
             let prev = cur.clone();
-            for y in 0..self.h {
-                for x in 0..self.w {
-                    if prev[y * self.w + x] == 1
-                        && (x == 0
-                            || y == 0
-                            || x + 1 == self.w
-                            || y + 1 == self.h
-                            || neighbours8(&prev, self.w, self.h, x, y).any(|v| v == 0))
+            for y in 0..h {
+                for x in 0..w {
+                    let k = y * w + x;
+                    if prev[k] == 0 {
+                        continue;
+                    }
+                    let edge = x == 0 || y == 0 || x + 1 == w || y + 1 == h;
+                    if edge
+                        || (prev[k - w - 1]
+                            & prev[k - w]
+                            & prev[k - w + 1]
+                            & prev[k - 1]
+                            & prev[k + 1]
+                            & prev[k + w - 1]
+                            & prev[k + w]
+                            & prev[k + w + 1])
+                            == 0
                     {
-                        cur[y * self.w + x] = 0;
+                        cur[k] = 0;
                     }
                 }
             }
@@ -492,18 +517,23 @@ impl RegionCrop {
         cur
     }
 
-    /// Bilinear interpolation of the region indicator at image coordinates `(u, v)`.
-    fn indicator(&self, u: f64, v: f64) -> f64 {
+    /// Whether the bilinearly interpolated region indicator at image coordinates `(u, v)`
+    /// is at least 0.5.
+    #[inline]
+    fn covers(&self, u: f64, v: f64) -> bool {
         let (fx, fy) = (u - self.x0 as f64, v - self.y0 as f64);
-        let (ix, iy) = (fx.floor(), fy.floor());
-        let (tx, ty) = (fx - ix, fy - iy);
-        let at = |x: f64, y: f64| -> f64 {
-            if x < 0.0 || y < 0.0 || x >= self.w as f64 || y >= self.h as f64 {
-                return 0.0;
-            }
-            f64::from(self.inside[y as usize * self.w + x as usize])
-        };
-        (1.0 - ty) * ((1.0 - tx) * at(ix, iy) + tx * at(ix + 1.0, iy)) + ty * ((1.0 - tx) * at(ix, iy + 1.0) + tx * at(ix + 1.0, iy + 1.0))
+        if !(fx >= 0.0 && fy >= 0.0 && fx < (self.w - 1) as f64 && fy < (self.h - 1) as f64) {
+            // The crop's outermost pixels are never inside a region with a margin of one:
+            // anything beyond its interior is outside.
+            return false;
+        }
+        let (ix, iy) = (fx as usize, fy as usize);
+        let (tx, ty) = (fx - ix as f64, fy - iy as f64);
+        let k = iy * self.w + ix;
+        let row0 = &self.inside[k..k + 2];
+        let row1 = &self.inside[k + self.w..k + self.w + 2];
+        let (a, b, c, d) = (f64::from(row0[0]), f64::from(row0[1]), f64::from(row1[0]), f64::from(row1[1]));
+        (1.0 - ty) * (a + tx * (b - a)) + ty * (c + tx * (d - c)) >= 0.5
     }
 }
 
@@ -537,8 +567,30 @@ pub(crate) fn align_checked(
     intrinsics: &CameraIntrinsics,
     config: &PlaneConfig,
 ) -> Result<AlignedSurface> {
+    let fitted = fit_region(depth, regions, region, intrinsics, config)?;
+    rasterise(&fitted, intrinsics, config)
+}
+
+/// A region's crop and fitted plane: the first half of [`align_region`].
+pub(crate) struct FittedRegion {
+    /// The region's label.
+    pub label: u32,
+    /// Its crop (grown as configured).
+    pub crop: RegionCrop,
+    /// The robust plane.
+    pub fit: PlaneFit,
+}
+
+/// Steps 1–2 of the module doc: the region's points and their robust plane, refused when too
+/// steep.
+pub(crate) fn fit_region(
+    depth: &DepthMap,
+    regions: &RegionMap,
+    region: &Region,
+    intrinsics: &CameraIntrinsics,
+    config: &PlaneConfig,
+) -> Result<FittedRegion> {
     let label = region.label;
-    let fail = |reason: String| BinVisionError::Surface { label, reason };
     let crop = RegionCrop::new(regions, region, config.grow_px + 1, config.grow_px)?;
     // 1. Points.
     let gather = |mask: &[u8]| -> Vec<Point3> {
@@ -566,17 +618,33 @@ pub(crate) fn align_checked(
     if points.len() < config.min_points {
         points = gather(&crop.inside);
     }
+    if points.len() > config.max_fit_points {
+        // An even stride through the region (row-major order keeps its spread).
+        let stride = points.len().div_ceil(config.max_fit_points);
+        points = points.into_iter().step_by(stride).collect();
+    }
     // 2. Plane.
     let fit = fit_plane_for(label, &points, config)?;
-    let plane = fit.plane;
-    let tilt = plane.tilt_rad();
+    let tilt = fit.plane.tilt_rad();
     if tilt > config.max_tilt_rad {
-        return Err(fail(format!(
-            "plane tilted {:.1}° from the optical axis (at most {:.1}°)",
-            tilt.to_degrees(),
-            config.max_tilt_rad.to_degrees()
-        )));
+        return Err(BinVisionError::Surface {
+            label,
+            reason: format!(
+                "plane tilted {:.1}° from the optical axis (at most {:.1}°)",
+                tilt.to_degrees(),
+                config.max_tilt_rad.to_degrees()
+            ),
+        });
     }
+    Ok(FittedRegion { label, crop, fit })
+}
+
+/// Steps 3–5 of the module doc: angles, alignment and the aligned mask.
+pub(crate) fn rasterise(fitted: &FittedRegion, intrinsics: &CameraIntrinsics, config: &PlaneConfig) -> Result<AlignedSurface> {
+    let FittedRegion { label, crop, fit } = fitted;
+    let label = *label;
+    let fail = |reason: String| BinVisionError::Surface { label, reason };
+    let plane = fit.plane;
     // 3. Angles and the alignment rotation.
     let (ax, ay) = plane.alignment_angles();
     let r = alignment_rotation(ax, ay);
@@ -626,15 +694,30 @@ pub(crate) fn align_checked(
     let rt = r.transpose();
     let (ex, ey) = (rt.column(0).into_owned(), rt.column(1).into_owned());
     let mut mask = Image::filled(n, n, false);
+    // Without distortion the plane-to-image map is a homography: the homogeneous image point
+    // of cell (i, j) is K·c + K·e_x·q_x + K·e_y·q_y.
+    let k_of = |p: &Vec3| Vec3::new(intrinsics.fx * p.x + intrinsics.cx * p.z, intrinsics.fy * p.y + intrinsics.cy * p.z, p.z);
+    let (kc, kx, ky) = (k_of(&c), k_of(&ex), k_of(&ey));
+    let ideal = intrinsics.distortion.is_none();
     for j in j0..=j1 {
         let qy = (j as f64 - half) * s;
-        for i in i0..=i1 {
-            let qx = (i as f64 - half) * s;
-            let p = Point3::from(c + ex * qx + ey * qy);
-            if let Some([u, v]) = intrinsics.project(&p)
-                && crop.indicator(u, v) >= 0.5
-            {
-                mask.set(i, j, true);
+        let row = mask.row_mut(j);
+        if ideal {
+            let step = kx * s;
+            let mut h = kc + kx * ((i0 as f64 - half) * s) + ky * qy;
+            for cell in &mut row[i0..=i1] {
+                if h.z > 1e-9 {
+                    let inv = 1.0 / h.z;
+                    *cell = crop.covers(h.x * inv, h.y * inv);
+                }
+                h += step;
+            }
+        } else {
+            for (i, cell) in row.iter_mut().enumerate().take(i1 + 1).skip(i0) {
+                let qx = (i as f64 - half) * s;
+                if let Some([u, v]) = intrinsics.project(&Point3::from(c + ex * qx + ey * qy)) {
+                    *cell = crop.covers(u, v);
+                }
             }
         }
     }

@@ -242,7 +242,7 @@ impl Eigenspace {
         idx.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]).then(a.cmp(&b)));
         let top = eig.eigenvalues[idx[0]];
         let energy: f64 = data.iter().flatten().map(|v| v * v).sum();
-        if !(top > 1e-12 * energy) {
+        if top.is_nan() || top <= 1e-12 * energy {
             return Err(fail("the training views are all the same (no variance)".into()));
         }
         let keep: Vec<usize> = idx.into_iter().filter(|&i| eig.eigenvalues[i] > 1e-9 * top).take(config.components.min(m - 1)).collect();
@@ -436,6 +436,9 @@ impl Grid {
             });
         }
         let (n, d, s) = (self.cells, self.metres_per_cell, metres_per_cell);
+        if let Some(out) = self.resample_by_blocks(mask, s) {
+            return Ok(out);
+        }
         let (hx, hy) = ((mask.width() as f64 - 1.0) / 2.0, (mask.height() as f64 - 1.0) / 2.0);
         let h = (n as f64 - 1.0) / 2.0;
         let sub = ((d / s).ceil() as usize).clamp(1, 4);
@@ -468,41 +471,89 @@ impl Grid {
         Ok(out)
     }
 
-    /// Separable Gaussian smoothing (zero outside).
+    /// The exact case of [`Self::resample`]: a grid cell is `k × k` mask cells (`k` an
+    /// integer) and the centres line up (`mask side − k·cells` even), so area averaging is a
+    /// block mean. `None` otherwise.
+    fn resample_by_blocks(&self, mask: &Image<bool>, s: f64) -> Option<Vec<f64>> {
+        let ratio = self.metres_per_cell / s;
+        let k = ratio.round();
+        if !(k >= 1.0 && (ratio - k).abs() < 1e-9 * ratio) {
+            return None;
+        }
+        let k = k as usize;
+        let n = self.cells;
+        let (w, h) = (mask.width() as isize, mask.height() as isize);
+        let (dx, dy) = (w - (k * n) as isize, h - (k * n) as isize);
+        if dx % 2 != 0 || dy % 2 != 0 {
+            return None;
+        }
+        let (ox, oy) = (dx / 2, dy / 2);
+        let src = mask.as_slice();
+        let norm = 1.0 / (k * k) as f64;
+        let mut out = vec![0.0; n * n];
+        for j in 0..n {
+            for b in 0..k {
+                let y = (j * k + b) as isize + oy;
+                if y < 0 || y >= h {
+                    continue;
+                }
+                let row = &src[y as usize * w as usize..(y as usize + 1) * w as usize];
+                for i in 0..n {
+                    let mut acc = 0usize;
+                    for a in 0..k {
+                        let x = (i * k + a) as isize + ox;
+                        if x >= 0 && x < w && row[x as usize] {
+                            acc += 1;
+                        }
+                    }
+                    out[j * n + i] += acc as f64 * norm;
+                }
+            }
+        }
+        Some(out)
+    }
+
+    /// Separable Gaussian smoothing (zero outside), over the bounding box of the nonzero
+    /// values grown by the kernel's radius (everything else stays zero).
     fn smooth(&self, field: &[f64]) -> Vec<f64> {
         let n = self.cells;
         let sigma = self.blur_sigma_cells;
         if sigma <= 0.0 {
             return field.to_vec();
         }
-        let r = (3.0 * sigma).ceil() as isize;
-        let kernel: Vec<f64> = (-r..=r).map(|i| (-0.5 * (i as f64 / sigma).powi(2)).exp()).collect();
+        let r = (3.0 * sigma).ceil() as usize;
+        let kernel: Vec<f64> = (0..=2 * r).map(|i| (-0.5 * ((i as f64 - r as f64) / sigma).powi(2)).exp()).collect();
         let ksum: f64 = kernel.iter().sum();
         let kernel: Vec<f64> = kernel.iter().map(|k| k / ksum).collect();
-        let mut tmp = vec![0.0; n * n];
-        for y in 0..n {
-            for x in 0..n {
-                let mut acc = 0.0;
-                for (t, k) in kernel.iter().enumerate() {
-                    let xx = x as isize + t as isize - r;
-                    if xx >= 0 && (xx as usize) < n {
-                        acc += k * field[y * n + xx as usize];
-                    }
-                }
-                tmp[y * n + x] = acc;
-            }
+        let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
+        for (k, _) in field.iter().enumerate().filter(|(_, v)| **v != 0.0) {
+            let (x, y) = (k % n, k / n);
+            (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
         }
         let mut out = vec![0.0; n * n];
-        for y in 0..n {
-            for x in 0..n {
-                let mut acc = 0.0;
-                for (t, k) in kernel.iter().enumerate() {
-                    let yy = y as isize + t as isize - r;
-                    if yy >= 0 && (yy as usize) < n {
-                        acc += k * tmp[yy as usize * n + x];
-                    }
+        if x0 > x1 {
+            return out;
+        }
+        let (gx0, gx1, gy0, gy1) = (x0.saturating_sub(r), (x1 + r).min(n - 1), y0.saturating_sub(r), (y1 + r).min(n - 1));
+        // Horizontal pass on the rows that hold values, through a zero-padded row buffer.
+        let mut tmp = vec![0.0; n * n];
+        let mut buf = vec![0.0; n + 2 * r];
+        for y in y0..=y1 {
+            buf[r..r + n].copy_from_slice(&field[y * n..(y + 1) * n]);
+            for x in gx0..=gx1 {
+                tmp[y * n + x] = kernel.iter().zip(&buf[x..x + 2 * r + 1]).map(|(k, v)| k * v).sum();
+            }
+        }
+        // Vertical pass: output row y gathers input rows y − r ..= y + r that exist.
+        for y in gy0..=gy1 {
+            let (t0, t1) = (r.saturating_sub(y), (2 * r).min(n - 1 + r - y));
+            let dst = &mut out[y * n..(y + 1) * n];
+            for t in t0..=t1 {
+                let k = kernel[t];
+                let src = &tmp[(y + t - r) * n..(y + t - r + 1) * n];
+                for x in gx0..=gx1 {
+                    dst[x] += k * src[x];
                 }
-                out[y * n + x] = acc;
             }
         }
         out

@@ -28,7 +28,7 @@
 use ct_types::CameraIntrinsics;
 use serde::{Deserialize, Serialize};
 
-use crate::plane::{AlignedSurface, RegionCrop, check_sizes};
+use crate::plane::{Plane, RegionCrop, check_sizes};
 use crate::{BinVisionError, DepthMap, Region, RegionMap, Result};
 
 /// Settings of the topmost test.
@@ -105,18 +105,18 @@ pub struct Occlusion {
     pub topmost: bool,
 }
 
-/// Runs the topmost test of `surface` (aligned from `region`).
+/// Runs the topmost test of `region`, whose fitted plane is `plane`.
 pub fn occlusion_test(
     depth: &DepthMap,
     regions: &RegionMap,
     region: &Region,
-    surface: &AlignedSurface,
+    plane: &Plane,
     intrinsics: &CameraIntrinsics,
     config: &TopmostConfig,
 ) -> Result<Occlusion> {
     config.validate()?;
     check_sizes(depth, regions, intrinsics)?;
-    occlusion_checked(depth, regions, region, surface, intrinsics, config)
+    occlusion_checked(depth, regions, region, plane, intrinsics, config)
 }
 
 /// [`occlusion_test`] without re-checking the configuration and sizes.
@@ -124,19 +124,12 @@ pub(crate) fn occlusion_checked(
     depth: &DepthMap,
     regions: &RegionMap,
     region: &Region,
-    surface: &AlignedSurface,
+    plane: &Plane,
     intrinsics: &CameraIntrinsics,
     config: &TopmostConfig,
 ) -> Result<Occlusion> {
-    if surface.label != region.label {
-        return Err(BinVisionError::Surface {
-            label: region.label,
-            reason: format!("the aligned surface belongs to region {}", surface.label),
-        });
-    }
     let crop = RegionCrop::new(regions, region, config.ring_outer_px + 1, 0)?;
     let dist = chessboard_distance(&crop.inside, crop.w, crop.h);
-    let plane = surface.plane;
     let (mut samples, mut above, mut max_above) = (0usize, 0usize, 0.0f64);
     for y in 0..crop.h {
         for x in 0..crop.w {
@@ -227,7 +220,7 @@ mod tests {
         let test = |id: u32| {
             let region = region_of_face(&cap, id).expect("region");
             let s = align_region(&cap.depth, &cap.regions, &region, &k, &PlaneConfig::default()).expect("aligned");
-            occlusion_test(&cap.depth, &cap.regions, &region, &s, &k, &TopmostConfig::default()).expect("test")
+            occlusion_test(&cap.depth, &cap.regions, &region, &s.plane, &k, &TopmostConfig::default()).expect("test")
         };
         let (lower, upper) = (test(1), test(20));
         (cap, lower, upper)
@@ -281,11 +274,11 @@ mod tests {
                 }
             }
         }
-        let o = occlusion_test(&blind, &cap.regions, &region, &s, &k, &TopmostConfig::default()).expect("test");
+        let o = occlusion_test(&blind, &cap.regions, &region, &s.plane, &k, &TopmostConfig::default()).expect("test");
         assert!(!o.topmost && o.ring_samples == 0, "{o:?}");
         let bad = TopmostConfig { ring_inner_px: 4, ring_outer_px: 2, ..TopmostConfig::default() };
-        assert!(matches!(occlusion_test(&cap.depth, &cap.regions, &region, &s, &k, &bad), Err(BinVisionError::Config { .. })));
-        let other = cap.regions.regions.iter().find(|r| r.label != region.label).expect("another region");
-        assert!(occlusion_test(&cap.depth, &cap.regions, other, &s, &k, &TopmostConfig::default()).is_err());
+        assert!(matches!(occlusion_test(&cap.depth, &cap.regions, &region, &s.plane, &k, &bad), Err(BinVisionError::Config { .. })));
+        let ghost = Region { label: 999, ..region.clone() };
+        assert!(occlusion_test(&cap.depth, &cap.regions, &ghost, &s.plane, &k, &TopmostConfig::default()).is_err());
     }
 }

@@ -13,10 +13,13 @@
 //! **Rejection.** A scene surface is in the database when its nearest entry is at most
 //! `reject_distance` away. By default that is `max(reject_floor, reject_factor·s_w)`, where
 //! `s_w` is the within-face scatter: the RMS distance of the entries to the mean of their own
-//! `(class, face)`, i.e. how far the training views of one face already lie apart. The floor
-//! (0.75) stands for what training views cannot show (tilt, depth noise, a little occlusion):
-//! about half the distance between the two most similar distinct faces of the bin parts (the
-//! square prism's and the cube's 5 and 4 cm squares are 1.9 apart).
+//! `(class, face)`, i.e. how far the training views of one face already lie apart (0.035 for
+//! synthetic views of the bin parts, so the floor decides). The floor, 0.75, stands for what
+//! training views cannot show: on synthetic heaps (tilts up to 30°, 2 mm depth noise) the
+//! recognised top faces matched within 0.14, while the unknown shapes tried (a 30 mm hexagon,
+//! a 3 cm square, a 7 × 3 cm rectangle) lie 1.1 or more from every face and the closest two
+//! distinct big faces (the cross's and the star's tops) 1.07 apart. Faces with 10–20 % hidden
+//! lie 0.4–1.5 away: mostly refused, which is why only topmost surfaces are matched.
 //!
 //! **Ambiguity.** Faces of different parts can look alike: a 5 × 2 cm side of the square
 //! prism is the same rectangle as a side of the triangle prism. A match reports the nearest

@@ -228,9 +228,9 @@ fn largest_component(runs: &[Run]) -> Vec<Run> {
         }
     }
     let mut size = vec![0usize; runs.len()];
-    for i in 0..runs.len() {
+    for (i, run) in runs.iter().enumerate() {
         let r = find(&mut parent, i);
-        size[r] += runs[i].len();
+        size[r] += run.len();
     }
     // The first maximum: the component whose first run comes first.
     let best = (0..runs.len()).fold(0, |b, i| if size[i] > size[b] { i } else { b });
@@ -269,8 +269,7 @@ fn fill_holes(runs: &[Run]) -> Vec<Run> {
                         if g.x0 < first.x0 || g.x1 > last.x1 {
                             union(&mut parent, gi, outside);
                         }
-                        for gj in row_gaps[k].0..row_gaps[k].1 {
-                            let o = gaps[gj];
+                        for (gj, o) in gaps.iter().enumerate().take(row_gaps[k].1).skip(row_gaps[k].0) {
                             if g.x0 <= o.x1 && o.x0 <= g.x1 {
                                 union(&mut parent, gi, gj);
                             }

@@ -28,7 +28,14 @@
 //! - [`topmost`]: the surfaces that pass the 3-D occlusion test, from the range data.
 //! - [`pose`]: rotation about the optical axis by PCA (24 training views at 15°, 30
 //!   interpolated projections between neighbours).
-//! - [`pipeline`]: all of the above on one capture ([`pipeline::perceive`]).
+//! - [`pipeline`]: all of the above on one capture ([`pipeline::perceive`] →
+//!   [`pipeline::BinScene`] with [`pipeline::RecognisedPart`]s; the back half alone is
+//!   [`pipeline::interpret_regions`]); the sensor's model file [`pipeline::BinModels`] and
+//!   every tunable in [`pipeline::BinPipelineConfig`].
+//! - [`training`]: the recognition models from training captures of every face lying flat
+//!   ([`training::ModelTrainer`]).
+//! - [`synth`]: synthetic range data (planar faces of prisms rendered into a depth map and an
+//!   ideal region map) for tests and benchmarks; no algorithm uses it.
 
 pub mod database;
 pub mod dfd;

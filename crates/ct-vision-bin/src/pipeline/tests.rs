@@ -280,6 +280,7 @@ fn recognition_rates_on_random_heaps() {
     let (mut should, mut got_should, mut wrong, mut recognised, mut occluded_recognised, mut occluded_parts) = (0, 0, 0, 0, 0, 0);
     let mut rot_errs = Vec::new();
     let mut side_faces = Vec::new();
+    let mut max_distance: f64 = 0.0;
     for seed in 0..6u64 {
         let parts = random_heap(seed + 100, 12);
         let mut faces: Vec<SynthFace> = vec![synth::floor_face(0.86, 1.0, 1)];
@@ -348,13 +349,14 @@ fn recognition_rates_on_random_heaps() {
                 .fold(f64::MAX, f64::min)
                 .to_degrees();
             rot_errs.push(err);
+            max_distance = max_distance.max(p.distance);
         }
     }
     rot_errs.sort_by(f64::total_cmp);
     let median = rot_errs.get(rot_errs.len() / 2).copied().unwrap_or(f64::NAN);
     let worst = rot_errs.last().copied().unwrap_or(f64::NAN);
     println!(
-        "MEASURE random heaps (6 x 12 parts, tilt <= 30°, 2 mm noise): unoccluded top faces recognised {got_should}/{should}; partly hidden (30-98 % visible) recognised {occluded_recognised}/{occluded_parts}; recognised {recognised} (side faces: {side_faces:?}), wrong class {wrong}; top-face rotation error median {median:.2}°, worst {worst:.2}°"
+        "MEASURE random heaps (6 x 12 parts, tilt <= 30°, 2 mm noise): unoccluded top faces recognised {got_should}/{should}; partly hidden (30-98 % visible) recognised {occluded_recognised}/{occluded_parts}; recognised {recognised} (side faces: {side_faces:?}), wrong class {wrong}; largest match distance of a recognised top face {max_distance:.3}; top-face rotation error median {median:.2}°, worst {worst:.2}°"
     );
     assert_eq!(wrong, 0, "confidently wrong classes");
     assert!(got_should * 10 >= should * 7, "fewer than 70 % of the unoccluded top faces recognised: {got_should}/{should}");

@@ -111,7 +111,7 @@ pub fn render(intrinsics: &CameraIntrinsics, faces: &[SynthFace], options: &Synt
     let (w, h) = (intrinsics.width as usize, intrinsics.height as usize);
     let mut depth = Image::filled(w, h, 0.0f64);
     let mut ids = Image::filled(w, h, 0u32);
-    for face in faces {
+    for face in faces.iter().filter(|_| w > 0 && h > 0) {
         let Some(v0) = face.vertices_in_camera.first() else { continue };
         if face.normal_in_camera.dot(&v0.coords) >= 0.0 || face.vertices_in_camera.iter().any(|p| p.z <= 1e-6) {
             continue;

@@ -37,6 +37,7 @@
 //! - [`synth`]: synthetic range data (planar faces of prisms rendered into a depth map and an
 //!   ideal region map) for tests and benchmarks; no algorithm uses it.
 
+mod crop;
 pub mod database;
 pub mod dfd;
 mod error;

@@ -27,12 +27,13 @@ use ct_types::{CameraIntrinsics, GrayImage, Iso3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::crop::check_sizes;
 use crate::database::{Match, ModelDatabase};
 use crate::dfd::{DfdCalibration, DfdConfig, depth_from_defocus};
 use crate::features::{MacroFeatures, macro_features};
 use crate::isef::{IsefConfig, isef_edges};
 use crate::linking::{LinkConfig, link_edges};
-use crate::plane::{AlignedSurface, PlaneConfig, PlaneFit, check_sizes, fit_region, rasterise};
+use crate::plane::{AlignedSurface, PlaneConfig, PlaneFit, fit_region, rasterise};
 use crate::pose::{AngleEstimate, Eigenspace};
 use crate::regions::{RegionConfig, closed_regions};
 use crate::topmost::{Occlusion, TopmostConfig, occlusion_checked};

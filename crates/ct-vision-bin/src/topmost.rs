@@ -28,7 +28,8 @@
 use ct_types::CameraIntrinsics;
 use serde::{Deserialize, Serialize};
 
-use crate::plane::{Plane, RegionCrop, check_sizes};
+use crate::crop::{RegionCrop, check_sizes};
+use crate::plane::Plane;
 use crate::{BinVisionError, DepthMap, Region, RegionMap, Result};
 
 /// Settings of the topmost test.

@@ -11,6 +11,7 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
     // Perception sees images and calibration only: nothing that holds the world's state.
     ("ct-vision", &["ct-scene", "ct-physics", "ct-render", "rapier3d", "parry3d", "rapier3d-urdf", "rerun"]),
     ("ct-vision-bin", &["ct-scene", "ct-physics", "ct-render", "ct-episode", "rapier3d", "parry3d", "rapier3d-urdf", "rerun"]),
+    ("ct-vision-tof", &["ct-scene", "ct-physics", "ct-render", "ct-episode", "rapier3d", "parry3d", "rapier3d-urdf", "rerun"]),
     // The renderer draws whatever snapshot it is handed; it never steps physics.
     ("ct-render", &["ct-physics", "rapier3d", "parry3d", "rapier3d-urdf", "rerun"]),
     // The vocabulary depends on nothing of ours.

@@ -1,0 +1,467 @@
+//! RANSAC cylinder of known radius on the oriented cloud left after the belt (paper §3.2).
+//!
+//! **Hypothesis** from two oriented points `(p₁, n₁)`, `(p₂, n₂)`, the second drawn from the
+//! first's pixel window (both on one object, most of the time): the axis is `n₁ × n₂`
+//! (normals of a cylinder are perpendicular to its axis), each point proposes an axis point
+//! `pᵢ − r·nᵢ` (normals face the camera, i.e. outward on the visible side); the two must agree
+//! across the axis within `centre_agreement_m`.
+//!
+//! **Inliers** lie within `inlier_band_m` of the cylinder surface and have a normal within
+//! `normal_angle_deg` of the outward radial direction.
+//!
+//! **Refinement** of the best hypothesis: the axis becomes the direction least represented in
+//! the inliers' normals (smallest eigenvector of `Σ n nᵀ`), the centre the least-squares
+//! circle of the known radius through the inliers projected across the axis; the inliers are
+//! then recounted, twice.
+//!
+//! **Acceptance** (the cylinder is the target, not a look-alike): at least `min_inliers`;
+//! the inliers span at least `min_height_m` along the axis; a circle of *free* radius through
+//! them has a radius within `radius_tolerance_m` of the known one (this rejects the bottle's
+//! 34 mm body); with a belt, the axis is within `max_axis_tilt_deg` of its normal (the target
+//! rides upright). A rejected best hypothesis has the points near its surface set aside and
+//! the search runs again, up to `max_candidates` times, so a look-alike with more inliers
+//! cannot hide the target.
+//!
+//! **Output.** With a belt, the cylinder stands on it: its height runs from the belt plane up
+//! to the highest inlier (parts hidden low down by the hand still count), and its centre of
+//! gravity is the axis point half way. Without a belt, the inliers' extent along the axis.
+
+use ct_types::stream_rng;
+use rand::RngExt;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::cloud::PointCloud;
+use crate::eigen::smallest_eigenvector;
+use crate::error::{Result, check_count, check_range};
+use crate::geom::{add_scaled, basis, circle_free_radius, circle_known_radius, cross, dot, norm, sub, unit};
+use crate::normals::Normals;
+use crate::plane::Plane;
+
+/// Hypotheses drawn and scored together.
+const BATCH: usize = 32;
+
+/// Settings of the cylinder search.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderConfig {
+    /// The known radius of the target, metres.
+    pub radius_m: f64,
+    /// Largest distance of an inlier from the cylinder surface, metres.
+    pub inlier_band_m: f64,
+    /// Largest angle between an inlier's normal and the outward radial direction, degrees.
+    pub normal_angle_deg: f64,
+    /// Largest disagreement across the axis of the two axis points of a hypothesis, metres.
+    pub centre_agreement_m: f64,
+    /// Half size of the pixel window the second point of a pair is drawn from.
+    pub pair_window_px: usize,
+    /// Most hypotheses per search.
+    pub max_iterations: usize,
+    /// Probability of having drawn one all-inlier pair, for the adaptive stop (1 = never stop
+    /// early).
+    pub probability: f64,
+    /// Fewest inliers of an accepted cylinder.
+    pub min_inliers: usize,
+    /// Least extent of the inliers along the axis, metres.
+    pub min_height_m: f64,
+    /// Largest difference between the free-radius fit and the known radius, metres.
+    pub radius_tolerance_m: f64,
+    /// Largest angle between the axis and the belt normal, degrees (90 = no constraint).
+    pub max_axis_tilt_deg: f64,
+    /// Best hypotheses examined before giving up.
+    pub max_candidates: usize,
+    /// Seed of the hypothesis stream.
+    pub seed: u64,
+}
+
+impl CylinderConfig {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<()> {
+        check_range("cylinder.radius_m", self.radius_m, 1e-3..=1.0, "a radius between 1 mm and 1 m")?;
+        check_range("cylinder.inlier_band_m", self.inlier_band_m, 1e-5..=0.5, "a band between 10 µm and 0.5 m")?;
+        check_range("cylinder.normal_angle_deg", self.normal_angle_deg, 0.1..=90.0, "an angle between 0.1° and 90°")?;
+        check_range("cylinder.centre_agreement_m", self.centre_agreement_m, 1e-5..=1.0, "a distance between 10 µm and 1 m")?;
+        check_count("cylinder.pair_window_px", self.pair_window_px, 1..=50, "1 to 50 pixels")?;
+        check_count("cylinder.max_iterations", self.max_iterations, 1..=1_000_000, "1 to 10⁶ hypotheses")?;
+        check_range("cylinder.probability", self.probability, 0.5..=1.0, "a probability in [0.5, 1]")?;
+        check_count("cylinder.min_inliers", self.min_inliers, 5..=usize::MAX, "at least 5 inliers")?;
+        check_range("cylinder.min_height_m", self.min_height_m, 0.0..=10.0, "0 to 10 m")?;
+        check_range("cylinder.radius_tolerance_m", self.radius_tolerance_m, 0.0..=1.0, "0 to 1 m")?;
+        check_range("cylinder.max_axis_tilt_deg", self.max_axis_tilt_deg, 0.0..=90.0, "0° to 90°")?;
+        check_count("cylinder.max_candidates", self.max_candidates, 1..=100, "1 to 100 candidates")?;
+        Ok(())
+    }
+}
+
+/// A cylinder found by RANSAC.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CylinderFit {
+    /// Centre of gravity in the camera frame, metres.
+    pub centre: [f64; 3],
+    /// Unit axis (away from the belt when there is one, else toward image up).
+    pub axis: [f64; 3],
+    /// The known radius it was searched with, metres.
+    pub radius_m: f64,
+    /// Radius of the free-radius least-squares fit, metres.
+    pub fitted_radius_m: f64,
+    /// Height (see the module docs), metres.
+    pub height_m: f64,
+    /// Extent of the inliers along the axis, metres.
+    pub visible_height_m: f64,
+    /// Indices of the inliers in the cloud searched.
+    pub inliers: Vec<u32>,
+    /// Hypotheses tried over all candidates.
+    pub iterations: usize,
+}
+
+/// Why the best hypothesis of a search was not the target.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Rejection {
+    /// Fewer than `min_inliers`.
+    TooFewInliers,
+    /// The inliers span less than `min_height_m`.
+    TooShort,
+    /// The free-radius fit is off the known radius.
+    WrongRadius,
+    /// The axis leans away from the belt normal.
+    Tilted,
+}
+
+/// A candidate examined and rejected (for diagnostics and the report).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RejectedCandidate {
+    /// Why.
+    pub reason: Rejection,
+    /// Inliers.
+    pub inliers: usize,
+    /// Extent along the axis, metres.
+    pub visible_height_m: f64,
+    /// Free-radius fit, metres (0 if it failed).
+    pub fitted_radius_m: f64,
+    /// Tilt from the belt normal, degrees (0 without a belt).
+    pub tilt_deg: f64,
+}
+
+/// A cylinder model: axis point, unit axis, radius.
+#[derive(Clone, Copy, Debug)]
+struct Model {
+    origin: [f64; 3],
+    axis: [f64; 3],
+}
+
+/// Inlier test of one point against a model.
+#[inline]
+fn is_inlier(m: &Model, r: f64, band: f64, cos_min: f64, p: [f64; 3], n: [f64; 3]) -> bool {
+    let v = sub(p, m.origin);
+    let t = dot(v, m.axis);
+    let w = add_scaled(v, -t, m.axis);
+    let rho = norm(w);
+    if (rho - r).abs() >= band || rho < 1e-9 {
+        return false;
+    }
+    dot(w, n) >= cos_min * rho
+}
+
+struct Search<'a> {
+    cloud: &'a PointCloud,
+    normals: &'a Normals,
+    cfg: &'a CylinderConfig,
+    belt: Option<&'a Plane>,
+    cos_min: f64,
+    cos_tilt: f64,
+}
+
+impl Search<'_> {
+    fn p(&self, i: usize) -> [f64; 3] {
+        self.cloud.point(i).map(f64::from)
+    }
+
+    fn n(&self, i: usize) -> [f64; 3] {
+        self.normals.at(i).map(f64::from)
+    }
+
+    fn count(&self, m: &Model, active: &[bool]) -> usize {
+        let (r, band) = (self.cfg.radius_m, self.cfg.inlier_band_m);
+        (0..self.cloud.len()).filter(|&i| active[i] && is_inlier(m, r, band, self.cos_min, self.p(i), self.n(i))).count()
+    }
+
+    fn inliers(&self, m: &Model, active: &[bool]) -> Vec<u32> {
+        let (r, band) = (self.cfg.radius_m, self.cfg.inlier_band_m);
+        (0..self.cloud.len()).filter(|&i| active[i] && is_inlier(m, r, band, self.cos_min, self.p(i), self.n(i))).map(|i| i as u32).collect()
+    }
+
+    /// The hypothesis of a pair, if it passes the cheap checks.
+    fn hypothesis(&self, i: usize, j: usize) -> Option<Model> {
+        let (n1, n2) = (self.n(i), self.n(j));
+        let a = cross(n1, n2);
+        if norm(a) < 0.17 {
+            return None; // normals within 10° of each other: the axis is noise
+        }
+        let a = unit(a)?;
+        if let Some(b) = self.belt
+            && dot(a, b.normal).abs() < self.cos_tilt
+        {
+            return None;
+        }
+        let r = self.cfg.radius_m;
+        let c1 = add_scaled(self.p(i), -r, n1);
+        let c2 = add_scaled(self.p(j), -r, n2);
+        let d = sub(c1, c2);
+        let across = add_scaled(d, -dot(d, a), a);
+        if norm(across) > self.cfg.centre_agreement_m {
+            return None;
+        }
+        Some(Model { origin: [0, 1, 2].map(|k| 0.5 * (c1[k] + c2[k])), axis: a })
+    }
+
+    /// Axis from the inliers' normals and centre from the known-radius circle.
+    fn refine(&self, m: &Model, inliers: &[u32]) -> Option<Model> {
+        let mut s = [0.0f64; 6];
+        for &i in inliers {
+            let n = self.n(i as usize);
+            s[0] += n[0] * n[0];
+            s[1] += n[0] * n[1];
+            s[2] += n[0] * n[2];
+            s[3] += n[1] * n[1];
+            s[4] += n[1] * n[2];
+            s[5] += n[2] * n[2];
+        }
+        let (mut a, _) = smallest_eigenvector(&s)?;
+        if dot(a, m.axis) < 0.0 {
+            a = a.map(|x| -x);
+        }
+        let (b1, b2) = basis(a);
+        let q: Vec<[f64; 2]> = inliers.iter().map(|&i| self.p(i as usize)).map(|p| [dot(p, b1), dot(p, b2)]).collect();
+        let c = circle_known_radius(&q, self.cfg.radius_m, [dot(m.origin, b1), dot(m.origin, b2)])?;
+        let t = dot(m.origin, a);
+        Some(Model { origin: [0, 1, 2].map(|k| c[0] * b1[k] + c[1] * b2[k] + t * a[k]), axis: a })
+    }
+
+    /// RANSAC over the active points: the best model and its inlier count.
+    fn ransac(&self, rng: &mut ct_types::SimRng, active: &[bool], iterations: &mut usize) -> Option<(Model, usize)> {
+        let candidates: Vec<usize> = (0..self.cloud.len()).filter(|&i| active[i] && self.normals.is_valid(i)).collect();
+        if candidates.len() < self.cfg.min_inliers {
+            return None;
+        }
+        let (w, h) = (self.cloud.width(), self.cloud.height());
+        let win = self.cfg.pair_window_px as i32;
+        let mut best: Option<(Model, usize)> = None;
+        let (mut tried, mut needed) = (0usize, self.cfg.max_iterations);
+        while tried < needed.min(self.cfg.max_iterations) {
+            let m = BATCH.min(self.cfg.max_iterations - tried);
+            let mut pairs = Vec::with_capacity(m);
+            for _ in 0..m {
+                let i = candidates[rng.random_range(0..candidates.len())];
+                let px = self.cloud.pixel[i] as usize;
+                let (u, v) = ((px % w) as i32 + rng.random_range(-win..=win), (px / w) as i32 + rng.random_range(-win..=win));
+                let j = (u >= 0 && v >= 0 && (u as usize) < w && (v as usize) < h)
+                    .then(|| self.cloud.index_at(u as usize, v as usize))
+                    .flatten()
+                    .filter(|&j| j != i && active[j] && self.normals.is_valid(j));
+                pairs.push(j.map(|j| (i, j)));
+            }
+            tried += m;
+            let scored: Vec<Option<(Model, usize)>> = pairs.par_iter().map(|p| p.and_then(|(i, j)| self.hypothesis(i, j)).map(|h| (h, self.count(&h, active)))).collect();
+            for (h, s) in scored.into_iter().flatten() {
+                if best.as_ref().is_none_or(|(_, bs)| s > *bs) {
+                    best = Some((h, s));
+                }
+            }
+            if let Some((_, s)) = best
+                && self.cfg.probability < 1.0
+            {
+                // A pair succeeds when its first point is an inlier and its second lands on
+                // the same surface (taken as one chance in two).
+                let wr = 0.5 * s as f64 / candidates.len() as f64;
+                if wr > 0.0 {
+                    needed = ((1.0 - self.cfg.probability).ln() / (1.0 - wr).ln()).ceil().clamp(1.0, self.cfg.max_iterations as f64) as usize;
+                }
+            }
+        }
+        *iterations += tried;
+        best
+    }
+}
+
+/// Outcome of a cylinder search: the target if found, and the candidates rejected on the way.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct CylinderSearch {
+    /// The accepted cylinder.
+    pub found: Option<CylinderFit>,
+    /// Candidates rejected before it (or before giving up), best first.
+    pub rejected: Vec<RejectedCandidate>,
+    /// Hypotheses tried.
+    pub iterations: usize,
+}
+
+/// Searches `cloud` for a cylinder of the known radius (see the module docs). `belt` is the
+/// belt plane when one was found.
+pub fn ransac_cylinder(cloud: &PointCloud, normals: &Normals, belt: Option<&Plane>, cfg: &CylinderConfig) -> Result<CylinderSearch> {
+    cfg.validate()?;
+    let s = Search {
+        cloud,
+        normals,
+        cfg,
+        belt,
+        cos_min: cfg.normal_angle_deg.to_radians().cos(),
+        cos_tilt: if belt.is_some() { cfg.max_axis_tilt_deg.to_radians().cos() } else { 0.0 },
+    };
+    let mut out = CylinderSearch::default();
+    let mut rng = stream_rng(cfg.seed, "tof/ransac/cylinder");
+    let mut active = vec![true; cloud.len()];
+    for _ in 0..cfg.max_candidates {
+        let Some((model, _)) = s.ransac(&mut rng, &active, &mut out.iterations) else { break };
+        let mut m = model;
+        let mut inl = s.inliers(&m, &active);
+        for _ in 0..2 {
+            let Some(r) = s.refine(&m, &inl) else { break };
+            let again = s.inliers(&r, &active);
+            if again.len() < inl.len() / 2 {
+                break;
+            }
+            (m, inl) = (r, again);
+        }
+        let verdict = judge(&s, &m, &inl);
+        match verdict {
+            Ok(fit) => {
+                out.found = Some(CylinderFit { iterations: out.iterations, ..fit });
+                return Ok(out);
+            }
+            Err(rejected) => {
+                out.rejected.push(rejected);
+                // Set aside every point near this surface (a wider band, any normal).
+                let band = 2.0 * cfg.inlier_band_m + 0.01;
+                for (i, a) in active.iter_mut().enumerate() {
+                    let v = sub(s.p(i), m.origin);
+                    let t = dot(v, m.axis);
+                    if norm(add_scaled(v, -t, m.axis)) < cfg.radius_m + band {
+                        *a = false;
+                    }
+                }
+                for &i in &inl {
+                    active[i as usize] = false;
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The trimmed extent `[lo, hi]` of `t` (1 % at each end).
+fn extent(mut t: Vec<f64>) -> (f64, f64) {
+    t.sort_by(f64::total_cmp);
+    let k = (t.len() as f64 * 0.01) as usize;
+    (t[k], t[t.len() - 1 - k])
+}
+
+fn judge(s: &Search<'_>, m: &Model, inl: &[u32]) -> std::result::Result<CylinderFit, RejectedCandidate> {
+    let cfg = s.cfg;
+    let mut axis = m.axis;
+    let tilt_deg = s.belt.map_or(0.0, |b| dot(axis, b.normal).abs().clamp(0.0, 1.0).acos().to_degrees());
+    if let Some(b) = s.belt {
+        if dot(axis, b.normal) < 0.0 {
+            axis = axis.map(|x| -x);
+        }
+    } else if axis[1] > 0.0 {
+        axis = axis.map(|x| -x);
+    }
+    let reject = |reason, visible_height_m, fitted_radius_m| RejectedCandidate { reason, inliers: inl.len(), visible_height_m, fitted_radius_m, tilt_deg };
+    if inl.len() < cfg.min_inliers {
+        return Err(reject(Rejection::TooFewInliers, 0.0, 0.0));
+    }
+    let ts: Vec<f64> = inl.iter().map(|&i| dot(sub(s.p(i as usize), m.origin), axis)).collect();
+    let (lo, hi) = extent(ts);
+    let visible = hi - lo;
+    let (b1, b2) = basis(axis);
+    let q: Vec<[f64; 2]> = inl.iter().map(|&i| s.p(i as usize)).map(|p| [dot(p, b1), dot(p, b2)]).collect();
+    let c2 = [dot(m.origin, b1), dot(m.origin, b2)];
+    let fitted = circle_free_radius(&q, c2, cfg.radius_m).map_or(0.0, |(_, r)| r);
+    if s.belt.is_some() && tilt_deg > cfg.max_axis_tilt_deg {
+        return Err(reject(Rejection::Tilted, visible, fitted));
+    }
+    if visible < cfg.min_height_m {
+        return Err(reject(Rejection::TooShort, visible, fitted));
+    }
+    if (fitted - cfg.radius_m).abs() > cfg.radius_tolerance_m {
+        return Err(reject(Rejection::WrongRadius, visible, fitted));
+    }
+    // Bottom on the belt when there is one.
+    let bottom = match s.belt {
+        Some(b) => {
+            let denom = dot(b.normal, axis);
+            if denom.abs() > 1e-6 { (-b.distance(m.origin) / denom).min(lo) } else { lo }
+        }
+        None => lo,
+    };
+    let centre = add_scaled(m.origin, 0.5 * (bottom + hi), axis);
+    Ok(CylinderFit { centre, axis, radius_m: cfg.radius_m, fitted_radius_m: fitted, height_m: hi - bottom, visible_height_m: visible, inliers: inl.to_vec(), iterations: 0 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::normals::{NeighbourSearch, NormalConfig, estimate_normals};
+
+    /// A camera at the origin looking along +z at an upright cylinder (axis −y, image up)
+    /// of radius `r`, 12 cm tall, standing on a floor plane y = 0.06 (not in the cloud).
+    fn cylinder_cloud(r: f32) -> PointCloud {
+        let (w, h) = (160usize, 120usize);
+        let f = 220.0f32;
+        let (cz, top, bottom) = (0.8f32, -0.06f32, 0.06f32);
+        PointCloud::from_pixels(
+            w,
+            h,
+            (0..w * h).filter_map(|i| {
+                let (rx, ry) = (((i % w) as f32 - 79.5) / f, ((i / w) as f32 - 59.5) / f);
+                // Ray (rx, ry, 1)·t meets x² + (z − cz)² = r².
+                let (a, b, c) = (rx * rx + 1.0, -2.0 * cz, cz * cz - r * r);
+                let disc = b * b - 4.0 * a * c;
+                if disc < 0.0 {
+                    return None;
+                }
+                let t = (-b - disc.sqrt()) / (2.0 * a);
+                let y = ry * t;
+                (y >= top && y <= bottom).then_some((i, [rx * t, y, t]))
+            }),
+        )
+    }
+
+    fn cfg() -> CylinderConfig {
+        CylinderConfig {
+            radius_m: 0.03,
+            inlier_band_m: 0.004,
+            normal_angle_deg: 25.0,
+            centre_agreement_m: 0.01,
+            pair_window_px: 6,
+            max_iterations: 400,
+            probability: 0.999,
+            min_inliers: 50,
+            min_height_m: 0.08,
+            radius_tolerance_m: 0.002,
+            max_axis_tilt_deg: 15.0,
+            max_candidates: 3,
+            seed: 4,
+        }
+    }
+
+    #[test]
+    fn finds_an_upright_cylinder_of_the_known_radius_and_rejects_a_wider_one() {
+        let cloud = cylinder_cloud(0.03);
+        let normals = estimate_normals(&cloud, &NormalConfig { k: 10, search: NeighbourSearch::Grid { half_window: 3 } }).expect("normals");
+        let belt = Plane { normal: [0.0, -1.0, 0.0], offset: 0.06 };
+        let s = ransac_cylinder(&cloud, &normals, Some(&belt), &cfg()).expect("ok");
+        let fit = s.found.expect("found");
+        let err = norm(sub(fit.centre, [0.0, 0.0, 0.8]));
+        assert!(err < 0.002, "centre {:?}, error {err}", fit.centre);
+        assert!(fit.axis[1] < -0.99, "axis up (−y): {:?}", fit.axis);
+        assert!((fit.height_m - 0.12).abs() < 0.01 && (fit.fitted_radius_m - 0.03).abs() < 0.001, "{fit:?}");
+        assert_eq!(ransac_cylinder(&cloud, &normals, Some(&belt), &cfg()).expect("ok").found, Some(fit));
+
+        let wide = cylinder_cloud(0.034);
+        let normals = estimate_normals(&wide, &NormalConfig { k: 10, search: NeighbourSearch::Grid { half_window: 3 } }).expect("normals");
+        let s = ransac_cylinder(&wide, &normals, Some(&belt), &cfg()).expect("ok");
+        assert!(s.found.is_none(), "a 34 mm cylinder is not the 30 mm target: {:?}", s.found);
+        assert!(s.rejected.iter().any(|r| r.reason == Rejection::WrongRadius), "{:?}", s.rejected);
+    }
+}

@@ -1,0 +1,261 @@
+//! RANSAC plane (paper §3.1): the conveyor belt is the largest plane whose points' normals
+//! agree with it.
+//!
+//! Hypotheses are planes through three points drawn from a seeded stream; a point is an inlier
+//! when it lies within `distance_m` of the plane and, if normals are given, its normal is
+//! within `normal_angle_deg` of the plane's (either sign). Hypotheses are drawn in batches of
+//! [`BATCH`] in sequence and scored in parallel; the best of a batch is the one with the most
+//! inliers, ties to the earlier one, so results do not depend on threads. Iteration stops
+//! after `max_iterations` or, adaptively, once `log(1 − p) / log(1 − w³)` hypotheses have been
+//! tried for the best inlier ratio `w` so far (`probability = 1` forces every iteration).
+//! The winner is refined by a least-squares plane through its inliers, and the inliers are
+//! counted again.
+
+use ct_types::stream_rng;
+use rand::RngExt;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::cloud::PointCloud;
+use crate::eigen::smallest_eigenvector;
+use crate::error::{Result, check_count, check_range};
+use crate::normals::Normals;
+
+/// Hypotheses drawn and scored together.
+pub const BATCH: usize = 32;
+
+/// Settings of the plane search.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneConfig {
+    /// Largest point-to-plane distance of an inlier, metres.
+    pub distance_m: f64,
+    /// Largest angle between an inlier's normal and the plane's, degrees (used when normals
+    /// are given).
+    pub normal_angle_deg: f64,
+    /// Most hypotheses tried.
+    pub max_iterations: usize,
+    /// Probability of having drawn one all-inlier sample, for the adaptive stop (1 = never
+    /// stop early).
+    pub probability: f64,
+    /// Fewest inliers of an accepted plane.
+    pub min_inliers: usize,
+    /// Seed of the hypothesis stream.
+    pub seed: u64,
+}
+
+impl PlaneConfig {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<()> {
+        check_range("plane.distance_m", self.distance_m, 1e-5..=1.0, "a distance between 10 µm and 1 m")?;
+        check_range("plane.normal_angle_deg", self.normal_angle_deg, 0.1..=90.0, "an angle between 0.1° and 90°")?;
+        check_count("plane.max_iterations", self.max_iterations, 1..=1_000_000, "1 to 10⁶ hypotheses")?;
+        check_range("plane.probability", self.probability, 0.5..=1.0, "a probability in [0.5, 1]")?;
+        check_count("plane.min_inliers", self.min_inliers, 3..=usize::MAX, "at least 3 inliers")?;
+        Ok(())
+    }
+}
+
+/// A plane `normal · p + offset = 0` in the camera frame, its unit normal turned toward the
+/// camera (so `offset > 0` for a plane in front of it).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plane {
+    /// Unit normal, toward the camera.
+    pub normal: [f64; 3],
+    /// Offset: the camera lies at signed distance `offset` from the plane.
+    pub offset: f64,
+}
+
+impl Plane {
+    /// Signed distance of `p` (positive on the camera's side).
+    #[inline]
+    pub fn distance(&self, p: [f64; 3]) -> f64 {
+        self.normal[0] * p[0] + self.normal[1] * p[1] + self.normal[2] * p[2] + self.offset
+    }
+
+    /// The plane through three points, `None` if they are (nearly) collinear.
+    pub fn through(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> Option<Self> {
+        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+        let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+        let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        let scale = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        if !(l > 1e-6 * scale.sqrt()) {
+            return None;
+        }
+        Some(Self::oriented(n.map(|x| x / l), a))
+    }
+
+    /// The plane with unit normal `n` through `p`, turned toward the camera.
+    fn oriented(n: [f64; 3], p: [f64; 3]) -> Self {
+        let offset = -(n[0] * p[0] + n[1] * p[1] + n[2] * p[2]);
+        if offset >= 0.0 { Self { normal: n, offset } } else { Self { normal: n.map(|x| -x), offset: -offset } }
+    }
+
+    /// The least-squares plane through the points `ids` of `cloud`.
+    pub fn fit(cloud: &PointCloud, ids: &[u32]) -> Option<Self> {
+        let c = cloud.centroid(ids.iter().map(|&i| i as usize))?;
+        let mut m = [0.0f64; 6];
+        for &i in ids {
+            let p = cloud.point(i as usize);
+            let d = [f64::from(p[0]) - c[0], f64::from(p[1]) - c[1], f64::from(p[2]) - c[2]];
+            m[0] += d[0] * d[0];
+            m[1] += d[0] * d[1];
+            m[2] += d[0] * d[2];
+            m[3] += d[1] * d[1];
+            m[4] += d[1] * d[2];
+            m[5] += d[2] * d[2];
+        }
+        let (n, _) = smallest_eigenvector(&m)?;
+        Some(Self::oriented(n, c))
+    }
+}
+
+/// A plane found by RANSAC.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlaneFit {
+    /// The refined plane.
+    pub plane: Plane,
+    /// Indices of its inliers (increasing).
+    pub inliers: Vec<u32>,
+    /// Hypotheses tried.
+    pub iterations: usize,
+}
+
+/// Inlier count of `plane` over the cloud (vectorisable loops, f32).
+fn count(cloud: &PointCloud, normals: Option<&Normals>, plane: &Plane, t: f32, cos_min: f32) -> usize {
+    let [a, b, c] = plane.normal.map(|v| v as f32);
+    let d = plane.offset as f32;
+    let (x, y, z) = (&cloud.x[..], &cloud.y[..cloud.x.len()], &cloud.z[..cloud.x.len()]);
+    match normals {
+        None => x.iter().zip(y).zip(z).map(|((x, y), z)| u32::from((a * x + b * y + c * z + d).abs() < t)).sum::<u32>() as usize,
+        Some(nr) => {
+            let (nx, ny, nz) = (&nr.x[..x.len()], &nr.y[..x.len()], &nr.z[..x.len()]);
+            let mut n = 0u32;
+            for i in 0..x.len() {
+                let dist = (a * x[i] + b * y[i] + c * z[i] + d).abs();
+                let cos = (a * nx[i] + b * ny[i] + c * nz[i]).abs();
+                n += u32::from(dist < t && cos >= cos_min);
+            }
+            n as usize
+        }
+    }
+}
+
+/// The inliers of `plane`.
+pub fn inliers(cloud: &PointCloud, normals: Option<&Normals>, plane: &Plane, distance_m: f64, normal_angle_deg: f64) -> Vec<u32> {
+    let [a, b, c] = plane.normal.map(|v| v as f32);
+    let (d, t, cos_min) = (plane.offset as f32, distance_m as f32, normal_angle_deg.to_radians().cos() as f32);
+    (0..cloud.len())
+        .filter(|&i| {
+            let dist = (a * cloud.x[i] + b * cloud.y[i] + c * cloud.z[i] + d).abs();
+            dist < t && normals.is_none_or(|n| (a * n.x[i] + b * n.y[i] + c * n.z[i]).abs() >= cos_min)
+        })
+        .map(|i| i as u32)
+        .collect()
+}
+
+/// The largest plane of `cloud` (see the module docs), or `None` when no hypothesis reaches
+/// `min_inliers`.
+pub fn ransac_plane(cloud: &PointCloud, normals: Option<&Normals>, cfg: &PlaneConfig) -> Result<Option<PlaneFit>> {
+    cfg.validate()?;
+    let n = cloud.len();
+    if n < 3 || n < cfg.min_inliers {
+        return Ok(None);
+    }
+    let mut rng = stream_rng(cfg.seed, "tof/ransac/plane");
+    let (t, cos_min) = (cfg.distance_m as f32, cfg.normal_angle_deg.to_radians().cos() as f32);
+    let point = |i: usize| cloud.point(i).map(f64::from);
+    let mut best: Option<(usize, Plane)> = None;
+    let mut tried = 0usize;
+    let mut needed = cfg.max_iterations;
+    while tried < needed.min(cfg.max_iterations) {
+        let m = BATCH.min(cfg.max_iterations - tried);
+        let hypotheses: Vec<Option<Plane>> = (0..m)
+            .map(|_| {
+                let a = rng.random_range(0..n);
+                let b = rng.random_range(0..n);
+                let c = rng.random_range(0..n);
+                if a == b || b == c || a == c {
+                    return None;
+                }
+                Plane::through(point(a), point(b), point(c))
+            })
+            .collect();
+        tried += m;
+        let scores: Vec<usize> = hypotheses.par_iter().map(|h| h.as_ref().map_or(0, |p| count(cloud, normals, p, t, cos_min))).collect();
+        for (h, s) in hypotheses.iter().zip(&scores) {
+            if let Some(p) = h
+                && best.as_ref().is_none_or(|(bs, _)| s > bs)
+            {
+                best = Some((*s, *p));
+            }
+        }
+        if let Some((s, _)) = best
+            && cfg.probability < 1.0
+        {
+            let w = s as f64 / n as f64;
+            let w3 = w * w * w;
+            if w3 >= 1.0 - 1e-12 {
+                break;
+            }
+            if w3 > 0.0 {
+                needed = ((1.0 - cfg.probability).ln() / (1.0 - w3).ln()).ceil().max(1.0).min(cfg.max_iterations as f64) as usize;
+            }
+        }
+    }
+    let Some((score, plane)) = best else { return Ok(None) };
+    if score < cfg.min_inliers {
+        return Ok(None);
+    }
+    let first = inliers(cloud, normals, &plane, cfg.distance_m, cfg.normal_angle_deg);
+    let refined = Plane::fit(cloud, &first).unwrap_or(plane);
+    let second = inliers(cloud, normals, &refined, cfg.distance_m, cfg.normal_angle_deg);
+    let (plane, inliers) = if second.len() >= first.len() { (refined, second) } else { (plane, first) };
+    if inliers.len() < cfg.min_inliers {
+        return Ok(None);
+    }
+    Ok(Some(PlaneFit { plane, inliers, iterations: tried }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cfg() -> PlaneConfig {
+        PlaneConfig { distance_m: 0.01, normal_angle_deg: 30.0, max_iterations: 500, probability: 0.999, min_inliers: 50, seed: 1 }
+    }
+
+    #[test]
+    fn finds_the_dominant_plane_among_clutter_deterministically() {
+        let (w, h) = (50usize, 40usize);
+        // A floor z = 1.2 − 0.2·y and, on the left third, a box face at z = 0.8.
+        let cloud = PointCloud::from_pixels(
+            w,
+            h,
+            (0..w * h).map(|i| {
+                let (u, v) = ((i % w) as f32, (i / w) as f32);
+                let (x, y) = ((u - 25.0) * 0.01, (v - 20.0) * 0.01);
+                let z = if u < 16.0 { 0.8 } else { 1.2 - 0.2 * y };
+                (i, [x * z, y * z, z])
+            }),
+        );
+        let a = ransac_plane(&cloud, None, &cfg()).expect("ok").expect("found");
+        let b = ransac_plane(&cloud, None, &cfg()).expect("ok").expect("found");
+        assert_eq!(a, b);
+        assert!(a.inliers.len() > 1300 && a.inliers.len() <= 34 * 40, "{} inliers", a.inliers.len());
+        assert!(a.plane.normal[2] < -0.9, "toward the camera: {:?}", a.plane.normal);
+        assert!(a.iterations < 500, "the adaptive stop ended early: {}", a.iterations);
+        let forced = ransac_plane(&cloud, None, &PlaneConfig { probability: 1.0, ..cfg() }).expect("ok").expect("found");
+        assert_eq!(forced.iterations, 500);
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool").install(|| ransac_plane(&cloud, None, &cfg()));
+        assert_eq!(one.expect("ok").expect("found"), a);
+    }
+
+    #[test]
+    fn too_few_points_find_nothing_and_bad_settings_are_errors() {
+        let cloud = PointCloud::from_pixels(4, 4, (0..5).map(|i| (i, [i as f32, 0.0, 1.0])));
+        assert_eq!(ransac_plane(&cloud, None, &cfg()).expect("ok"), None);
+        assert!(ransac_plane(&cloud, None, &PlaneConfig { distance_m: f64::NAN, ..cfg() }).is_err());
+    }
+}

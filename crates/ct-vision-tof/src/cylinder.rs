@@ -10,11 +10,14 @@
 //! `normal_angle_deg` of the outward radial direction.
 //!
 //! **Refinement** of the best hypothesis: the axis becomes the direction least represented in
-//! the inliers' normals (smallest eigenvector of `Σ n nᵀ`), the centre the least-squares
+//! the inliers' normals (smallest eigenvector of `Σ n nᵀ`), or the belt normal when
+//! `upright_on_belt` is set and a belt was found, the centre the least-squares
 //! circle of the known radius through the inliers projected across the axis; the inliers are
 //! then recounted, twice.
 //!
 //! **Acceptance** (the cylinder is the target, not a look-alike): at least `min_inliers`;
+//! at least `min_surface_fraction` of the points near the surface are inliers (a box edge is
+//! fitted by a strip of each face only);
 //! the inliers span at least `min_height_m` along the axis; a circle of *free* radius through
 //! them has a radius within `radius_tolerance_m` of the known one (this rejects the bottle's
 //! 34 mm body); with a belt, the axis is within `max_axis_tilt_deg` of its normal (the target
@@ -68,6 +71,14 @@ pub struct CylinderConfig {
     pub radius_tolerance_m: f64,
     /// Largest angle between the axis and the belt normal, degrees (90 = no constraint).
     pub max_axis_tilt_deg: f64,
+    /// Least fraction of the points near the surface (those within `[r − 2·band, r + 3 cm]`
+    /// of the axis, along the inliers' extent) that are inliers: a box edge fits a cylinder
+    /// with a strip of each face, a cylinder's side is nearly all inliers.
+    pub min_surface_fraction: f64,
+    /// With a belt, refine the centre with the axis set to the belt normal (the target rides
+    /// upright; the axis from noisy normals wanders by several degrees). The tilt limit then
+    /// applies to the hypotheses.
+    pub upright_on_belt: bool,
     /// Best hypotheses examined before giving up.
     pub max_candidates: usize,
     /// Seed of the hypothesis stream.
@@ -88,6 +99,7 @@ impl CylinderConfig {
         check_range("cylinder.min_height_m", self.min_height_m, 0.0..=10.0, "0 to 10 m")?;
         check_range("cylinder.radius_tolerance_m", self.radius_tolerance_m, 0.0..=1.0, "0 to 1 m")?;
         check_range("cylinder.max_axis_tilt_deg", self.max_axis_tilt_deg, 0.0..=90.0, "0° to 90°")?;
+        check_range("cylinder.min_surface_fraction", self.min_surface_fraction, 0.0..=1.0, "a fraction in [0, 1]")?;
         check_count("cylinder.max_candidates", self.max_candidates, 1..=100, "1 to 100 candidates")?;
         Ok(())
     }
@@ -108,6 +120,8 @@ pub struct CylinderFit {
     pub height_m: f64,
     /// Extent of the inliers along the axis, metres.
     pub visible_height_m: f64,
+    /// Fraction of the points near the surface that are inliers.
+    pub surface_fraction: f64,
     /// Indices of the inliers in the cloud searched.
     pub inliers: Vec<u32>,
     /// Hypotheses tried over all candidates.
@@ -126,6 +140,8 @@ pub enum Rejection {
     WrongRadius,
     /// The axis leans away from the belt normal.
     Tilted,
+    /// Too few of the points near the surface are inliers (a box edge, not a cylinder).
+    NotRound,
 }
 
 /// A candidate examined and rejected (for diagnostics and the report).
@@ -141,6 +157,8 @@ pub struct RejectedCandidate {
     pub fitted_radius_m: f64,
     /// Tilt from the belt normal, degrees (0 without a belt).
     pub tilt_deg: f64,
+    /// Fraction of the points near the surface that are inliers.
+    pub surface_fraction: f64,
 }
 
 /// A cylinder model: axis point, unit axis, radius.
@@ -227,7 +245,10 @@ impl Search<'_> {
             s[4] += n[1] * n[2];
             s[5] += n[2] * n[2];
         }
-        let (mut a, _) = smallest_eigenvector(&s)?;
+        let (mut a, _) = match self.belt {
+            Some(b) if self.cfg.upright_on_belt => (b.normal, [0.0; 3]),
+            _ => smallest_eigenvector(&s)?,
+        };
         if dot(a, m.axis) < 0.0 {
             a = a.map(|x| -x);
         }
@@ -355,6 +376,37 @@ fn extent(mut t: Vec<f64>) -> (f64, f64) {
     (t[k], t[t.len() - 1 - k])
 }
 
+/// The radius of a free-radius circle through the points near the model's surface in the
+/// middle 60 % of its height (away from a bottle's shoulder or a cup's base): first
+/// those within a wide band of the known radius (so that a surface a few millimetres off is
+/// not cut in half by the inlier band), then those within the inlier band of that fit.
+fn free_radius(s: &Search<'_>, m: &Model, axis: [f64; 3], (lo, hi): (f64, f64)) -> f64 {
+    let cfg = s.cfg;
+    let (b1, b2) = basis(axis);
+    let c0 = [dot(m.origin, b1), dot(m.origin, b2)];
+    let near = |r: f64, band: f64, c: [f64; 2]| -> Vec<[f64; 2]> {
+        (0..s.cloud.len())
+            .filter_map(|i| {
+                let (p, n) = (s.p(i), s.n(i));
+                let t = dot(sub(p, m.origin), axis);
+                if t < lo + 0.2 * (hi - lo) || t > hi - 0.2 * (hi - lo) {
+                    return None;
+                }
+                let q = [dot(p, b1), dot(p, b2)];
+                let (dx, dy) = (q[0] - c[0], q[1] - c[1]);
+                let rho = dx.hypot(dy);
+                let radial = [dx / rho, dy / rho];
+                let ok = (rho - r).abs() < band && radial[0] * dot(n, b1) + radial[1] * dot(n, b2) >= s.cos_min;
+                ok.then_some(q)
+            })
+            .collect()
+    };
+    let wide = near(cfg.radius_m, (3.0 * cfg.inlier_band_m).max(0.012), c0);
+    let Some((c1, r1)) = circle_free_radius(&wide, c0, cfg.radius_m) else { return 0.0 };
+    let close = near(r1, cfg.inlier_band_m, c1);
+    circle_free_radius(&close, c1, r1).map_or(r1, |(_, r)| r)
+}
+
 fn judge(s: &Search<'_>, m: &Model, inl: &[u32]) -> std::result::Result<CylinderFit, RejectedCandidate> {
     let cfg = s.cfg;
     let mut axis = m.axis;
@@ -366,25 +418,34 @@ fn judge(s: &Search<'_>, m: &Model, inl: &[u32]) -> std::result::Result<Cylinder
     } else if axis[1] > 0.0 {
         axis = axis.map(|x| -x);
     }
-    let reject = |reason, visible_height_m, fitted_radius_m| RejectedCandidate { reason, inliers: inl.len(), visible_height_m, fitted_radius_m, tilt_deg };
+    let reject = |reason, visible_height_m, fitted_radius_m, surface_fraction| RejectedCandidate { reason, inliers: inl.len(), visible_height_m, fitted_radius_m, tilt_deg, surface_fraction };
     if inl.len() < cfg.min_inliers {
-        return Err(reject(Rejection::TooFewInliers, 0.0, 0.0));
+        return Err(reject(Rejection::TooFewInliers, 0.0, 0.0, 0.0));
     }
     let ts: Vec<f64> = inl.iter().map(|&i| dot(sub(s.p(i as usize), m.origin), axis)).collect();
     let (lo, hi) = extent(ts);
     let visible = hi - lo;
-    let (b1, b2) = basis(axis);
-    let q: Vec<[f64; 2]> = inl.iter().map(|&i| s.p(i as usize)).map(|p| [dot(p, b1), dot(p, b2)]).collect();
-    let c2 = [dot(m.origin, b1), dot(m.origin, b2)];
-    let fitted = circle_free_radius(&q, c2, cfg.radius_m).map_or(0.0, |(_, r)| r);
+    let fitted = free_radius(s, m, axis, (lo, hi));
+    let near = (0..s.cloud.len())
+        .filter(|&i| {
+            let v = sub(s.p(i), m.origin);
+            let t = dot(v, axis);
+            let rho = norm(add_scaled(v, -t, axis));
+            t >= lo && t <= hi && rho > cfg.radius_m - 2.0 * cfg.inlier_band_m && rho < cfg.radius_m + 0.03
+        })
+        .count();
+    let fraction = inl.len() as f64 / near.max(1) as f64;
     if s.belt.is_some() && tilt_deg > cfg.max_axis_tilt_deg {
-        return Err(reject(Rejection::Tilted, visible, fitted));
+        return Err(reject(Rejection::Tilted, visible, fitted, fraction));
     }
     if visible < cfg.min_height_m {
-        return Err(reject(Rejection::TooShort, visible, fitted));
+        return Err(reject(Rejection::TooShort, visible, fitted, fraction));
     }
     if (fitted - cfg.radius_m).abs() > cfg.radius_tolerance_m {
-        return Err(reject(Rejection::WrongRadius, visible, fitted));
+        return Err(reject(Rejection::WrongRadius, visible, fitted, fraction));
+    }
+    if fraction < cfg.min_surface_fraction {
+        return Err(reject(Rejection::NotRound, visible, fitted, fraction));
     }
     // Bottom on the belt when there is one.
     let bottom = match s.belt {
@@ -395,7 +456,7 @@ fn judge(s: &Search<'_>, m: &Model, inl: &[u32]) -> std::result::Result<Cylinder
         None => lo,
     };
     let centre = add_scaled(m.origin, 0.5 * (bottom + hi), axis);
-    Ok(CylinderFit { centre, axis, radius_m: cfg.radius_m, fitted_radius_m: fitted, height_m: hi - bottom, visible_height_m: visible, inliers: inl.to_vec(), iterations: 0 })
+    Ok(CylinderFit { centre, axis, radius_m: cfg.radius_m, fitted_radius_m: fitted, height_m: hi - bottom, visible_height_m: visible, surface_fraction: fraction, inliers: inl.to_vec(), iterations: 0 })
 }
 
 #[cfg(test)]
@@ -440,6 +501,8 @@ mod tests {
             min_height_m: 0.08,
             radius_tolerance_m: 0.002,
             max_axis_tilt_deg: 15.0,
+            min_surface_fraction: 0.6,
+            upright_on_belt: true,
             max_candidates: 3,
             seed: 4,
         }

@@ -11,3 +11,4 @@ pub mod normals;
 pub mod plane;
 
 pub use error::{Result, TofVisionError};
+pub use frame::{TofCalibration, TofFrame};

@@ -88,7 +88,7 @@ impl TofPipelineConfig {
                 max_candidates: 4,
                 seed: 2,
             },
-            segment: SegmentConfig { grey_full_scale: 2.0, grey_threshold: 40, cluster_jump_m: 0.02, min_region_pixels: 30 },
+            segment: SegmentConfig { grey_full_scale: 2.0, grey_threshold: 100, cluster_jump_m: 0.02, min_region_pixels: 30 },
             features: FeatureConfig { rsd: RsdConfig { radius_m: 0.03, subdivisions: 5, plane_radius_m: 0.2, window_px: 10 }, rsd_points: 8, glcm_levels: 16 },
             always_segment: false,
         }

@@ -8,8 +8,8 @@
 //! inliers, ties to the earlier one, so results do not depend on threads. Iteration stops
 //! after `max_iterations` or, adaptively, once `log(1 − p) / log(1 − w³)` hypotheses have been
 //! tried for the best inlier ratio `w` so far (`probability = 1` forces every iteration).
-//! The winner is refined by a least-squares plane through its inliers, and the inliers are
-//! counted again.
+//! The winner is refined by [`REFITS`] least-squares planes, each through the inliers of the
+//! last within [`REFIT_BAND`]` · distance_m`, and the inliers are counted again.
 
 use ct_types::stream_rng;
 use rand::RngExt;
@@ -23,6 +23,14 @@ use crate::normals::Normals;
 
 /// Hypotheses drawn and scored together.
 pub const BATCH: usize = 32;
+
+/// Least-squares refits of the winning plane.
+pub const REFITS: usize = 5;
+
+/// The refits use the points within this fraction of `distance_m` (and the normal test):
+/// a band as wide as the noise takes in the top rows of faces meeting the plane at an edge
+/// (a belt's front side) and tilts the fit.
+pub const REFIT_BAND: f64 = 0.5;
 
 /// Settings of the plane search.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -208,10 +216,19 @@ pub fn ransac_plane(cloud: &PointCloud, normals: Option<&Normals>, cfg: &PlaneCo
     if score < cfg.min_inliers {
         return Ok(None);
     }
-    let first = inliers(cloud, normals, &plane, cfg.distance_m, cfg.normal_angle_deg);
-    let refined = Plane::fit(cloud, &first).unwrap_or(plane);
-    let second = inliers(cloud, normals, &refined, cfg.distance_m, cfg.normal_angle_deg);
-    let (plane, inliers) = if second.len() >= first.len() { (refined, second) } else { (plane, first) };
+    // The least-squares refit uses every point within the distance band: the normal test
+    // prefers points whose noise tilts their normals toward the hypothesis, which biases the
+    // fit by degrees on noisy surfaces.
+    // Iterated in a narrower band (see REFIT_BAND).
+    let mut refined = plane;
+    for _ in 0..REFITS {
+        let near = inliers(cloud, normals, &refined, REFIT_BAND * cfg.distance_m, cfg.normal_angle_deg);
+        match Plane::fit(cloud, &near) {
+            Some(p) => refined = p,
+            None => break,
+        }
+    }
+    let (plane, inliers) = (refined, inliers(cloud, normals, &refined, cfg.distance_m, cfg.normal_angle_deg));
     if inliers.len() < cfg.min_inliers {
         return Ok(None);
     }

@@ -127,3 +127,68 @@ pub fn cylinder_centre_in_camera(frame: &SensorFrame, o: &Object) -> [f64; 3] {
 pub fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
+
+/// The SR4000's optical centre in the world (the URDF's, torso at zero).
+pub fn camera_position() -> [f64; 3] {
+    let t = camera_pose().translation.vector;
+    [t.x, t.y, t.z]
+}
+
+impl Hand {
+    /// The palm lying flat (12.2 × 10.7 × 7 cm) `gap_m` in front of the object at `xy` (toward
+    /// the camera), its top edge on the camera's line of sight to the object's front surface
+    /// `hidden_m` above the belt: it hides the object's lowest `hidden_m`. `lateral_m` shifts
+    /// it sideways along the belt.
+    pub fn occluding(xy: [f64; 2], object_radius_m: f64, hidden_m: f64, gap_m: f64, lateral_m: f64) -> Self {
+        let cam = camera_position();
+        let half = [0.061, 0.0535, 0.035];
+        let front_x = xy[0] - object_radius_m;
+        let x = front_x - gap_m - half[0];
+        let s = (x + half[0] - cam[0]) / (front_x - cam[0]);
+        let z_top = cam[2] + (BELT_TOP_M + hidden_m - cam[2]) * s;
+        Self { centre: [x, xy[1] + lateral_m, z_top - half[2]], half }
+    }
+}
+
+/// A seeded random layout: the cylinder and the three look-alikes at separate places along
+/// the visible belt, in random order, and with probability 2/3 the palm hiding the lowest
+/// 4–11 cm of one of them (the cylinder half of those times).
+pub fn random_cell(seed: u64) -> Cell {
+    use rand::RngExt;
+    let mut rng = ct_types::stream_rng(seed, "test/layout");
+    let mut kinds = vec![PartKind::Cylinder, PartKind::Block, PartKind::Bottle, PartKind::Cup];
+    for i in (1..kinds.len()).rev() {
+        let j = rng.random_range(0..=i);
+        kinds.swap(i, j);
+    }
+    let slots = [-0.24, -0.08, 0.08, 0.24];
+    let objects: Vec<Object> = kinds
+        .iter()
+        .zip(slots)
+        .map(|(&kind, y)| Object { kind, xy: [BELT_X_M + rng.random_range(-0.06..0.06), y + rng.random_range(-0.03..0.03)], yaw: rng.random_range(0.0..6.28) })
+        .collect();
+    let hand = match rng.random_range(0..6) {
+        0 | 1 => None,
+        k => {
+            let victim = if k < 4 { kinds.iter().position(|&p| p == PartKind::Cylinder).unwrap_or(0) } else { rng.random_range(0..4) };
+            let o = objects[victim];
+            Some(Hand::occluding(o.xy, 0.035, rng.random_range(0.04..0.11), rng.random_range(0.03..0.10), rng.random_range(-0.03..0.03)))
+        }
+    };
+    cell(&objects, hand, None)
+}
+
+/// The training labels of a rendered frame from its ground truth: the cylinder is the
+/// target, the look-alikes and the hand are not.
+pub fn labels_of(cell: &Cell, frame: &SensorFrame) -> ct_vision_tof::training::TrainingLabels {
+    use ct_vision_tof::training::{InstanceLabel, RegionLabel, TrainingLabels};
+    let mut labels: Vec<InstanceLabel> = cell
+        .objects
+        .iter()
+        .map(|(id, o)| InstanceLabel { instance: id.0, label: if o.kind == PartKind::Cylinder { RegionLabel::Target } else { RegionLabel::NonTarget } })
+        .collect();
+    if let Some(h) = cell.hand {
+        labels.push(InstanceLabel { instance: h.0, label: RegionLabel::NonTarget });
+    }
+    TrainingLabels { instance: frame.ground_truth.instance.clone(), labels, min_purity: 0.8 }
+}

@@ -40,7 +40,8 @@ pub struct TargetClassifier {
 }
 
 impl TargetClassifier {
-    /// Learns the normaliser from `samples` and trains a new network on them.
+    /// Learns the normaliser from `samples` and trains a new network on them, the rarer
+    /// class repeated to balance the classes.
     pub fn train(samples: &[LabelledFeatures], features: FeatureConfig, cfg: &TrainConfig) -> Result<(Self, TrainReport)> {
         features.validate()?;
         if samples.is_empty() {
@@ -55,8 +56,20 @@ impl TargetClassifier {
         }
         let raw: Vec<Vec<f64>> = samples.iter().map(|s| s.features.clone()).collect();
         let normaliser = Normaliser::fit(&raw)?;
-        let xs: Vec<Vec<f64>> = raw.iter().map(|x| normaliser.apply(x)).collect();
-        let ys: Vec<f64> = samples.iter().map(|s| if s.target { 1.0 } else { 0.0 }).collect();
+        // Balanced classes: each sample of the rarer class is presented ⌊n_common / n_rare⌋
+        // times, right after itself, so the rare class (the target, usually) weighs as much in
+        // the error as the common one.
+        let rare_is_target = 2 * targets < samples.len();
+        let rare = if rare_is_target { targets } else { samples.len() - targets };
+        let repeat = ((samples.len() - rare) / rare).max(1);
+        let (mut xs, mut ys) = (Vec::new(), Vec::new());
+        for (x, s) in raw.iter().zip(samples) {
+            let n = if s.target == rare_is_target { repeat } else { 1 };
+            for _ in 0..n {
+                xs.push(normaliser.apply(x));
+                ys.push(if s.target { 1.0 } else { 0.0 });
+            }
+        }
         let mut mlp = Mlp::new(features.len(), cfg.seed)?;
         let report = mlp.train(&xs, &ys, cfg)?;
         Ok((Self { version: CLASSIFIER_VERSION, features, normaliser, mlp, threshold: 0.5 }, report))

@@ -20,7 +20,9 @@
 //! fitted by a strip of each face only);
 //! the inliers span at least `min_height_m` along the axis; a circle of *free* radius through
 //! them has a radius within `radius_tolerance_m` of the known one (this rejects the bottle's
-//! 34 mm body); with a belt, the axis is within `max_axis_tilt_deg` of its normal (the target
+//! 34 mm body); few points lie within the radius just above the top (a bottle's neck); the
+//! inliers cover at least `min_arc_deg` around the axis and stay `border_px` away from the
+//! image border (an object cut by the field of view cannot be told from a look-alike); with a belt, the axis is within `max_axis_tilt_deg` of its normal (the target
 //! rides upright). A rejected best hypothesis has the points near its surface set aside and
 //! the search runs again, up to `max_candidates` times, so a look-alike with more inliers
 //! cannot hide the target.
@@ -75,6 +77,14 @@ pub struct CylinderConfig {
     /// of the axis, along the inliers' extent) that are inliers: a box edge fits a cylinder
     /// with a strip of each face, a cylinder's side is nearly all inliers.
     pub min_surface_fraction: f64,
+    /// Least arc around the axis covered by the inliers, degrees.
+    pub min_arc_deg: f64,
+    /// Reject a candidate with inliers within `border_px` of the image border (cut by the
+    /// field of view, it cannot be told from a look-alike); 0 = keep such candidates.
+    pub border_px: usize,
+    /// Most points allowed within the radius from 1 to 10 cm above the inliers' top, as a
+    /// fraction of the inliers (the target ends flat; a bottle goes on into its neck).
+    pub max_points_above: f64,
     /// With a belt, refine the centre with the axis set to the belt normal (the target rides
     /// upright; the axis from noisy normals wanders by several degrees). The tilt limit then
     /// applies to the hypotheses.
@@ -99,6 +109,8 @@ impl CylinderConfig {
         check_range("cylinder.min_height_m", self.min_height_m, 0.0..=10.0, "0 to 10 m")?;
         check_range("cylinder.radius_tolerance_m", self.radius_tolerance_m, 0.0..=1.0, "0 to 1 m")?;
         check_range("cylinder.max_axis_tilt_deg", self.max_axis_tilt_deg, 0.0..=90.0, "0° to 90°")?;
+        check_range("cylinder.min_arc_deg", self.min_arc_deg, 0.0..=360.0, "0° to 360°")?;
+        check_range("cylinder.max_points_above", self.max_points_above, 0.0..=10.0, "a fraction of the inliers in [0, 10]")?;
         check_range("cylinder.min_surface_fraction", self.min_surface_fraction, 0.0..=1.0, "a fraction in [0, 1]")?;
         check_count("cylinder.max_candidates", self.max_candidates, 1..=100, "1 to 100 candidates")?;
         Ok(())
@@ -122,6 +134,8 @@ pub struct CylinderFit {
     pub visible_height_m: f64,
     /// Fraction of the points near the surface that are inliers.
     pub surface_fraction: f64,
+    /// Arc covered by the inliers around the axis, degrees.
+    pub arc_deg: f64,
     /// Indices of the inliers in the cloud searched.
     pub inliers: Vec<u32>,
     /// Hypotheses tried over all candidates.
@@ -142,6 +156,13 @@ pub enum Rejection {
     Tilted,
     /// Too few of the points near the surface are inliers (a box edge, not a cylinder).
     NotRound,
+    /// The object continues above the cylinder's top within its radius (a bottle's neck).
+    ContinuesAbove,
+    /// Inliers touch the image border: the object is cut by the field of view.
+    AtBorder,
+    /// The inliers cover too narrow an arc around the axis to tell the radius (an object cut
+    /// by the image border, a strip of a larger curve).
+    NarrowArc,
 }
 
 /// A candidate examined and rejected (for diagnostics and the report).
@@ -159,6 +180,10 @@ pub struct RejectedCandidate {
     pub tilt_deg: f64,
     /// Fraction of the points near the surface that are inliers.
     pub surface_fraction: f64,
+    /// Points within the radius above the top (see [`CylinderConfig::max_points_above`]).
+    pub points_above: usize,
+    /// Arc covered by the inliers around the axis, degrees.
+    pub arc_deg: f64,
 }
 
 /// A cylinder model: axis point, unit axis, radius.
@@ -407,6 +432,28 @@ fn free_radius(s: &Search<'_>, m: &Model, axis: [f64; 3], (lo, hi): (f64, f64)) 
     circle_free_radius(&close, c1, r1).map_or(r1, |(_, r)| r)
 }
 
+/// The arc (degrees) the inliers cover around the axis: 360° less the largest gap between
+/// their angles.
+fn arc_deg(s: &Search<'_>, m: &Model, axis: [f64; 3], inl: &[u32]) -> f64 {
+    let (b1, b2) = basis(axis);
+    let mut angles: Vec<f64> = inl
+        .iter()
+        .map(|&i| {
+            let v = sub(s.p(i as usize), m.origin);
+            dot(v, b2).atan2(dot(v, b1))
+        })
+        .collect();
+    if angles.len() < 2 {
+        return 0.0;
+    }
+    angles.sort_by(f64::total_cmp);
+    let mut gap = angles[0] + std::f64::consts::TAU - angles[angles.len() - 1];
+    for w in angles.windows(2) {
+        gap = gap.max(w[1] - w[0]);
+    }
+    (std::f64::consts::TAU - gap).to_degrees()
+}
+
 fn judge(s: &Search<'_>, m: &Model, inl: &[u32]) -> std::result::Result<CylinderFit, RejectedCandidate> {
     let cfg = s.cfg;
     let mut axis = m.axis;
@@ -418,9 +465,11 @@ fn judge(s: &Search<'_>, m: &Model, inl: &[u32]) -> std::result::Result<Cylinder
     } else if axis[1] > 0.0 {
         axis = axis.map(|x| -x);
     }
-    let reject = |reason, visible_height_m, fitted_radius_m, surface_fraction| RejectedCandidate { reason, inliers: inl.len(), visible_height_m, fitted_radius_m, tilt_deg, surface_fraction };
+    let mut points_above = 0;
+    let arc = arc_deg(s, m, axis, inl);
+    let reject = |reason, visible_height_m, fitted_radius_m, surface_fraction, points_above| RejectedCandidate { reason, inliers: inl.len(), visible_height_m, fitted_radius_m, tilt_deg, surface_fraction, points_above, arc_deg: arc };
     if inl.len() < cfg.min_inliers {
-        return Err(reject(Rejection::TooFewInliers, 0.0, 0.0, 0.0));
+        return Err(reject(Rejection::TooFewInliers, 0.0, 0.0, 0.0, 0));
     }
     let ts: Vec<f64> = inl.iter().map(|&i| dot(sub(s.p(i as usize), m.origin), axis)).collect();
     let (lo, hi) = extent(ts);
@@ -435,17 +484,42 @@ fn judge(s: &Search<'_>, m: &Model, inl: &[u32]) -> std::result::Result<Cylinder
         })
         .count();
     let fraction = inl.len() as f64 / near.max(1) as f64;
+    for i in 0..s.cloud.len() {
+        let v = sub(s.p(i), m.origin);
+        let t = dot(v, axis);
+        if t > hi + 0.01 && t < hi + 0.10 && norm(add_scaled(v, -t, axis)) < cfg.radius_m {
+            points_above += 1;
+        }
+    }
     if s.belt.is_some() && tilt_deg > cfg.max_axis_tilt_deg {
-        return Err(reject(Rejection::Tilted, visible, fitted, fraction));
+        return Err(reject(Rejection::Tilted, visible, fitted, fraction, points_above));
     }
     if visible < cfg.min_height_m {
-        return Err(reject(Rejection::TooShort, visible, fitted, fraction));
+        return Err(reject(Rejection::TooShort, visible, fitted, fraction, points_above));
     }
     if (fitted - cfg.radius_m).abs() > cfg.radius_tolerance_m {
-        return Err(reject(Rejection::WrongRadius, visible, fitted, fraction));
+        return Err(reject(Rejection::WrongRadius, visible, fitted, fraction, points_above));
     }
     if fraction < cfg.min_surface_fraction {
-        return Err(reject(Rejection::NotRound, visible, fitted, fraction));
+        return Err(reject(Rejection::NotRound, visible, fitted, fraction, points_above));
+    }
+    if cfg.border_px > 0 {
+        let (w, h) = (s.cloud.width(), s.cloud.height());
+        let b = cfg.border_px;
+        let at_border = inl.iter().any(|&i| {
+            let px = s.cloud.pixel[i as usize] as usize;
+            let (u, v) = (px % w, px / w);
+            u < b || v < b || u + b >= w || v + b >= h
+        });
+        if at_border {
+            return Err(reject(Rejection::AtBorder, visible, fitted, fraction, points_above));
+        }
+    }
+    if arc < cfg.min_arc_deg {
+        return Err(reject(Rejection::NarrowArc, visible, fitted, fraction, points_above));
+    }
+    if points_above as f64 > cfg.max_points_above * inl.len() as f64 {
+        return Err(reject(Rejection::ContinuesAbove, visible, fitted, fraction, points_above));
     }
     // Bottom on the belt when there is one.
     let bottom = match s.belt {
@@ -456,7 +530,7 @@ fn judge(s: &Search<'_>, m: &Model, inl: &[u32]) -> std::result::Result<Cylinder
         None => lo,
     };
     let centre = add_scaled(m.origin, 0.5 * (bottom + hi), axis);
-    Ok(CylinderFit { centre, axis, radius_m: cfg.radius_m, fitted_radius_m: fitted, height_m: hi - bottom, visible_height_m: visible, surface_fraction: fraction, inliers: inl.to_vec(), iterations: 0 })
+    Ok(CylinderFit { centre, axis, radius_m: cfg.radius_m, fitted_radius_m: fitted, height_m: hi - bottom, visible_height_m: visible, surface_fraction: fraction, arc_deg: arc, inliers: inl.to_vec(), iterations: 0 })
 }
 
 #[cfg(test)]
@@ -502,6 +576,9 @@ mod tests {
             radius_tolerance_m: 0.002,
             max_axis_tilt_deg: 15.0,
             min_surface_fraction: 0.6,
+            max_points_above: 0.1,
+            min_arc_deg: 80.0,
+            border_px: 2,
             upright_on_belt: true,
             max_candidates: 3,
             seed: 4,

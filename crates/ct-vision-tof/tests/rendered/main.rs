@@ -4,5 +4,5 @@
 //! `cargo test --release -p ct-vision-tof --test rendered -- --nocapture`).
 
 mod depth;
+mod fusion;
 mod scene;
-mod diag;

@@ -151,8 +151,9 @@ impl Hand {
 }
 
 /// A seeded random layout: the cylinder and the three look-alikes at separate places along
-/// the visible belt, in random order, and with probability 2/3 the palm hiding the lowest
-/// 4–11 cm of one of them (the cylinder half of those times).
+/// the visible belt, in random order, and with probability 5/6 the palm hiding the lowest
+/// 4–11 cm of one of them (the cylinder 3/5 of those times, then 7–11 cm: enough to defeat
+/// RANSAC often).
 pub fn random_cell(seed: u64) -> Cell {
     use rand::RngExt;
     let mut rng = ct_types::stream_rng(seed, "test/layout");
@@ -168,11 +169,12 @@ pub fn random_cell(seed: u64) -> Cell {
         .map(|(&kind, y)| Object { kind, xy: [BELT_X_M + rng.random_range(-0.06..0.06), y + rng.random_range(-0.03..0.03)], yaw: rng.random_range(0.0..6.28) })
         .collect();
     let hand = match rng.random_range(0..6) {
-        0 | 1 => None,
+        0 => None,
         k => {
             let victim = if k < 4 { kinds.iter().position(|&p| p == PartKind::Cylinder).unwrap_or(0) } else { rng.random_range(0..4) };
             let o = objects[victim];
-            Some(Hand::occluding(o.xy, 0.035, rng.random_range(0.04..0.11), rng.random_range(0.03..0.10), rng.random_range(-0.03..0.03)))
+            let hidden = if o.kind == PartKind::Cylinder { rng.random_range(0.07..0.11) } else { rng.random_range(0.04..0.11) };
+            Some(Hand::occluding(o.xy, 0.035, hidden, rng.random_range(0.03..0.10), rng.random_range(-0.03..0.03)))
         }
     };
     cell(&objects, hand, None)

@@ -209,7 +209,7 @@ mod tests {
         let cloud = PointCloud::from_pixels(w, h, pts);
         let normals = estimate_normals(&cloud, &NormalConfig { k: 10, search: NeighbourSearch::Grid { half_window: 3 } }).expect("normals");
         let cfg = BeltConfig {
-            plane: PlaneConfig { distance_m: 0.01, normal_angle_deg: 25.0, max_iterations: 200, probability: 0.999, min_inliers: 100, seed: 2 },
+            plane: PlaneConfig { distance_m: 0.01, normal_angle_deg: 25.0, max_iterations: 200, probability: 0.999, min_inliers: 100, score_stride: 1, score_with_normals: false, seed: 2 },
             footprint_margin_m: 0.03,
             clearance_above_m: 0.01,
             min_depth_m: 0.03,

@@ -215,6 +215,31 @@ struct Search<'a> {
     cos_tilt: f64,
 }
 
+/// The inlier count of a model over the active points in `f32`, without square roots and
+/// without branches (it only ranks hypotheses; the inliers themselves are found in `f64`).
+fn fast_count(s: &Search<'_>, m: &Model, active: &[u8]) -> usize {
+    let (c, nr) = (s.cloud, s.normals);
+    let n = c.len();
+    let (x, y, z) = (&c.x[..n], &c.y[..n], &c.z[..n]);
+    let (nx, ny, nz, act) = (&nr.x[..n], &nr.y[..n], &nr.z[..n], &active[..n]);
+    let [ox, oy, oz] = m.origin.map(|v| v as f32);
+    let [ax, ay, az] = m.axis.map(|v| v as f32);
+    let (r, band) = (s.cfg.radius_m as f32, s.cfg.inlier_band_m as f32);
+    let (lo2, hi2) = ((r - band).max(0.0).powi(2), (r + band).powi(2));
+    let c2 = (s.cos_min as f32).powi(2);
+    let mut count = 0u32;
+    for i in 0..n {
+        let (vx, vy, vz) = (x[i] - ox, y[i] - oy, z[i] - oz);
+        let t = vx * ax + vy * ay + vz * az;
+        let (wx, wy, wz) = (vx - t * ax, vy - t * ay, vz - t * az);
+        let rho2 = wx * wx + wy * wy + wz * wz;
+        let wn = wx * nx[i] + wy * ny[i] + wz * nz[i];
+        let ok = (rho2 > lo2) & (rho2 < hi2) & (wn > 0.0) & (wn * wn >= c2 * rho2) & (act[i] != 0);
+        count += u32::from(ok);
+    }
+    count as usize
+}
+
 impl Search<'_> {
     fn p(&self, i: usize) -> [f64; 3] {
         self.cloud.point(i).map(f64::from)
@@ -222,11 +247,6 @@ impl Search<'_> {
 
     fn n(&self, i: usize) -> [f64; 3] {
         self.normals.at(i).map(f64::from)
-    }
-
-    fn count(&self, m: &Model, active: &[bool]) -> usize {
-        let (r, band) = (self.cfg.radius_m, self.cfg.inlier_band_m);
-        (0..self.cloud.len()).filter(|&i| active[i] && is_inlier(m, r, band, self.cos_min, self.p(i), self.n(i))).count()
     }
 
     fn inliers(&self, m: &Model, active: &[bool]) -> Vec<u32> {
@@ -286,6 +306,7 @@ impl Search<'_> {
 
     /// RANSAC over the active points: the best model and its inlier count.
     fn ransac(&self, rng: &mut ct_types::SimRng, active: &[bool], iterations: &mut usize) -> Option<(Model, usize)> {
+        let mask: &[u8] = &active.iter().map(|&a| u8::from(a)).collect::<Vec<u8>>();
         let candidates: Vec<usize> = (0..self.cloud.len()).filter(|&i| active[i] && self.normals.is_valid(i)).collect();
         if candidates.len() < self.cfg.min_inliers {
             return None;
@@ -308,7 +329,7 @@ impl Search<'_> {
                 pairs.push(j.map(|j| (i, j)));
             }
             tried += m;
-            let scored: Vec<Option<(Model, usize)>> = pairs.par_iter().map(|p| p.and_then(|(i, j)| self.hypothesis(i, j)).map(|h| (h, self.count(&h, active)))).collect();
+            let scored: Vec<Option<(Model, usize)>> = pairs.par_iter().map(|p| p.and_then(|(i, j)| self.hypothesis(i, j)).map(|h| (h, fast_count(self, &h, mask)))).collect();
             for (h, s) in scored.into_iter().flatten() {
                 if best.as_ref().is_none_or(|(_, bs)| s > *bs) {
                     best = Some((h, s));

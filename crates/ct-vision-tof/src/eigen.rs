@@ -52,6 +52,43 @@ pub fn eigenvector(a: &Sym3, lambda: f64) -> Option<[f64; 3]> {
     Some(c[k].map(|v| v * s))
 }
 
+/// The smallest eigenvalue of a positive semi-definite matrix by Newton's method on its
+/// characteristic polynomial `λ³ − tr·λ² + c₂·λ − det`, started at 0 (left of every root,
+/// where the iteration rises monotonically to the smallest); `None` if it does not settle.
+pub fn smallest_eigenvalue_psd(a: &Sym3) -> Option<f64> {
+    let [a00, a01, a02, a11, a12, a22] = *a;
+    let tr = a00 + a11 + a22;
+    let c2 = a00 * a11 + a00 * a22 + a11 * a22 - a01 * a01 - a02 * a02 - a12 * a12;
+    let det = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02);
+    let mut l = 0.0f64;
+    for _ in 0..40 {
+        let p = ((l - tr) * l + c2) * l - det;
+        let dp = (3.0 * l - 2.0 * tr) * l + c2;
+        if !(dp.abs() > 0.0) {
+            break;
+        }
+        let step = p / dp;
+        l -= step;
+        if step.abs() <= 1e-12 * tr.abs() {
+            return l.is_finite().then_some(l.max(0.0));
+        }
+    }
+    // Near a double root Newton slows down; the closed form is exact enough there.
+    let l3 = eigenvalues(a)[2];
+    l3.is_finite().then_some(l3)
+}
+
+/// The unit normal of a covariance (the eigenvector of its smallest eigenvalue) and that
+/// eigenvalue, the fast way ([`smallest_eigenvalue_psd`]); falls back to
+/// [`smallest_eigenvector`] when the eigenvector is undetermined.
+pub fn covariance_normal(a: &Sym3) -> Option<([f64; 3], f64)> {
+    let l = smallest_eigenvalue_psd(a)?;
+    if let Some(v) = eigenvector(a, l) {
+        return Some((v, l));
+    }
+    smallest_eigenvector(a).map(|(v, ls)| (v, ls[2]))
+}
+
 /// The unit eigenvector of the smallest eigenvalue and the eigenvalues (decreasing). When
 /// the two smallest are repeated, any unit vector perpendicular to the largest one's
 /// eigenvector; `None` for an isotropic (or zero) matrix.
@@ -87,6 +124,17 @@ mod tests {
         let mv = m * ct_types::na::Vector3::new(v[0], v[1], v[2]);
         let residual = (mv - ct_types::na::Vector3::new(v[0], v[1], v[2]) * l[2]).norm();
         assert!(residual < 1e-7 * scale, "{a:?}: residual {residual}");
+    }
+
+    #[test]
+    fn newton_gives_the_smallest_eigenvalue_of_covariances() {
+        for a in [[1.0, 0.0, 0.0, 2.0, 0.0, 3.0], [4e-5, 1e-6, -2e-8, 3e-5, 5e-8, 1e-7], [2.0, 1.0, 0.5, 2.0, 0.3, 1.0], [1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-8], [1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-4]] {
+            let l = smallest_eigenvalue_psd(&a).expect("psd");
+            let r = eigenvalues(&a)[2];
+            assert!((l - r).abs() < 1e-7 * (a[0] + a[3] + a[5]), "{a:?}: {l} vs {r}");
+            let (v, _) = covariance_normal(&a).expect("normal");
+            assert!((norm2(v) - 1.0).abs() < 1e-9);
+        }
     }
 
     #[test]

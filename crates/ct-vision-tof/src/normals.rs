@@ -17,7 +17,7 @@ use rstar::primitives::GeomWithData;
 use serde::{Deserialize, Serialize};
 
 use crate::cloud::PointCloud;
-use crate::eigen::smallest_eigenvector;
+use crate::eigen::covariance_normal;
 use crate::error::{Result, check_count};
 
 /// How the neighbours of a point are found.
@@ -90,82 +90,81 @@ impl Normals {
     }
 }
 
-/// Up to `K_MAX` nearest candidates, kept sorted by squared distance.
-const K_MAX: usize = 64;
-
 /// Normal and surface variation from neighbour indices.
+///
+/// The covariance is accumulated in `f32` about the query point (neighbourhoods span
+/// centimetres, so the sums keep about six digits) and solved in `f64`.
 fn normal_of(cloud: &PointCloud, i: usize, nb: &[u32]) -> ([f32; 3], f32) {
     if nb.len() < 3 {
         return ([0.0; 3], 0.0);
     }
-    let n = nb.len() as f64;
-    let mut m = [0.0f64; 3];
-    for &j in nb {
-        let j = j as usize;
-        m[0] += f64::from(cloud.x[j]);
-        m[1] += f64::from(cloud.y[j]);
-        m[2] += f64::from(cloud.z[j]);
-    }
-    m = m.map(|v| v / n);
-    let mut c = [0.0f64; 6];
-    for &j in nb {
-        let j = j as usize;
-        let d = [f64::from(cloud.x[j]) - m[0], f64::from(cloud.y[j]) - m[1], f64::from(cloud.z[j]) - m[2]];
-        c[0] += d[0] * d[0];
-        c[1] += d[0] * d[1];
-        c[2] += d[0] * d[2];
-        c[3] += d[1] * d[1];
-        c[4] += d[1] * d[2];
-        c[5] += d[2] * d[2];
-    }
-    let Some((v, l)) = smallest_eigenvector(&c) else { return ([0.0; 3], 0.0) };
     let p = cloud.point(i);
+    let (mut s, mut ss) = ([0.0f32; 3], [0.0f32; 6]);
+    for &j in nb {
+        let j = j as usize;
+        let d = [cloud.x[j] - p[0], cloud.y[j] - p[1], cloud.z[j] - p[2]];
+        s[0] += d[0];
+        s[1] += d[1];
+        s[2] += d[2];
+        ss[0] += d[0] * d[0];
+        ss[1] += d[0] * d[1];
+        ss[2] += d[0] * d[2];
+        ss[3] += d[1] * d[1];
+        ss[4] += d[1] * d[2];
+        ss[5] += d[2] * d[2];
+    }
+    let n = nb.len() as f64;
+    let m = s.map(|v| f64::from(v) / n);
+    let c = [
+        f64::from(ss[0]) - n * m[0] * m[0],
+        f64::from(ss[1]) - n * m[0] * m[1],
+        f64::from(ss[2]) - n * m[0] * m[2],
+        f64::from(ss[3]) - n * m[1] * m[1],
+        f64::from(ss[4]) - n * m[1] * m[2],
+        f64::from(ss[5]) - n * m[2] * m[2],
+    ];
+    let Some((v, l3)) = covariance_normal(&c) else { return ([0.0; 3], 0.0) };
     let toward_camera = f64::from(p[0]) * v[0] + f64::from(p[1]) * v[1] + f64::from(p[2]) * v[2] <= 0.0;
-    let s = if toward_camera { 1.0 } else { -1.0 };
-    let total = l[0] + l[1] + l[2];
-    let curvature = if total > 0.0 { (l[2].max(0.0) / total) as f32 } else { 0.0 };
-    ([(s * v[0]) as f32, (s * v[1]) as f32, (s * v[2]) as f32], curvature)
+    let sgn = if toward_camera { 1.0 } else { -1.0 };
+    let total = c[0] + c[3] + c[5];
+    let curvature = if total > 0.0 { (l3.max(0.0) / total) as f32 } else { 0.0 };
+    ([(sgn * v[0]) as f32, (sgn * v[1]) as f32, (sgn * v[2]) as f32], curvature)
 }
 
 /// The `k` nearest points to point `i` among the pixels of its window (the point included),
-/// written to `out`.
+/// written to `out` in no particular order.
 pub fn grid_neighbours(cloud: &PointCloud, i: usize, k: usize, half_window: usize, out: &mut Vec<u32>) {
+    let mut keys = Vec::new();
+    grid_neighbours_with(cloud, i, k, half_window, out, &mut keys);
+}
+
+/// [`grid_neighbours`] with a reusable buffer. Each candidate is one integer key, its squared
+/// distance's bits above its index (non-negative floats order as their bits; the index breaks
+/// ties, so the set is well defined), and the `k` smallest keys are selected in linear time.
+fn grid_neighbours_with(cloud: &PointCloud, i: usize, k: usize, half_window: usize, out: &mut Vec<u32>, keys: &mut Vec<u64>) {
     let (w, h) = (cloud.width(), cloud.height());
     let px = cloud.pixel[i] as usize;
     let (u, v) = (px % w, px / w);
     let p = cloud.point(i);
-    let k = k.min(K_MAX);
-    let mut best_d = [f32::INFINITY; K_MAX];
-    let mut best_i = [0u32; K_MAX];
-    let mut len = 0usize;
     let index = cloud.index_of_pixel();
     let (u0, u1) = (u.saturating_sub(half_window), (u + half_window).min(w - 1));
+    keys.clear();
     for vv in v.saturating_sub(half_window)..=(v + half_window).min(h - 1) {
-        let row = &index[vv * w + u0..=vv * w + u1];
-        for &j in row {
+        for &j in &index[vv * w + u0..=vv * w + u1] {
             if j == crate::cloud::NO_POINT {
                 continue;
             }
             let ju = j as usize;
             let (dx, dy, dz) = (cloud.x[ju] - p[0], cloud.y[ju] - p[1], cloud.z[ju] - p[2]);
-            let d = dx * dx + dy * dy + dz * dz;
-            if len == k && d >= best_d[k - 1] {
-                continue;
-            }
-            // Insert, keeping the arrays sorted (ties keep scan order).
-            let mut pos = if len < k { len } else { k - 1 };
-            while pos > 0 && best_d[pos - 1] > d {
-                best_d[pos] = best_d[pos - 1];
-                best_i[pos] = best_i[pos - 1];
-                pos -= 1;
-            }
-            best_d[pos] = d;
-            best_i[pos] = j;
-            len = (len + 1).min(k);
+            keys.push((u64::from((dx * dx + dy * dy + dz * dz).to_bits()) << 32) | u64::from(j));
         }
     }
+    if keys.len() > k {
+        keys.select_nth_unstable(k - 1);
+        keys.truncate(k);
+    }
     out.clear();
-    out.extend_from_slice(&best_i[..len]);
+    out.extend(keys.iter().map(|&key| key as u32));
 }
 
 /// An R*-tree over the points of a cloud, for exact k-NN.
@@ -197,9 +196,10 @@ pub fn estimate_normals(cloud: &PointCloud, cfg: &NormalConfig) -> Result<Normal
         NeighbourSearch::Grid { half_window } => {
             out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
                 let mut nb = Vec::with_capacity(cfg.k);
+                let mut keys = Vec::with_capacity((2 * half_window + 1).pow(2));
                 for (o, slot) in chunk.iter_mut().enumerate() {
                     let i = c * CHUNK + o;
-                    grid_neighbours(cloud, i, cfg.k, half_window, &mut nb);
+                    grid_neighbours_with(cloud, i, cfg.k, half_window, &mut nb, &mut keys);
                     *slot = normal_of(cloud, i, &nb);
                 }
             });

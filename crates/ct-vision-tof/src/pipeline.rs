@@ -62,9 +62,9 @@ impl TofPipelineConfig {
         Self {
             max_range_m: 1.1,
             min_confidence: 0.2,
-            normals: NormalConfig { k: 16, search: NeighbourSearch::Grid { half_window: 3 } },
+            normals: NormalConfig { k: 16, search: NeighbourSearch::Grid { half_window: 2 } },
             belt: BeltConfig {
-                plane: PlaneConfig { distance_m: 0.02, normal_angle_deg: 25.0, max_iterations: 300, probability: 0.999, min_inliers: 300, seed: 1 },
+                plane: PlaneConfig { distance_m: 0.02, normal_angle_deg: 25.0, max_iterations: 300, probability: 0.999, min_inliers: 300, score_stride: 1, score_with_normals: false, seed: 1 },
                 footprint_margin_m: 0.03,
                 clearance_above_m: 0.015,
                 min_depth_m: 0.03,

@@ -1,9 +1,11 @@
 //! RANSAC plane (paper §3.1): the conveyor belt is the largest plane whose points' normals
 //! agree with it.
 //!
-//! Hypotheses are planes through three points drawn from a seeded stream; a point is an inlier
-//! when it lies within `distance_m` of the plane and, if normals are given, its normal is
-//! within `normal_angle_deg` of the plane's (either sign). Hypotheses are drawn in batches of
+//! Hypotheses are planes through three points drawn from a seeded stream, scored by the points
+//! within `distance_m` (on every `score_stride`-th point; with `score_with_normals`, only
+//! those whose normal is also within `normal_angle_deg` of the plane's). The plane's inliers
+//! are the points within `distance_m` whose normals, if normals are given, are within
+//! `normal_angle_deg` of the plane's (either sign). Hypotheses are drawn in batches of
 //! [`BATCH`] in sequence and scored in parallel; the best of a batch is the one with the most
 //! inliers, ties to the earlier one, so results do not depend on threads. Iteration stops
 //! after `max_iterations` or, adaptively, once `log(1 − p) / log(1 − w³)` hypotheses have been
@@ -20,6 +22,10 @@ use crate::cloud::PointCloud;
 use crate::eigen::smallest_eigenvector;
 use crate::error::{Result, check_count, check_range};
 use crate::normals::Normals;
+
+fn one() -> usize {
+    1
+}
 
 /// Hypotheses drawn and scored together.
 pub const BATCH: usize = 32;
@@ -48,6 +54,15 @@ pub struct PlaneConfig {
     pub probability: f64,
     /// Fewest inliers of an accepted plane.
     pub min_inliers: usize,
+    /// Hypotheses are scored on every `score_stride`-th point (1 = all); the winner's
+    /// refits and inliers use all.
+    #[serde(default = "one")]
+    pub score_stride: usize,
+    /// Whether the normal test applies when scoring hypotheses too (otherwise only to the
+    /// refits and the final inliers). Noisy normals leave few points to score and make the
+    /// adaptive stop late.
+    #[serde(default)]
+    pub score_with_normals: bool,
     /// Seed of the hypothesis stream.
     pub seed: u64,
 }
@@ -60,6 +75,7 @@ impl PlaneConfig {
         check_count("plane.max_iterations", self.max_iterations, 1..=1_000_000, "1 to 10⁶ hypotheses")?;
         check_range("plane.probability", self.probability, 0.5..=1.0, "a probability in [0.5, 1]")?;
         check_count("plane.min_inliers", self.min_inliers, 3..=usize::MAX, "at least 3 inliers")?;
+        check_count("plane.score_stride", self.score_stride, 1..=64, "a stride of 1 to 64 points")?;
         Ok(())
     }
 }
@@ -130,22 +146,31 @@ pub struct PlaneFit {
     pub iterations: usize,
 }
 
-/// Inlier count of `plane` over the cloud (vectorisable loops, f32).
-fn count(cloud: &PointCloud, normals: Option<&Normals>, plane: &Plane, t: f32, cos_min: f32) -> usize {
+/// Inlier count of `plane` over every `stride`-th point of the cloud (vectorisable loops,
+/// f32).
+fn count(cloud: &PointCloud, normals: Option<&Normals>, plane: &Plane, t: f32, cos_min: f32, stride: usize) -> usize {
     let [a, b, c] = plane.normal.map(|v| v as f32);
     let d = plane.offset as f32;
-    let (x, y, z) = (&cloud.x[..], &cloud.y[..cloud.x.len()], &cloud.z[..cloud.x.len()]);
+    let n = cloud.x.len();
+    let (x, y, z) = (&cloud.x[..], &cloud.y[..n], &cloud.z[..n]);
+    if stride > 1 {
+        return (0..n)
+            .step_by(stride)
+            .filter(|&i| (a * x[i] + b * y[i] + c * z[i] + d).abs() < t && normals.is_none_or(|nr| (a * nr.x[i] + b * nr.y[i] + c * nr.z[i]).abs() >= cos_min))
+            .count()
+            * stride;
+    }
     match normals {
         None => x.iter().zip(y).zip(z).map(|((x, y), z)| u32::from((a * x + b * y + c * z + d).abs() < t)).sum::<u32>() as usize,
         Some(nr) => {
-            let (nx, ny, nz) = (&nr.x[..x.len()], &nr.y[..x.len()], &nr.z[..x.len()]);
-            let mut n = 0u32;
-            for i in 0..x.len() {
+            let (nx, ny, nz) = (&nr.x[..n], &nr.y[..n], &nr.z[..n]);
+            let mut k = 0u32;
+            for i in 0..n {
                 let dist = (a * x[i] + b * y[i] + c * z[i] + d).abs();
                 let cos = (a * nx[i] + b * ny[i] + c * nz[i]).abs();
-                n += u32::from(dist < t && cos >= cos_min);
+                k += u32::from(dist < t && cos >= cos_min);
             }
-            n as usize
+            k as usize
         }
     }
 }
@@ -191,7 +216,8 @@ pub fn ransac_plane(cloud: &PointCloud, normals: Option<&Normals>, cfg: &PlaneCo
             })
             .collect();
         tried += m;
-        let scores: Vec<usize> = hypotheses.par_iter().map(|h| h.as_ref().map_or(0, |p| count(cloud, normals, p, t, cos_min))).collect();
+        let scoring = if cfg.score_with_normals { normals } else { None };
+        let scores: Vec<usize> = hypotheses.par_iter().map(|h| h.as_ref().map_or(0, |p| count(cloud, scoring, p, t, cos_min, cfg.score_stride))).collect();
         for (h, s) in hypotheses.iter().zip(&scores) {
             if let Some(p) = h
                 && best.as_ref().is_none_or(|(bs, _)| s > bs)
@@ -240,7 +266,7 @@ mod tests {
     use super::*;
 
     fn cfg() -> PlaneConfig {
-        PlaneConfig { distance_m: 0.01, normal_angle_deg: 30.0, max_iterations: 500, probability: 0.999, min_inliers: 50, seed: 1 }
+        PlaneConfig { distance_m: 0.01, normal_angle_deg: 30.0, max_iterations: 500, probability: 0.999, min_inliers: 50, score_stride: 1, score_with_normals: false, seed: 1 }
     }
 
     #[test]

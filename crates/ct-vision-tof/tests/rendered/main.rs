@@ -5,4 +5,6 @@
 
 mod depth;
 mod fusion;
+mod input;
+mod marker;
 mod scene;

@@ -70,7 +70,12 @@ pub fn smallest_eigenvalue_psd(a: &Sym3) -> Option<f64> {
         let step = p / dp;
         l -= step;
         if step.abs() <= 1e-12 * tr.abs() {
-            return l.is_finite().then_some(l.max(0.0));
+            // At a simple root the derivative is well away from 0; at a repeated one Newton
+            // only crawls, and the closed form below is used instead.
+            if dp.abs() > 1e-3 * tr * tr {
+                return l.is_finite().then_some(l.max(0.0));
+            }
+            break;
         }
     }
     // Near a double root Newton slows down; the closed form is exact enough there.
@@ -132,8 +137,10 @@ mod tests {
             let l = smallest_eigenvalue_psd(&a).expect("psd");
             let r = eigenvalues(&a)[2];
             assert!((l - r).abs() < 1e-7 * (a[0] + a[3] + a[5]), "{a:?}: {l} vs {r}");
-            let (v, _) = covariance_normal(&a).expect("normal");
-            assert!((norm2(v) - 1.0).abs() < 1e-9);
+            match covariance_normal(&a) {
+                Some((v, _)) => assert!((norm2(v) - 1.0).abs() < 1e-9),
+                None => assert!(a == [1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-4], "only the isotropic matrix has no normal"),
+            }
         }
     }
 

@@ -25,7 +25,9 @@ use ct_types::{PartKind, stream_rng};
 use ct_vision_tof::classifier::TargetClassifier;
 use ct_vision_tof::cloud::PointCloud;
 use ct_vision_tof::mlp::TrainConfig;
-use ct_vision_tof::normals::{NeighbourSearch, NormalConfig, PointTree, estimate_normals, grid_neighbours};
+use ct_vision_tof::normals::{
+    NeighbourSearch, NormalConfig, PointTree, estimate_normals, grid_neighbours,
+};
 use ct_vision_tof::pipeline::{TofPipeline, TofPipelineConfig};
 use ct_vision_tof::plane::{PlaneConfig, ransac_plane};
 use ct_vision_tof::training::training_samples;
@@ -50,7 +52,10 @@ fn peer_cloud() -> (PointCloud, usize) {
     let mut points = Vec::with_capacity(W * H);
     for row in 0..H {
         for col in 0..W {
-            let (u, v) = (col as f64 - (W as f64 - 1.0) / 2.0, row as f64 - (H as f64 - 1.0) / 2.0);
+            let (u, v) = (
+                col as f64 - (W as f64 - 1.0) / 2.0,
+                row as f64 - (H as f64 - 1.0) / 2.0,
+            );
             let d = [u / F, v / F, -1.0];
             let mut t = CAM_Z;
             let a = d[0] * d[0] + d[2] * d[2];
@@ -61,8 +66,15 @@ fn peer_cloud() -> (PointCloud, usize) {
                 on_cylinder += 1;
                 t = t.min((-b - disc.sqrt()) / (2.0 * a));
             }
-            let p = [t * d[0] + normal() * SIGMA, t * d[1] + normal() * SIGMA, CAM_Z + t * d[2] + normal() * SIGMA];
-            points.push((row * W + col, [p[0] as f32, -p[1] as f32, (CAM_Z - p[2]) as f32]));
+            let p = [
+                t * d[0] + normal() * SIGMA,
+                t * d[1] + normal() * SIGMA,
+                CAM_Z + t * d[2] + normal() * SIGMA,
+            ];
+            points.push((
+                row * W + col,
+                [p[0] as f32, -p[1] as f32, (CAM_Z - p[2]) as f32],
+            ));
         }
     }
     (PointCloud::from_pixels(W, H, points), on_cylinder)
@@ -77,13 +89,28 @@ fn median_abs_nz(cloud: &PointCloud, cfg: &NormalConfig) -> f64 {
 
 fn open3d_plane(probability: f64) -> PlaneConfig {
     // Open3D's segment_plane(distance_threshold = 0.01, ransac_n = 3, num_iterations = 1000).
-    PlaneConfig { distance_m: 0.01, normal_angle_deg: 90.0, max_iterations: 1000, probability, min_inliers: 3, score_stride: 1, score_with_normals: false, seed: 0 }
+    PlaneConfig {
+        distance_m: 0.01,
+        normal_angle_deg: 90.0,
+        max_iterations: 1000,
+        probability,
+        min_inliers: 3,
+        score_stride: 1,
+        score_with_normals: false,
+        seed: 0,
+    }
 }
 
 fn peer(c: &mut Criterion) {
     let (cloud, on_cylinder) = peer_cloud();
-    let grid = NormalConfig { k: 10, search: NeighbourSearch::Grid { half_window: 3 } };
-    let tree = NormalConfig { k: 10, search: NeighbourSearch::Tree };
+    let grid = NormalConfig {
+        k: 10,
+        search: NeighbourSearch::Grid { half_window: 3 },
+    };
+    let tree = NormalConfig {
+        k: 10,
+        search: NeighbourSearch::Tree,
+    };
     let (mut a, mut b, mut same) = (Vec::new(), Vec::new(), 0);
     let t = PointTree::new(&cloud);
     for i in 0..cloud.len() {
@@ -93,8 +120,12 @@ fn peer(c: &mut Criterion) {
         b.sort_unstable();
         same += usize::from(a == b);
     }
-    let adaptive = ransac_plane(&cloud, None, &open3d_plane(0.999_999_99)).expect("ok").expect("plane");
-    let forced = ransac_plane(&cloud, None, &open3d_plane(1.0)).expect("ok").expect("plane");
+    let adaptive = ransac_plane(&cloud, None, &open3d_plane(0.999_999_99))
+        .expect("ok")
+        .expect("plane");
+    let forced = ransac_plane(&cloud, None, &open3d_plane(1.0))
+        .expect("ok")
+        .expect("plane");
     println!(
         "peer cloud: {} points ({on_cylinder} on the cylinder); median |n_z| k = 10: grid {:.4}, tree {:.4} (Open3D 0.7753); grid neighbourhoods equal to exact k-NN: {:.1} %; plane adaptive: {} inliers after {} hypotheses, forced: {} inliers after {}; rayon threads {}",
         cloud.len(),
@@ -107,18 +138,38 @@ fn peer(c: &mut Criterion) {
         forced.iterations,
         rayon::current_num_threads()
     );
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool");
     let mut g = c.benchmark_group("peer_cloud");
-    g.bench_function("normals_k10_grid", |bch| bch.iter(|| estimate_normals(black_box(&cloud), &grid).expect("normals")));
-    g.bench_function("normals_k10_grid_1thread", |bch| bch.iter(|| one.install(|| estimate_normals(black_box(&cloud), &grid).expect("normals"))));
-    g.bench_function("normals_k10_tree", |bch| bch.iter(|| estimate_normals(black_box(&cloud), &tree).expect("normals")));
-    g.bench_function("ransac_plane_adaptive", |bch| bch.iter(|| ransac_plane(black_box(&cloud), None, &open3d_plane(0.999_999_99)).expect("ok")));
-    g.bench_function("ransac_plane_forced_1000", |bch| bch.iter(|| ransac_plane(black_box(&cloud), None, &open3d_plane(1.0)).expect("ok")));
-    g.bench_function("ransac_plane_forced_1000_1thread", |bch| bch.iter(|| one.install(|| ransac_plane(black_box(&cloud), None, &open3d_plane(1.0)).expect("ok"))));
+    g.bench_function("normals_k10_grid", |bch| {
+        bch.iter(|| estimate_normals(black_box(&cloud), &grid).expect("normals"))
+    });
+    g.bench_function("normals_k10_grid_1thread", |bch| {
+        bch.iter(|| one.install(|| estimate_normals(black_box(&cloud), &grid).expect("normals")))
+    });
+    g.bench_function("normals_k10_tree", |bch| {
+        bch.iter(|| estimate_normals(black_box(&cloud), &tree).expect("normals"))
+    });
+    g.bench_function("ransac_plane_adaptive", |bch| {
+        bch.iter(|| ransac_plane(black_box(&cloud), None, &open3d_plane(0.999_999_99)).expect("ok"))
+    });
+    g.bench_function("ransac_plane_forced_1000", |bch| {
+        bch.iter(|| ransac_plane(black_box(&cloud), None, &open3d_plane(1.0)).expect("ok"))
+    });
+    g.bench_function("ransac_plane_forced_1000_1thread", |bch| {
+        bch.iter(|| {
+            one.install(|| ransac_plane(black_box(&cloud), None, &open3d_plane(1.0)).expect("ok"))
+        })
+    });
     g.bench_function("normals_grid_plus_ransac_adaptive", |bch| {
         bch.iter(|| {
             let n = estimate_normals(black_box(&cloud), &grid).expect("normals");
-            (n.x.len(), ransac_plane(&cloud, None, &open3d_plane(0.999_999_99)).expect("ok"))
+            (
+                n.x.len(),
+                ransac_plane(&cloud, None, &open3d_plane(0.999_999_99)).expect("ok"),
+            )
         })
     });
     g.finish();
@@ -133,23 +184,69 @@ fn meka(c: &mut Criterion) {
         let cell = random_cell(seed);
         let (f, calib, sf) = render(&cell, seed);
         let p = TofPipeline::new(&calib, &cfg, None).expect("pipeline");
-        samples.extend(training_samples(&p, &f, &labels_of(&cell, &sf)).expect("samples").into_iter().map(|s| s.sample));
+        samples.extend(
+            training_samples(&p, &f, &labels_of(&cell, &sf))
+                .expect("samples")
+                .into_iter()
+                .map(|s| s.sample),
+        );
     }
-    let (classifier, _) = TargetClassifier::train(&samples, cfg.features, &TrainConfig::paper(7)).expect("train");
-    let o = Object { kind: PartKind::Cylinder, xy: [0.55, 0.0], yaw: 0.0 };
-    let others = [Object { kind: PartKind::Bottle, xy: [0.53, -0.17], yaw: 0.0 }, Object { kind: PartKind::Cup, xy: [0.57, 0.16], yaw: 0.0 }, Object { kind: PartKind::Block, xy: [0.55, 0.28], yaw: 0.4 }];
+    let (classifier, _) =
+        TargetClassifier::train(&samples, cfg.features, &TrainConfig::paper(7)).expect("train");
+    let o = Object {
+        kind: PartKind::Cylinder,
+        xy: [0.55, 0.0],
+        yaw: 0.0,
+    };
+    let others = [
+        Object {
+            kind: PartKind::Bottle,
+            xy: [0.53, -0.17],
+            yaw: 0.0,
+        },
+        Object {
+            kind: PartKind::Cup,
+            xy: [0.57, 0.16],
+            yaw: 0.0,
+        },
+        Object {
+            kind: PartKind::Block,
+            xy: [0.55, 0.28],
+            yaw: 0.4,
+        },
+    ];
     let clear = cell(&[o, others[0], others[1], others[2]], None, None);
-    let hidden = cell(&[o, others[0], others[1], others[2]], Some(Hand::occluding(o.xy, 0.035, 0.095, 0.05, 0.0)), None);
+    let hidden = cell(
+        &[o, others[0], others[1], others[2]],
+        Some(Hand::occluding(o.xy, 0.035, 0.095, 0.05, 0.0)),
+        None,
+    );
     let mut g = c.benchmark_group("meka_frame");
     for (name, cell) in [("ransac", &clear), ("fusion", &hidden)] {
         let (f, calib, _) = render(cell, 1);
         let p = TofPipeline::new(&calib, &cfg, Some(&classifier)).expect("pipeline");
         let scene = p.perceive(&f).expect("perceive");
-        println!("meka frame '{name}': {:?} within reach {}, after the belt {}, target {:?}, {} regions", scene.cloud, scene.cloud.within_reach, scene.cloud.after_belt, scene.target.as_ref().map(|t| t.source), scene.regions.len());
-        g.bench_function(format!("perceive_{name}"), |bch| bch.iter(|| p.perceive(black_box(&f)).expect("perceive")));
-        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
-        g.bench_function(format!("perceive_{name}_1thread"), |bch| bch.iter(|| one.install(|| p.perceive(black_box(&f)).expect("perceive"))));
-        g.bench_function(format!("depth_stage_{name}"), |bch| bch.iter(|| p.depth_stage(black_box(&f)).expect("depth")));
+        println!(
+            "meka frame '{name}': {:?} within reach {}, after the belt {}, target {:?}, {} regions",
+            scene.cloud,
+            scene.cloud.within_reach,
+            scene.cloud.after_belt,
+            scene.target.as_ref().map(|t| t.source),
+            scene.regions.len()
+        );
+        g.bench_function(format!("perceive_{name}"), |bch| {
+            bch.iter(|| p.perceive(black_box(&f)).expect("perceive"))
+        });
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("pool");
+        g.bench_function(format!("perceive_{name}_1thread"), |bch| {
+            bch.iter(|| one.install(|| p.perceive(black_box(&f)).expect("perceive")))
+        });
+        g.bench_function(format!("depth_stage_{name}"), |bch| {
+            bch.iter(|| p.depth_stage(black_box(&f)).expect("depth"))
+        });
     }
     g.finish();
 }

@@ -35,14 +35,22 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 impl OrientedBox {
     /// Whether `p` lies inside the box grown by `tolerance_m` on every side.
     #[inline]
     pub fn contains(&self, p: [f64; 3], tolerance_m: f64) -> bool {
-        let d = [p[0] - self.centre[0], p[1] - self.centre[1], p[2] - self.centre[2]];
+        let d = [
+            p[0] - self.centre[0],
+            p[1] - self.centre[1],
+            p[2] - self.centre[2],
+        ];
         (0..3).all(|k| dot(d, self.axes[k]).abs() <= self.half_extents[k] + tolerance_m)
     }
 
@@ -50,9 +58,16 @@ impl OrientedBox {
     pub fn corners(&self) -> [[f64; 3]; 8] {
         let mut out = [[0.0; 3]; 8];
         for (c, o) in out.iter_mut().enumerate() {
-            let s = [(c & 1) as f64 * 2.0 - 1.0, ((c >> 1) & 1) as f64 * 2.0 - 1.0, ((c >> 2) & 1) as f64 * 2.0 - 1.0];
-            for k in 0..3 {
-                o[k] = self.centre[k] + (0..3).map(|a| s[a] * self.half_extents[a] * self.axes[a][k]).sum::<f64>();
+            let s = [
+                (c & 1) as f64 * 2.0 - 1.0,
+                ((c >> 1) & 1) as f64 * 2.0 - 1.0,
+                ((c >> 2) & 1) as f64 * 2.0 - 1.0,
+            ];
+            for (k, ok) in o.iter_mut().enumerate() {
+                *ok = self.centre[k]
+                    + (0..3)
+                        .map(|a| s[a] * self.half_extents[a] * self.axes[a][k])
+                        .sum::<f64>();
             }
         }
         out
@@ -81,11 +96,36 @@ impl BeltConfig {
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
         self.plane.validate()?;
-        check_range("belt.footprint_margin_m", self.footprint_margin_m, 0.0..=1.0, "0 to 1 m")?;
-        check_range("belt.clearance_above_m", self.clearance_above_m, 0.0..=0.5, "0 to 0.5 m")?;
-        check_range("belt.min_depth_m", self.min_depth_m, 0.0..=10.0, "0 to 10 m")?;
-        check_range("belt.max_depth_m", self.max_depth_m, self.min_depth_m..=10.0, "min_depth_m to 10 m")?;
-        check_range("belt.removal_tolerance_m", self.removal_tolerance_m, 0.0..=0.5, "0 to 0.5 m")?;
+        check_range(
+            "belt.footprint_margin_m",
+            self.footprint_margin_m,
+            0.0..=1.0,
+            "0 to 1 m",
+        )?;
+        check_range(
+            "belt.clearance_above_m",
+            self.clearance_above_m,
+            0.0..=0.5,
+            "0 to 0.5 m",
+        )?;
+        check_range(
+            "belt.min_depth_m",
+            self.min_depth_m,
+            0.0..=10.0,
+            "0 to 10 m",
+        )?;
+        check_range(
+            "belt.max_depth_m",
+            self.max_depth_m,
+            self.min_depth_m..=10.0,
+            "min_depth_m to 10 m",
+        )?;
+        check_range(
+            "belt.removal_tolerance_m",
+            self.removal_tolerance_m,
+            0.0..=0.5,
+            "0 to 0.5 m",
+        )?;
         Ok(())
     }
 }
@@ -112,14 +152,26 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
 }
 
 /// Finds the belt (the largest plane with normals consistent with it) and its box.
-pub fn find_belt(cloud: &PointCloud, normals: &Normals, cfg: &BeltConfig) -> Result<Option<BeltBox>> {
+pub fn find_belt(
+    cloud: &PointCloud,
+    normals: &Normals,
+    cfg: &BeltConfig,
+) -> Result<Option<BeltBox>> {
     cfg.validate()?;
-    let Some(fit) = ransac_plane(cloud, Some(normals), &cfg.plane)? else { return Ok(None) };
+    let Some(fit) = ransac_plane(cloud, Some(normals), &cfg.plane)? else {
+        return Ok(None);
+    };
     let n = fit.plane.normal;
     let p = |i: usize| cloud.point(i).map(f64::from);
-    let c = cloud.centroid(fit.inliers.iter().map(|&i| i as usize)).unwrap_or([0.0; 3]);
+    let c = cloud
+        .centroid(fit.inliers.iter().map(|&i| i as usize))
+        .unwrap_or([0.0; 3]);
     // In-plane principal direction of the inliers.
-    let helper = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+    let helper = if n[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
     let t1 = {
         let v = cross(n, helper);
         let l = dot(v, v).sqrt();
@@ -149,8 +201,14 @@ pub fn find_belt(cloud: &PointCloud, normals: &Normals, cfg: &BeltConfig) -> Res
     };
     let (mut a0, mut a1) = (along(e0), along(e1));
     let trim = 0.002;
-    let lo = [quantile(&mut a0, trim) - cfg.footprint_margin_m, quantile(&mut a1, trim) - cfg.footprint_margin_m];
-    let hi = [quantile(&mut a0, 1.0 - trim) + cfg.footprint_margin_m, quantile(&mut a1, 1.0 - trim) + cfg.footprint_margin_m];
+    let lo = [
+        quantile(&mut a0, trim) - cfg.footprint_margin_m,
+        quantile(&mut a1, trim) - cfg.footprint_margin_m,
+    ];
+    let hi = [
+        quantile(&mut a0, 1.0 - trim) + cfg.footprint_margin_m,
+        quantile(&mut a1, 1.0 - trim) + cfg.footprint_margin_m,
+    ];
     // The frame: points below the surface inside the footprint.
     let mut bottom = -cfg.min_depth_m;
     let mut frame_points = 0;
@@ -173,15 +231,39 @@ pub fn find_belt(cloud: &PointCloud, normals: &Normals, cfg: &BeltConfig) -> Res
         let h = fit.plane.distance(c);
         [c[0] - h * n[0], c[1] - h * n[1], c[2] - h * n[2]]
     };
-    let (m0, m1, m2) = ((lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (top + bottom) / 2.0);
+    let (m0, m1, m2) = (
+        (lo[0] + hi[0]) / 2.0,
+        (lo[1] + hi[1]) / 2.0,
+        (top + bottom) / 2.0,
+    );
     let centre = [0, 1, 2].map(|k| c_on[k] + m0 * e0[k] + m1 * e1[k] + m2 * n[k]);
-    let bbox = OrientedBox { centre, axes: [e0, e1, n], half_extents: [(hi[0] - lo[0]) / 2.0, (hi[1] - lo[1]) / 2.0, (top - bottom) / 2.0] };
-    Ok(Some(BeltBox { plane: fit.plane, bbox, surface_points: fit.inliers.len(), frame_points, iterations: fit.iterations }))
+    let bbox = OrientedBox {
+        centre,
+        axes: [e0, e1, n],
+        half_extents: [
+            (hi[0] - lo[0]) / 2.0,
+            (hi[1] - lo[1]) / 2.0,
+            (top - bottom) / 2.0,
+        ],
+    };
+    Ok(Some(BeltBox {
+        plane: fit.plane,
+        bbox,
+        surface_points: fit.inliers.len(),
+        frame_points,
+        iterations: fit.iterations,
+    }))
 }
 
 /// Flags (per point) the points outside the belt's box grown by the removal tolerance.
 pub fn outside_box(cloud: &PointCloud, belt: &BeltBox, tolerance_m: f64) -> Vec<bool> {
-    (0..cloud.len()).map(|i| !belt.bbox.contains(cloud.point(i).map(f64::from), tolerance_m)).collect()
+    (0..cloud.len())
+        .map(|i| {
+            !belt
+                .bbox
+                .contains(cloud.point(i).map(f64::from), tolerance_m)
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -207,24 +289,60 @@ mod tests {
             (x2.abs() <= 0.3 && y2 > 0.15 && y2 < 0.185).then_some((i, [x2, y2, 1.1]))
         });
         let cloud = PointCloud::from_pixels(w, h, pts);
-        let normals = estimate_normals(&cloud, &NormalConfig { k: 10, search: NeighbourSearch::Grid { half_window: 3 } }).expect("normals");
+        let normals = estimate_normals(
+            &cloud,
+            &NormalConfig {
+                k: 10,
+                search: NeighbourSearch::Grid { half_window: 3 },
+            },
+        )
+        .expect("normals");
         let cfg = BeltConfig {
-            plane: PlaneConfig { distance_m: 0.01, normal_angle_deg: 25.0, max_iterations: 200, probability: 0.999, min_inliers: 100, score_stride: 1, score_with_normals: false, seed: 2 },
+            plane: PlaneConfig {
+                distance_m: 0.01,
+                normal_angle_deg: 25.0,
+                max_iterations: 200,
+                probability: 0.999,
+                min_inliers: 100,
+                score_stride: 1,
+                score_with_normals: false,
+                seed: 2,
+            },
             footprint_margin_m: 0.03,
             clearance_above_m: 0.01,
             min_depth_m: 0.03,
             max_depth_m: 1.0,
             removal_tolerance_m: 0.01,
         };
-        let belt = find_belt(&cloud, &normals, &cfg).expect("ok").expect("belt");
+        let belt = find_belt(&cloud, &normals, &cfg)
+            .expect("ok")
+            .expect("belt");
         let b = &belt.bbox;
-        assert!(b.axes[0][0].abs() > 0.99, "axis 0 along the belt's length: {:?}", b.axes[0]);
-        assert!((b.half_extents[0] - 0.33).abs() < 0.01 && (b.half_extents[1] - 0.18).abs() < 0.01, "{:?}", b.half_extents);
-        assert!((b.half_extents[2] - 0.055).abs() < 0.002, "from 1 cm above to the frame 10 cm below: {:?}", b.half_extents);
+        assert!(
+            b.axes[0][0].abs() > 0.99,
+            "axis 0 along the belt's length: {:?}",
+            b.axes[0]
+        );
+        assert!(
+            (b.half_extents[0] - 0.33).abs() < 0.01 && (b.half_extents[1] - 0.18).abs() < 0.01,
+            "{:?}",
+            b.half_extents
+        );
+        assert!(
+            (b.half_extents[2] - 0.055).abs() < 0.002,
+            "from 1 cm above to the frame 10 cm below: {:?}",
+            b.half_extents
+        );
         assert!(b.contains([0.0, 0.0, 1.0], 0.0) && b.contains([0.0, 0.16, 1.1], 0.0));
-        assert!(!b.contains([0.0, 0.0, 0.95], 0.0), "5 cm above the belt is free");
+        assert!(
+            !b.contains([0.0, 0.0, 0.95], 0.0),
+            "5 cm above the belt is free"
+        );
         let keep = outside_box(&cloud, &belt, cfg.removal_tolerance_m);
-        assert!(keep.iter().all(|k| !k), "every point of belt and frame is removed");
+        assert!(
+            keep.iter().all(|k| !k),
+            "every point of belt and frame is removed"
+        );
         for c in b.corners() {
             let d = [c[0] - b.centre[0], c[1] - b.centre[1], c[2] - b.centre[2]];
             assert!((dot(d, d).sqrt() - dot(b.half_extents, b.half_extents).sqrt()).abs() < 1e-9);

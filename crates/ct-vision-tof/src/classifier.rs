@@ -42,17 +42,31 @@ pub struct TargetClassifier {
 impl TargetClassifier {
     /// Learns the normaliser from `samples` and trains a new network on them, the rarer
     /// class repeated to balance the classes.
-    pub fn train(samples: &[LabelledFeatures], features: FeatureConfig, cfg: &TrainConfig) -> Result<(Self, TrainReport)> {
+    pub fn train(
+        samples: &[LabelledFeatures],
+        features: FeatureConfig,
+        cfg: &TrainConfig,
+    ) -> Result<(Self, TrainReport)> {
         features.validate()?;
         if samples.is_empty() {
             return Err(TofVisionError::Training("no samples".into()));
         }
         let targets = samples.iter().filter(|s| s.target).count();
         if targets == 0 || targets == samples.len() {
-            return Err(TofVisionError::Training(format!("{targets} target samples among {}: both classes are needed", samples.len())));
+            return Err(TofVisionError::Training(format!(
+                "{targets} target samples among {}: both classes are needed",
+                samples.len()
+            )));
         }
-        if let Some(k) = samples.iter().position(|s| s.features.len() != features.len()) {
-            return Err(TofVisionError::Training(format!("sample {k} has {} features, the feature settings give {}", samples[k].features.len(), features.len())));
+        if let Some(k) = samples
+            .iter()
+            .position(|s| s.features.len() != features.len())
+        {
+            return Err(TofVisionError::Training(format!(
+                "sample {k} has {} features, the feature settings give {}",
+                samples[k].features.len(),
+                features.len()
+            )));
         }
         let raw: Vec<Vec<f64>> = samples.iter().map(|s| s.features.clone()).collect();
         let normaliser = Normaliser::fit(&raw)?;
@@ -60,11 +74,19 @@ impl TargetClassifier {
         // times, right after itself, so the rare class (the target, usually) weighs as much in
         // the error as the common one.
         let rare_is_target = 2 * targets < samples.len();
-        let rare = if rare_is_target { targets } else { samples.len() - targets };
+        let rare = if rare_is_target {
+            targets
+        } else {
+            samples.len() - targets
+        };
         let repeat = ((samples.len() - rare) / rare).max(1);
         let (mut xs, mut ys) = (Vec::new(), Vec::new());
         for (x, s) in raw.iter().zip(samples) {
-            let n = if s.target == rare_is_target { repeat } else { 1 };
+            let n = if s.target == rare_is_target {
+                repeat
+            } else {
+                1
+            };
             for _ in 0..n {
                 xs.push(normaliser.apply(x));
                 ys.push(if s.target { 1.0 } else { 0.0 });
@@ -72,13 +94,25 @@ impl TargetClassifier {
         }
         let mut mlp = Mlp::new(features.len(), cfg.seed)?;
         let report = mlp.train(&xs, &ys, cfg)?;
-        Ok((Self { version: CLASSIFIER_VERSION, features, normaliser, mlp, threshold: 0.5 }, report))
+        Ok((
+            Self {
+                version: CLASSIFIER_VERSION,
+                features,
+                normaliser,
+                mlp,
+                threshold: 0.5,
+            },
+            report,
+        ))
     }
 
     /// Checks the invariant.
     pub fn validate(&self) -> Result<()> {
         if self.version != CLASSIFIER_VERSION {
-            return Err(TofVisionError::Classifier(format!("version {} (this build reads {CLASSIFIER_VERSION})", self.version)));
+            return Err(TofVisionError::Classifier(format!(
+                "version {} (this build reads {CLASSIFIER_VERSION})",
+                self.version
+            )));
         }
         self.features.validate()?;
         self.normaliser.validate()?;
@@ -91,20 +125,33 @@ impl TargetClassifier {
                 self.mlp.inputs
             )));
         }
-        check_range("classifier.threshold", self.threshold, 0.0..=1.0, "a threshold in [0, 1]").map_err(|e| TofVisionError::Classifier(e.to_string()))
+        check_range(
+            "classifier.threshold",
+            self.threshold,
+            0.0..=1.0,
+            "a threshold in [0, 1]",
+        )
+        .map_err(|e| TofVisionError::Classifier(e.to_string()))
     }
 
     /// The network's output (`≈ 1` for the target) for raw features.
     pub fn score(&self, features: &[f64]) -> Result<f64> {
         if features.len() != self.mlp.inputs {
-            return Err(TofVisionError::Classifier(format!("{} features for a network of {} inputs", features.len(), self.mlp.inputs)));
+            return Err(TofVisionError::Classifier(format!(
+                "{} features for a network of {} inputs",
+                features.len(),
+                self.mlp.inputs
+            )));
         }
         self.mlp.forward(&self.normaliser.apply(features))
     }
 
     /// Parses and validates a classifier.
     pub fn from_json(text: &str) -> Result<Self> {
-        let c: Self = serde_json::from_str(text).map_err(|e| TofVisionError::Json { what: "target classifier", message: e.to_string() })?;
+        let c: Self = serde_json::from_str(text).map_err(|e| TofVisionError::Json {
+            what: "target classifier",
+            message: e.to_string(),
+        })?;
         c.validate()?;
         Ok(c)
     }
@@ -122,7 +169,16 @@ mod tests {
     use crate::mlp::TrainMode;
 
     fn features() -> FeatureConfig {
-        FeatureConfig { rsd: RsdConfig { radius_m: 0.03, subdivisions: 5, plane_radius_m: 0.2, window_px: 8 }, rsd_points: 3, glcm_levels: 16 }
+        FeatureConfig {
+            rsd: RsdConfig {
+                radius_m: 0.03,
+                subdivisions: 5,
+                plane_radius_m: 0.2,
+                window_px: 8,
+            },
+            rsd_points: 3,
+            glcm_levels: 16,
+        }
     }
 
     fn samples() -> Vec<LabelledFeatures> {
@@ -130,14 +186,23 @@ mod tests {
             .map(|k| {
                 let target = k % 2 == 0;
                 let r = if target { 0.03 } else { 0.12 } + f64::from(k % 5) * 0.002;
-                LabelledFeatures { features: vec![300.0 + f64::from(k), 3.0, r, r + 0.01, r + 0.02], target }
+                LabelledFeatures {
+                    features: vec![300.0 + f64::from(k), 3.0, r, r + 0.01, r + 0.02],
+                    target,
+                }
             })
             .collect()
     }
 
     #[test]
     fn trains_separates_and_round_trips_through_json() {
-        let cfg = TrainConfig { learning_rate: 1.0, max_epochs: 1000, target_mse: 0.01, mode: TrainMode::Online, seed: 2 };
+        let cfg = TrainConfig {
+            learning_rate: 1.0,
+            max_epochs: 1000,
+            target_mse: 0.01,
+            mode: TrainMode::Online,
+            seed: 2,
+        };
         let (c, report) = TargetClassifier::train(&samples(), features(), &cfg).expect("train");
         assert!(report.converged, "{report:?}");
         assert_eq!(c.mlp.hidden, 3, "(5 + 1) / 2");
@@ -152,17 +217,29 @@ mod tests {
     fn malformed_classifiers_are_errors() {
         let cfg = TrainConfig::paper(1);
         let (c, _) = TargetClassifier::train(&samples(), features(), &cfg).expect("train");
-        assert!(matches!(TargetClassifier::from_json("{"), Err(TofVisionError::Json { .. })));
+        assert!(matches!(
+            TargetClassifier::from_json("{"),
+            Err(TofVisionError::Json { .. })
+        ));
         let mut bad = c.clone();
         bad.features.rsd_points = 4;
-        assert!(matches!(TargetClassifier::from_json(&bad.to_json()), Err(TofVisionError::Classifier(_))));
+        assert!(matches!(
+            TargetClassifier::from_json(&bad.to_json()),
+            Err(TofVisionError::Classifier(_))
+        ));
         let mut bad = c.clone();
         bad.mlp.w1[0] = f64::INFINITY;
         // Infinity does not survive JSON; check the in-memory validation.
         assert!(bad.validate().is_err());
-        let text = c.to_json().replacen("\"threshold\": 0.5", "\"threshold\": 3.0", 1);
+        let text = c
+            .to_json()
+            .replacen("\"threshold\": 0.5", "\"threshold\": 3.0", 1);
         assert!(TargetClassifier::from_json(&text).is_err());
-        let only_targets: Vec<LabelledFeatures> = samples().into_iter().filter(|s| s.target).collect();
-        assert!(matches!(TargetClassifier::train(&only_targets, features(), &cfg), Err(TofVisionError::Training(_))));
+        let only_targets: Vec<LabelledFeatures> =
+            samples().into_iter().filter(|s| s.target).collect();
+        assert!(matches!(
+            TargetClassifier::train(&only_targets, features(), &cfg),
+            Err(TofVisionError::Training(_))
+        ));
     }
 }

@@ -33,20 +33,43 @@ pub struct PointCloud {
 impl PointCloud {
     /// The points of `frame` measured (distance `> 0`) within `max_range_m` along their rays
     /// and with a confidence of at least `min_confidence`.
-    pub fn from_frame(frame: &TofFrame, rays: &Rays, max_range_m: f32, min_confidence: f32) -> Self {
+    pub fn from_frame(
+        frame: &TofFrame,
+        rays: &Rays,
+        max_range_m: f32,
+        min_confidence: f32,
+    ) -> Self {
         let (w, h) = (rays.width(), rays.height());
         let d = frame.distance.as_slice();
         let c = frame.confidence.as_slice();
-        Self::from_pixels(w, h, (0..w * h).filter(|&i| d[i] > 0.0 && d[i] <= max_range_m && c[i] >= min_confidence).map(|i| {
-            let r = rays.at(i);
-            (i, [r[0] * d[i], r[1] * d[i], r[2] * d[i]])
-        }))
+        Self::from_pixels(
+            w,
+            h,
+            (0..w * h)
+                .filter(|&i| d[i] > 0.0 && d[i] <= max_range_m && c[i] >= min_confidence)
+                .map(|i| {
+                    let r = rays.at(i);
+                    (i, [r[0] * d[i], r[1] * d[i], r[2] * d[i]])
+                }),
+        )
     }
 
     /// A cloud from `(pixel index, point)` pairs in increasing pixel order on a
     /// `width × height` grid (pairs out of order or outside the grid are skipped).
-    pub fn from_pixels(width: usize, height: usize, points: impl IntoIterator<Item = (usize, [f32; 3])>) -> Self {
-        let mut cloud = Self { width, height, x: Vec::new(), y: Vec::new(), z: Vec::new(), pixel: Vec::new(), index: vec![NO_POINT; width * height] };
+    pub fn from_pixels(
+        width: usize,
+        height: usize,
+        points: impl IntoIterator<Item = (usize, [f32; 3])>,
+    ) -> Self {
+        let mut cloud = Self {
+            width,
+            height,
+            x: Vec::new(),
+            y: Vec::new(),
+            z: Vec::new(),
+            pixel: Vec::new(),
+            index: vec![NO_POINT; width * height],
+        };
         for (i, p) in points {
             if i >= width * height || cloud.pixel.last().is_some_and(|&last| last as usize >= i) {
                 continue;
@@ -62,7 +85,13 @@ impl PointCloud {
 
     /// The points whose `keep` flag is set, still organised on the same grid.
     pub fn subset(&self, keep: &[bool]) -> Self {
-        Self::from_pixels(self.width, self.height, (0..self.len()).filter(|&i| keep.get(i).copied().unwrap_or(false)).map(|i| (self.pixel[i] as usize, self.point(i))))
+        Self::from_pixels(
+            self.width,
+            self.height,
+            (0..self.len())
+                .filter(|&i| keep.get(i).copied().unwrap_or(false))
+                .map(|i| (self.pixel[i] as usize, self.point(i))),
+        )
     }
 
     /// Number of points.
@@ -124,21 +153,36 @@ mod tests {
 
     #[test]
     fn radial_distance_becomes_a_point_at_that_distance_along_the_ray() {
-        let calib = TofCalibration { intrinsics: CameraIntrinsics::ideal(20, 10, 10.0), ambiguity_range_m: 5.0 };
+        let calib = TofCalibration {
+            intrinsics: CameraIntrinsics::ideal(20, 10, 10.0),
+            ambiguity_range_m: 5.0,
+        };
         let rays = Rays::new(&calib);
         let mut distance = Image::filled(20, 10, 1.0f32);
         distance.set(0, 0, 0.0);
         distance.set(5, 5, 3.0);
-        let frame = TofFrame { distance, amplitude: Image::filled(20, 10, 1.0), confidence: Image::filled(20, 10, 1.0) };
+        let frame = TofFrame {
+            distance,
+            amplitude: Image::filled(20, 10, 1.0),
+            confidence: Image::filled(20, 10, 1.0),
+        };
         let cloud = PointCloud::from_frame(&frame, &rays, 2.0, 0.5);
-        assert_eq!(cloud.len(), 200 - 2, "no return and beyond reach are dropped");
+        assert_eq!(
+            cloud.len(),
+            200 - 2,
+            "no return and beyond reach are dropped"
+        );
         assert_eq!(cloud.index_at(0, 0), None);
         assert_eq!(cloud.index_at(5, 5), None);
         let i = cloud.index_at(19, 9).expect("corner");
         let p = cloud.point(i);
         let norm = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
         assert!((norm - 1.0).abs() < 1e-6, "radial 1 m, got |p| = {norm}");
-        assert!(p[2] < 0.75, "a corner pixel's z is well below its radial distance: {}", p[2]);
+        assert!(
+            p[2] < 0.75,
+            "a corner pixel's z is well below its radial distance: {}",
+            p[2]
+        );
         let keep: Vec<bool> = (0..cloud.len()).map(|i| i % 2 == 0).collect();
         let half = cloud.subset(&keep);
         assert_eq!(half.len(), cloud.len().div_ceil(2));

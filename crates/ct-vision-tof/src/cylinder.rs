@@ -39,7 +39,9 @@ use serde::{Deserialize, Serialize};
 use crate::cloud::PointCloud;
 use crate::eigen::smallest_eigenvector;
 use crate::error::{Result, check_count, check_range};
-use crate::geom::{add_scaled, basis, circle_free_radius, circle_known_radius, cross, dot, norm, sub, unit};
+use crate::geom::{
+    add_scaled, basis, circle_free_radius, circle_known_radius, cross, dot, norm, sub, unit,
+};
 use crate::normals::Normals;
 use crate::plane::Plane;
 
@@ -98,21 +100,96 @@ pub struct CylinderConfig {
 impl CylinderConfig {
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
-        check_range("cylinder.radius_m", self.radius_m, 1e-3..=1.0, "a radius between 1 mm and 1 m")?;
-        check_range("cylinder.inlier_band_m", self.inlier_band_m, 1e-5..=0.5, "a band between 10 µm and 0.5 m")?;
-        check_range("cylinder.normal_angle_deg", self.normal_angle_deg, 0.1..=90.0, "an angle between 0.1° and 90°")?;
-        check_range("cylinder.centre_agreement_m", self.centre_agreement_m, 1e-5..=1.0, "a distance between 10 µm and 1 m")?;
-        check_count("cylinder.pair_window_px", self.pair_window_px, 1..=50, "1 to 50 pixels")?;
-        check_count("cylinder.max_iterations", self.max_iterations, 1..=1_000_000, "1 to 10⁶ hypotheses")?;
-        check_range("cylinder.probability", self.probability, 0.5..=1.0, "a probability in [0.5, 1]")?;
-        check_count("cylinder.min_inliers", self.min_inliers, 5..=usize::MAX, "at least 5 inliers")?;
-        check_range("cylinder.min_height_m", self.min_height_m, 0.0..=10.0, "0 to 10 m")?;
-        check_range("cylinder.radius_tolerance_m", self.radius_tolerance_m, 0.0..=1.0, "0 to 1 m")?;
-        check_range("cylinder.max_axis_tilt_deg", self.max_axis_tilt_deg, 0.0..=90.0, "0° to 90°")?;
-        check_range("cylinder.min_arc_deg", self.min_arc_deg, 0.0..=360.0, "0° to 360°")?;
-        check_range("cylinder.max_points_above", self.max_points_above, 0.0..=10.0, "a fraction of the inliers in [0, 10]")?;
-        check_range("cylinder.min_surface_fraction", self.min_surface_fraction, 0.0..=1.0, "a fraction in [0, 1]")?;
-        check_count("cylinder.max_candidates", self.max_candidates, 1..=100, "1 to 100 candidates")?;
+        check_range(
+            "cylinder.radius_m",
+            self.radius_m,
+            1e-3..=1.0,
+            "a radius between 1 mm and 1 m",
+        )?;
+        check_range(
+            "cylinder.inlier_band_m",
+            self.inlier_band_m,
+            1e-5..=0.5,
+            "a band between 10 µm and 0.5 m",
+        )?;
+        check_range(
+            "cylinder.normal_angle_deg",
+            self.normal_angle_deg,
+            0.1..=90.0,
+            "an angle between 0.1° and 90°",
+        )?;
+        check_range(
+            "cylinder.centre_agreement_m",
+            self.centre_agreement_m,
+            1e-5..=1.0,
+            "a distance between 10 µm and 1 m",
+        )?;
+        check_count(
+            "cylinder.pair_window_px",
+            self.pair_window_px,
+            1..=50,
+            "1 to 50 pixels",
+        )?;
+        check_count(
+            "cylinder.max_iterations",
+            self.max_iterations,
+            1..=1_000_000,
+            "1 to 10⁶ hypotheses",
+        )?;
+        check_range(
+            "cylinder.probability",
+            self.probability,
+            0.5..=1.0,
+            "a probability in [0.5, 1]",
+        )?;
+        check_count(
+            "cylinder.min_inliers",
+            self.min_inliers,
+            5..=usize::MAX,
+            "at least 5 inliers",
+        )?;
+        check_range(
+            "cylinder.min_height_m",
+            self.min_height_m,
+            0.0..=10.0,
+            "0 to 10 m",
+        )?;
+        check_range(
+            "cylinder.radius_tolerance_m",
+            self.radius_tolerance_m,
+            0.0..=1.0,
+            "0 to 1 m",
+        )?;
+        check_range(
+            "cylinder.max_axis_tilt_deg",
+            self.max_axis_tilt_deg,
+            0.0..=90.0,
+            "0° to 90°",
+        )?;
+        check_range(
+            "cylinder.min_arc_deg",
+            self.min_arc_deg,
+            0.0..=360.0,
+            "0° to 360°",
+        )?;
+        check_range(
+            "cylinder.max_points_above",
+            self.max_points_above,
+            0.0..=10.0,
+            "a fraction of the inliers in [0, 10]",
+        )?;
+        check_range(
+            "cylinder.min_surface_fraction",
+            self.min_surface_fraction,
+            0.0..=1.0,
+            "a fraction in [0, 1]",
+        )?;
+        check_count(
+            "cylinder.max_candidates",
+            self.max_candidates,
+            1..=100,
+            "1 to 100 candidates",
+        )?;
         Ok(())
     }
 }
@@ -251,7 +328,10 @@ impl Search<'_> {
 
     fn inliers(&self, m: &Model, active: &[bool]) -> Vec<u32> {
         let (r, band) = (self.cfg.radius_m, self.cfg.inlier_band_m);
-        (0..self.cloud.len()).filter(|&i| active[i] && is_inlier(m, r, band, self.cos_min, self.p(i), self.n(i))).map(|i| i as u32).collect()
+        (0..self.cloud.len())
+            .filter(|&i| active[i] && is_inlier(m, r, band, self.cos_min, self.p(i), self.n(i)))
+            .map(|i| i as u32)
+            .collect()
     }
 
     /// The hypothesis of a pair, if it passes the cheap checks.
@@ -275,7 +355,10 @@ impl Search<'_> {
         if norm(across) > self.cfg.centre_agreement_m {
             return None;
         }
-        Some(Model { origin: [0, 1, 2].map(|k| 0.5 * (c1[k] + c2[k])), axis: a })
+        Some(Model {
+            origin: [0, 1, 2].map(|k| 0.5 * (c1[k] + c2[k])),
+            axis: a,
+        })
     }
 
     /// Axis from the inliers' normals and centre from the known-radius circle.
@@ -298,16 +381,34 @@ impl Search<'_> {
             a = a.map(|x| -x);
         }
         let (b1, b2) = basis(a);
-        let q: Vec<[f64; 2]> = inliers.iter().map(|&i| self.p(i as usize)).map(|p| [dot(p, b1), dot(p, b2)]).collect();
-        let c = circle_known_radius(&q, self.cfg.radius_m, [dot(m.origin, b1), dot(m.origin, b2)])?;
+        let q: Vec<[f64; 2]> = inliers
+            .iter()
+            .map(|&i| self.p(i as usize))
+            .map(|p| [dot(p, b1), dot(p, b2)])
+            .collect();
+        let c = circle_known_radius(
+            &q,
+            self.cfg.radius_m,
+            [dot(m.origin, b1), dot(m.origin, b2)],
+        )?;
         let t = dot(m.origin, a);
-        Some(Model { origin: [0, 1, 2].map(|k| c[0] * b1[k] + c[1] * b2[k] + t * a[k]), axis: a })
+        Some(Model {
+            origin: [0, 1, 2].map(|k| c[0] * b1[k] + c[1] * b2[k] + t * a[k]),
+            axis: a,
+        })
     }
 
     /// RANSAC over the active points: the best model and its inlier count.
-    fn ransac(&self, rng: &mut ct_types::SimRng, active: &[bool], iterations: &mut usize) -> Option<(Model, usize)> {
+    fn ransac(
+        &self,
+        rng: &mut ct_types::SimRng,
+        active: &[bool],
+        iterations: &mut usize,
+    ) -> Option<(Model, usize)> {
         let mask: &[u8] = &active.iter().map(|&a| u8::from(a)).collect::<Vec<u8>>();
-        let candidates: Vec<usize> = (0..self.cloud.len()).filter(|&i| active[i] && self.normals.is_valid(i)).collect();
+        let candidates: Vec<usize> = (0..self.cloud.len())
+            .filter(|&i| active[i] && self.normals.is_valid(i))
+            .collect();
         if candidates.len() < self.cfg.min_inliers {
             return None;
         }
@@ -321,7 +422,10 @@ impl Search<'_> {
             for _ in 0..m {
                 let i = candidates[rng.random_range(0..candidates.len())];
                 let px = self.cloud.pixel[i] as usize;
-                let (u, v) = ((px % w) as i32 + rng.random_range(-win..=win), (px / w) as i32 + rng.random_range(-win..=win));
+                let (u, v) = (
+                    (px % w) as i32 + rng.random_range(-win..=win),
+                    (px / w) as i32 + rng.random_range(-win..=win),
+                );
                 let j = (u >= 0 && v >= 0 && (u as usize) < w && (v as usize) < h)
                     .then(|| self.cloud.index_at(u as usize, v as usize))
                     .flatten()
@@ -329,7 +433,13 @@ impl Search<'_> {
                 pairs.push(j.map(|j| (i, j)));
             }
             tried += m;
-            let scored: Vec<Option<(Model, usize)>> = pairs.par_iter().map(|p| p.and_then(|(i, j)| self.hypothesis(i, j)).map(|h| (h, fast_count(self, &h, mask)))).collect();
+            let scored: Vec<Option<(Model, usize)>> = pairs
+                .par_iter()
+                .map(|p| {
+                    p.and_then(|(i, j)| self.hypothesis(i, j))
+                        .map(|h| (h, fast_count(self, &h, mask)))
+                })
+                .collect();
             for (h, s) in scored.into_iter().flatten() {
                 if best.as_ref().is_none_or(|(_, bs)| s > *bs) {
                     best = Some((h, s));
@@ -342,7 +452,10 @@ impl Search<'_> {
                 // the same surface (taken as one chance in two).
                 let wr = 0.5 * s as f64 / candidates.len() as f64;
                 if wr > 0.0 {
-                    needed = ((1.0 - self.cfg.probability).ln() / (1.0 - wr).ln()).ceil().clamp(1.0, self.cfg.max_iterations as f64) as usize;
+                    needed = ((1.0 - self.cfg.probability).ln() / (1.0 - wr).ln())
+                        .ceil()
+                        .clamp(1.0, self.cfg.max_iterations as f64)
+                        as usize;
                 }
             }
         }
@@ -364,7 +477,12 @@ pub struct CylinderSearch {
 
 /// Searches `cloud` for a cylinder of the known radius (see the module docs). `belt` is the
 /// belt plane when one was found.
-pub fn ransac_cylinder(cloud: &PointCloud, normals: &Normals, belt: Option<&Plane>, cfg: &CylinderConfig) -> Result<CylinderSearch> {
+pub fn ransac_cylinder(
+    cloud: &PointCloud,
+    normals: &Normals,
+    belt: Option<&Plane>,
+    cfg: &CylinderConfig,
+) -> Result<CylinderSearch> {
     cfg.validate()?;
     let s = Search {
         cloud,
@@ -372,13 +490,19 @@ pub fn ransac_cylinder(cloud: &PointCloud, normals: &Normals, belt: Option<&Plan
         cfg,
         belt,
         cos_min: cfg.normal_angle_deg.to_radians().cos(),
-        cos_tilt: if belt.is_some() { cfg.max_axis_tilt_deg.to_radians().cos() } else { 0.0 },
+        cos_tilt: if belt.is_some() {
+            cfg.max_axis_tilt_deg.to_radians().cos()
+        } else {
+            0.0
+        },
     };
     let mut out = CylinderSearch::default();
     let mut rng = stream_rng(cfg.seed, "tof/ransac/cylinder");
     let mut active = vec![true; cloud.len()];
     for _ in 0..cfg.max_candidates {
-        let Some((model, _)) = s.ransac(&mut rng, &active, &mut out.iterations) else { break };
+        let Some((model, _)) = s.ransac(&mut rng, &active, &mut out.iterations) else {
+            break;
+        };
         let mut m = model;
         let mut inl = s.inliers(&m, &active);
         for _ in 0..2 {
@@ -392,7 +516,10 @@ pub fn ransac_cylinder(cloud: &PointCloud, normals: &Normals, belt: Option<&Plan
         let verdict = judge(&s, &m, &inl);
         match verdict {
             Ok(fit) => {
-                out.found = Some(CylinderFit { iterations: out.iterations, ..fit });
+                out.found = Some(CylinderFit {
+                    iterations: out.iterations,
+                    ..fit
+                });
                 return Ok(out);
             }
             Err(rejected) => {
@@ -442,13 +569,16 @@ fn free_radius(s: &Search<'_>, m: &Model, axis: [f64; 3], (lo, hi): (f64, f64)) 
                 let (dx, dy) = (q[0] - c[0], q[1] - c[1]);
                 let rho = dx.hypot(dy);
                 let radial = [dx / rho, dy / rho];
-                let ok = (rho - r).abs() < band && radial[0] * dot(n, b1) + radial[1] * dot(n, b2) >= s.cos_min;
+                let ok = (rho - r).abs() < band
+                    && radial[0] * dot(n, b1) + radial[1] * dot(n, b2) >= s.cos_min;
                 ok.then_some(q)
             })
             .collect()
     };
     let wide = near(cfg.radius_m, (3.0 * cfg.inlier_band_m).max(0.012), c0);
-    let Some((c1, r1)) = circle_free_radius(&wide, c0, cfg.radius_m) else { return 0.0 };
+    let Some((c1, r1)) = circle_free_radius(&wide, c0, cfg.radius_m) else {
+        return 0.0;
+    };
     let close = near(r1, cfg.inlier_band_m, c1);
     circle_free_radius(&close, c1, r1).map_or(r1, |(_, r)| r)
 }
@@ -475,10 +605,20 @@ fn arc_deg(s: &Search<'_>, m: &Model, axis: [f64; 3], inl: &[u32]) -> f64 {
     (std::f64::consts::TAU - gap).to_degrees()
 }
 
-fn judge(s: &Search<'_>, m: &Model, inl: &[u32]) -> std::result::Result<CylinderFit, RejectedCandidate> {
+fn judge(
+    s: &Search<'_>,
+    m: &Model,
+    inl: &[u32],
+) -> std::result::Result<CylinderFit, RejectedCandidate> {
     let cfg = s.cfg;
     let mut axis = m.axis;
-    let tilt_deg = s.belt.map_or(0.0, |b| dot(axis, b.normal).abs().clamp(0.0, 1.0).acos().to_degrees());
+    let tilt_deg = s.belt.map_or(0.0, |b| {
+        dot(axis, b.normal)
+            .abs()
+            .clamp(0.0, 1.0)
+            .acos()
+            .to_degrees()
+    });
     if let Some(b) = s.belt {
         if dot(axis, b.normal) < 0.0 {
             axis = axis.map(|x| -x);
@@ -488,11 +628,25 @@ fn judge(s: &Search<'_>, m: &Model, inl: &[u32]) -> std::result::Result<Cylinder
     }
     let mut points_above = 0;
     let arc = arc_deg(s, m, axis, inl);
-    let reject = |reason, visible_height_m, fitted_radius_m, surface_fraction, points_above| RejectedCandidate { reason, inliers: inl.len(), visible_height_m, fitted_radius_m, tilt_deg, surface_fraction, points_above, arc_deg: arc };
+    let reject = |reason, visible_height_m, fitted_radius_m, surface_fraction, points_above| {
+        RejectedCandidate {
+            reason,
+            inliers: inl.len(),
+            visible_height_m,
+            fitted_radius_m,
+            tilt_deg,
+            surface_fraction,
+            points_above,
+            arc_deg: arc,
+        }
+    };
     if inl.len() < cfg.min_inliers {
         return Err(reject(Rejection::TooFewInliers, 0.0, 0.0, 0.0, 0));
     }
-    let ts: Vec<f64> = inl.iter().map(|&i| dot(sub(s.p(i as usize), m.origin), axis)).collect();
+    let ts: Vec<f64> = inl
+        .iter()
+        .map(|&i| dot(sub(s.p(i as usize), m.origin), axis))
+        .collect();
     let (lo, hi) = extent(ts);
     let visible = hi - lo;
     let fitted = free_radius(s, m, axis, (lo, hi));
@@ -501,7 +655,10 @@ fn judge(s: &Search<'_>, m: &Model, inl: &[u32]) -> std::result::Result<Cylinder
             let v = sub(s.p(i), m.origin);
             let t = dot(v, axis);
             let rho = norm(add_scaled(v, -t, axis));
-            t >= lo && t <= hi && rho > cfg.radius_m - 2.0 * cfg.inlier_band_m && rho < cfg.radius_m + 0.03
+            t >= lo
+                && t <= hi
+                && rho > cfg.radius_m - 2.0 * cfg.inlier_band_m
+                && rho < cfg.radius_m + 0.03
         })
         .count();
     let fraction = inl.len() as f64 / near.max(1) as f64;
@@ -513,16 +670,40 @@ fn judge(s: &Search<'_>, m: &Model, inl: &[u32]) -> std::result::Result<Cylinder
         }
     }
     if s.belt.is_some() && tilt_deg > cfg.max_axis_tilt_deg {
-        return Err(reject(Rejection::Tilted, visible, fitted, fraction, points_above));
+        return Err(reject(
+            Rejection::Tilted,
+            visible,
+            fitted,
+            fraction,
+            points_above,
+        ));
     }
     if visible < cfg.min_height_m {
-        return Err(reject(Rejection::TooShort, visible, fitted, fraction, points_above));
+        return Err(reject(
+            Rejection::TooShort,
+            visible,
+            fitted,
+            fraction,
+            points_above,
+        ));
     }
     if (fitted - cfg.radius_m).abs() > cfg.radius_tolerance_m {
-        return Err(reject(Rejection::WrongRadius, visible, fitted, fraction, points_above));
+        return Err(reject(
+            Rejection::WrongRadius,
+            visible,
+            fitted,
+            fraction,
+            points_above,
+        ));
     }
     if fraction < cfg.min_surface_fraction {
-        return Err(reject(Rejection::NotRound, visible, fitted, fraction, points_above));
+        return Err(reject(
+            Rejection::NotRound,
+            visible,
+            fitted,
+            fraction,
+            points_above,
+        ));
     }
     if cfg.border_px > 0 {
         let (w, h) = (s.cloud.width(), s.cloud.height());
@@ -533,25 +714,58 @@ fn judge(s: &Search<'_>, m: &Model, inl: &[u32]) -> std::result::Result<Cylinder
             u < b || v < b || u + b >= w || v + b >= h
         });
         if at_border {
-            return Err(reject(Rejection::AtBorder, visible, fitted, fraction, points_above));
+            return Err(reject(
+                Rejection::AtBorder,
+                visible,
+                fitted,
+                fraction,
+                points_above,
+            ));
         }
     }
     if arc < cfg.min_arc_deg {
-        return Err(reject(Rejection::NarrowArc, visible, fitted, fraction, points_above));
+        return Err(reject(
+            Rejection::NarrowArc,
+            visible,
+            fitted,
+            fraction,
+            points_above,
+        ));
     }
     if points_above as f64 > cfg.max_points_above * inl.len() as f64 {
-        return Err(reject(Rejection::ContinuesAbove, visible, fitted, fraction, points_above));
+        return Err(reject(
+            Rejection::ContinuesAbove,
+            visible,
+            fitted,
+            fraction,
+            points_above,
+        ));
     }
     // Bottom on the belt when there is one.
     let bottom = match s.belt {
         Some(b) => {
             let denom = dot(b.normal, axis);
-            if denom.abs() > 1e-6 { (-b.distance(m.origin) / denom).min(lo) } else { lo }
+            if denom.abs() > 1e-6 {
+                (-b.distance(m.origin) / denom).min(lo)
+            } else {
+                lo
+            }
         }
         None => lo,
     };
     let centre = add_scaled(m.origin, 0.5 * (bottom + hi), axis);
-    Ok(CylinderFit { centre, axis, radius_m: cfg.radius_m, fitted_radius_m: fitted, height_m: hi - bottom, visible_height_m: visible, surface_fraction: fraction, arc_deg: arc, inliers: inl.to_vec(), iterations: 0 })
+    Ok(CylinderFit {
+        centre,
+        axis,
+        radius_m: cfg.radius_m,
+        fitted_radius_m: fitted,
+        height_m: hi - bottom,
+        visible_height_m: visible,
+        surface_fraction: fraction,
+        arc_deg: arc,
+        inliers: inl.to_vec(),
+        iterations: 0,
+    })
 }
 
 #[cfg(test)]
@@ -609,20 +823,55 @@ mod tests {
     #[test]
     fn finds_an_upright_cylinder_of_the_known_radius_and_rejects_a_wider_one() {
         let cloud = cylinder_cloud(0.03);
-        let normals = estimate_normals(&cloud, &NormalConfig { k: 10, search: NeighbourSearch::Grid { half_window: 3 } }).expect("normals");
-        let belt = Plane { normal: [0.0, -1.0, 0.0], offset: 0.06 };
+        let normals = estimate_normals(
+            &cloud,
+            &NormalConfig {
+                k: 10,
+                search: NeighbourSearch::Grid { half_window: 3 },
+            },
+        )
+        .expect("normals");
+        let belt = Plane {
+            normal: [0.0, -1.0, 0.0],
+            offset: 0.06,
+        };
         let s = ransac_cylinder(&cloud, &normals, Some(&belt), &cfg()).expect("ok");
         let fit = s.found.expect("found");
         let err = norm(sub(fit.centre, [0.0, 0.0, 0.8]));
         assert!(err < 0.002, "centre {:?}, error {err}", fit.centre);
         assert!(fit.axis[1] < -0.99, "axis up (−y): {:?}", fit.axis);
-        assert!((fit.height_m - 0.12).abs() < 0.01 && (fit.fitted_radius_m - 0.03).abs() < 0.001, "{fit:?}");
-        assert_eq!(ransac_cylinder(&cloud, &normals, Some(&belt), &cfg()).expect("ok").found, Some(fit));
+        assert!(
+            (fit.height_m - 0.12).abs() < 0.01 && (fit.fitted_radius_m - 0.03).abs() < 0.001,
+            "{fit:?}"
+        );
+        assert_eq!(
+            ransac_cylinder(&cloud, &normals, Some(&belt), &cfg())
+                .expect("ok")
+                .found,
+            Some(fit)
+        );
 
         let wide = cylinder_cloud(0.034);
-        let normals = estimate_normals(&wide, &NormalConfig { k: 10, search: NeighbourSearch::Grid { half_window: 3 } }).expect("normals");
+        let normals = estimate_normals(
+            &wide,
+            &NormalConfig {
+                k: 10,
+                search: NeighbourSearch::Grid { half_window: 3 },
+            },
+        )
+        .expect("normals");
         let s = ransac_cylinder(&wide, &normals, Some(&belt), &cfg()).expect("ok");
-        assert!(s.found.is_none(), "a 34 mm cylinder is not the 30 mm target: {:?}", s.found);
-        assert!(s.rejected.iter().any(|r| r.reason == Rejection::WrongRadius), "{:?}", s.rejected);
+        assert!(
+            s.found.is_none(),
+            "a 34 mm cylinder is not the 30 mm target: {:?}",
+            s.found
+        );
+        assert!(
+            s.rejected
+                .iter()
+                .any(|r| r.reason == Rejection::WrongRadius),
+            "{:?}",
+            s.rejected
+        );
     }
 }

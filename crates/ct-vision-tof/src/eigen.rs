@@ -19,7 +19,8 @@ pub fn eigenvalues(a: &Sym3) -> [f64; 3] {
     let p = (p2 / 6.0).sqrt();
     let (b00, b11, b22) = ((a00 - q) / p, (a11 - q) / p, (a22 - q) / p);
     let (b01, b02, b12) = (a01 / p, a02 / p, a12 / p);
-    let det = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02);
+    let det = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02)
+        + b02 * (b01 * b12 - b11 * b02);
     let phi = (det / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
     let l1 = q + 2.0 * p * phi.cos();
     let l3 = q + 2.0 * p * (phi + 2.0 * PI / 3.0).cos();
@@ -27,7 +28,11 @@ pub fn eigenvalues(a: &Sym3) -> [f64; 3] {
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 fn norm2(a: [f64; 3]) -> f64 {
@@ -43,9 +48,15 @@ pub fn eigenvector(a: &Sym3, lambda: f64) -> Option<[f64; 3]> {
     let r2 = [a02, a12, a22 - lambda];
     let c = [cross(r0, r1), cross(r0, r2), cross(r1, r2)];
     let n = c.map(norm2);
-    let k = if n[0] >= n[1] && n[0] >= n[2] { 0 } else if n[1] >= n[2] { 1 } else { 2 };
+    let k = if n[0] >= n[1] && n[0] >= n[2] {
+        0
+    } else if n[1] >= n[2] {
+        1
+    } else {
+        2
+    };
     let scale = norm2(r0).max(norm2(r1)).max(norm2(r2));
-    if !(n[k] > 1e-18 * scale * scale) || n[k] <= f64::MIN_POSITIVE {
+    if n[k].is_nan() || n[k] <= 1e-18 * scale * scale || n[k] <= f64::MIN_POSITIVE {
         return None;
     }
     let s = 1.0 / n[k].sqrt();
@@ -59,12 +70,13 @@ pub fn smallest_eigenvalue_psd(a: &Sym3) -> Option<f64> {
     let [a00, a01, a02, a11, a12, a22] = *a;
     let tr = a00 + a11 + a22;
     let c2 = a00 * a11 + a00 * a22 + a11 * a22 - a01 * a01 - a02 * a02 - a12 * a12;
-    let det = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02);
+    let det = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02)
+        + a02 * (a01 * a12 - a11 * a02);
     let mut l = 0.0f64;
     for _ in 0..40 {
         let p = ((l - tr) * l + c2) * l - det;
         let dp = (3.0 * l - 2.0 * tr) * l + c2;
-        if !(dp.abs() > 0.0) {
+        if dp.is_nan() || dp == 0.0 {
             break;
         }
         let step = p / dp;
@@ -104,7 +116,11 @@ pub fn smallest_eigenvector(a: &Sym3) -> Option<([f64; 3], [f64; 3])> {
     }
     let e1 = eigenvector(a, l[0])?;
     // Any vector perpendicular to e1.
-    let helper = if e1[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+    let helper = if e1[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
     let v = cross(e1, helper);
     let s = 1.0 / norm2(v).sqrt();
     Some((v.map(|x| x * s), l))
@@ -124,7 +140,10 @@ mod tests {
         let scale = ref_l[0].abs().max(1e-30);
         // The trigonometric solution loses half the digits at a repeated root (acos near ±1).
         for k in 0..3 {
-            assert!((l[k] - ref_l[k]).abs() < 1e-7 * scale, "{a:?}: {l:?} vs {ref_l:?}");
+            assert!(
+                (l[k] - ref_l[k]).abs() < 1e-7 * scale,
+                "{a:?}: {l:?} vs {ref_l:?}"
+            );
         }
         let mv = m * ct_types::na::Vector3::new(v[0], v[1], v[2]);
         let residual = (mv - ct_types::na::Vector3::new(v[0], v[1], v[2]) * l[2]).norm();
@@ -133,13 +152,25 @@ mod tests {
 
     #[test]
     fn newton_gives_the_smallest_eigenvalue_of_covariances() {
-        for a in [[1.0, 0.0, 0.0, 2.0, 0.0, 3.0], [4e-5, 1e-6, -2e-8, 3e-5, 5e-8, 1e-7], [2.0, 1.0, 0.5, 2.0, 0.3, 1.0], [1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-8], [1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-4]] {
+        for a in [
+            [1.0, 0.0, 0.0, 2.0, 0.0, 3.0],
+            [4e-5, 1e-6, -2e-8, 3e-5, 5e-8, 1e-7],
+            [2.0, 1.0, 0.5, 2.0, 0.3, 1.0],
+            [1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-8],
+            [1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-4],
+        ] {
             let l = smallest_eigenvalue_psd(&a).expect("psd");
             let r = eigenvalues(&a)[2];
-            assert!((l - r).abs() < 1e-7 * (a[0] + a[3] + a[5]), "{a:?}: {l} vs {r}");
+            assert!(
+                (l - r).abs() < 1e-7 * (a[0] + a[3] + a[5]),
+                "{a:?}: {l} vs {r}"
+            );
             match covariance_normal(&a) {
                 Some((v, _)) => assert!((norm2(v) - 1.0).abs() < 1e-9),
-                None => assert!(a == [1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-4], "only the isotropic matrix has no normal"),
+                None => assert!(
+                    a == [1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-4],
+                    "only the isotropic matrix has no normal"
+                ),
             }
         }
     }

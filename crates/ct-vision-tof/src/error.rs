@@ -19,7 +19,9 @@ pub enum TofVisionError {
         height: usize,
     },
     /// An image and the calibration disagree on size.
-    #[error("{what} is {got_width}x{got_height} but the calibration is {expected_width}x{expected_height}")]
+    #[error(
+        "{what} is {got_width}x{got_height} but the calibration is {expected_width}x{expected_height}"
+    )]
     SizeMismatch {
         /// Which image.
         what: &'static str,
@@ -80,15 +82,37 @@ pub enum TofVisionError {
 pub type Result<T> = std::result::Result<T, TofVisionError>;
 
 /// `Err(Config)` unless `value` is finite and inside `range`.
-pub(crate) fn check_range(field: &'static str, value: f64, range: std::ops::RangeInclusive<f64>, expected: &'static str) -> Result<()> {
+pub(crate) fn check_range(
+    field: &'static str,
+    value: f64,
+    range: std::ops::RangeInclusive<f64>,
+    expected: &'static str,
+) -> Result<()> {
     if value.is_finite() && range.contains(&value) {
         Ok(())
     } else {
-        Err(TofVisionError::Config { field, value: value.to_string(), expected })
+        Err(TofVisionError::Config {
+            field,
+            value: value.to_string(),
+            expected,
+        })
     }
 }
 
 /// `Err(Config)` unless `value` is inside `range`.
-pub(crate) fn check_count(field: &'static str, value: usize, range: std::ops::RangeInclusive<usize>, expected: &'static str) -> Result<()> {
-    if range.contains(&value) { Ok(()) } else { Err(TofVisionError::Config { field, value: value.to_string(), expected }) }
+pub(crate) fn check_count(
+    field: &'static str,
+    value: usize,
+    range: std::ops::RangeInclusive<usize>,
+    expected: &'static str,
+) -> Result<()> {
+    if range.contains(&value) {
+        Ok(())
+    } else {
+        Err(TofVisionError::Config {
+            field,
+            value: value.to_string(),
+            expected,
+        })
+    }
 }

@@ -66,12 +66,42 @@ pub struct FeatureConfig {
 impl FeatureConfig {
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
-        check_range("features.rsd.radius_m", self.rsd.radius_m, 1e-3..=1.0, "1 mm to 1 m")?;
-        check_count("features.rsd.subdivisions", self.rsd.subdivisions, 2..=64, "2 to 64 bins")?;
-        check_range("features.rsd.plane_radius_m", self.rsd.plane_radius_m, 1e-3..=100.0, "1 mm to 100 m")?;
-        check_count("features.rsd.window_px", self.rsd.window_px, 1..=50, "1 to 50 pixels")?;
-        check_count("features.rsd_points", self.rsd_points, 1..=256, "1 to 256 points")?;
-        check_count("features.glcm_levels", self.glcm_levels, 2..=256, "2 to 256 levels")?;
+        check_range(
+            "features.rsd.radius_m",
+            self.rsd.radius_m,
+            1e-3..=1.0,
+            "1 mm to 1 m",
+        )?;
+        check_count(
+            "features.rsd.subdivisions",
+            self.rsd.subdivisions,
+            2..=64,
+            "2 to 64 bins",
+        )?;
+        check_range(
+            "features.rsd.plane_radius_m",
+            self.rsd.plane_radius_m,
+            1e-3..=100.0,
+            "1 mm to 100 m",
+        )?;
+        check_count(
+            "features.rsd.window_px",
+            self.rsd.window_px,
+            1..=50,
+            "1 to 50 pixels",
+        )?;
+        check_count(
+            "features.rsd_points",
+            self.rsd_points,
+            1..=256,
+            "1 to 256 points",
+        )?;
+        check_count(
+            "features.glcm_levels",
+            self.glcm_levels,
+            2..=256,
+            "2 to 256 levels",
+        )?;
         Ok(())
     }
 
@@ -102,7 +132,12 @@ pub fn glcm_entropy(grey: &Image<u8>, pixels: &[u32], levels: usize) -> f64 {
         let px = p as usize;
         let (u, v) = (px % w, px / w);
         // Right, down, down-right, down-left; both orders.
-        let offsets = [(u + 1 < w).then(|| px + 1), (v + 1 < h).then(|| px + w), (u + 1 < w && v + 1 < h).then(|| px + w + 1), (u > 0 && v + 1 < h).then(|| px + w - 1)];
+        let offsets = [
+            (u + 1 < w).then(|| px + 1),
+            (v + 1 < h).then(|| px + w),
+            (u + 1 < w && v + 1 < h).then(|| px + w + 1),
+            (u > 0 && v + 1 < h).then(|| px + w - 1),
+        ];
         for o in offsets.into_iter().flatten() {
             if inside[o] {
                 let (a, b) = (q(px), q(o));
@@ -116,12 +151,23 @@ pub fn glcm_entropy(grey: &Image<u8>, pixels: &[u32], levels: usize) -> f64 {
         return 0.0;
     }
     let t = total as f64;
-    -counts.iter().filter(|&&c| c > 0).map(|&c| c as f64 / t).map(|p| p * p.log2()).sum::<f64>()
+    -counts
+        .iter()
+        .filter(|&&c| c > 0)
+        .map(|&c| c as f64 / t)
+        .map(|p| p * p.log2())
+        .sum::<f64>()
 }
 
 /// The RSD radii `(r_min, r_max)` of oriented point `i` from the neighbours for which
 /// `member(pixel)` holds.
-pub fn rsd_radii(cloud: &PointCloud, normals: &Normals, i: usize, member: impl Fn(usize) -> bool, cfg: &RsdConfig) -> (f64, f64) {
+pub fn rsd_radii(
+    cloud: &PointCloud,
+    normals: &Normals,
+    i: usize,
+    member: impl Fn(usize) -> bool,
+    cfg: &RsdConfig,
+) -> (f64, f64) {
     let (w, h) = (cloud.width(), cloud.height());
     let px = cloud.pixel[i] as usize;
     let (u, v) = (px % w, px / w);
@@ -138,7 +184,9 @@ pub fn rsd_radii(cloud: &PointCloud, normals: &Normals, i: usize, member: impl F
             if q == px || !member(q) {
                 continue;
             }
-            let Some(j) = cloud.index_at(uu, vv) else { continue };
+            let Some(j) = cloud.index_at(uu, vv) else {
+                continue;
+            };
             if !normals.is_valid(j) {
                 continue;
             }
@@ -175,13 +223,31 @@ pub fn rsd_radii(cloud: &PointCloud, normals: &Normals, i: usize, member: impl F
         gf_max += b * f;
     }
     let plane = cfg.plane_radius_m;
-    let large = if gg_min > 0.0 { (gf_min / gg_min).min(plane) } else { plane } * 1.1;
-    let small = if gg_max > 0.0 { (gf_max / gg_max).min(plane) } else { plane } * 0.9;
-    if small <= large { (small, large) } else { (large, small) }
+    let large = if gg_min > 0.0 {
+        (gf_min / gg_min).min(plane)
+    } else {
+        plane
+    } * 1.1;
+    let small = if gg_max > 0.0 {
+        (gf_max / gg_max).min(plane)
+    } else {
+        plane
+    } * 0.9;
+    if small <= large {
+        (small, large)
+    } else {
+        (large, small)
+    }
 }
 
 /// The feature vector of `region`: `[pixels, entropy, r_min(1) ≤ … ≤ r_min(N)]`.
-pub fn region_features(grey: &Image<u8>, cloud: &PointCloud, normals: &Normals, region: &Region, cfg: &FeatureConfig) -> Vec<f64> {
+pub fn region_features(
+    grey: &Image<u8>,
+    cloud: &PointCloud,
+    normals: &Normals,
+    region: &Region,
+    cfg: &FeatureConfig,
+) -> Vec<f64> {
     let w = cloud.width();
     let mut out = Vec::with_capacity(cfg.len());
     out.push(region.pixels.len() as f64);
@@ -190,18 +256,33 @@ pub fn region_features(grey: &Image<u8>, cloud: &PointCloud, normals: &Normals, 
     for &p in &region.pixels {
         member[p as usize] = true;
     }
-    let (su, sv) = region.pixels.iter().fold((0.0f64, 0.0f64), |(a, b), &p| (a + (p as usize % w) as f64, b + (p as usize / w) as f64));
-    let (cu, cv) = (su / region.pixels.len().max(1) as f64, sv / region.pixels.len().max(1) as f64);
+    let (su, sv) = region.pixels.iter().fold((0.0f64, 0.0f64), |(a, b), &p| {
+        (a + (p as usize % w) as f64, b + (p as usize / w) as f64)
+    });
+    let (cu, cv) = (
+        su / region.pixels.len().max(1) as f64,
+        sv / region.pixels.len().max(1) as f64,
+    );
     let mut oriented: Vec<(f64, u32, usize)> = region
         .pixels
         .iter()
         .filter_map(|&p| {
             let i = cloud.index_of_pixel()[p as usize];
-            (i != crate::cloud::NO_POINT && normals.is_valid(i as usize)).then(|| (((p as usize % w) as f64 - cu).powi(2) + ((p as usize / w) as f64 - cv).powi(2), p, i as usize))
+            (i != crate::cloud::NO_POINT && normals.is_valid(i as usize)).then(|| {
+                (
+                    ((p as usize % w) as f64 - cu).powi(2) + ((p as usize / w) as f64 - cv).powi(2),
+                    p,
+                    i as usize,
+                )
+            })
         })
         .collect();
     oriented.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let mut radii: Vec<f64> = oriented.iter().take(cfg.rsd_points).map(|&(_, _, i)| rsd_radii(cloud, normals, i, |q| member[q], &cfg.rsd).0).collect();
+    let mut radii: Vec<f64> = oriented
+        .iter()
+        .take(cfg.rsd_points)
+        .map(|&(_, _, i)| rsd_radii(cloud, normals, i, |q| member[q], &cfg.rsd).0)
+        .collect();
     radii.resize(cfg.rsd_points, cfg.rsd.plane_radius_m * 0.9);
     radii.sort_by(f64::total_cmp);
     out.extend(radii);
@@ -246,22 +327,43 @@ mod tests {
                 })
             }),
         );
-        let normals = estimate_normals(&cloud, &NormalConfig { k: 10, search: NeighbourSearch::Grid { half_window: 3 } }).expect("normals");
+        let normals = estimate_normals(
+            &cloud,
+            &NormalConfig {
+                k: 10,
+                search: NeighbourSearch::Grid { half_window: 3 },
+            },
+        )
+        .expect("normals");
         (cloud, normals)
     }
 
     #[test]
     fn rsd_gives_the_cylinder_radius_as_minimum_and_the_clamp_on_a_plane() {
-        let cfg = RsdConfig { radius_m: 0.03, subdivisions: 5, plane_radius_m: 0.2, window_px: 10 };
+        let cfg = RsdConfig {
+            radius_m: 0.03,
+            subdivisions: 5,
+            plane_radius_m: 0.2,
+            window_px: 10,
+        };
         for r in [0.03f32, 0.05] {
             let (cloud, normals) = cylinder_and_plane(r);
             let i = cloud.index_at(40, 30).expect("centre of the cylinder");
             let (small, large) = rsd_radii(&cloud, &normals, i, |q| q % 120 < 80, &cfg);
-            assert!((small - f64::from(r)).abs() < 0.25 * f64::from(r), "r = {r}: r_min {small}");
-            assert!(large > 0.15, "along the axis the surface is straight: r_max {large}");
+            assert!(
+                (small - f64::from(r)).abs() < 0.25 * f64::from(r),
+                "r = {r}: r_min {small}"
+            );
+            assert!(
+                large > 0.15,
+                "along the axis the surface is straight: r_max {large}"
+            );
             let j = cloud.index_at(100, 30).expect("plane");
             let (small, _) = rsd_radii(&cloud, &normals, j, |q| q % 120 >= 80, &cfg);
-            assert!(small > 0.15, "a plane's minimum radius is near the clamp: {small}");
+            assert!(
+                small > 0.15,
+                "a plane's minimum radius is near the clamp: {small}"
+            );
         }
     }
 }

@@ -36,16 +36,25 @@ pub struct TofCalibration {
 impl TofCalibration {
     /// Checks the intrinsics and that the ambiguity range is a length between 10 cm and 1 km.
     pub fn validate(&self) -> Result<()> {
-        self.intrinsics.validate().map_err(|e| TofVisionError::Calibration(e.to_string()))?;
-        if !(self.ambiguity_range_m.is_finite() && (0.1..=1000.0).contains(&self.ambiguity_range_m)) {
-            return Err(TofVisionError::Calibration(format!("ambiguity_range_m = {} is impossible (expected 0.1..=1000 m)", self.ambiguity_range_m)));
+        self.intrinsics
+            .validate()
+            .map_err(|e| TofVisionError::Calibration(e.to_string()))?;
+        if !(self.ambiguity_range_m.is_finite() && (0.1..=1000.0).contains(&self.ambiguity_range_m))
+        {
+            return Err(TofVisionError::Calibration(format!(
+                "ambiguity_range_m = {} is impossible (expected 0.1..=1000 m)",
+                self.ambiguity_range_m
+            )));
         }
         Ok(())
     }
 
     /// Parses and validates a calibration from JSON.
     pub fn from_json(text: &str) -> Result<Self> {
-        let calib: Self = serde_json::from_str(text).map_err(|e| TofVisionError::Json { what: "tof calibration", message: e.to_string() })?;
+        let calib: Self = serde_json::from_str(text).map_err(|e| TofVisionError::Json {
+            what: "tof calibration",
+            message: e.to_string(),
+        })?;
         calib.validate()?;
         Ok(calib)
     }
@@ -57,7 +66,10 @@ impl TofCalibration {
 
     /// Image width and height, pixels.
     pub fn size(&self) -> (usize, usize) {
-        (self.intrinsics.width as usize, self.intrinsics.height as usize)
+        (
+            self.intrinsics.width as usize,
+            self.intrinsics.height as usize,
+        )
     }
 }
 
@@ -67,23 +79,65 @@ impl TofFrame {
     /// confidences in `[0, 1]`. The first offending pixel is named.
     pub fn validate(&self, calib: &TofCalibration) -> Result<()> {
         let (w, h) = calib.size();
-        for (what, img) in [("distance", &self.distance), ("amplitude", &self.amplitude), ("confidence", &self.confidence)] {
+        for (what, img) in [
+            ("distance", &self.distance),
+            ("amplitude", &self.amplitude),
+            ("confidence", &self.confidence),
+        ] {
             if img.width() == 0 || img.height() == 0 {
-                return Err(TofVisionError::EmptyImage { what, width: img.width(), height: img.height() });
+                return Err(TofVisionError::EmptyImage {
+                    what,
+                    width: img.width(),
+                    height: img.height(),
+                });
             }
             if img.width() != w || img.height() != h {
-                return Err(TofVisionError::SizeMismatch { what, got_width: img.width(), got_height: img.height(), expected_width: w, expected_height: h });
+                return Err(TofVisionError::SizeMismatch {
+                    what,
+                    got_width: img.width(),
+                    got_height: img.height(),
+                    expected_width: w,
+                    expected_height: h,
+                });
             }
         }
         let range = calib.ambiguity_range_m as f32 * (1.0 + 1e-5);
         let checks: [(&'static str, &Image<f32>, f32, f32, &'static str); 3] = [
-            ("distance", &self.distance, 0.0, range, "a finite distance in [0, ambiguity_range_m]: the calibration does not cover it"),
-            ("amplitude", &self.amplitude, 0.0, f32::MAX, "a finite amplitude >= 0"),
-            ("confidence", &self.confidence, 0.0, 1.0, "a confidence in [0, 1]"),
+            (
+                "distance",
+                &self.distance,
+                0.0,
+                range,
+                "a finite distance in [0, ambiguity_range_m]: the calibration does not cover it",
+            ),
+            (
+                "amplitude",
+                &self.amplitude,
+                0.0,
+                f32::MAX,
+                "a finite amplitude >= 0",
+            ),
+            (
+                "confidence",
+                &self.confidence,
+                0.0,
+                1.0,
+                "a confidence in [0, 1]",
+            ),
         ];
         for (what, img, lo, hi, expected) in checks {
-            if let Some(i) = img.as_slice().iter().position(|v| !(v.is_finite() && *v >= lo && *v <= hi)) {
-                return Err(TofVisionError::BadPixel { what, x: i % w, y: i / w, value: img.as_slice()[i], expected });
+            if let Some(i) = img
+                .as_slice()
+                .iter()
+                .position(|v| !(v.is_finite() && *v >= lo && *v <= hi))
+            {
+                return Err(TofVisionError::BadPixel {
+                    what,
+                    x: i % w,
+                    y: i / w,
+                    value: img.as_slice()[i],
+                    expected,
+                });
             }
         }
         Ok(())
@@ -110,7 +164,11 @@ impl Rays {
                 rays.push([r.x as f32, r.y as f32, r.z as f32]);
             }
         }
-        Self { width: w, height: h, rays }
+        Self {
+            width: w,
+            height: h,
+            rays,
+        }
     }
 
     /// Width of the image the rays belong to.
@@ -135,38 +193,85 @@ mod tests {
     use super::*;
 
     fn calib() -> TofCalibration {
-        TofCalibration { intrinsics: CameraIntrinsics::ideal(8, 6, 5.0), ambiguity_range_m: 4.997 }
+        TofCalibration {
+            intrinsics: CameraIntrinsics::ideal(8, 6, 5.0),
+            ambiguity_range_m: 4.997,
+        }
     }
 
     fn frame(w: usize, h: usize) -> TofFrame {
-        TofFrame { distance: Image::filled(w, h, 1.0), amplitude: Image::filled(w, h, 0.5), confidence: Image::filled(w, h, 0.9) }
+        TofFrame {
+            distance: Image::filled(w, h, 1.0),
+            amplitude: Image::filled(w, h, 0.5),
+            confidence: Image::filled(w, h, 0.9),
+        }
     }
 
     #[test]
     fn a_good_frame_passes_and_bad_ones_name_what_is_wrong() {
         let c = calib();
         frame(8, 6).validate(&c).expect("valid");
-        assert!(matches!(frame(8, 5).validate(&c), Err(TofVisionError::SizeMismatch { what: "distance", .. })));
-        assert!(matches!(frame(0, 0).validate(&c), Err(TofVisionError::EmptyImage { .. })));
+        assert!(matches!(
+            frame(8, 5).validate(&c),
+            Err(TofVisionError::SizeMismatch {
+                what: "distance",
+                ..
+            })
+        ));
+        assert!(matches!(
+            frame(0, 0).validate(&c),
+            Err(TofVisionError::EmptyImage { .. })
+        ));
         let mut f = frame(8, 6);
         f.amplitude.set(3, 2, f32::NAN);
         let e = f.validate(&c).expect_err("nan");
-        assert!(matches!(e, TofVisionError::BadPixel { what: "amplitude", x: 3, y: 2, .. }), "{e}");
+        assert!(
+            matches!(
+                e,
+                TofVisionError::BadPixel {
+                    what: "amplitude",
+                    x: 3,
+                    y: 2,
+                    ..
+                }
+            ),
+            "{e}"
+        );
         let mut f = frame(8, 6);
         f.distance.set(1, 1, 7.0);
-        assert!(f.validate(&c).expect_err("beyond the range").to_string().contains("does not cover"));
+        assert!(
+            f.validate(&c)
+                .expect_err("beyond the range")
+                .to_string()
+                .contains("does not cover")
+        );
         let mut f = frame(8, 6);
         f.confidence.set(0, 0, 1.5);
-        assert!(matches!(f.validate(&c), Err(TofVisionError::BadPixel { what: "confidence", .. })));
+        assert!(matches!(
+            f.validate(&c),
+            Err(TofVisionError::BadPixel {
+                what: "confidence",
+                ..
+            })
+        ));
     }
 
     #[test]
     fn calibration_json_round_trips_and_malformed_json_is_an_error() {
         let c = calib();
-        assert_eq!(TofCalibration::from_json(&c.to_json()).expect("round trip"), c);
-        assert!(matches!(TofCalibration::from_json("{\"intrinsics\": 3}"), Err(TofVisionError::Json { .. })));
+        assert_eq!(
+            TofCalibration::from_json(&c.to_json()).expect("round trip"),
+            c
+        );
+        assert!(matches!(
+            TofCalibration::from_json("{\"intrinsics\": 3}"),
+            Err(TofVisionError::Json { .. })
+        ));
         let bad = c.to_json().replace("4.997", "-1.0");
-        assert!(matches!(TofCalibration::from_json(&bad), Err(TofVisionError::Calibration(_))));
+        assert!(matches!(
+            TofCalibration::from_json(&bad),
+            Err(TofVisionError::Calibration(_))
+        ));
         let mut c2 = c;
         c2.intrinsics.fx = f64::NAN;
         assert!(c2.validate().is_err());
@@ -174,7 +279,10 @@ mod tests {
 
     #[test]
     fn rays_are_unit_and_the_centre_looks_forward() {
-        let c = TofCalibration { intrinsics: CameraIntrinsics::ideal(9, 7, 5.0), ambiguity_range_m: 5.0 };
+        let c = TofCalibration {
+            intrinsics: CameraIntrinsics::ideal(9, 7, 5.0),
+            ambiguity_range_m: 5.0,
+        };
         let r = Rays::new(&c);
         let centre = r.at(3 * 9 + 4);
         assert!((centre[2] - 1.0).abs() < 1e-6);

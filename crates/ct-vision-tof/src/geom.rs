@@ -11,7 +11,11 @@ pub fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// `a × b`.
 #[inline]
 pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 /// `a − b`.
@@ -41,7 +45,11 @@ pub fn unit(a: [f64; 3]) -> Option<[f64; 3]> {
 
 /// Two unit vectors completing `n` (unit) to a right-handed orthonormal basis.
 pub fn basis(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
-    let helper = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+    let helper = if n[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
     let b1 = unit(cross(n, helper)).unwrap_or([0.0, 1.0, 0.0]);
     (b1, cross(n, b1))
 }
@@ -127,15 +135,25 @@ mod tests {
 
     #[test]
     fn circle_and_sphere_fits_recover_their_parameters_from_partial_arcs() {
-        let arc: Vec<[f64; 2]> = (0..50).map(|k| f64::from(k) * 0.04).map(|a| [0.1 + 0.03 * a.cos(), -0.2 + 0.03 * a.sin()]).collect();
+        let arc: Vec<[f64; 2]> = (0..50)
+            .map(|k| f64::from(k) * 0.04)
+            .map(|a| [0.1 + 0.03 * a.cos(), -0.2 + 0.03 * a.sin()])
+            .collect();
         let c = circle_known_radius(&arc, 0.03, [0.11, -0.19]).expect("fit");
         assert!((c[0] - 0.1).abs() < 1e-9 && (c[1] + 0.2).abs() < 1e-9);
         let (c, r) = circle_free_radius(&arc, [0.11, -0.19], 0.025).expect("fit");
         assert!((c[0] - 0.1).abs() < 1e-8 && (r - 0.03).abs() < 1e-8);
         let cap: Vec<[f64; 3]> = (0..100)
             .map(|k| {
-                let (th, ph) = (0.5 * f64::from(k % 10) / 10.0, std::f64::consts::TAU * f64::from(k / 10) / 10.0);
-                [0.2 + 0.04 * th.sin() * ph.cos(), 0.04 * th.sin() * ph.sin(), 0.7 - 0.04 * th.cos()]
+                let (th, ph) = (
+                    0.5 * f64::from(k % 10) / 10.0,
+                    std::f64::consts::TAU * f64::from(k / 10) / 10.0,
+                );
+                [
+                    0.2 + 0.04 * th.sin() * ph.cos(),
+                    0.04 * th.sin() * ph.sin(),
+                    0.7 - 0.04 * th.cos(),
+                ]
             })
             .collect();
         // Started behind the surface, as the marker locator does (a cap also fits the mirrored
@@ -143,6 +161,8 @@ mod tests {
         let s = sphere_known_radius(&cap, 0.04, [0.2, 0.0, 0.72]).expect("fit");
         assert!(norm(sub(s, [0.2, 0.0, 0.7])) < 1e-8, "{s:?}");
         let (b1, b2) = basis([0.0, 0.6, 0.8]);
-        assert!(dot(b1, b2).abs() < 1e-12 && (dot(cross(b1, b2), [0.0, 0.6, 0.8]) - 1.0).abs() < 1e-12);
+        assert!(
+            dot(b1, b2).abs() < 1e-12 && (dot(cross(b1, b2), [0.0, 0.6, 0.8]) - 1.0).abs() < 1e-12
+        );
     }
 }

@@ -38,17 +38,44 @@ impl MarkerConfig {
     /// A sphere of radius `radius_m` at albedo ≥ 0.9 (the renderer's amplitude units) within
     /// 1.5 m.
     pub fn bright_sphere(radius_m: f64) -> Self {
-        Self { radius_m, min_grey: 1.3, max_range_m: 1.5, band_m: 0.008, min_points: 15, max_rms_m: 0.004 }
+        Self {
+            radius_m,
+            min_grey: 1.3,
+            max_range_m: 1.5,
+            band_m: 0.008,
+            min_points: 15,
+            max_rms_m: 0.004,
+        }
     }
 
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
         check_range("marker.radius_m", self.radius_m, 1e-3..=1.0, "1 mm to 1 m")?;
-        check_range("marker.min_grey", self.min_grey, 0.0..=1e9, "a grey level >= 0")?;
-        check_range("marker.max_range_m", self.max_range_m, 0.01..=100.0, "1 cm to 100 m")?;
+        check_range(
+            "marker.min_grey",
+            self.min_grey,
+            0.0..=1e9,
+            "a grey level >= 0",
+        )?;
+        check_range(
+            "marker.max_range_m",
+            self.max_range_m,
+            0.01..=100.0,
+            "1 cm to 100 m",
+        )?;
         check_range("marker.band_m", self.band_m, 1e-5..=1.0, "10 µm to 1 m")?;
-        check_count("marker.min_points", self.min_points, 4..=1_000_000, "at least 4 points")?;
-        check_range("marker.max_rms_m", self.max_rms_m, 1e-6..=1.0, "1 µm to 1 m")?;
+        check_count(
+            "marker.min_points",
+            self.min_points,
+            4..=1_000_000,
+            "at least 4 points",
+        )?;
+        check_range(
+            "marker.max_rms_m",
+            self.max_rms_m,
+            1e-6..=1.0,
+            "1 µm to 1 m",
+        )?;
         Ok(())
     }
 }
@@ -65,12 +92,20 @@ pub struct MarkerFit {
 }
 
 /// The marker sphere's centre in the camera frame, or `None` if no blob fits.
-pub fn locate_marker(frame: &TofFrame, calib: &TofCalibration, radius_m: f64) -> Result<Option<[f64; 3]>> {
+pub fn locate_marker(
+    frame: &TofFrame,
+    calib: &TofCalibration,
+    radius_m: f64,
+) -> Result<Option<[f64; 3]>> {
     Ok(locate_marker_with(frame, calib, &MarkerConfig::bright_sphere(radius_m))?.map(|m| m.centre))
 }
 
 /// [`locate_marker`] with every setting.
-pub fn locate_marker_with(frame: &TofFrame, calib: &TofCalibration, cfg: &MarkerConfig) -> Result<Option<MarkerFit>> {
+pub fn locate_marker_with(
+    frame: &TofFrame,
+    calib: &TofCalibration,
+    cfg: &MarkerConfig,
+) -> Result<Option<MarkerFit>> {
     calib.validate()?;
     cfg.validate()?;
     frame.validate(calib)?;
@@ -80,7 +115,9 @@ pub fn locate_marker_with(frame: &TofFrame, calib: &TofCalibration, cfg: &Marker
     let a = frame.amplitude.as_slice();
     let point = |i: usize| rays.at(i).map(|c| f64::from(c) * f64::from(d[i]));
     let valid = |i: usize| d[i] > 0.0 && f64::from(d[i]) <= cfg.max_range_m;
-    let bright: Vec<bool> = (0..w * h).map(|i| valid(i) && f64::from(a[i]) * f64::from(d[i]).powi(2) >= cfg.min_grey).collect();
+    let bright: Vec<bool> = (0..w * h)
+        .map(|i| valid(i) && f64::from(a[i]) * f64::from(d[i]).powi(2) >= cfg.min_grey)
+        .collect();
     let mut seen = vec![false; w * h];
     let mut best: Option<MarkerFit> = None;
     let r = cfg.radius_m;
@@ -95,7 +132,15 @@ pub fn locate_marker_with(frame: &TofFrame, calib: &TofCalibration, cfg: &Marker
             let px = blob[k];
             k += 1;
             let (u, v) = (px % w, px / w);
-            for q in [(u > 0).then(|| px - 1), (u + 1 < w).then(|| px + 1), (v > 0).then(|| px - w), (v + 1 < h).then(|| px + w)].into_iter().flatten() {
+            for q in [
+                (u > 0).then(|| px - 1),
+                (u + 1 < w).then(|| px + 1),
+                (v > 0).then(|| px - w),
+                (v + 1 < h).then(|| px + w),
+            ]
+            .into_iter()
+            .flatten()
+            {
                 if bright[q] && !seen[q] {
                     seen[q] = true;
                     blob.push(q);
@@ -106,14 +151,25 @@ pub fn locate_marker_with(frame: &TofFrame, calib: &TofCalibration, cfg: &Marker
             continue;
         }
         let pts: Vec<[f64; 3]> = blob.iter().map(|&i| point(i)).collect();
-        let c0 = pts.iter().fold([0.0; 3], |s, p| [s[0] + p[0], s[1] + p[1], s[2] + p[2]]).map(|v| v / pts.len() as f64);
+        let c0 = pts
+            .iter()
+            .fold([0.0; 3], |s, p| [s[0] + p[0], s[1] + p[1], s[2] + p[2]])
+            .map(|v| v / pts.len() as f64);
         let Some(view) = unit(c0) else { continue };
-        let Some(c1) = sphere_known_radius(&pts, r, add_scaled(c0, r, view)) else { continue };
+        let Some(c1) = sphere_known_radius(&pts, r, add_scaled(c0, r, view)) else {
+            continue;
+        };
         // Refit on every point near the sphere, in a pixel window around the blob.
         let (us, vs): (Vec<usize>, Vec<usize>) = blob.iter().map(|&i| (i % w, i / w)).unzip();
         let pad = 3;
-        let (u0, u1) = (us.iter().min().copied().unwrap_or(0).saturating_sub(pad), (us.iter().max().copied().unwrap_or(0) + pad).min(w - 1));
-        let (v0, v1) = (vs.iter().min().copied().unwrap_or(0).saturating_sub(pad), (vs.iter().max().copied().unwrap_or(0) + pad).min(h - 1));
+        let (u0, u1) = (
+            us.iter().min().copied().unwrap_or(0).saturating_sub(pad),
+            (us.iter().max().copied().unwrap_or(0) + pad).min(w - 1),
+        );
+        let (v0, v1) = (
+            vs.iter().min().copied().unwrap_or(0).saturating_sub(pad),
+            (vs.iter().max().copied().unwrap_or(0) + pad).min(h - 1),
+        );
         let mut c = c1;
         let mut fit_pts = Vec::new();
         for _ in 0..3 {
@@ -134,9 +190,18 @@ pub fn locate_marker_with(frame: &TofFrame, calib: &TofCalibration, cfg: &Marker
         if fit_pts.len() < cfg.min_points {
             continue;
         }
-        let rms = (fit_pts.iter().map(|p| (norm(sub(*p, c)) - r).powi(2)).sum::<f64>() / fit_pts.len() as f64).sqrt();
+        let rms = (fit_pts
+            .iter()
+            .map(|p| (norm(sub(*p, c)) - r).powi(2))
+            .sum::<f64>()
+            / fit_pts.len() as f64)
+            .sqrt();
         if rms <= cfg.max_rms_m && best.is_none_or(|b| rms < b.rms_m) {
-            best = Some(MarkerFit { centre: c, points: fit_pts.len(), rms_m: rms });
+            best = Some(MarkerFit {
+                centre: c,
+                points: fit_pts.len(),
+                rms_m: rms,
+            });
         }
     }
     Ok(best)

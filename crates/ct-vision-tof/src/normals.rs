@@ -48,8 +48,18 @@ impl NormalConfig {
     pub fn validate(&self) -> Result<()> {
         check_count("normals.k", self.k, 3..=64, "3 to 64 neighbours")?;
         if let NeighbourSearch::Grid { half_window } = self.search {
-            check_count("normals.search.half_window", half_window, 1..=15, "a half window of 1 to 15 pixels")?;
-            check_count("normals.k", self.k, 3..=(2 * half_window + 1).pow(2), "at most as many neighbours as the window holds")?;
+            check_count(
+                "normals.search.half_window",
+                half_window,
+                1..=15,
+                "a half window of 1 to 15 pixels",
+            )?;
+            check_count(
+                "normals.k",
+                self.k,
+                3..=(2 * half_window + 1).pow(2),
+                "at most as many neighbours as the window holds",
+            )?;
         }
         Ok(())
     }
@@ -85,8 +95,19 @@ impl Normals {
 
     /// The normals of the points whose `keep` flag is set (as [`PointCloud::subset`]).
     pub fn subset(&self, keep: &[bool]) -> Self {
-        let pick = |v: &[f32]| v.iter().zip(keep).filter(|(_, k)| **k).map(|(x, _)| *x).collect();
-        Self { x: pick(&self.x), y: pick(&self.y), z: pick(&self.z), curvature: pick(&self.curvature) }
+        let pick = |v: &[f32]| {
+            v.iter()
+                .zip(keep)
+                .filter(|(_, k)| **k)
+                .map(|(x, _)| *x)
+                .collect()
+        };
+        Self {
+            x: pick(&self.x),
+            y: pick(&self.y),
+            z: pick(&self.z),
+            curvature: pick(&self.curvature),
+        }
     }
 }
 
@@ -123,17 +144,37 @@ fn normal_of(cloud: &PointCloud, i: usize, nb: &[u32]) -> ([f32; 3], f32) {
         f64::from(ss[4]) - n * m[1] * m[2],
         f64::from(ss[5]) - n * m[2] * m[2],
     ];
-    let Some((v, l3)) = covariance_normal(&c) else { return ([0.0; 3], 0.0) };
-    let toward_camera = f64::from(p[0]) * v[0] + f64::from(p[1]) * v[1] + f64::from(p[2]) * v[2] <= 0.0;
+    let Some((v, l3)) = covariance_normal(&c) else {
+        return ([0.0; 3], 0.0);
+    };
+    let toward_camera =
+        f64::from(p[0]) * v[0] + f64::from(p[1]) * v[1] + f64::from(p[2]) * v[2] <= 0.0;
     let sgn = if toward_camera { 1.0 } else { -1.0 };
     let total = c[0] + c[3] + c[5];
-    let curvature = if total > 0.0 { (l3.max(0.0) / total) as f32 } else { 0.0 };
-    ([(sgn * v[0]) as f32, (sgn * v[1]) as f32, (sgn * v[2]) as f32], curvature)
+    let curvature = if total > 0.0 {
+        (l3.max(0.0) / total) as f32
+    } else {
+        0.0
+    };
+    (
+        [
+            (sgn * v[0]) as f32,
+            (sgn * v[1]) as f32,
+            (sgn * v[2]) as f32,
+        ],
+        curvature,
+    )
 }
 
 /// The `k` nearest points to point `i` among the pixels of its window (the point included),
 /// written to `out` in no particular order.
-pub fn grid_neighbours(cloud: &PointCloud, i: usize, k: usize, half_window: usize, out: &mut Vec<u32>) {
+pub fn grid_neighbours(
+    cloud: &PointCloud,
+    i: usize,
+    k: usize,
+    half_window: usize,
+    out: &mut Vec<u32>,
+) {
     let mut keys = Vec::new();
     grid_neighbours_with(cloud, i, k, half_window, out, &mut keys);
 }
@@ -141,7 +182,14 @@ pub fn grid_neighbours(cloud: &PointCloud, i: usize, k: usize, half_window: usiz
 /// [`grid_neighbours`] with a reusable buffer. Each candidate is one integer key, its squared
 /// distance's bits above its index (non-negative floats order as their bits; the index breaks
 /// ties, so the set is well defined), and the `k` smallest keys are selected in linear time.
-fn grid_neighbours_with(cloud: &PointCloud, i: usize, k: usize, half_window: usize, out: &mut Vec<u32>, keys: &mut Vec<u64>) {
+fn grid_neighbours_with(
+    cloud: &PointCloud,
+    i: usize,
+    k: usize,
+    half_window: usize,
+    out: &mut Vec<u32>,
+    keys: &mut Vec<u64>,
+) {
     let (w, h) = (cloud.width(), cloud.height());
     let px = cloud.pixel[i] as usize;
     let (u, v) = (px % w, px / w);
@@ -175,8 +223,12 @@ pub struct PointTree {
 impl PointTree {
     /// Bulk-loads the tree.
     pub fn new(cloud: &PointCloud) -> Self {
-        let items = (0..cloud.len()).map(|i| GeomWithData::new(cloud.point(i), i as u32)).collect();
-        Self { tree: RTree::bulk_load(items) }
+        let items = (0..cloud.len())
+            .map(|i| GeomWithData::new(cloud.point(i), i as u32))
+            .collect();
+        Self {
+            tree: RTree::bulk_load(items),
+        }
     }
 
     /// The `k` nearest points to `p` (nearest first), written to `out`.
@@ -194,26 +246,30 @@ pub fn estimate_normals(cloud: &PointCloud, cfg: &NormalConfig) -> Result<Normal
     const CHUNK: usize = 512;
     match cfg.search {
         NeighbourSearch::Grid { half_window } => {
-            out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
-                let mut nb = Vec::with_capacity(cfg.k);
-                let mut keys = Vec::with_capacity((2 * half_window + 1).pow(2));
-                for (o, slot) in chunk.iter_mut().enumerate() {
-                    let i = c * CHUNK + o;
-                    grid_neighbours_with(cloud, i, cfg.k, half_window, &mut nb, &mut keys);
-                    *slot = normal_of(cloud, i, &nb);
-                }
-            });
+            out.par_chunks_mut(CHUNK)
+                .enumerate()
+                .for_each(|(c, chunk)| {
+                    let mut nb = Vec::with_capacity(cfg.k);
+                    let mut keys = Vec::with_capacity((2 * half_window + 1).pow(2));
+                    for (o, slot) in chunk.iter_mut().enumerate() {
+                        let i = c * CHUNK + o;
+                        grid_neighbours_with(cloud, i, cfg.k, half_window, &mut nb, &mut keys);
+                        *slot = normal_of(cloud, i, &nb);
+                    }
+                });
         }
         NeighbourSearch::Tree => {
             let tree = PointTree::new(cloud);
-            out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
-                let mut nb = Vec::with_capacity(cfg.k);
-                for (o, slot) in chunk.iter_mut().enumerate() {
-                    let i = c * CHUNK + o;
-                    tree.nearest(cloud.point(i), cfg.k, &mut nb);
-                    *slot = normal_of(cloud, i, &nb);
-                }
-            });
+            out.par_chunks_mut(CHUNK)
+                .enumerate()
+                .for_each(|(c, chunk)| {
+                    let mut nb = Vec::with_capacity(cfg.k);
+                    for (o, slot) in chunk.iter_mut().enumerate() {
+                        let i = c * CHUNK + o;
+                        tree.nearest(cloud.point(i), cfg.k, &mut nb);
+                        *slot = normal_of(cloud, i, &nb);
+                    }
+                });
         }
     }
     Ok(Normals {
@@ -251,8 +307,12 @@ mod tests {
             let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
             n.map(|v| -v / l)
         };
-        for search in [NeighbourSearch::Tree, NeighbourSearch::Grid { half_window: 3 }] {
-            let normals = estimate_normals(&cloud, &NormalConfig { k: 10, search }).expect("normals");
+        for search in [
+            NeighbourSearch::Tree,
+            NeighbourSearch::Grid { half_window: 3 },
+        ] {
+            let normals =
+                estimate_normals(&cloud, &NormalConfig { k: 10, search }).expect("normals");
             let mut worst = 1.0f32;
             for i in 0..cloud.len() {
                 let n = normals.at(i);
@@ -275,13 +335,35 @@ mod tests {
             b.sort_unstable();
             same += usize::from(a == b);
         }
-        assert!(same * 100 >= cloud.len() * 95, "{same} of {} neighbourhoods identical", cloud.len());
+        assert!(
+            same * 100 >= cloud.len() * 95,
+            "{same} of {} neighbourhoods identical",
+            cloud.len()
+        );
     }
 
     #[test]
     fn bad_settings_are_errors() {
         let cloud = plane_cloud();
-        assert!(estimate_normals(&cloud, &NormalConfig { k: 2, search: NeighbourSearch::Tree }).is_err());
-        assert!(estimate_normals(&cloud, &NormalConfig { k: 30, search: NeighbourSearch::Grid { half_window: 2 } }).is_err());
+        assert!(
+            estimate_normals(
+                &cloud,
+                &NormalConfig {
+                    k: 2,
+                    search: NeighbourSearch::Tree
+                }
+            )
+            .is_err()
+        );
+        assert!(
+            estimate_normals(
+                &cloud,
+                &NormalConfig {
+                    k: 30,
+                    search: NeighbourSearch::Grid { half_window: 2 }
+                }
+            )
+            .is_err()
+        );
     }
 }

@@ -62,9 +62,21 @@ impl TofPipelineConfig {
         Self {
             max_range_m: 1.1,
             min_confidence: 0.2,
-            normals: NormalConfig { k: 16, search: NeighbourSearch::Grid { half_window: 2 } },
+            normals: NormalConfig {
+                k: 16,
+                search: NeighbourSearch::Grid { half_window: 2 },
+            },
             belt: BeltConfig {
-                plane: PlaneConfig { distance_m: 0.02, normal_angle_deg: 25.0, max_iterations: 300, probability: 0.999, min_inliers: 300, score_stride: 1, score_with_normals: false, seed: 1 },
+                plane: PlaneConfig {
+                    distance_m: 0.02,
+                    normal_angle_deg: 25.0,
+                    max_iterations: 300,
+                    probability: 0.999,
+                    min_inliers: 300,
+                    score_stride: 1,
+                    score_with_normals: false,
+                    seed: 1,
+                },
                 footprint_margin_m: 0.03,
                 clearance_above_m: 0.015,
                 min_depth_m: 0.03,
@@ -91,16 +103,40 @@ impl TofPipelineConfig {
                 max_candidates: 4,
                 seed: 2,
             },
-            segment: SegmentConfig { grey_full_scale: 2.0, grey_threshold: 100, cluster_jump_m: 0.02, min_region_pixels: 30 },
-            features: FeatureConfig { rsd: RsdConfig { radius_m: 0.03, subdivisions: 5, plane_radius_m: 0.2, window_px: 10 }, rsd_points: 8, glcm_levels: 16 },
+            segment: SegmentConfig {
+                grey_full_scale: 2.0,
+                grey_threshold: 100,
+                cluster_jump_m: 0.02,
+                min_region_pixels: 30,
+            },
+            features: FeatureConfig {
+                rsd: RsdConfig {
+                    radius_m: 0.03,
+                    subdivisions: 5,
+                    plane_radius_m: 0.2,
+                    window_px: 10,
+                },
+                rsd_points: 8,
+                glcm_levels: 16,
+            },
             always_segment: false,
         }
     }
 
     /// Checks every setting.
     pub fn validate(&self) -> Result<()> {
-        check_range("max_range_m", self.max_range_m, 0.01..=100.0, "a reach between 1 cm and 100 m")?;
-        check_range("min_confidence", self.min_confidence, 0.0..=1.0, "a confidence in [0, 1]")?;
+        check_range(
+            "max_range_m",
+            self.max_range_m,
+            0.01..=100.0,
+            "a reach between 1 cm and 100 m",
+        )?;
+        check_range(
+            "min_confidence",
+            self.min_confidence,
+            0.0..=1.0,
+            "a confidence in [0, 1]",
+        )?;
         self.normals.validate()?;
         self.belt.validate()?;
         self.cylinder.validate()?;
@@ -226,13 +262,22 @@ pub struct TofPipeline {
 
 impl TofPipeline {
     /// Validates the calibration, the settings and the classifier.
-    pub fn new(calib: &TofCalibration, cfg: &TofPipelineConfig, classifier: Option<&TargetClassifier>) -> Result<Self> {
+    pub fn new(
+        calib: &TofCalibration,
+        cfg: &TofPipelineConfig,
+        classifier: Option<&TargetClassifier>,
+    ) -> Result<Self> {
         calib.validate()?;
         cfg.validate()?;
         if let Some(c) = classifier {
             c.validate()?;
         }
-        Ok(Self { calib: *calib, rays: Rays::new(calib), cfg: *cfg, classifier: classifier.cloned() })
+        Ok(Self {
+            calib: *calib,
+            rays: Rays::new(calib),
+            cfg: *cfg,
+            classifier: classifier.cloned(),
+        })
     }
 
     /// The settings.
@@ -242,15 +287,27 @@ impl TofPipeline {
 
     /// The features the fusion stage computes: the classifier's, else the settings'.
     pub fn feature_config(&self) -> FeatureConfig {
-        self.classifier.as_ref().map_or(self.cfg.features, |c| c.features)
+        self.classifier
+            .as_ref()
+            .map_or(self.cfg.features, |c| c.features)
     }
 
     /// Steps 1–3: cloud within reach, normals, belt and its removal.
     pub fn depth_stage(&self, frame: &TofFrame) -> Result<DepthStage> {
         frame.validate(&self.calib)?;
         let cfg = &self.cfg;
-        let measured_pixels = frame.distance.as_slice().iter().filter(|d| **d > 0.0).count();
-        let cloud = PointCloud::from_frame(frame, &self.rays, cfg.max_range_m as f32, cfg.min_confidence as f32);
+        let measured_pixels = frame
+            .distance
+            .as_slice()
+            .iter()
+            .filter(|d| **d > 0.0)
+            .count();
+        let cloud = PointCloud::from_frame(
+            frame,
+            &self.rays,
+            cfg.max_range_m as f32,
+            cfg.min_confidence as f32,
+        );
         let normals = estimate_normals(&cloud, &cfg.normals)?;
         let belt = find_belt(&cloud, &normals, &cfg.belt)?;
         let (rest, rest_normals) = match &belt {
@@ -260,15 +317,29 @@ impl TofPipeline {
             }
             None => (cloud.clone(), normals.clone()),
         };
-        Ok(DepthStage { cloud, normals, belt, rest, rest_normals, measured_pixels })
+        Ok(DepthStage {
+            cloud,
+            normals,
+            belt,
+            rest,
+            rest_normals,
+            measured_pixels,
+        })
     }
 
     /// Step 5 without the classifier: the grey image, the regions and their features.
-    pub fn regions(&self, frame: &TofFrame, depth: &DepthStage) -> (ct_types::Image<u8>, Vec<Region>, Vec<Vec<f64>>) {
+    pub fn regions(
+        &self,
+        frame: &TofFrame,
+        depth: &DepthStage,
+    ) -> (ct_types::Image<u8>, Vec<Region>, Vec<Vec<f64>>) {
         let grey = grey_image(frame, &depth.rest, &self.cfg.segment);
         let regions = grow_regions(&grey, &depth.rest, &self.cfg.segment);
         let fc = self.feature_config();
-        let features = regions.iter().map(|r| region_features(&grey, &depth.rest, &depth.rest_normals, r, &fc)).collect();
+        let features = regions
+            .iter()
+            .map(|r| region_features(&grey, &depth.rest, &depth.rest_normals, r, &fc))
+            .collect();
         (grey, regions, features)
     }
 
@@ -277,7 +348,12 @@ impl TofPipeline {
         let depth = self.depth_stage(frame)?;
         let cfg = &self.cfg;
         let plane = depth.belt.as_ref().map(|b| b.plane);
-        let search = ransac_cylinder(&depth.rest, &depth.rest_normals, plane.as_ref(), &cfg.cylinder)?;
+        let search = ransac_cylinder(
+            &depth.rest,
+            &depth.rest_normals,
+            plane.as_ref(),
+            &cfg.cylinder,
+        )?;
         let mut target = search.found.as_ref().map(|f| Target {
             centre: f.centre,
             axis: f.axis,
@@ -295,15 +371,42 @@ impl TofPipeline {
             let mut best: Option<(f64, usize)> = None;
             for (k, (r, f)) in grown.iter().zip(features).enumerate() {
                 let score = self.classifier.as_ref().map(|c| c.score(&f)).transpose()?;
-                let class = self.classifier.as_ref().zip(score).map(|(c, s)| if s > c.threshold { RegionClass::Target } else { RegionClass::NonTarget });
-                if class == Some(RegionClass::Target) && best.is_none_or(|(s, _)| score.unwrap_or(0.0) > s) {
+                let class = self.classifier.as_ref().zip(score).map(|(c, s)| {
+                    if s > c.threshold {
+                        RegionClass::Target
+                    } else {
+                        RegionClass::NonTarget
+                    }
+                });
+                if class == Some(RegionClass::Target)
+                    && best.is_none_or(|(s, _)| score.unwrap_or(0.0) > s)
+                {
                     best = Some((score.unwrap_or(0.0), k));
                 }
-                let ids = r.pixels.iter().map(|&p| depth.rest.index_of_pixel()[p as usize] as usize);
+                let ids = r
+                    .pixels
+                    .iter()
+                    .map(|&p| depth.rest.index_of_pixel()[p as usize] as usize);
                 let centroid = depth.rest.centroid(ids).unwrap_or([0.0; 3]);
-                let (us, vs) = (r.pixels.iter().map(|&p| p % w as u32), r.pixels.iter().map(|&p| p / w as u32));
-                let bbox_px = [us.clone().min().unwrap_or(0), vs.clone().min().unwrap_or(0), us.max().unwrap_or(0), vs.max().unwrap_or(0)];
-                regions.push(RegionResult { pixels: r.pixels.len(), seed: [r.seed % w as u32, r.seed / w as u32], bbox_px, centroid, features: f, class, score });
+                let (us, vs) = (
+                    r.pixels.iter().map(|&p| p % w as u32),
+                    r.pixels.iter().map(|&p| p / w as u32),
+                );
+                let bbox_px = [
+                    us.clone().min().unwrap_or(0),
+                    vs.clone().min().unwrap_or(0),
+                    us.max().unwrap_or(0),
+                    vs.max().unwrap_or(0),
+                ];
+                regions.push(RegionResult {
+                    pixels: r.pixels.len(),
+                    seed: [r.seed % w as u32, r.seed / w as u32],
+                    bbox_px,
+                    centroid,
+                    features: f,
+                    class,
+                    score,
+                });
             }
             if target.is_none()
                 && let Some((score, k)) = best
@@ -316,7 +419,14 @@ impl TofPipeline {
             }
         }
         Ok(TofScene {
-            cloud: CloudStats { measured_pixels: depth.measured_pixels, within_reach: depth.cloud.len(), oriented: (0..depth.normals.x.len()).filter(|&i| depth.normals.is_valid(i)).count(), after_belt: depth.rest.len() },
+            cloud: CloudStats {
+                measured_pixels: depth.measured_pixels,
+                within_reach: depth.cloud.len(),
+                oriented: (0..depth.normals.x.len())
+                    .filter(|&i| depth.normals.is_valid(i))
+                    .count(),
+                after_belt: depth.rest.len(),
+            },
             belt: depth.belt,
             target,
             cylinder_rejections: search.rejected,
@@ -329,12 +439,22 @@ impl TofPipeline {
 /// up without a belt) a circle of the known radius, started behind the points along the mean
 /// viewing ray; standing on the belt up to the highest point.
 fn fusion_target(depth: &DepthStage, region: &Region, radius_m: f64) -> Option<Target> {
-    let pts: Vec<[f64; 3]> = region.pixels.iter().map(|&p| depth.rest.index_of_pixel()[p as usize]).map(|i| depth.rest.point(i as usize).map(f64::from)).collect();
+    let pts: Vec<[f64; 3]> = region
+        .pixels
+        .iter()
+        .map(|&p| depth.rest.index_of_pixel()[p as usize])
+        .map(|i| depth.rest.point(i as usize).map(f64::from))
+        .collect();
     let centroid = {
-        let s = pts.iter().fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]]);
+        let s = pts
+            .iter()
+            .fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]]);
         s.map(|v| v / pts.len().max(1) as f64)
     };
-    let axis = depth.belt.as_ref().map_or([0.0, -1.0, 0.0], |b| b.plane.normal);
+    let axis = depth
+        .belt
+        .as_ref()
+        .map_or([0.0, -1.0, 0.0], |b| b.plane.normal);
     let (b1, b2) = basis(axis);
     let view = unit(centroid)?;
     let start3 = add_scaled(centroid, radius_m, view);
@@ -353,13 +473,27 @@ fn fusion_target(depth: &DepthStage, region: &Region, radius_m: f64) -> Option<T
         None => low,
     };
     let centre = add_scaled(origin, 0.5 * (bottom + top) - t_mid, axis);
-    Some(Target { centre, axis, radius_m, height_m: top - bottom, source: TargetSource::Fusion, points: pts.len(), score: None, region: None })
+    Some(Target {
+        centre,
+        axis,
+        radius_m,
+        height_m: top - bottom,
+        source: TargetSource::Fusion,
+        points: pts.len(),
+        score: None,
+        region: None,
+    })
 }
 
 /// The whole frame (see the module docs): `perceive(frame, calib, classifier, cfg)` is
 /// `TofPipeline::new(calib, cfg, classifier)?.perceive(frame)`; build a [`TofPipeline`] once
 /// to reuse the rays of a distorted calibration.
-pub fn perceive(frame: &TofFrame, calib: &TofCalibration, classifier: Option<&TargetClassifier>, cfg: &TofPipelineConfig) -> Result<TofScene> {
+pub fn perceive(
+    frame: &TofFrame,
+    calib: &TofCalibration,
+    classifier: Option<&TargetClassifier>,
+    cfg: &TofPipelineConfig,
+) -> Result<TofScene> {
     TofPipeline::new(calib, cfg, classifier)?.perceive(frame)
 }
 
@@ -371,6 +505,9 @@ impl TofScene {
 
     /// Parses a scene written by [`TofScene::to_json`].
     pub fn from_json(text: &str) -> Result<Self> {
-        serde_json::from_str(text).map_err(|e| TofVisionError::Json { what: "tof scene", message: e.to_string() })
+        serde_json::from_str(text).map_err(|e| TofVisionError::Json {
+            what: "tof scene",
+            message: e.to_string(),
+        })
     }
 }

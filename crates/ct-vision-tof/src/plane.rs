@@ -70,12 +70,42 @@ pub struct PlaneConfig {
 impl PlaneConfig {
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
-        check_range("plane.distance_m", self.distance_m, 1e-5..=1.0, "a distance between 10 µm and 1 m")?;
-        check_range("plane.normal_angle_deg", self.normal_angle_deg, 0.1..=90.0, "an angle between 0.1° and 90°")?;
-        check_count("plane.max_iterations", self.max_iterations, 1..=1_000_000, "1 to 10⁶ hypotheses")?;
-        check_range("plane.probability", self.probability, 0.5..=1.0, "a probability in [0.5, 1]")?;
-        check_count("plane.min_inliers", self.min_inliers, 3..=usize::MAX, "at least 3 inliers")?;
-        check_count("plane.score_stride", self.score_stride, 1..=64, "a stride of 1 to 64 points")?;
+        check_range(
+            "plane.distance_m",
+            self.distance_m,
+            1e-5..=1.0,
+            "a distance between 10 µm and 1 m",
+        )?;
+        check_range(
+            "plane.normal_angle_deg",
+            self.normal_angle_deg,
+            0.1..=90.0,
+            "an angle between 0.1° and 90°",
+        )?;
+        check_count(
+            "plane.max_iterations",
+            self.max_iterations,
+            1..=1_000_000,
+            "1 to 10⁶ hypotheses",
+        )?;
+        check_range(
+            "plane.probability",
+            self.probability,
+            0.5..=1.0,
+            "a probability in [0.5, 1]",
+        )?;
+        check_count(
+            "plane.min_inliers",
+            self.min_inliers,
+            3..=usize::MAX,
+            "at least 3 inliers",
+        )?;
+        check_count(
+            "plane.score_stride",
+            self.score_stride,
+            1..=64,
+            "a stride of 1 to 64 points",
+        )?;
         Ok(())
     }
 }
@@ -101,10 +131,15 @@ impl Plane {
     pub fn through(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> Option<Self> {
         let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+        let n = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
         let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        let scale = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-        if !(l > 1e-6 * scale.sqrt()) {
+        let scale =
+            (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        if l.is_nan() || l <= 1e-6 * scale.sqrt() {
             return None;
         }
         Some(Self::oriented(n.map(|x| x / l), a))
@@ -113,7 +148,14 @@ impl Plane {
     /// The plane with unit normal `n` through `p`, turned toward the camera.
     fn oriented(n: [f64; 3], p: [f64; 3]) -> Self {
         let offset = -(n[0] * p[0] + n[1] * p[1] + n[2] * p[2]);
-        if offset >= 0.0 { Self { normal: n, offset } } else { Self { normal: n.map(|x| -x), offset: -offset } }
+        if offset >= 0.0 {
+            Self { normal: n, offset }
+        } else {
+            Self {
+                normal: n.map(|x| -x),
+                offset: -offset,
+            }
+        }
     }
 
     /// The least-squares plane through the points `ids` of `cloud`.
@@ -122,7 +164,11 @@ impl Plane {
         let mut m = [0.0f64; 6];
         for &i in ids {
             let p = cloud.point(i as usize);
-            let d = [f64::from(p[0]) - c[0], f64::from(p[1]) - c[1], f64::from(p[2]) - c[2]];
+            let d = [
+                f64::from(p[0]) - c[0],
+                f64::from(p[1]) - c[1],
+                f64::from(p[2]) - c[2],
+            ];
             m[0] += d[0] * d[0];
             m[1] += d[0] * d[1];
             m[2] += d[0] * d[2];
@@ -148,7 +194,14 @@ pub struct PlaneFit {
 
 /// Inlier count of `plane` over every `stride`-th point of the cloud (vectorisable loops,
 /// f32).
-fn count(cloud: &PointCloud, normals: Option<&Normals>, plane: &Plane, t: f32, cos_min: f32, stride: usize) -> usize {
+fn count(
+    cloud: &PointCloud,
+    normals: Option<&Normals>,
+    plane: &Plane,
+    t: f32,
+    cos_min: f32,
+    stride: usize,
+) -> usize {
     let [a, b, c] = plane.normal.map(|v| v as f32);
     let d = plane.offset as f32;
     let n = cloud.x.len();
@@ -156,12 +209,21 @@ fn count(cloud: &PointCloud, normals: Option<&Normals>, plane: &Plane, t: f32, c
     if stride > 1 {
         return (0..n)
             .step_by(stride)
-            .filter(|&i| (a * x[i] + b * y[i] + c * z[i] + d).abs() < t && normals.is_none_or(|nr| (a * nr.x[i] + b * nr.y[i] + c * nr.z[i]).abs() >= cos_min))
+            .filter(|&i| {
+                (a * x[i] + b * y[i] + c * z[i] + d).abs() < t
+                    && normals
+                        .is_none_or(|nr| (a * nr.x[i] + b * nr.y[i] + c * nr.z[i]).abs() >= cos_min)
+            })
             .count()
             * stride;
     }
     match normals {
-        None => x.iter().zip(y).zip(z).map(|((x, y), z)| u32::from((a * x + b * y + c * z + d).abs() < t)).sum::<u32>() as usize,
+        None => x
+            .iter()
+            .zip(y)
+            .zip(z)
+            .map(|((x, y), z)| u32::from((a * x + b * y + c * z + d).abs() < t))
+            .sum::<u32>() as usize,
         Some(nr) => {
             let (nx, ny, nz) = (&nr.x[..n], &nr.y[..n], &nr.z[..n]);
             let mut k = 0u32;
@@ -176,13 +238,24 @@ fn count(cloud: &PointCloud, normals: Option<&Normals>, plane: &Plane, t: f32, c
 }
 
 /// The inliers of `plane`.
-pub fn inliers(cloud: &PointCloud, normals: Option<&Normals>, plane: &Plane, distance_m: f64, normal_angle_deg: f64) -> Vec<u32> {
+pub fn inliers(
+    cloud: &PointCloud,
+    normals: Option<&Normals>,
+    plane: &Plane,
+    distance_m: f64,
+    normal_angle_deg: f64,
+) -> Vec<u32> {
     let [a, b, c] = plane.normal.map(|v| v as f32);
-    let (d, t, cos_min) = (plane.offset as f32, distance_m as f32, normal_angle_deg.to_radians().cos() as f32);
+    let (d, t, cos_min) = (
+        plane.offset as f32,
+        distance_m as f32,
+        normal_angle_deg.to_radians().cos() as f32,
+    );
     (0..cloud.len())
         .filter(|&i| {
             let dist = (a * cloud.x[i] + b * cloud.y[i] + c * cloud.z[i] + d).abs();
-            dist < t && normals.is_none_or(|n| (a * n.x[i] + b * n.y[i] + c * n.z[i]).abs() >= cos_min)
+            dist < t
+                && normals.is_none_or(|n| (a * n.x[i] + b * n.y[i] + c * n.z[i]).abs() >= cos_min)
         })
         .map(|i| i as u32)
         .collect()
@@ -190,14 +263,21 @@ pub fn inliers(cloud: &PointCloud, normals: Option<&Normals>, plane: &Plane, dis
 
 /// The largest plane of `cloud` (see the module docs), or `None` when no hypothesis reaches
 /// `min_inliers`.
-pub fn ransac_plane(cloud: &PointCloud, normals: Option<&Normals>, cfg: &PlaneConfig) -> Result<Option<PlaneFit>> {
+pub fn ransac_plane(
+    cloud: &PointCloud,
+    normals: Option<&Normals>,
+    cfg: &PlaneConfig,
+) -> Result<Option<PlaneFit>> {
     cfg.validate()?;
     let n = cloud.len();
     if n < 3 || n < cfg.min_inliers {
         return Ok(None);
     }
     let mut rng = stream_rng(cfg.seed, "tof/ransac/plane");
-    let (t, cos_min) = (cfg.distance_m as f32, cfg.normal_angle_deg.to_radians().cos() as f32);
+    let (t, cos_min) = (
+        cfg.distance_m as f32,
+        cfg.normal_angle_deg.to_radians().cos() as f32,
+    );
     let point = |i: usize| cloud.point(i).map(f64::from);
     let mut best: Option<(usize, Plane)> = None;
     let mut tried = 0usize;
@@ -216,8 +296,19 @@ pub fn ransac_plane(cloud: &PointCloud, normals: Option<&Normals>, cfg: &PlaneCo
             })
             .collect();
         tried += m;
-        let scoring = if cfg.score_with_normals { normals } else { None };
-        let scores: Vec<usize> = hypotheses.par_iter().map(|h| h.as_ref().map_or(0, |p| count(cloud, scoring, p, t, cos_min, cfg.score_stride))).collect();
+        let scoring = if cfg.score_with_normals {
+            normals
+        } else {
+            None
+        };
+        let scores: Vec<usize> = hypotheses
+            .par_iter()
+            .map(|h| {
+                h.as_ref().map_or(0, |p| {
+                    count(cloud, scoring, p, t, cos_min, cfg.score_stride)
+                })
+            })
+            .collect();
         for (h, s) in hypotheses.iter().zip(&scores) {
             if let Some(p) = h
                 && best.as_ref().is_none_or(|(bs, _)| s > bs)
@@ -234,11 +325,16 @@ pub fn ransac_plane(cloud: &PointCloud, normals: Option<&Normals>, cfg: &PlaneCo
                 break;
             }
             if w3 > 0.0 {
-                needed = ((1.0 - cfg.probability).ln() / (1.0 - w3).ln()).ceil().max(1.0).min(cfg.max_iterations as f64) as usize;
+                needed = ((1.0 - cfg.probability).ln() / (1.0 - w3).ln())
+                    .ceil()
+                    .max(1.0)
+                    .min(cfg.max_iterations as f64) as usize;
             }
         }
     }
-    let Some((score, plane)) = best else { return Ok(None) };
+    let Some((score, plane)) = best else {
+        return Ok(None);
+    };
     if score < cfg.min_inliers {
         return Ok(None);
     }
@@ -248,17 +344,36 @@ pub fn ransac_plane(cloud: &PointCloud, normals: Option<&Normals>, cfg: &PlaneCo
     // Iterated in a narrower band (see REFIT_BAND).
     let mut refined = plane;
     for _ in 0..REFITS {
-        let near = inliers(cloud, normals, &refined, REFIT_BAND * cfg.distance_m, cfg.normal_angle_deg);
+        let near = inliers(
+            cloud,
+            normals,
+            &refined,
+            REFIT_BAND * cfg.distance_m,
+            cfg.normal_angle_deg,
+        );
         match Plane::fit(cloud, &near) {
             Some(p) => refined = p,
             None => break,
         }
     }
-    let (plane, inliers) = (refined, inliers(cloud, normals, &refined, cfg.distance_m, cfg.normal_angle_deg));
+    let (plane, inliers) = (
+        refined,
+        inliers(
+            cloud,
+            normals,
+            &refined,
+            cfg.distance_m,
+            cfg.normal_angle_deg,
+        ),
+    );
     if inliers.len() < cfg.min_inliers {
         return Ok(None);
     }
-    Ok(Some(PlaneFit { plane, inliers, iterations: tried }))
+    Ok(Some(PlaneFit {
+        plane,
+        inliers,
+        iterations: tried,
+    }))
 }
 
 #[cfg(test)]
@@ -266,7 +381,16 @@ mod tests {
     use super::*;
 
     fn cfg() -> PlaneConfig {
-        PlaneConfig { distance_m: 0.01, normal_angle_deg: 30.0, max_iterations: 500, probability: 0.999, min_inliers: 50, score_stride: 1, score_with_normals: false, seed: 1 }
+        PlaneConfig {
+            distance_m: 0.01,
+            normal_angle_deg: 30.0,
+            max_iterations: 500,
+            probability: 0.999,
+            min_inliers: 50,
+            score_stride: 1,
+            score_with_normals: false,
+            seed: 1,
+        }
     }
 
     #[test]
@@ -283,15 +407,44 @@ mod tests {
                 (i, [x * z, y * z, z])
             }),
         );
-        let a = ransac_plane(&cloud, None, &cfg()).expect("ok").expect("found");
-        let b = ransac_plane(&cloud, None, &cfg()).expect("ok").expect("found");
+        let a = ransac_plane(&cloud, None, &cfg())
+            .expect("ok")
+            .expect("found");
+        let b = ransac_plane(&cloud, None, &cfg())
+            .expect("ok")
+            .expect("found");
         assert_eq!(a, b);
-        assert!(a.inliers.len() > 1300 && a.inliers.len() <= 34 * 40, "{} inliers", a.inliers.len());
-        assert!(a.plane.normal[2] < -0.9, "toward the camera: {:?}", a.plane.normal);
-        assert!(a.iterations < 500, "the adaptive stop ended early: {}", a.iterations);
-        let forced = ransac_plane(&cloud, None, &PlaneConfig { probability: 1.0, ..cfg() }).expect("ok").expect("found");
+        assert!(
+            a.inliers.len() > 1300 && a.inliers.len() <= 34 * 40,
+            "{} inliers",
+            a.inliers.len()
+        );
+        assert!(
+            a.plane.normal[2] < -0.9,
+            "toward the camera: {:?}",
+            a.plane.normal
+        );
+        assert!(
+            a.iterations < 500,
+            "the adaptive stop ended early: {}",
+            a.iterations
+        );
+        let forced = ransac_plane(
+            &cloud,
+            None,
+            &PlaneConfig {
+                probability: 1.0,
+                ..cfg()
+            },
+        )
+        .expect("ok")
+        .expect("found");
         assert_eq!(forced.iterations, 500);
-        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool").install(|| ransac_plane(&cloud, None, &cfg()));
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("pool")
+            .install(|| ransac_plane(&cloud, None, &cfg()));
         assert_eq!(one.expect("ok").expect("found"), a);
     }
 
@@ -299,6 +452,16 @@ mod tests {
     fn too_few_points_find_nothing_and_bad_settings_are_errors() {
         let cloud = PointCloud::from_pixels(4, 4, (0..5).map(|i| (i, [i as f32, 0.0, 1.0])));
         assert_eq!(ransac_plane(&cloud, None, &cfg()).expect("ok"), None);
-        assert!(ransac_plane(&cloud, None, &PlaneConfig { distance_m: f64::NAN, ..cfg() }).is_err());
+        assert!(
+            ransac_plane(
+                &cloud,
+                None,
+                &PlaneConfig {
+                    distance_m: f64::NAN,
+                    ..cfg()
+                }
+            )
+            .is_err()
+        );
     }
 }

@@ -40,10 +40,30 @@ pub struct SegmentConfig {
 impl SegmentConfig {
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
-        check_range("segment.grey_full_scale", self.grey_full_scale, 1e-9..=1e9, "a positive full scale")?;
-        check_count("segment.grey_threshold", usize::from(self.grey_threshold), 1..=255, "1 to 255 grey levels")?;
-        check_range("segment.cluster_jump_m", self.cluster_jump_m, 1e-4..=1.0, "0.1 mm to 1 m")?;
-        check_count("segment.min_region_pixels", self.min_region_pixels, 1..=1_000_000, "at least 1 pixel")?;
+        check_range(
+            "segment.grey_full_scale",
+            self.grey_full_scale,
+            1e-9..=1e9,
+            "a positive full scale",
+        )?;
+        check_count(
+            "segment.grey_threshold",
+            usize::from(self.grey_threshold),
+            1..=255,
+            "1 to 255 grey levels",
+        )?;
+        check_range(
+            "segment.cluster_jump_m",
+            self.cluster_jump_m,
+            1e-4..=1.0,
+            "0.1 mm to 1 m",
+        )?;
+        check_count(
+            "segment.min_region_pixels",
+            self.min_region_pixels,
+            1..=1_000_000,
+            "at least 1 pixel",
+        )?;
         Ok(())
     }
 }
@@ -96,7 +116,12 @@ pub fn depth_clusters(cloud: &PointCloud, jump_m: f64) -> (Vec<u32>, usize) {
             for dv in -1..=1isize {
                 for du in -1..=1isize {
                     let (uu, vv) = (u + du, v + dv);
-                    if (du == 0 && dv == 0) || uu < 0 || vv < 0 || uu >= w as isize || vv >= h as isize {
+                    if (du == 0 && dv == 0)
+                        || uu < 0
+                        || vv < 0
+                        || uu >= w as isize
+                        || vv >= h as isize
+                    {
                         continue;
                     }
                     let q = vv as usize * w + uu as usize;
@@ -135,9 +160,19 @@ pub fn grow_regions(grey: &Image<u8>, cloud: &PointCloud, cfg: &SegmentConfig) -
             continue;
         }
         // Seeds in order of distance to the cluster's pixel centroid.
-        let (su, sv) = pixels.iter().fold((0.0f64, 0.0f64), |(a, b), &p| (a + (p as usize % w) as f64, b + (p as usize / w) as f64));
+        let (su, sv) = pixels.iter().fold((0.0f64, 0.0f64), |(a, b), &p| {
+            (a + (p as usize % w) as f64, b + (p as usize / w) as f64)
+        });
         let (cu, cv) = (su / pixels.len() as f64, sv / pixels.len() as f64);
-        let mut order: Vec<(f64, u32)> = pixels.iter().map(|&p| (((p as usize % w) as f64 - cu).powi(2) + ((p as usize / w) as f64 - cv).powi(2), p)).collect();
+        let mut order: Vec<(f64, u32)> = pixels
+            .iter()
+            .map(|&p| {
+                (
+                    ((p as usize % w) as f64 - cu).powi(2) + ((p as usize / w) as f64 - cv).powi(2),
+                    p,
+                )
+            })
+            .collect();
         order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         for &(_, seed) in &order {
             if assigned[seed as usize] {
@@ -149,9 +184,15 @@ pub fn grow_regions(grey: &Image<u8>, cloud: &PointCloud, cfg: &SegmentConfig) -
             queue.push_back(seed as usize);
             while let Some(px) = queue.pop_front() {
                 let (u, v) = (px % w, px / w);
-                let neighbours = [(u > 0).then(|| px - 1), (u + 1 < w).then(|| px + 1), (v > 0).then(|| px - w), (v + 1 < h).then(|| px + w)];
+                let neighbours = [
+                    (u > 0).then(|| px - 1),
+                    (u + 1 < w).then(|| px + 1),
+                    (v > 0).then(|| px - w),
+                    (v + 1 < h).then(|| px + w),
+                ];
                 for q in neighbours.into_iter().flatten() {
-                    if !assigned[q] && label[q] == c as u32 && g[q].abs_diff(s) < cfg.grey_threshold {
+                    if !assigned[q] && label[q] == c as u32 && g[q].abs_diff(s) < cfg.grey_threshold
+                    {
                         assigned[q] = true;
                         region.push(q as u32);
                         queue.push_back(q);
@@ -160,7 +201,12 @@ pub fn grow_regions(grey: &Image<u8>, cloud: &PointCloud, cfg: &SegmentConfig) -
             }
             if region.len() >= cfg.min_region_pixels {
                 region.sort_unstable();
-                out.push(Region { pixels: region, seed, seed_grey: s, cluster: c });
+                out.push(Region {
+                    pixels: region,
+                    seed,
+                    seed_grey: s,
+                    cluster: c,
+                });
             }
         }
     }
@@ -182,16 +228,33 @@ mod tests {
             (0..w * h).map(|i| {
                 let u = i % w;
                 let z = if u >= 20 { 0.9 } else { 1.0 };
-                (i, [(u as f32 - 15.0) * 0.003 * z, ((i / w) as f32 - 10.0) * 0.003 * z, z])
+                (
+                    i,
+                    [
+                        (u as f32 - 15.0) * 0.003 * z,
+                        ((i / w) as f32 - 10.0) * 0.003 * z,
+                        z,
+                    ],
+                )
             }),
         );
         let (label, n) = depth_clusters(&cloud, 0.02);
         assert_eq!(n, 2);
         assert_ne!(label[19], label[20]);
         let grey = Image::from_fn(w, h, |u, _| if u < 10 { 60u8 } else { 150 });
-        let cfg = SegmentConfig { grey_full_scale: 2.0, grey_threshold: 20, cluster_jump_m: 0.02, min_region_pixels: 5 };
+        let cfg = SegmentConfig {
+            grey_full_scale: 2.0,
+            grey_threshold: 20,
+            cluster_jump_m: 0.02,
+            min_region_pixels: 5,
+        };
         let regions = grow_regions(&grey, &cloud, &cfg);
-        assert_eq!(regions.len(), 3, "{:?}", regions.iter().map(|r| r.pixels.len()).collect::<Vec<_>>());
+        assert_eq!(
+            regions.len(),
+            3,
+            "{:?}",
+            regions.iter().map(|r| r.pixels.len()).collect::<Vec<_>>()
+        );
         let mut sizes: Vec<usize> = regions.iter().map(|r| r.pixels.len()).collect();
         sizes.sort_unstable();
         assert_eq!(sizes, vec![200, 200, 200]);

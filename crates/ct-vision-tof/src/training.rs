@@ -59,7 +59,11 @@ pub struct TrainingSample {
 }
 
 /// The labelled regions of `frame` (see the module docs).
-pub fn training_samples(pipeline: &TofPipeline, frame: &TofFrame, labels: &TrainingLabels) -> Result<Vec<TrainingSample>> {
+pub fn training_samples(
+    pipeline: &TofPipeline,
+    frame: &TofFrame,
+    labels: &TrainingLabels,
+) -> Result<Vec<TrainingSample>> {
     let depth = pipeline.depth_stage(frame)?;
     if !labels.instance.same_size(&frame.distance) {
         return Err(TofVisionError::Training(format!(
@@ -71,7 +75,10 @@ pub fn training_samples(pipeline: &TofPipeline, frame: &TofFrame, labels: &Train
         )));
     }
     if !(labels.min_purity.is_finite() && (0.0..=1.0).contains(&labels.min_purity)) {
-        return Err(TofVisionError::Training(format!("min_purity = {} (expected a fraction in [0, 1])", labels.min_purity)));
+        return Err(TofVisionError::Training(format!(
+            "min_purity = {} (expected a fraction in [0, 1])",
+            labels.min_purity
+        )));
     }
     let (_, regions, features) = pipeline.regions(frame, &depth);
     let ids = labels.instance.as_slice();
@@ -89,13 +96,27 @@ pub fn training_samples(pipeline: &TofPipeline, frame: &TofFrame, labels: &Train
                 Err(k) => counts.insert(k, (id, 1)),
             }
         }
-        let Some(&(id, n)) = counts.iter().max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0))) else { continue };
+        let Some(&(id, n)) = counts
+            .iter()
+            .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
+        else {
+            continue;
+        };
         let purity = n as f64 / r.pixels.len() as f64;
         if purity < labels.min_purity {
             continue;
         }
-        let Some(label) = labels.labels.iter().find(|l| l.instance == id) else { continue };
-        out.push(TrainingSample { sample: LabelledFeatures { features: f, target: label.label == RegionLabel::Target }, instance: id, purity });
+        let Some(label) = labels.labels.iter().find(|l| l.instance == id) else {
+            continue;
+        };
+        out.push(TrainingSample {
+            sample: LabelledFeatures {
+                features: f,
+                target: label.label == RegionLabel::Target,
+            },
+            instance: id,
+            purity,
+        });
     }
     Ok(out)
 }

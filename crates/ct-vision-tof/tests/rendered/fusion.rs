@@ -19,15 +19,24 @@ fn samples(seeds: std::ops::Range<u64>, cfg: &TofPipelineConfig) -> Vec<Labelled
         let c = random_cell(seed);
         let (f, calib, sf) = render(&c, seed);
         let p = TofPipeline::new(&calib, cfg, None).expect("pipeline");
-        out.extend(training_samples(&p, &f, &labels_of(&c, &sf)).expect("samples").into_iter().map(|s| s.sample));
+        out.extend(
+            training_samples(&p, &f, &labels_of(&c, &sf))
+                .expect("samples")
+                .into_iter()
+                .map(|s| s.sample),
+        );
     }
     out
 }
 
 fn trained(cfg: &TofPipelineConfig) -> TargetClassifier {
     let train = samples(0..TRAIN_FRAMES, cfg);
-    let (c, report) = TargetClassifier::train(&train, cfg.features, &TrainConfig::paper(7)).expect("train");
-    let right = train.iter().filter(|s| (c.score(&s.features).expect("score") > c.threshold) == s.target).count();
+    let (c, report) =
+        TargetClassifier::train(&train, cfg.features, &TrainConfig::paper(7)).expect("train");
+    let right = train
+        .iter()
+        .filter(|s| (c.score(&s.features).expect("score") > c.threshold) == s.target)
+        .count();
     println!(
         "ACCEPT MLP {}-{}-1 trained on {} regions ({} target) of {TRAIN_FRAMES} frames: {} epochs, MSE {:.4} (converged: {}), training accuracy {right}/{}",
         c.mlp.inputs,
@@ -50,15 +59,25 @@ fn the_mlp_recognises_the_target_when_the_hand_defeats_ransac() {
     let test = samples(100..110, &cfg);
     let (mut tp, mut tn, mut fp, mut fneg) = (0, 0, 0, 0);
     for s in &test {
-        match (classifier.score(&s.features).expect("score") > classifier.threshold, s.target) {
+        match (
+            classifier.score(&s.features).expect("score") > classifier.threshold,
+            s.target,
+        ) {
             (true, true) => tp += 1,
             (false, false) => tn += 1,
             (true, false) => fp += 1,
             (false, true) => fneg += 1,
         }
     }
-    println!("ACCEPT held-out regions of 10 layouts: {tp} targets and {tn} non-targets right, {fp} non-targets taken for the target, {fneg} targets missed");
-    assert!((tp + tn) * 100 >= 85 * test.len(), "held-out accuracy {}/{}", tp + tn, test.len());
+    println!(
+        "ACCEPT held-out regions of 10 layouts: {tp} targets and {tn} non-targets right, {fp} non-targets taken for the target, {fneg} targets missed"
+    );
+    assert!(
+        (tp + tn) * 100 >= 85 * test.len(),
+        "held-out accuracy {}/{}",
+        tp + tn,
+        test.len()
+    );
 
     // The palm hides the cylinder's lowest 9.5 cm: RANSAC rejects what is left, the fusion
     // stage finds it.
@@ -67,10 +86,25 @@ fn the_mlp_recognises_the_target_when_the_hand_defeats_ransac() {
     for seed in 0..n {
         use rand::RngExt;
         let mut rng = ct_types::stream_rng(seed, "test/occluded");
-        let o = Object { kind: PartKind::Cylinder, xy: [BELT_X_M + rng.random_range(-0.05..0.05), rng.random_range(-0.15..0.15)], yaw: 0.0 };
+        let o = Object {
+            kind: PartKind::Cylinder,
+            xy: [
+                BELT_X_M + rng.random_range(-0.05..0.05),
+                rng.random_range(-0.15..0.15),
+            ],
+            yaw: 0.0,
+        };
         let others = [
-            Object { kind: PartKind::Bottle, xy: [BELT_X_M, o.xy[1] - 0.17], yaw: 0.0 },
-            Object { kind: PartKind::Cup, xy: [BELT_X_M + 0.03, o.xy[1] + 0.17], yaw: 0.0 },
+            Object {
+                kind: PartKind::Bottle,
+                xy: [BELT_X_M, o.xy[1] - 0.17],
+                yaw: 0.0,
+            },
+            Object {
+                kind: PartKind::Cup,
+                xy: [BELT_X_M + 0.03, o.xy[1] + 0.17],
+                yaw: 0.0,
+            },
         ];
         let hand = Hand::occluding(o.xy, 0.035, 0.095, rng.random_range(0.03..0.08), 0.0);
         let c = cell(&[o, others[0], others[1]], Some(hand), None);
@@ -78,7 +112,21 @@ fn the_mlp_recognises_the_target_when_the_hand_defeats_ransac() {
         let p = TofPipeline::new(&calib, &cfg, Some(&classifier)).expect("pipeline");
         let scene = p.perceive(&f).expect("perceive");
         let Some(t) = &scene.target else {
-            println!("seed {seed}: no target; regions {:?}", scene.regions.iter().map(|r| (r.pixels, r.score, r.features.iter().map(|v| (v * 1000.0).round() / 1000.0).collect::<Vec<_>>())).collect::<Vec<_>>());
+            println!(
+                "seed {seed}: no target; regions {:?}",
+                scene
+                    .regions
+                    .iter()
+                    .map(|r| (
+                        r.pixels,
+                        r.score,
+                        r.features
+                            .iter()
+                            .map(|v| (v * 1000.0).round() / 1000.0)
+                            .collect::<Vec<_>>()
+                    ))
+                    .collect::<Vec<_>>()
+            );
             continue;
         };
         if t.source == TargetSource::Ransac {
@@ -89,14 +137,20 @@ fn the_mlp_recognises_the_target_when_the_hand_defeats_ransac() {
             found += 1;
             errors.push(e);
         } else {
-            println!("seed {seed}: {:?} target {e:.3} m from the cylinder: {t:?}, rejected {:?}", t.source, scene.cylinder_rejections);
+            println!(
+                "seed {seed}: {:?} target {e:.3} m from the cylinder: {t:?}, rejected {:?}",
+                t.source, scene.cylinder_rejections
+            );
         }
         if let Some(k) = t.region {
             assert_eq!(scene.regions[k].class, Some(RegionClass::Target));
         }
     }
     let mean = errors.iter().sum::<f64>() / errors.len().max(1) as f64;
-    println!("ACCEPT cylinder with its lowest 9.5 cm behind the palm: located in {found}/{n} frames ({ransac} by RANSAC, the rest by fusion), centre error mean {:.1} mm", 1e3 * mean);
+    println!(
+        "ACCEPT cylinder with its lowest 9.5 cm behind the palm: located in {found}/{n} frames ({ransac} by RANSAC, the rest by fusion), centre error mean {:.1} mm",
+        1e3 * mean
+    );
     assert!(found * 4 >= n * 3, "found {found}/{n}");
     assert!(ransac < n, "the occlusion should defeat RANSAC");
 }

@@ -126,6 +126,15 @@ fn peer(c: &mut Criterion) {
     let forced = ransac_plane(&cloud, None, &open3d_plane(1.0))
         .expect("ok")
         .expect("plane");
+    let wide = |h| NormalConfig {
+        k: 10,
+        search: NeighbourSearch::Grid { half_window: h },
+    };
+    println!(
+        "peer cloud: median |n_z| k = 10 with the grid window 9×9: {:.4}, 11×11: {:.4}",
+        median_abs_nz(&cloud, &wide(4)),
+        median_abs_nz(&cloud, &wide(5))
+    );
     println!(
         "peer cloud: {} points ({on_cylinder} on the cylinder); median |n_z| k = 10: grid {:.4}, tree {:.4} (Open3D 0.7753); grid neighbourhoods equal to exact k-NN: {:.1} %; plane adaptive: {} inliers after {} hypotheses, forced: {} inliers after {}; rayon threads {}",
         cloud.len(),
@@ -148,6 +157,12 @@ fn peer(c: &mut Criterion) {
     });
     g.bench_function("normals_k10_grid_1thread", |bch| {
         bch.iter(|| one.install(|| estimate_normals(black_box(&cloud), &grid).expect("normals")))
+    });
+    g.bench_function("normals_k10_grid_9x9", |bch| {
+        bch.iter(|| estimate_normals(black_box(&cloud), &wide(4)).expect("normals"))
+    });
+    g.bench_function("normals_k10_grid_11x11", |bch| {
+        bch.iter(|| estimate_normals(black_box(&cloud), &wide(5)).expect("normals"))
     });
     g.bench_function("normals_k10_tree", |bch| {
         bch.iter(|| estimate_normals(black_box(&cloud), &tree).expect("normals"))

@@ -81,7 +81,7 @@ pub fn smallest_eigenvalue_psd(a: &Sym3) -> Option<f64> {
         }
         let step = p / dp;
         l -= step;
-        if step.abs() <= 1e-12 * tr.abs() {
+        if step.abs() <= 1e-9 * tr.abs() {
             // At a simple root the derivative is well away from 0; at a repeated one Newton
             // only crawls, and the closed form below is used instead.
             if dp.abs() > 1e-3 * tr * tr {

@@ -181,7 +181,8 @@ pub fn grid_neighbours(
 
 /// [`grid_neighbours`] with a reusable buffer. Each candidate is one integer key, its squared
 /// distance's bits above its index (non-negative floats order as their bits; the index breaks
-/// ties, so the set is well defined), and the `k` smallest keys are selected in linear time.
+/// ties, so the set is well defined), and the `k` smallest keys are selected (in linear time
+/// beyond 32 candidates).
 fn grid_neighbours_with(
     cloud: &PointCloud,
     i: usize,
@@ -208,7 +209,12 @@ fn grid_neighbours_with(
         }
     }
     if keys.len() > k {
-        keys.select_nth_unstable(k - 1);
+        // A small window is sorted outright (cheaper than selection at that size).
+        if keys.len() <= 32 {
+            keys.sort_unstable();
+        } else {
+            keys.select_nth_unstable(k - 1);
+        }
         keys.truncate(k);
     }
     out.clear();

@@ -98,11 +98,11 @@ joint('joint_a6', 'revolute', 'link_5', 'link_6', axis=(-1,0,0), lim=(-6.1086523
 joint('joint_a6-flange', 'fixed', 'link_6', 'flange', (0.158,0,0)),
 
 joint('flange-tool0', 'fixed', 'flange', 'tool0', rpy=(0,math.pi/2,0))]
-def calib_marker(parent, bracket_box):
+def calib_marker(parent, bracket_box, marker_xyz=(0,0.13,0.028)):
     return [box_link('calib_bracket', 0.05, [bracket_box], material='grey'),
 box_link('calib_marker', 0.005, [((0,0,0),(0.015,0.002),(0,0,0))], material='white', cylinder_along_z=True),
 joint(f'{parent}-calib_bracket', 'fixed', parent, 'calib_bracket'),
-joint('calib_bracket-calib_marker', 'fixed', 'calib_bracket', 'calib_marker', (0,0.13,0.028))]
+joint('calib_bracket-calib_marker', 'fixed', 'calib_bracket', 'calib_marker', marker_xyz)]
 kr_gripper = [
 '  <!-- Parallel-jaw gripper on tool0: two fingers sliding along ±y, 0–100 mm opening,',
 '       80 N per finger, rubber pads (friction 1.2). `tcp` lies between the pads, 10 mm',
@@ -143,10 +143,12 @@ kr_suction = [
 box_link('suction_tool', tool_m, [((0,0,0.025),(0.04,0.05),(0,0,0)), ((0,0,0.185),(0.008,0.27),(0,0,0))], com=(0,0,tool_zc), material='grey', principal=tool_i),
 box_link('suction_cup', 0.02, [((0,0,-0.01),(0.01,0.02),(0,0,0))], mu=1.0, material='pad', cylinder_along_z=True),
 empty_link('tcp', 'tool centre point: the centre of the cup lip'),
-'  <!-- Hand-eye calibration marker: the same matte white disc on the same bracket as the',
-'       parallel-jaw gripper\'s, at the same place relative to tool0 (13 cm along +y, 28 mm',
-'       from the flange), clear of the wrist when seen from above. -->',
-*calib_marker('suction_tool', ((0,0.079,0.035),(0.012,0.082,0.012),(0,0,0))),
+'  <!-- Hand-eye calibration marker: the same matte white disc, on a short bracket from the',
+'       lance 90 mm above the cup lip, 55 mm along the tool\'s +y: low enough that the DFD',
+'       sensor sees it within its calibrated range (0.60-0.80 m) while the cup is over the',
+'       bin, high enough to clear the parts next to the one picked. The bracket runs under the',
+'       disc, so seen from above the disc is whole. -->',
+*calib_marker('suction_tool', ((0,0.031,0.2575),(0.012,0.046,0.012),(0,0,0)), (0,0.055,0.25)),
 joint('tool0-suction_tool', 'fixed', 'tool0', 'suction_tool'),
 joint('suction_tool-suction_cup', 'fixed', 'suction_tool', 'suction_cup', (0,0,SUCTION_CUP_Z)),
 joint('suction_cup-tcp', 'fixed', 'suction_cup', 'tcp'),

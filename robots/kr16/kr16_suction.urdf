@@ -248,23 +248,25 @@
   </gazebo>
   <!-- tool centre point: the centre of the cup lip -->
   <link name="tcp"/>
-  <!-- Hand-eye calibration marker: the same matte white disc on the same bracket as the
-       parallel-jaw gripper's, at the same place relative to tool0 (13 cm along +y, 28 mm
-       from the flange), clear of the wrist when seen from above. -->
+  <!-- Hand-eye calibration marker: the same matte white disc, on a short bracket from the
+       lance 90 mm above the cup lip, 55 mm along the tool's +y: low enough that the DFD
+       sensor sees it within its calibrated range (0.60-0.80 m) while the cup is over the
+       bin, high enough to clear the parts next to the one picked. The bracket runs under the
+       disc, so seen from above the disc is whole. -->
   <link name="calib_bracket">
     <inertial>
-      <origin xyz="0 0.079 0.035" rpy="0 0 0"/>
+      <origin xyz="0 0.031 0.2575" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="2.86167e-05" ixy="0" ixz="0" iyy="1.2e-06" iyz="0" izz="2.86167e-05"/>
+      <inertia ixx="9.41667e-06" ixy="0" ixz="0" iyy="1.2e-06" iyz="0" izz="9.41667e-06"/>
     </inertial>
     <visual>
-      <origin xyz="0 0.079 0.035" rpy="0 0 0"/>
-      <geometry><box size="0.012 0.082 0.012"/></geometry>
+      <origin xyz="0 0.031 0.2575" rpy="0 0 0"/>
+      <geometry><box size="0.012 0.046 0.012"/></geometry>
       <material name="grey"/>
     </visual>
     <collision>
-      <origin xyz="0 0.079 0.035" rpy="0 0 0"/>
-      <geometry><box size="0.012 0.082 0.012"/></geometry>
+      <origin xyz="0 0.031 0.2575" rpy="0 0 0"/>
+      <geometry><box size="0.012 0.046 0.012"/></geometry>
     </collision>
   </link>
   <link name="calib_marker">
@@ -289,7 +291,7 @@
     <child link="calib_bracket"/>
   </joint>
   <joint name="calib_bracket-calib_marker" type="fixed">
-    <origin xyz="0 0.13 0.028" rpy="0 0 0"/>
+    <origin xyz="0 0.055 0.25" rpy="0 0 0"/>
     <parent link="calib_bracket"/>
     <child link="calib_marker"/>
   </joint>

@@ -28,6 +28,7 @@
 //! - [`topmost`]: the surfaces that pass the 3-D occlusion test, from the range data.
 //! - [`pose`]: rotation about the optical axis by PCA (24 training views at 15°, 30
 //!   interpolated projections between neighbours).
+//! - [`marker`]: the hand–eye calibration disc located in a DFD capture.
 //! - [`pipeline`]: all of the above on one capture ([`pipeline::perceive`] →
 //!   [`pipeline::BinScene`] with [`pipeline::RecognisedPart`]s; the back half alone is
 //!   [`pipeline::interpret_regions`]); the sensor's model file [`pipeline::BinModels`] and
@@ -44,6 +45,7 @@ mod error;
 pub mod features;
 pub mod isef;
 pub mod linking;
+pub mod marker;
 pub mod pipeline;
 pub mod plane;
 pub mod pose;

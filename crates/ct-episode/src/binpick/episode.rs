@@ -1,0 +1,265 @@
+//! One bin-picking episode: a seeded heap settles in the bin; then the cell repeats capture →
+//! recognise → choose the topmost recognised part → plan a suction grasp along the surface's
+//! normal (through the estimated sensor pose) → pick in physics → place in the out-tray, until
+//! its sensor shows the bin empty, nothing it recognises can be picked, or picks fail three
+//! times in a row. Every attempt and the episode are scored against the ground truth.
+//!
+//! Perception gets the two DFD images and the cell's models only; the ground truth (which
+//! part lies under a grasp, where the parts went) is read by the scoring code in this module
+//! and in [`super::truth`].
+
+use std::sync::Arc;
+
+use ct_physics::SimWorld;
+use ct_render::Renderer;
+use ct_types::{Iso3, Vec3};
+use ct_vision_bin::pipeline::{BinScene, SurfaceStatus, perceive};
+use serde::{Deserialize, Serialize};
+
+use super::cell::{BinCell, TCP_LINK};
+use super::perception::segmentation_image;
+use super::pick::{PickPlan, execute_pick, plan_pick};
+use super::training::capture;
+use super::truth::parts_in;
+use crate::clock::Lap;
+use crate::drive::Drive;
+use crate::observer::{ImageLayer, Observer, Overlay2D};
+use crate::record::{Attempt, BinDetail, CellKind, EpisodeDetail, EpisodeRecord, Outcome};
+
+/// What an episode does.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BinEpisodeConfig {
+    /// Parts in the heap (default: the world's `[heap] count`).
+    pub parts: Option<usize>,
+    /// Failed attempts in a row after which the cell gives up.
+    pub max_failures_in_a_row: usize,
+    /// Attempts allowed per part in the heap.
+    pub attempts_per_part: f64,
+}
+
+impl Default for BinEpisodeConfig {
+    fn default() -> Self {
+        Self { parts: None, max_failures_in_a_row: 3, attempts_per_part: 2.0 }
+    }
+}
+
+/// Pixels of a capture nearer than the bin floor by this much are something in the bin.
+const ABOVE_FLOOR_M: f64 = 0.012;
+/// Fewer such pixels than this (away from the image border, where the walls show) and the
+/// cell takes the bin for empty.
+const EMPTY_BELOW_PX: usize = 250;
+/// Pixels from the image border not looked at for the empty test (the bin walls).
+const BORDER_PX: usize = 40;
+
+/// Runs episode `index` of a batch seeded with `seed`.
+pub fn run_episode(cell: &BinCell, config: &BinEpisodeConfig, index: usize, seed: u64, observer: &mut dyn Observer) -> EpisodeRecord {
+    let mut wall = Lap::start();
+    let episode_seed = crate::batch::episode_seed(seed, index);
+    let mut record = EpisodeRecord::new(index, episode_seed, &cell.world.name, CellKind::BinPicking, EpisodeDetail::Bin(BinDetail::default()));
+    let mut detail = BinDetail::default();
+    if let Err(reason) = run(cell, config, episode_seed, observer, &mut record, &mut detail) {
+        record.finish(Outcome::Error, Some(reason));
+    }
+    record.detail = EpisodeDetail::Bin(detail);
+    record.wall_time_s = wall.lap();
+    record
+}
+
+/// The episode body; `Err` is a set-up failure (the record says `error`).
+fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn Observer, record: &mut EpisodeRecord, detail: &mut BinDetail) -> Result<(), String> {
+    let mut clock = Lap::start();
+    let mut spec = (*cell.world).clone();
+    if let (Some(n), Some(h)) = (config.parts, spec.heap.as_mut()) {
+        h.count = n;
+    }
+    let mut world = SimWorld::build(Arc::new(spec), seed).map_err(|e| e.to_string())?;
+    let settle = world.settle();
+    if let Some(id) = settle.diverged {
+        return Err(format!("the heap diverged while settling (body {id:?})"));
+    }
+    let model = world.robot(&cell.robot).map_err(|e| e.to_string())?.model.clone();
+    let tcp = model.link_index(TCP_LINK).ok_or("no tcp link")?;
+    detail.parts_at_start = parts_in(&world, &cell.bin, 0.05).len();
+    record.task = format!("empty a heap of {} parts", detail.parts_at_start);
+    observer.time(world.time_s());
+    observer.scene(&world.snapshot());
+    observer.note(&record.task);
+    record.wall_profile.setup_s = clock.lap();
+    let mut drive = Drive::new(world, &cell.robot, cell.ik.chain().clone(), tcp, &["suction_cup"], clock, observer);
+    let mut renderer = Renderer::new();
+    let max_attempts = ((detail.parts_at_start as f64 * config.attempts_per_part).ceil() as usize).max(1);
+    let mut failures_in_a_row = 0;
+    let mut stop_reason: Option<String> = None;
+    for attempt in 0..max_attempts {
+        // Look (the arm is parked out of the sensor's view).
+        let (frame, images) = capture(&mut renderer, &drive.world, &cell.sensor, seed, attempt as u64).map_err(|e| e.to_string())?;
+        record.wall_profile.render_s += drive.lap();
+        let seg = segmentation_image(&images.near, &images.far, &cell.config);
+        let scene = perceive(&images.near, &images.far, &seg, &cell.models, &cell.config).map_err(|e| format!("recognition: {e}"))?;
+        record.wall_profile.perception_s += drive.lap();
+        let occupied = above_floor_pixels(cell, &scene);
+        let plan = if occupied < EMPTY_BELOW_PX { None } else { choose(cell, &scene, &drive) };
+        record.wall_profile.planning_s += drive.lap();
+        show_capture(drive.observer(), cell, &frame, &images, &seg, &scene, plan.as_ref().map(|p| p.part.region_label));
+        record.wall_profile.observe_s += drive.lap();
+        if occupied < EMPTY_BELOW_PX {
+            stop_reason = Some(format!("the sensor shows the bin empty ({occupied} px above the floor)"));
+            break;
+        }
+        let Some(plan) = plan else {
+            let n = scene.parts.len();
+            let refused = Attempt {
+                attempt,
+                outcome: if n == 0 { Outcome::Refused } else { Outcome::Unreachable },
+                failure_reason: Some(if n == 0 { format!("no surface recognised well enough to pick among {} regions", scene.regions.regions.len()) } else { format!("none of the {n} recognised parts can be reached with the cup along its normal") }),
+                recognized: None,
+                intended: None,
+                picked: None,
+                metrics: Default::default(),
+                end_time_s: drive.world.time_s(),
+            };
+            stop_reason = refused.failure_reason.clone();
+            detail.attempts.push(refused);
+            break;
+        };
+        let result = execute_pick(cell, &plan, &frame, attempt, &mut drive)?;
+        let failed = result.outcome != Outcome::Success;
+        detail.attempts.push(result);
+        failures_in_a_row = if failed { failures_in_a_row + 1 } else { 0 };
+        if failures_in_a_row >= config.max_failures_in_a_row {
+            stop_reason = Some(format!("{failures_in_a_row} picks failed in a row"));
+            break;
+        }
+        if attempt + 1 == max_attempts {
+            stop_reason = Some(format!("{max_attempts} attempts made"));
+        }
+    }
+    // Score the episode.
+    let world = &drive.world;
+    let left = parts_in(world, &cell.bin, 0.05).len();
+    detail.parts_cleared = parts_in(world, &cell.tray, 0.05).len();
+    record.wall_profile.physics_s = drive.physics_s;
+    record.wall_profile.observe_s += drive.observe_s;
+    record.collisions = drive.collisions.events;
+    record.collision_pairs = drive.collisions.pairs();
+    record.sim_time_s = world.time_s();
+    let attempts = detail.attempts.iter().filter(|a| !matches!(a.outcome, Outcome::Refused | Outcome::Unreachable)).count();
+    let succeeded = detail.attempts.iter().filter(|a| a.outcome == Outcome::Success).count();
+    record.set_metric("parts_at_start", detail.parts_at_start as f64);
+    record.set_metric("parts_cleared", detail.parts_cleared as f64);
+    record.set_metric("parts_left_in_bin", left as f64);
+    record.set_metric("attempts", attempts as f64);
+    record.set_metric("attempts_succeeded", succeeded as f64);
+    if attempts > 0 {
+        record.set_metric("attempt_success_rate", succeeded as f64 / attempts as f64);
+    }
+    if detail.parts_cleared > 0 {
+        record.set_metric("attempts_per_part", attempts as f64 / detail.parts_cleared as f64);
+        record.set_metric("sim_time_per_part_s", world.time_s() / detail.parts_cleared as f64);
+    }
+    for name in ["grasp_position_error_m", "normal_error_deg", "z_rotation_error_deg"] {
+        let v: Vec<f64> = detail.attempts.iter().filter_map(|a| a.metrics.get(name).copied()).collect();
+        if !v.is_empty() {
+            record.set_metric(&format!("mean_{name}"), v.iter().sum::<f64>() / v.len() as f64);
+        }
+    }
+    let (outcome, reason) = if record.collisions > 0 {
+        (Outcome::Collision, Some(format!("{} collisions: {}", record.collisions, record.collision_pairs.join(", "))))
+    } else if left == 0 {
+        (Outcome::Success, None)
+    } else {
+        (Outcome::Incomplete, Some(format!("{left} parts left in the bin: {}", stop_reason.unwrap_or_default())))
+    };
+    record.finish(outcome, reason);
+    let time = world.time_s();
+    let observer = drive.observer();
+    observer.time(time);
+    observer.score("parts_cleared", detail.parts_cleared as f64);
+    observer.score("collisions", record.collisions as f64);
+    observer.note(&format!("{outcome:?}: {} of {} parts cleared in {attempts} attempts", detail.parts_cleared, detail.parts_at_start));
+    Ok(())
+}
+
+/// Pixels the DFD measured well above the bin floor, away from the image border.
+fn above_floor_pixels(cell: &BinCell, scene: &BinScene) -> usize {
+    // The bin floor's distance along the optical axis, from the cell layout and the sensor's
+    // estimated pose.
+    let camera_from_world = cell.world_from_camera().inverse();
+    let floor = camera_from_world * cell.bin.world_from_floor;
+    let normal = floor.rotation * Vec3::z();
+    let origin = floor.translation.vector;
+    let k = &cell.intrinsics;
+    let d = &scene.depth;
+    let (w, h) = (d.depth_m.width(), d.depth_m.height());
+    let mut count = 0;
+    for y in BORDER_PX..h.saturating_sub(BORDER_PX) {
+        for x in BORDER_PX..w.saturating_sub(BORDER_PX) {
+            let z = f64::from(*d.depth_m.get(x, y));
+            if z <= 0.0 || *d.confidence.get(x, y) < 0.3 {
+                continue;
+            }
+            // Depth of the floor plane along this pixel's ray.
+            let ray = k.unproject(x as f64, y as f64, 1.0).coords;
+            let denom = normal.dot(&ray);
+            if denom.abs() < 1e-9 {
+                continue;
+            }
+            let floor_z = normal.dot(&origin) / denom;
+            if z < floor_z - ABOVE_FLOOR_M {
+                count += 1;
+            }
+        }
+    }
+    count
+}
+
+/// The part to pick: the nearest recognised part whose face the cup can seal on (trained,
+/// large enough for the lip) and whose grasp the arm can reach, with its plan.
+fn choose(cell: &BinCell, scene: &BinScene, drive: &Drive<'_>) -> Option<PickPlan> {
+    let q_now = drive.world.joint_state(&cell.robot).ok()?.0;
+    for part in &scene.parts {
+        let key = format!("{}/{}", part.class, part.face);
+        let Some(face) = cell.faces.get(&key) else { continue };
+        let surface = scene.surfaces.iter().find(|s| s.region.label == part.region_label)?;
+        let r_min = surface.features.as_ref().map(|f| f.min_radius_m).unwrap_or(0.0);
+        if r_min < cell.suction.cup_radius_m + 0.003 {
+            continue;
+        }
+        if let Some(plan) = plan_pick(cell, part, face, &q_now) {
+            return Some(plan);
+        }
+    }
+    None
+}
+
+/// Shows a capture: both images, the DFD depth, the edges, the regions, and the recognised
+/// parts (contours of their regions, labels, pose axes), the chosen one marked.
+fn show_capture(observer: &mut dyn Observer, cell: &BinCell, frame: &ct_render::SensorFrame, images: &ct_render::DefocusImages, seg: &ct_types::GrayImage, scene: &BinScene, chosen: Option<u32>) {
+    let camera = format!("{}/camera", cell.sensor.name);
+    observer.camera(&camera, &cell.intrinsics, &frame.ground_truth.world_from_camera);
+    observer.image(&camera, "near", ImageLayer::Gray(&images.near));
+    observer.image(&camera, "far", ImageLayer::Gray(&images.far));
+    observer.image(&camera, "intensity", ImageLayer::Gray(seg));
+    observer.image(&camera, "dfd_depth", ImageLayer::Depth(&scene.depth.depth_m));
+    observer.image(&camera, "true_depth", ImageLayer::Depth(&frame.ground_truth.depth));
+    observer.image(&camera, "edges", ImageLayer::Mask(&scene.linked.edges));
+    observer.image(&camera, "regions", ImageLayer::Labels(&scene.regions.labels));
+    let mut contours = Vec::new();
+    let mut labels = Vec::new();
+    let mut centroids = Vec::new();
+    for s in &scene.surfaces {
+        if s.status != SurfaceStatus::Recognised {
+            continue;
+        }
+        let Some(p) = scene.parts.iter().find(|p| p.region_label == s.region.label) else { continue };
+        let b = s.region.bbox;
+        contours.push(vec![[b[0] as f32, b[1] as f32], [b[2] as f32, b[1] as f32], [b[2] as f32, b[3] as f32], [b[0] as f32, b[3] as f32]]);
+        labels.push(format!("{}/{} d={:.2}{}", p.class, p.face, p.distance, if chosen == Some(p.region_label) { " ← pick" } else { "" }));
+        centroids.push([s.region.centroid_px[0] as f32, s.region.centroid_px[1] as f32]);
+    }
+    observer.overlay(&camera, "near", "parts", &Overlay2D { contours, points: Vec::new(), labels: labels.clone(), rgb: [60, 220, 90] });
+    observer.overlay(&camera, "near", "centroids", &Overlay2D { contours: Vec::new(), points: centroids, labels, rgb: [250, 200, 40] });
+    let world_from_camera = cell.world_from_camera();
+    let poses: Vec<Iso3> = scene.parts.iter().map(|p| world_from_camera * p.camera_from_face).collect();
+    observer.axes("perception/parts", &poses, 0.03);
+}

@@ -1,0 +1,238 @@
+//! One pick attempt: the suction grasp planned from a recognised surface (the cup along the
+//! surface's normal, through the estimated sensor pose), executed in physics — over the bin,
+//! down the normal, vacuum on, lift, over the tray, release — and scored.
+
+use std::collections::BTreeMap;
+
+use ct_control::{JointTrajectory, cartesian_line};
+use ct_render::SensorFrame;
+use ct_types::{InstanceId, Iso3, Point3, UnitQuat, Vec3, na};
+use ct_vision_bin::pipeline::RecognisedPart;
+
+use super::cell::BinCell;
+use super::training::FaceModel;
+use super::truth::{body_at, parts_in};
+use crate::drive::Drive;
+use crate::kr16::grasp::top_down_grasp;
+use crate::record::{Attempt, Outcome};
+
+/// Approach distance along the surface normal, metres.
+const APPROACH_M: f64 = 0.10;
+/// The cup stops this far short of the surface and the vacuum pulls the part in, metres.
+const STANDOFF_M: f64 = 0.002;
+/// If it has not sealed, it presses this far past the surface, metres.
+const PRESS_M: f64 = 0.004;
+/// Height above the bin's rim and the tray's rim at which the arm travels, metres.
+const CLEAR_M: f64 = 0.12;
+/// Straight moves: fast and slow (the last centimetres to the surface) speeds, acceleration.
+const FAST_MPS: f64 = 0.25;
+const SLOW_MPS: f64 = 0.06;
+const ACCEL_MPS2: f64 = 1.0;
+/// Largest tilt of a surface the cup approaches, degrees.
+const MAX_TILT_DEG: f64 = 35.0;
+
+/// A planned pick.
+#[derive(Clone, Debug)]
+pub(crate) struct PickPlan {
+    /// What perception saw.
+    pub part: RecognisedPart,
+    /// The cell's model of the face.
+    pub face: FaceModel,
+    /// The cup's pose at the surface (base frame; `+z` into the surface).
+    pub grasp: Iso3,
+    /// The joints above the surface (chain order).
+    pub q_above: [f64; 6],
+    /// Angle from the tool's `x` to the face frame's `x`, about the tool's `z`.
+    pub tool_to_face_rad: f64,
+}
+
+fn tilted_tool(normal: &Vec3, yaw: f64) -> UnitQuat {
+    let down = top_down_grasp(&Point3::origin(), &(UnitQuat::from_axis_angle(&Vec3::z_axis(), yaw) * Vec3::x())).rotation;
+    let tilt = UnitQuat::rotation_between(&(-Vec3::z()), &(-normal)).unwrap_or_else(UnitQuat::identity);
+    tilt * down
+}
+
+/// Plans the pick of `part` (camera frame) from the arm's joints `q_full`; `None` if the
+/// surface is too steep or no IK solution reaches it.
+pub(crate) fn plan_pick(cell: &BinCell, part: &RecognisedPart, face: &FaceModel, q_full: &[f64]) -> Option<PickPlan> {
+    let chain = cell.ik.chain();
+    let p = cell.base_from_camera * Point3::from(part.centroid_in_camera);
+    let n = (cell.base_from_camera.rotation * Vec3::from(part.normal_in_camera)).normalize();
+    if n.z.acos().to_degrees() > MAX_TILT_DEG {
+        return None;
+    }
+    let start = chain.from_full(q_full);
+    let mut best: Option<(f64, Iso3, [f64; 6])> = None;
+    for k in 0..12 {
+        let r = tilted_tool(&n, std::f64::consts::TAU * f64::from(k) / 12.0);
+        let grasp = Iso3::from_parts(na::Translation3::from(p.coords), r);
+        let above = Iso3::from_parts(na::Translation3::from(p.coords + n * APPROACH_M), r);
+        let Ok(q_above) = cell.ik.solve_nearest(&above, &start) else { continue };
+        if cell.ik.solve_nearest(&grasp, &q_above).is_err() {
+            continue;
+        }
+        let cost: f64 = q_above.iter().zip(&start).map(|(a, b)| (a - b).powi(2)).sum();
+        if best.as_ref().is_none_or(|b| cost < b.0) {
+            best = Some((cost, grasp, q_above));
+        }
+    }
+    let (_, grasp, q_above) = best?;
+    let face_x = cell.base_from_camera.rotation * (part.camera_from_face.rotation * Vec3::x());
+    let in_tool = grasp.rotation.inverse() * face_x;
+    Some(PickPlan { part: part.clone(), face: face.clone(), grasp, q_above, tool_to_face_rad: in_tool.y.atan2(in_tool.x) })
+}
+
+/// Moves the tool along a straight line from where it is to `to` (base frame).
+fn line(cell: &BinCell, drive: &mut Drive<'_>, to: &Iso3, speed: f64) -> Result<bool, String> {
+    let chain = cell.ik.chain();
+    let q_full = drive.world.joint_state(&cell.robot).map_err(|e| e.to_string())?.0;
+    let q = chain.from_full(&q_full);
+    let from = chain.forward(&q);
+    let solve = |pose: &Iso3, prev: &[f64]| cell.ik.solve_nearest(pose, prev).map(|q| q.to_vec());
+    let Ok(l) = cartesian_line(chain, &from, to, &q, 0.005, speed, ACCEL_MPS2, solve) else { return Ok(false) };
+    let traj = &l.trajectory;
+    drive.follow(traj.duration_s(), &|t| traj.sample(t).0)?;
+    Ok(true)
+}
+
+/// Moves the arm in joint space to `q` (chain order).
+fn joint_move(cell: &BinCell, drive: &mut Drive<'_>, q: &[f64]) -> Result<(), String> {
+    let chain = cell.ik.chain();
+    let q_full = drive.world.joint_state(&cell.robot).map_err(|e| e.to_string())?.0;
+    let start = chain.from_full(&q_full);
+    let vmax: Vec<f64> = chain.joints.iter().map(|j| 0.8 * j.velocity).collect();
+    let amax: Vec<f64> = chain.joints.iter().map(|j| 0.8 * j.acceleration).collect();
+    let traj = JointTrajectory::plan(&start, q, &vmax, &amax);
+    drive.follow(traj.duration_s(), &|t| traj.sample(t).0)
+}
+
+/// The tool pose (base frame) that puts the held part in slot `slot` of the tray with the
+/// face frame's `x` along the tray's `x`, the cup `height_m` above the tray floor.
+fn tray_pose(cell: &BinCell, slot: usize, plan: &PickPlan, height_m: f64) -> Iso3 {
+    let [x, y, _] = cell.tray.inner_size_m;
+    let (col, row) = (slot % 3, (slot / 3) % 3);
+    let u = -x / 2.0 + 0.05 + (x - 0.10) * col as f64 / 2.0;
+    let v = -y / 2.0 + 0.05 + (y - 0.10) * row as f64 / 2.0;
+    let down = UnitQuat::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI);
+    let r = cell.tray.world_from_floor.rotation * down * UnitQuat::from_axis_angle(&Vec3::z_axis(), -plan.tool_to_face_rad);
+    let world = Iso3::from_parts((cell.tray.world_from_floor * Point3::new(u, v, height_m)).coords.into(), r);
+    cell.world_from_base.inverse() * world
+}
+
+/// Executes `plan` in `drive`'s world and scores it. `frame` is the capture it was planned
+/// from (its ground truth names the part under the grasp).
+pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame, attempt: usize, drive: &mut Drive<'_>) -> Result<Attempt, String> {
+    let robot = cell.robot.clone();
+    let mut metrics = BTreeMap::new();
+    // Ground truth at the grasp pixel: the body, its surface point and normal.
+    let c = Point3::from(plan.part.centroid_in_camera);
+    let pixel = cell.intrinsics.project(&c);
+    let intended: Option<InstanceId> = pixel.and_then(|[u, v]| body_at(frame, u, v));
+    if let Some([u, v]) = pixel {
+        let (x, y) = (u.round() as usize, v.round() as usize);
+        let gt = &frame.ground_truth;
+        if x < gt.depth.width() && y < gt.depth.height() {
+            let z = f64::from(*gt.depth.get(x, y));
+            if z > 0.0 {
+                let true_point = gt.world_from_camera * gt.intrinsics.unproject(u, v, z);
+                let planned = cell.world_from_base * Point3::from(plan.grasp.translation.vector);
+                // Along the same ray: how far the planned point is from the surface there.
+                let camera_true = gt.world_from_camera.inverse() * true_point;
+                let _ = camera_true;
+                metrics.insert("grasp_position_error_m".to_string(), (planned - true_point).norm());
+                let n_true = gt.world_from_camera.rotation * Vec3::from(gt.normal.get(x, y).map(f64::from));
+                let n_est = cell.world_from_base.rotation * (plan.grasp.rotation * -Vec3::z());
+                if n_true.norm() > 0.5 {
+                    let cos = n_true.normalize().dot(&n_est).abs().min(1.0);
+                    metrics.insert("normal_error_deg".to_string(), cos.acos().to_degrees());
+                }
+            }
+        }
+    }
+    let intended_name = intended.and_then(|id| drive.world.body_info(id).map(|(n, _)| n.to_string()));
+    let tray_before: Vec<InstanceId> = parts_in(&drive.world, &cell.tray, 0.05).into_iter().map(|p| p.0).collect();
+    drive.grasped = intended;
+    let n = plan.grasp.rotation * -Vec3::z();
+    let p = plan.grasp.translation.vector;
+    let rim = (cell.world_from_base.inverse() * cell.bin.world_from_floor * Point3::new(0.0, 0.0, cell.bin.inner_size_m[2])).z;
+    let above = Iso3::from_parts((p + n * APPROACH_M).into(), plan.grasp.rotation);
+    let high = Iso3::from_parts(na::Translation3::new(above.translation.x, above.translation.y, above.translation.z.max(rim + CLEAR_M)), plan.grasp.rotation);
+    let end = |outcome: Outcome, reason: Option<String>, picked: Option<String>, metrics: BTreeMap<String, f64>, drive: &Drive<'_>| Attempt {
+        attempt,
+        outcome,
+        failure_reason: reason,
+        recognized: Some(format!("{}/{}", plan.part.class, plan.part.face)),
+        intended: intended_name.clone(),
+        picked,
+        metrics,
+        end_time_s: drive.world.time_s(),
+    };
+    // Over the bin, then down the normal.
+    let q_high = cell.ik.solve_nearest(&high, &plan.q_above).map_err(|e| e.to_string());
+    let Ok(q_high) = q_high else { return Ok(end(Outcome::Unreachable, Some("no IK solution over the bin".into()), None, metrics, drive)) };
+    joint_move(cell, drive, &q_high)?;
+    if !line(cell, drive, &above, FAST_MPS)? {
+        return Ok(end(Outcome::Unreachable, Some("the move down to the approach point is not reachable".into()), None, metrics, drive));
+    }
+    drive.world.set_suction(&robot, true).map_err(|e| e.to_string())?;
+    let standoff = Iso3::from_parts((p + n * STANDOFF_M).into(), plan.grasp.rotation);
+    line(cell, drive, &standoff, SLOW_MPS)?;
+    let sealed_on = |drive: &Drive<'_>| drive.world.suction_state(&robot).ok().filter(|s| s.sealed).and_then(|s| s.body);
+    let mut held = None;
+    drive.wait(0.5, |w| w.suction_state(&robot).is_ok_and(|s| s.sealed))?;
+    if let Some(b) = sealed_on(drive) {
+        held = Some(b);
+    } else {
+        let press = Iso3::from_parts((p - n * PRESS_M).into(), plan.grasp.rotation);
+        line(cell, drive, &press, SLOW_MPS)?;
+        drive.wait(0.4, |w| w.suction_state(&robot).is_ok_and(|s| s.sealed))?;
+        held = held.or(sealed_on(drive));
+    }
+    let Some(body) = held else {
+        drive.world.set_suction(&robot, false).map_err(|e| e.to_string())?;
+        let seal = drive.world.suction_state(&robot).map(|s| format!("{:?}", s.seal)).unwrap_or_default();
+        line(cell, drive, &high, FAST_MPS)?;
+        joint_move(cell, drive, &cell.ik.chain().from_full(&cell.home))?;
+        return Ok(end(Outcome::Missed, Some(format!("the cup did not seal ({seal})")), None, metrics, drive));
+    };
+    drive.grasped = Some(body);
+    let held_name = drive.world.body_info(body).map(|(n, _)| n.to_string());
+    // Lift along the normal, then up over the rim.
+    let lift = Iso3::from_parts((p + n * 0.06).into(), plan.grasp.rotation);
+    line(cell, drive, &lift, FAST_MPS)?;
+    line(cell, drive, &high, FAST_MPS)?;
+    // Over the tray, down, release.
+    let tray_floor_z = (cell.world_from_base.inverse() * cell.tray.world_from_floor).translation.z;
+    let layer = attempt / 9;
+    let drop_height = plan.face.depth_below_m + 0.012 + 0.025 * layer as f64;
+    let drop = tray_pose(cell, attempt, plan, drop_height);
+    let over_tray = Iso3::from_parts(na::Translation3::new(drop.translation.x, drop.translation.y, tray_floor_z + cell.tray.inner_size_m[2] + CLEAR_M), drop.rotation);
+    let q_now = cell.ik.chain().from_full(&drive.world.joint_state(&robot).map_err(|e| e.to_string())?.0);
+    match cell.ik.solve_nearest(&over_tray, &q_now) {
+        Ok(q) => {
+            joint_move(cell, drive, &q)?;
+            line(cell, drive, &drop, FAST_MPS)?;
+        }
+        Err(_) => {}
+    }
+    let was_held = sealed_on(drive) == Some(body);
+    drive.world.set_suction(&robot, false).map_err(|e| e.to_string())?;
+    drive.wait(0.5, |_| false)?;
+    line(cell, drive, &over_tray, FAST_MPS)?;
+    drive.grasped = None;
+    joint_move(cell, drive, &cell.ik.chain().from_full(&cell.home))?;
+    // Where did the parts go?
+    let placed: Vec<InstanceId> = parts_in(&drive.world, &cell.tray, 0.05).into_iter().map(|p| p.0).filter(|id| !tray_before.contains(id)).collect();
+    let placed_names: Vec<String> = placed.iter().filter_map(|id| drive.world.body_info(*id).map(|(n, _)| n.to_string())).collect();
+    let picked = placed_names.first().cloned().or(held_name.clone());
+    let (outcome, reason) = if intended.is_some_and(|i| placed.contains(&i)) && placed.len() == 1 {
+        (Outcome::Success, None)
+    } else if !placed.is_empty() {
+        (Outcome::WrongPart, Some(format!("placed {} instead of {}", placed_names.join(", "), intended_name.clone().unwrap_or_else(|| "the surface under the grasp".into()))))
+    } else if was_held {
+        (Outcome::Dropped, Some("the part was released outside the tray".into()))
+    } else {
+        (Outcome::Dropped, Some(format!("{} was lifted, then lost before the tray", held_name.unwrap_or_default())))
+    };
+    Ok(end(outcome, reason, picked, metrics, drive))
+}

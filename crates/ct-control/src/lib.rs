@@ -10,6 +10,18 @@
 //!   null-space pull toward a rest posture.
 //! - [`JointTrajectory`] and [`WaypointTrajectory`]: moves within velocity and acceleration
 //!   limits; [`cartesian_line`] plans a straight tool-path.
+//! - [`ArmModel`]: an arm chain placed in the robot's base frame, with spheres on its links
+//!   ([`ArmPoint`]) and their Jacobians.
+//! - [`Tracker`]: a controller run once per control period, turning measured joints and a
+//!   reference tool path into joint-velocity commands. [`MpcTracker`] is a linear
+//!   time-varying MPC (clarabel QP) that keeps the arm's spheres out of [`BoxObstacle`]s;
+//!   [`IkTracker`] is the obstacle-blind DLS baseline; [`make_tracker`] picks one by name.
+//!
+//! # Invariants
+//! - Trackers never command more than their share of the URDF velocity and acceleration
+//!   limits, nor move a joint past its position limits (or further past them, if it already
+//!   is); an infeasible MPC problem is a [`SolveStatus`], never a panic or an error.
+//! - Results depend on the inputs only (no clock, no threads).
 //!
 //! # Example
 //! ```
@@ -22,14 +34,20 @@
 //! assert!(back.iter().zip(home).all(|(a, b)| (a - b).abs() < 1e-6));
 //! ```
 
+mod arm;
 mod cartesian;
 mod chain;
 mod error;
 pub mod ik;
+pub mod mpc;
+mod tracker;
 mod trajectory;
 
+pub use arm::{ArmKinematics, ArmModel, ArmPoint, meka_arm_points};
 pub use cartesian::{CartesianLine, cartesian_line};
 pub use chain::{Chain, ChainJoint, DEFAULT_ACCELERATION_PER_VELOCITY, pose_error};
 pub use error::ControlError;
 pub use ik::{DlsConfig, DlsSolution, Kr16Ik, solve_dls};
+pub use mpc::{BoxFace, BoxObstacle, MpcConfig, MpcTracker};
+pub use tracker::{ConstraintFace, IkTracker, IkTrackerConfig, SolveStatus, Tracker, TrackerKind, TrackerStep, constant_velocity_reference, make_tracker};
 pub use trajectory::{JointTrajectory, WaypointTrajectory};

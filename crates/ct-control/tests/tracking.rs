@@ -1,0 +1,343 @@
+//! The trackers on the Meka's right arm, kinematically (each period the joints become the
+//! commanded `next_q`): the MPC keeps the arm's spheres out of the conveyor's bounding box
+//! where the IK baseline drives into it (Meka paper Fig. 7a), tracks a target riding the belt
+//! (Fig. 7b), stays within every joint limit, and survives infeasible problems.
+
+use ct_control::{
+    ArmModel, BoxObstacle, IkTrackerConfig, MpcConfig, SolveStatus, Tracker, TrackerStep,
+    constant_velocity_reference, make_tracker,
+};
+use ct_types::Vec3;
+
+fn arm() -> ArmModel {
+    let model = ct_scene::load_robot(
+        &ct_scene::embedded::source(),
+        "robots/meka/meka.urdf".as_ref(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    ArmModel::meka_right_arm(&model).expect("arm")
+}
+
+/// The belt's bounding box in `worlds/meka_conveyor.toml`: 0.30 m wide along x about 0.55 m,
+/// 1.6 m long along y, from the floor to its top at 0.85 m.
+fn belt() -> BoxObstacle {
+    BoxObstacle::from_corners(Vec3::new(0.40, -0.80, 0.0), Vec3::new(0.70, 0.80, 0.85))
+        .expect("box")
+}
+
+/// The world's ready pose: j0 = 30°, j1 = 10°, j3 = 60°.
+fn ready() -> Vec<f64> {
+    let d = std::f64::consts::PI / 180.0;
+    vec![30.0 * d, 10.0 * d, 0.0, 60.0 * d, 0.0, 0.0, 0.0]
+}
+
+fn tracker(name: &str) -> Box<dyn Tracker> {
+    make_tracker(
+        name,
+        arm(),
+        MpcConfig::default(),
+        IkTrackerConfig::default(),
+    )
+    .expect("tracker")
+}
+
+/// What a run did, period by period.
+struct Run {
+    q: Vec<Vec<f64>>,
+    steps: Vec<TrackerStep>,
+    /// The reference point each period aimed at (one period ahead).
+    aims: Vec<Vec3>,
+}
+
+/// Runs `periods` periods from `q0`; `reference(t)` is the tool position wanted at time `t`.
+fn run(
+    tracker: &mut dyn Tracker,
+    q0: Vec<f64>,
+    periods: usize,
+    obstacles: &[BoxObstacle],
+    reference: impl Fn(f64) -> Vec3,
+) -> Run {
+    let dt = tracker.period_s();
+    let mut q = q0;
+    let mut out = Run {
+        q: vec![q.clone()],
+        steps: Vec::new(),
+        aims: Vec::new(),
+    };
+    for i in 0..periods {
+        let t = i as f64 * dt;
+        let refs: Vec<Vec3> = (1..=tracker.horizon())
+            .map(|k| reference(t + k as f64 * dt))
+            .collect();
+        let step = tracker
+            .step(&q, &refs, obstacles)
+            .unwrap_or_else(|e| panic!("period {i}: {e}"));
+        q = step.next_q.clone();
+        out.aims.push(refs[0]);
+        out.q.push(q.clone());
+        out.steps.push(step);
+    }
+    out
+}
+
+/// Smallest clearance of any arm sphere to `obstacle` over the run (executed positions).
+fn min_clearance(arm: &ArmModel, run: &Run, obstacle: &BoxObstacle) -> f64 {
+    let radii: Vec<f64> = arm.points().map(|p| p.radius).collect();
+    run.q
+        .iter()
+        .map(|q| {
+            arm.kinematics(q)
+                .points
+                .iter()
+                .zip(&radii)
+                .map(|(c, r)| obstacle.signed_distance(c) - r)
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Every command within the velocity and acceleration limits (the trackers' 0.9 share of the
+/// URDF's) and every position within the joint limits.
+fn assert_within_limits(arm: &ArmModel, run: &Run, dt: f64) {
+    let mut v_prev = vec![0.0; arm.dof()];
+    for (i, s) in run.steps.iter().enumerate() {
+        for (k, j) in arm.chain.joints.iter().enumerate() {
+            let (v, q) = (s.velocity[k], run.q[i + 1][k]);
+            assert!(
+                v.abs() <= 0.9 * j.velocity + 1e-9,
+                "period {i}: {} at {v} rad/s (limit {})",
+                j.name,
+                j.velocity
+            );
+            assert!(
+                (v - v_prev[k]).abs() <= 0.9 * j.acceleration * dt + 1e-9,
+                "period {i}: {} changes by {} rad/s in one period",
+                j.name,
+                v - v_prev[k]
+            );
+            assert!(
+                q >= j.lower && q <= j.upper,
+                "period {i}: {} at {q} outside [{}, {}]",
+                j.name,
+                j.lower,
+                j.upper
+            );
+        }
+        v_prev.clone_from(&s.velocity);
+    }
+}
+
+/// RMS tool-point error against the aimed reference from period `from` on, over the periods
+/// where `count` says so.
+fn rms_error(arm: &ArmModel, run: &Run, from: usize, count: impl Fn(Vec3) -> bool) -> (f64, usize) {
+    let errs: Vec<f64> = (from..run.steps.len())
+        .filter(|&i| count(run.aims[i]))
+        .map(|i| (arm.tcp(&run.q[i + 1]) - run.aims[i]).norm())
+        .collect();
+    (
+        (errs.iter().map(|e| e * e).sum::<f64>() / errs.len().max(1) as f64).sqrt(),
+        errs.len(),
+    )
+}
+
+/// Fig. 7a: from above the belt's near edge the reference dips in a V to 3 cm above the belt
+/// top at its edge (inside the box inflated for the hand's sphere and the margin) and rises
+/// again, 0.2 m along the belt each way at 5 cm/s.
+fn dip(t: f64) -> Vec3 {
+    let (a, m, b) = (
+        Vec3::new(0.36, -0.40, 1.05),
+        Vec3::new(0.36, -0.20, 0.88),
+        Vec3::new(0.36, 0.0, 1.05),
+    );
+    let leg = (m - a).norm() / 0.05;
+    let t = (t - 2.0).max(0.0);
+    if t < leg {
+        a + (m - a) * (t / leg)
+    } else if t < 2.0 * leg {
+        m + (b - m) * ((t - leg) / leg)
+    } else {
+        b
+    }
+}
+
+#[test]
+fn the_mpc_keeps_the_arm_out_of_the_belt_box_where_ik_enters_it() {
+    let arm = arm();
+    let belt = belt();
+    let cfg = MpcConfig::default();
+    let periods = 240;
+    let mut mpc = tracker("mpc");
+    let with_mpc = run(mpc.as_mut(), ready(), periods, &[belt], dip);
+    let mut ik = tracker("ik");
+    let with_ik = run(ik.as_mut(), ready(), periods, &[belt], dip);
+
+    let (c_mpc, c_ik) = (
+        min_clearance(&arm, &with_mpc, &belt),
+        min_clearance(&arm, &with_ik, &belt),
+    );
+    let tcp_r = arm.points().next().map(|p| p.radius).unwrap_or(0.0);
+    // Where the reference leaves the hand's sphere room (clearance ≥ margin + 1 cm), after a
+    // 2 s acquisition, the MPC tracks it.
+    let feasible = |r: Vec3| belt.signed_distance(&r) - tcp_r >= cfg.margin_m + 0.01;
+    let (rms, counted) = rms_error(&arm, &with_mpc, 40, feasible);
+    let (rms_ik, _) = rms_error(&arm, &with_ik, 40, feasible);
+    let worst_status = with_mpc
+        .steps
+        .iter()
+        .filter(|s| !s.status.is_feasible())
+        .count();
+    let iters = with_mpc
+        .steps
+        .iter()
+        .map(|s| s.iterations)
+        .max()
+        .unwrap_or(0);
+    let bound = with_mpc
+        .steps
+        .iter()
+        .filter(|s| s.constraints.iter().any(|c| c.binding))
+        .count();
+    println!(
+        "Fig. 7a dip: min sphere clearance MPC {c_mpc:.4} m (margin {}), IK {c_ik:.4} m; tracking RMS where feasible MPC {rms:.4} m over {counted} periods (IK {rms_ik:.4} m); {bound} periods with a binding face; {worst_status} infeasible periods; at most {iters} iterations",
+        cfg.margin_m
+    );
+    assert!(
+        c_mpc >= cfg.margin_m - 1e-3,
+        "the MPC's arm came within {c_mpc} m of the belt box"
+    );
+    assert!(
+        c_ik < 0.0,
+        "the IK baseline was expected to enter the box, its clearance stayed {c_ik} m"
+    );
+    assert!(bound > 0, "the box constraint never bound");
+    assert!(
+        rms <= 0.02 && counted > 50,
+        "tracking RMS {rms} m over {counted} periods"
+    );
+    assert_eq!(worst_status, 0);
+    assert_within_limits(&arm, &with_mpc, cfg.period_s);
+    assert_within_limits(&arm, &with_ik, cfg.period_s);
+}
+
+#[test]
+fn the_mpc_follows_a_target_riding_the_belt_at_five_centimetres_per_second() {
+    let arm = arm();
+    let belt = belt();
+    let cfg = MpcConfig::default();
+    // A target on the belt's centre line, 5 cm above its top, moving along +y at 5 cm/s; the
+    // hand keeps 0.10 m in front (toward the robot) and 0.15 m above it.
+    let (start, vel, standoff) = (
+        Vec3::new(0.55, -0.45, 0.90),
+        Vec3::new(0.0, 0.05, 0.0),
+        Vec3::new(-0.10, 0.0, 0.15),
+    );
+    let mut mpc = tracker("mpc");
+    let dt = mpc.period_s();
+    let mut q = ready();
+    let mut errs = Vec::new();
+    let mut qs = vec![q.clone()];
+    let mut steps = Vec::new();
+    for i in 0..240 {
+        let t = i as f64 * dt;
+        // The caller predicts the target at constant velocity from its present position.
+        let refs = constant_velocity_reference(start + vel * t, vel, standoff, dt, mpc.horizon());
+        let step = mpc.step(&q, &refs, &[belt]).expect("step");
+        q = step.next_q.clone();
+        if t >= 3.0 {
+            errs.push((arm.tcp(&q) - refs[0]).norm());
+        }
+        qs.push(q.clone());
+        steps.push(step);
+    }
+    let rms = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
+    let worst = errs.iter().copied().fold(0.0, f64::max);
+    let run = Run {
+        q: qs,
+        steps,
+        aims: Vec::new(),
+    };
+    let clearance = min_clearance(&arm, &run, &belt);
+    println!(
+        "Fig. 7b belt target at 5 cm/s: RMS {rms:.4} m, worst {worst:.4} m over {} periods after 3 s; min sphere clearance {clearance:.3} m",
+        errs.len()
+    );
+    assert!(rms <= 0.02, "RMS tracking error {rms} m");
+    assert!(clearance >= cfg.margin_m - 1e-3, "clearance {clearance} m");
+    assert_within_limits(&arm, &run, dt);
+}
+
+#[test]
+fn an_infeasible_squeeze_is_relaxed_or_stopped_never_a_panic() {
+    let arm = arm();
+    let q0 = ready();
+    let z = arm.tcp(&q0).z;
+    // Two slabs 14 cm apart about the hand: its 6 cm sphere plus the 3 cm margin fits neither.
+    let below = BoxObstacle::from_corners(
+        Vec3::new(-2.0, -2.0, z - 1.0),
+        Vec3::new(2.0, 2.0, z - 0.07),
+    )
+    .expect("box");
+    let above =
+        BoxObstacle::from_corners(Vec3::new(0.5, -2.0, z + 0.07), Vec3::new(2.0, 2.0, z + 1.0))
+            .expect("box");
+    let mut mpc = tracker("mpc");
+    let r = run(mpc.as_mut(), q0, 20, &[below, above], |_| {
+        Vec3::new(0.6, -0.3, 1.3)
+    });
+    let not_feasible: Vec<&SolveStatus> = r
+        .steps
+        .iter()
+        .map(|s| &s.status)
+        .filter(|s| !s.is_feasible())
+        .collect();
+    println!(
+        "squeeze: {} of 20 periods not feasible, e.g. {:?}",
+        not_feasible.len(),
+        not_feasible.first()
+    );
+    assert!(
+        !not_feasible.is_empty(),
+        "the squeeze was expected to be infeasible"
+    );
+    assert_within_limits(&arm, &r, MpcConfig::default().period_s);
+}
+
+#[test]
+fn bad_inputs_are_errors() {
+    let mut mpc = tracker("mpc");
+    let q = ready();
+    let p = Vec3::new(0.5, -0.3, 1.2);
+    assert!(mpc.step(&q[..6], &[p], &[]).is_err());
+    assert!(mpc.step(&q, &[], &[]).is_err());
+    assert!(mpc.step(&q, &[Vec3::new(f64::NAN, 0.0, 1.0)], &[]).is_err());
+    let mut nan_q = q.clone();
+    nan_q[2] = f64::INFINITY;
+    assert!(mpc.step(&nan_q, &[p], &[]).is_err());
+    let mut bad = belt();
+    bad.half_extents.x = -1.0;
+    assert!(mpc.step(&q, &[p], &[bad]).is_err());
+    assert!(
+        make_tracker(
+            "pid",
+            arm(),
+            MpcConfig::default(),
+            IkTrackerConfig::default()
+        )
+        .is_err()
+    );
+    assert!(
+        make_tracker(
+            "mpc",
+            arm(),
+            MpcConfig {
+                horizon: 0,
+                ..MpcConfig::default()
+            },
+            IkTrackerConfig::default()
+        )
+        .is_err()
+    );
+    // A short reference is extended with its last point.
+    let s = mpc.step(&q, &[p], &[]).expect("one point is enough");
+    assert_eq!(s.predicted_tcp.len(), mpc.horizon());
+}

@@ -399,3 +399,53 @@ pub fn make_tracker(
         TrackerKind::Ik => Box::new(IkTracker::new(arm, ik)?),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_and_constant_velocity_references() {
+        assert_eq!("mpc".parse::<TrackerKind>(), Ok(TrackerKind::Mpc));
+        assert_eq!("ik".parse::<TrackerKind>(), Ok(TrackerKind::Ik));
+        assert!("MPC".parse::<TrackerKind>().is_err());
+        let r = constant_velocity_reference(
+            Vec3::new(0.5, -0.4, 0.9),
+            Vec3::new(0.0, 0.05, 0.0),
+            Vec3::new(-0.1, 0.0, 0.15),
+            0.05,
+            4,
+        );
+        assert_eq!(r.len(), 4);
+        assert!(
+            (r[0] - Vec3::new(0.4, -0.3975, 1.05)).norm() < 1e-12
+                && (r[3] - Vec3::new(0.4, -0.39, 1.05)).norm() < 1e-12
+        );
+    }
+
+    #[test]
+    fn commands_are_limited_per_joint() {
+        let model = ct_scene::load_robot(
+            &ct_scene::embedded::source(),
+            "robots/meka/meka.urdf".as_ref(),
+        )
+        .expect("meka");
+        let arm = ArmModel::meka_right_arm(&model).expect("arm");
+        let j = &arm.chain.joints;
+        // j3's lower limit is −0.0049 rad: from 0.01 rad a fast move down stops at the margin.
+        let q = [0.5, 0.2, 0.0, 0.01, 0.0, 0.0, 0.0];
+        let mut v = vec![10.0, -10.0, 0.0, -10.0, 0.0, 0.0, 0.0];
+        let v_prev = vec![j[0].velocity, 0.0, 0.0, -j[3].velocity * 0.9, 0.0, 0.0, 0.0];
+        limit_command(&arm, &q, &mut v, &v_prev, 0.05, 0.9, 0.9, 0.0);
+        assert!((v[0] - 0.9 * j[0].velocity).abs() < 1e-12, "velocity limit");
+        assert!(
+            (v[1] + 0.9 * j[1].acceleration * 0.05).abs() < 1e-12,
+            "acceleration limit"
+        );
+        assert!(
+            (q[3] + v[3] * 0.05 - j[3].lower).abs() < 1e-12,
+            "joint limit: {}",
+            q[3] + v[3] * 0.05
+        );
+    }
+}

@@ -371,9 +371,16 @@ impl Tracker for MpcTracker {
                     qp.le(vec![(vi(k, j), 1.0), (vi(k - 1, j), -1.0)], dvmax[j], false);
                     qp.le(vec![(vi(k, j), -1.0), (vi(k - 1, j), 1.0)], dvmax[j], false);
                 }
-                // Joint limits (soft: relaxed only when the hard problem is infeasible).
-                qp.le(vec![(qi(k + 1, j), 1.0)], hi[j], true);
-                qp.le(vec![(qi(k + 1, j), -1.0)], -lo[j], true);
+                // Joint limits (soft: relaxed only when the hard problem is infeasible), where
+                // the joint can reach them by step k + 1 at its velocity limit (elsewhere the
+                // row could never bind).
+                let travel = (k + 1) as f64 * dt * vmax[j];
+                if q0[j] + travel >= hi[j] {
+                    qp.le(vec![(qi(k + 1, j), 1.0)], hi[j], true);
+                }
+                if q0[j] - travel <= lo[j] {
+                    qp.le(vec![(qi(k + 1, j), -1.0)], -lo[j], true);
+                }
             }
         }
         // Obstacles: n·(c̄ + J (q_k − q̄_k)) ≥ b + ρ + margin (ramped out from a start inside).

@@ -170,6 +170,10 @@ impl Qp {
             verbose: false,
             max_iter: max_iterations,
             presolve_enable: false,
+            // Sub-micrometre accuracy is plenty for a 20 Hz arm command and saves an iteration.
+            tol_gap_abs: 1e-7,
+            tol_gap_rel: 1e-7,
+            tol_feas: 1e-7,
             ..DefaultSettings::default()
         };
         let mut solver =

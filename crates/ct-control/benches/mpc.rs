@@ -1,0 +1,68 @@
+//! One MPC period (linearisation, QP build, clarabel solve) for the Meka's 7-joint arm, at a
+//! state where the belt box constraint binds (the middle of the Fig. 7a dip), for a few
+//! horizons. Prints the interior-point iterations of the benchmarked solve.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use ct_control::{ArmModel, BoxObstacle, MpcConfig, MpcTracker, Tracker};
+use ct_types::Vec3;
+
+fn setup(horizon: usize) -> (MpcTracker, Vec<f64>, Vec<Vec3>, BoxObstacle) {
+    let model = ct_scene::load_robot(
+        &ct_scene::embedded::source(),
+        "robots/meka/meka.urdf".as_ref(),
+    )
+    .expect("meka");
+    let arm = ArmModel::meka_right_arm(&model).expect("arm");
+    let belt = BoxObstacle::from_corners(Vec3::new(0.40, -0.80, 0.0), Vec3::new(0.70, 0.80, 0.85))
+        .expect("box");
+    let mut mpc = MpcTracker::new(
+        arm,
+        MpcConfig {
+            horizon,
+            ..MpcConfig::default()
+        },
+    )
+    .expect("mpc");
+    let dt = mpc.period_s();
+    let d = std::f64::consts::PI / 180.0;
+    let mut q = vec![30.0 * d, 10.0 * d, 0.0, 60.0 * d, 0.0, 0.0, 0.0];
+    let (a, m) = (Vec3::new(0.36, -0.40, 1.05), Vec3::new(0.36, -0.20, 0.88));
+    let reference = |t: f64| a + (m - a) * ((t - 2.0).max(0.0) / 5.0).min(1.0);
+    let refs = |t: f64| {
+        (1..=horizon)
+            .map(|k| reference(t + k as f64 * dt))
+            .collect::<Vec<_>>()
+    };
+    // Drive to 5.5 s into the run: the reference is inside the inflated box, the hand rides on it.
+    let periods = (5.5 / dt) as usize;
+    for i in 0..periods {
+        q = mpc
+            .step(&q, &refs(i as f64 * dt), &[belt])
+            .expect("step")
+            .next_q;
+    }
+    (mpc, q, refs(periods as f64 * dt), belt)
+}
+
+fn bench(c: &mut Criterion) {
+    for horizon in [5, 10, 20, 30] {
+        let (mpc, q, refs, belt) = setup(horizon);
+        let probe = mpc.clone().step(&q, &refs, &[belt]).expect("step");
+        println!(
+            "horizon {horizon}: {} interior-point iterations, status {:?}, binding faces {}",
+            probe.iterations,
+            probe.status,
+            probe.constraints.iter().filter(|c| c.binding).count()
+        );
+        c.bench_function(&format!("mpc_step_meka_h{horizon}"), |b| {
+            b.iter_batched(
+                || mpc.clone(),
+                |mut m| m.step(&q, &refs, &[belt]).expect("step"),
+                criterion::BatchSize::SmallInput,
+            )
+        });
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

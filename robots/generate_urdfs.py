@@ -1,9 +1,13 @@
 """Writes robots/kr16/kr16.urdf and robots/meka/meka.urdf (and their package.xml) from the
 kinematic facts in shared/reference/robots_and_sensors.md: joint origins, axes and limits as
 published; collision and visual boxes enveloping each link's bounding box (+5 mm); inertias of
-those boxes. Run from robots/: python3 generate_urdfs.py. The URDFs are the source of truth;
-this script records how they were made."""
-import math
+those boxes. The Meka arm and hand get several boxes and cylinders each, fitted by envelope.py
+to the real links' collision meshes (read from the reference meka_description, never copied;
+set MEKA_DESCRIPTION if it is not at ../../shared/reference/meka/meka_description). Run from
+robots/: python3 generate_urdfs.py. The URDFs are the source of truth; this script records how
+they were made."""
+import math, os
+import envelope
 def f(x):
     if abs(x) <= 1e-12: return '0'
     if abs(x) < 1e-3: return '%.6g' % x
@@ -58,6 +62,48 @@ def joint(name, typ, parent, child, xyz=(0,0,0), rpy=(0,0,0), axis=None, lim=Non
     return '\n'.join(out)
 def env(lo, hi, pad=0.005):
     c = tuple((a+b)/2 for a, b in zip(lo, hi)); s = tuple(b-a+2*pad for a, b in zip(lo, hi)); return (c, s, (0,0,0))
+def shapes_link(name, m, shapes, mu=None, material='silver'):
+    """A link whose visual and collision geometry is `shapes` (envelope.py's boxes and
+    cylinders) and whose inertia is that of their union at uniform density."""
+    com, I = envelope.mass_properties(shapes, m)
+    out = [f'  <link name="{name}">', '    <inertial>', f'      <origin xyz="{v(*com)}" rpy="0 0 0"/>', f'      <mass value="{f(m)}"/>',
+           f'      <inertia ixx="{f(I[0][0])}" ixy="{f(I[0][1])}" ixz="{f(I[0][2])}" iyy="{f(I[1][1])}" iyz="{f(I[1][2])}" izz="{f(I[2][2])}"/>', '    </inertial>']
+    for s in shapes:
+        xyz, rpy, (kind, dims) = envelope.urdf_origin_and_geometry(s)
+        geo = f'<box size="{v(*dims)}"/>' if kind == 'box' else f'<cylinder radius="{f(dims[0])}" length="{f(dims[1])}"/>'
+        for tag in ('visual', 'collision'):
+            out += [f'    <{tag}>', f'      <origin xyz="{v(*xyz)}" rpy="{v(*rpy)}"/>', f'      <geometry>{geo}</geometry>']
+            if tag == 'visual': out.append(f'      <material name="{material}"/>')
+            out.append(f'    </{tag}>')
+    out.append('  </link>')
+    if mu is not None:
+        out += [f'  <gazebo reference="{name}">', f'    <mu1>{f(mu)}</mu1>', f'    <mu2>{f(mu)}</mu2>', '  </gazebo>']
+    return '\n'.join(out)
+def meka_envelopes():
+    """Shapes for our Meka arm and hand links, each fitted to the real link(s) it stands for
+    (uta.urdf, all joints at zero): the arm links one to one; our palm carries the real palm
+    and, separately fitted, the thumb (straight, as at zero); our two fingers are the real
+    index, ring and pinky fingers (straight) cut at the palm's y = 0 plane: the left (+y) one
+    holds the index finger and the ring finger's +y half, the right one the pinky and the
+    other half, so at opening 0 our hand holds the whole real hand. Also prints each fit's
+    worst reach beyond the real mesh's convex hull."""
+    root = os.environ.get('MEKA_DESCRIPTION', '../../shared/reference/meka/meka_description')
+    ref = envelope.Reference(f'{root}/robots/uta.urdf', root)
+    out = {}
+    def fitted(key, tris):
+        exc, vol, shapes = envelope.envelope(tris)
+        print(f'{key}: {len(shapes)} shapes, {vol*1e6:.0f} cm^3, at most {exc*1000:.1f} mm beyond the real hull')
+        return shapes
+    for link in ('shoulderupper_RIGHT', 'shoulderpitch_RIGHT', 'bicep_RIGHT', 'elbowclevis_RIGHT', 'wrist_RIGHT', 'handmount_RIGHT', 'palm'):
+        out[link] = fitted(link, ref.mesh(link))
+    in_palm = lambda l: envelope.transformed(ref.mesh(l), ref.pose(l, 'palm'))
+    out['palm'] += fitted('thumb', [t for l in ('thumb0', 'thumb1', 'thumb2') for t in in_palm(l)])
+    finger_from_palm = envelope.Pose(t=(0, 0, 0.117))  # our finger joints sit at palm (0, 0, -0.117)
+    for ours, finger, keep_below in (('hand_finger_left', 'index', False), ('hand_finger_right', 'pinky', True)):
+        tris = [t for k in range(3) for t in in_palm(f'{finger}{k}')]
+        tris += [p for k in range(3) for p in envelope.clip_all([list(t) for t in in_palm(f'ring{k}')], 1, 0.0, keep_below)]
+        out[ours] = fitted(ours, envelope.transformed(tris, finger_from_palm))
+    return out
 d2r = math.pi/180
 vel156 = 156*d2r; vel330 = 330*d2r; vel615 = 615*d2r
 kr = ['<?xml version="1.0"?>',
@@ -116,6 +162,7 @@ joint('gripper_finger_right', 'prismatic', 'gripper_base', 'finger_right', (0,0,
 joint('gripper_base-tcp', 'fixed', 'gripper_base', 'tcp', (0,0,0.15)),
 '</robot>', '']
 open('kr16/kr16.urdf','w').write('\n'.join(kr))
+ENV = meka_envelopes()
 mk = ['<?xml version="1.0"?>',
 '<!-- Meka T2 torso + A2 7-DOF right arm + S2 head, with a SwissRanger SR4000 on the trunk and a',
 '     simple two-finger hand at the palm, written for celltwin from the facts in',
@@ -123,10 +170,12 @@ mk = ['<?xml version="1.0"?>',
 '     of meka_description uta.urdf (T2R3 + A2R3 right + S2R1); the arm keeps its link names',
 '     (upper … handmount_RIGHT, palm). Torso j2 is a mechanical slave of j1 (mimic, ratio 1).',
 '     The torso joints, continuous in uta.urdf with limits attached, are revolute here so the',
-'     limits hold. Geometry: boxes enveloping each link\'s collision mesh (+5 mm); the pan plate',
+'     limits hold. Geometry: torso and head boxes envelope each link\'s collision mesh (+5 mm);',
+'     the arm and hand carry boxes and cylinders of our own fitted to the real links\' meshes',
+'     (every vertex inside, +3 mm; see generate_urdfs.py and envelope.py); the pan plate',
 '     sits on a 1 m pedestal, as uta.urdf places it 1 m above the world. Link masses are',
 '     uta.urdf\'s (the 1000 kg pan-plate placeholder replaced by 8 kg); inertias are those of',
-'     our envelope boxes. The SR4000 (65 × 65 × 68 mm, 470 g) looks forward and 55° down. -->',
+'     our envelope shapes. The SR4000 (65 × 65 × 68 mm, 470 g) looks forward and 55° down. -->',
 '<robot name="meka">',
 '  <material name="silver"><color rgba="0.75 0.75 0.78 1"/></material>',
 '  <material name="dark"><color rgba="0.2 0.2 0.22 1"/></material>',
@@ -141,14 +190,14 @@ joint('m3joint_mt3_j0', 'revolute', 'panplate', 'torso', (0,0,0.1678), axis=(0,0
 joint('m3joint_mt3_j1', 'revolute', 'torso', 'mid', axis=(0,1,0), lim=(-0.205835230801, 0.930146870379, 0.174532925199, 200, 0.5), damping=5),
 joint('m3joint_slave_mt3_j2', 'revolute', 'mid', 'upper', (0,0,0.1397), axis=(0,1,0), lim=(-0.205835230801, 0.930146870379, 0.174532925199, 200, 0.5), damping=5, mimic='m3joint_mt3_j1'),
 '  <!-- A2R3 right arm -->',
-box_link('shoulderupper_RIGHT', 2.031, [env((-0.086,-0.035,-0.035),(0.064,0.093,0.035))], material='silver'),
-box_link('shoulderpitch_RIGHT', 0.566, [env((-0.044,-0.071,-0.075),(0.044,0.035,0.035))], material='silver'),
-box_link('bicep_RIGHT', 2.296, [env((-0.065,-0.051,-0.035),(0.035,0.038,0.22))], material='silver'),
-box_link('elbowclevis_RIGHT', 0.223, [env((-0.038,-0.059,-0.055),(0.039,0.044,0.035))], material='silver'),
-box_link('wrist_RIGHT', 1.468, [env((-0.044,-0.042,-0.024),(0.041,0.042,0.232))], material='silver'),
-box_link('w_differential_RIGHT', 0.278, [((0,0,0),(0.03,0.03,0.03),(0,0,0))], material='dark'),
-box_link('handmount_RIGHT', 0.093, [env((-0.034,-0.02,-0.046),(0.034,0.02,0.02))], material='dark'),
-box_link('palm', 0.663, [env((-0.029,-0.049,-0.112),(0.031,0.048,0))], material='silver'),
+shapes_link('shoulderupper_RIGHT', 2.031, ENV['shoulderupper_RIGHT']),
+shapes_link('shoulderpitch_RIGHT', 0.566, ENV['shoulderpitch_RIGHT']),
+shapes_link('bicep_RIGHT', 2.296, ENV['bicep_RIGHT']),
+shapes_link('elbowclevis_RIGHT', 0.223, ENV['elbowclevis_RIGHT']),
+shapes_link('wrist_RIGHT', 1.468, ENV['wrist_RIGHT']),
+box_link('w_differential_RIGHT', 0.278, [((0,0,0),(0.01+2*envelope.PAD,)*3,(0,0,0))], material='dark'),
+shapes_link('handmount_RIGHT', 0.093, ENV['handmount_RIGHT'], material='dark'),
+shapes_link('palm', 0.663, ENV['palm']),
 joint('m3joint_ma10_j0', 'revolute', 'upper', 'shoulderupper_RIGHT', (0,-0.18465,0.2337), axis=(0,-1,0), lim=(-1.3962634016, 3.49065850399, 0.523598775598, 40, 2), damping=0.5),
 joint('m3joint_ma10_j1', 'revolute', 'shoulderupper_RIGHT', 'shoulderpitch_RIGHT', axis=(-1,0,0), lim=(-0.418879020479, 2.61799387799, 0.523598775598, 40, 2), damping=0.5),
 joint('m3joint_ma10_j2', 'revolute', 'shoulderpitch_RIGHT', 'bicep_RIGHT', (0,-0.03175,-0.27857), axis=(0,0,-1), lim=(-1.4835298642, 1.4835298642, 0.872664625997, 20, 3), damping=0.3),
@@ -157,10 +206,13 @@ joint('m3joint_ma10_j4', 'revolute', 'elbowclevis_RIGHT', 'wrist_RIGHT', (0,0,-0
 joint('m3joint_ma10_j5', 'revolute', 'wrist_RIGHT', 'w_differential_RIGHT', axis=(0,-1,0), lim=(-1.02677719895, 1.02677719895, 0.698131700798, 8, 3), damping=0.05),
 joint('m3joint_ma10_j6', 'revolute', 'w_differential_RIGHT', 'handmount_RIGHT', axis=(-1,0,0), lim=(-1.0471975512, 1.0471975512, 0.698131700798, 8, 3), damping=0.05),
 joint('palm_joint', 'fixed', 'handmount_RIGHT', 'palm', (0,0,-0.04414)),
-'  <!-- Simple hand: two fingers below the palm sliding along ±y, 0–100 mm opening. -->',
-box_link('hand_finger_left', 0.05, [((0,0.006,-0.035),(0.02,0.012,0.07),(0,0,0))], mu=1.0, material='pad'),
-box_link('hand_finger_right', 0.05, [((0,-0.006,-0.035),(0.02,0.012,0.07),(0,0,0))], mu=1.0, material='pad'),
-empty_link('hand_tcp', 'between the finger pads, 15 mm above their tips'),
+'  <!-- Simple hand: two fingers below the palm sliding along ±y, 0–100 mm opening. Closed',
+'       (opening 0) they are the real H2 hand\'s index, ring and pinky fingers held straight:',
+'       the left finger envelopes the index and half the ring finger, the right one the pinky and',
+'       the other half; the palm also envelopes the thumb, straight as at zero. -->',
+shapes_link('hand_finger_left', 0.05, ENV['hand_finger_left'], mu=1.0, material='pad'),
+shapes_link('hand_finger_right', 0.05, ENV['hand_finger_right'], mu=1.0, material='pad'),
+empty_link('hand_tcp', 'between the fingers, 3 cm above their tips (17.2 cm below the palm frame)'),
 joint('hand_finger_left_joint', 'prismatic', 'palm', 'hand_finger_left', (0,0,-0.117), axis=(0,1,0), lim=(0.0, 0.05, 0.1, 20, 1), damping=1),
 joint('hand_finger_right_joint', 'prismatic', 'palm', 'hand_finger_right', (0,0,-0.117), axis=(0,-1,0), lim=(0.0, 0.05, 0.1, 20, 1), damping=1, mimic='hand_finger_left_joint'),
 joint('palm-hand_tcp', 'fixed', 'palm', 'hand_tcp', (0,0,-0.172)),

@@ -32,7 +32,7 @@ use ct_types::{Vec3, na};
 use crate::arm::ArmModel;
 use crate::error::ControlError;
 use crate::tracker::{
-    ConstraintFace, SolveStatus, Tracker, TrackerStep, check_inputs, check_period_and_scales,
+    CommandLimits, ConstraintFace, SolveStatus, Tracker, TrackerStep, check_inputs, check_period_and_scales,
     limit_command,
 };
 use qp::Qp;
@@ -244,16 +244,8 @@ impl MpcTracker {
     /// Braking at the acceleration limits toward rest, within the joint limits.
     fn brake(&self, q: &[f64]) -> Vec<f64> {
         let mut v = vec![0.0; q.len()];
-        limit_command(
-            &self.arm,
-            q,
-            &mut v,
-            &self.v_prev,
-            self.cfg.period_s,
-            self.cfg.velocity_scale,
-            self.cfg.acceleration_scale,
-            self.cfg.joint_limit_margin_rad,
-        );
+        let lim = CommandLimits { dt: self.cfg.period_s, velocity_scale: self.cfg.velocity_scale, acceleration_scale: self.cfg.acceleration_scale, margin: self.cfg.joint_limit_margin_rad };
+        limit_command(&self.arm, q, &mut v, &self.v_prev, lim);
         v
     }
 }

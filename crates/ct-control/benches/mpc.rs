@@ -1,5 +1,5 @@
 //! One MPC period (linearisation, QP build, clarabel solve) for the Meka's 7-joint arm, at a
-//! state where the belt box constraint binds (the middle of the Fig. 7a dip), for a few
+//! state where the belt box constraint binds (the bottom of the Fig. 7a dip), for a few
 //! horizons. Prints the interior-point iterations of the benchmarked solve.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -12,7 +12,18 @@ fn setup(horizon: usize) -> (MpcTracker, Vec<f64>, Vec<Vec3>, BoxObstacle) {
         "robots/meka/meka.urdf".as_ref(),
     )
     .expect("meka");
-    let arm = ArmModel::meka_right_arm(&model).expect("arm");
+    // As in tests/tracking.rs: the torso leans 10° forward so the arm reaches the belt's box.
+    let torso = model
+        .positions_from_names([("m3joint_mt3_j1", 10f64.to_radians())])
+        .expect("torso");
+    let arm = ArmModel::new(
+        &model,
+        "upper",
+        "hand_tcp",
+        &torso,
+        ct_control::meka_arm_points(),
+    )
+    .expect("arm");
     let belt = BoxObstacle::from_corners(Vec3::new(0.40, -0.80, 0.0), Vec3::new(0.70, 0.80, 0.85))
         .expect("box");
     let mut mpc = MpcTracker::new(
@@ -26,15 +37,16 @@ fn setup(horizon: usize) -> (MpcTracker, Vec<f64>, Vec<Vec3>, BoxObstacle) {
     let dt = mpc.period_s();
     let d = std::f64::consts::PI / 180.0;
     let mut q = vec![30.0 * d, 10.0 * d, 0.0, 60.0 * d, 0.0, 0.0, 0.0];
-    let (a, m) = (Vec3::new(0.36, -0.40, 1.05), Vec3::new(0.36, -0.20, 0.88));
-    let reference = |t: f64| a + (m - a) * ((t - 2.0).max(0.0) / 5.0).min(1.0);
+    let (a, m) = (Vec3::new(0.40, -0.40, 1.05), Vec3::new(0.42, -0.20, 0.84));
+    let leg = (m - a).norm() / 0.05;
+    let reference = |t: f64| a + (m - a) * ((t - 2.0).max(0.0) / leg).min(1.0);
     let refs = |t: f64| {
         (1..=horizon)
             .map(|k| reference(t + k as f64 * dt))
             .collect::<Vec<_>>()
     };
-    // Drive to 5.5 s into the run: the reference is inside the inflated box, the hand rides on it.
-    let periods = (5.5 / dt) as usize;
+    // Drive to the bottom of the dip: the reference is inside the box, the hand rides on it.
+    let periods = ((2.0 + leg) / dt) as usize;
     for i in 0..periods {
         q = mpc
             .step(&q, &refs(i as f64 * dt), &[belt])

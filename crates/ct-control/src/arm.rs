@@ -219,14 +219,18 @@ impl ArmModel {
     }
 }
 
-/// Spheres covering the Meka's hand, wrist and forearm in `meka.urdf` (its collision shapes
-/// envelope the real A2/H2 meshes): the finger paddle about the tool point, the palm, the
-/// wrist joint and the middle and elbow end of the forearm. The upper arm is not listed: it
-/// stays well above the belt.
+/// Spheres covering the Meka's hand, wrist and forearm in `meka.urdf` (whose collision shapes
+/// envelope the real A2 arm and H2 hand, fingers closed and straight): the finger tips about
+/// the tool point, the palm's upper and lower half, the thumb, the wrist joint and the middle
+/// and elbow end of the forearm. Each real surface point of those links lies within about
+/// 25 mm of a sphere, less than the default MPC margin. The upper arm is not listed: it stays
+/// well above the belt.
 pub fn meka_arm_points() -> Vec<ArmPoint> {
     vec![
-        ArmPoint::new("hand_tcp", [0.0, 0.0, -0.005], 0.06),
-        ArmPoint::new("palm", [0.0, 0.0, -0.07], 0.06),
+        ArmPoint::new("hand_tcp", [0.0, 0.0, -0.005], 0.055),
+        ArmPoint::new("palm", [0.0, 0.0, -0.095], 0.065),
+        ArmPoint::new("palm", [0.0, 0.0, -0.035], 0.065),
+        ArmPoint::new("palm", [-0.065, 0.028, -0.03], 0.045),
         ArmPoint::new("wrist_RIGHT", [0.0, 0.0, 0.0], 0.055),
         ArmPoint::new("wrist_RIGHT", [0.0, 0.0, 0.11], 0.05),
         ArmPoint::new("wrist_RIGHT", [0.0, 0.0, 0.22], 0.05),

@@ -245,12 +245,26 @@ pub(crate) struct CommandLimits {
 
 /// Limits a velocity command per joint: acceleration from `v_prev`, the velocity limit, and
 /// the joint limits (shrunk by the margin) after one period.
-pub(crate) fn limit_command(arm: &ArmModel, q: &[f64], v: &mut [f64], v_prev: &[f64], lim: CommandLimits) {
+pub(crate) fn limit_command(
+    arm: &ArmModel,
+    q: &[f64],
+    v: &mut [f64],
+    v_prev: &[f64],
+    lim: CommandLimits,
+) {
     for (k, j) in arm.chain.joints.iter().enumerate() {
-        let (vmax, dv) = (j.velocity * lim.velocity_scale, j.acceleration * lim.acceleration_scale * lim.dt);
-        let mut x = v[k].clamp(v_prev[k] - dv, v_prev[k] + dv).clamp(-vmax, vmax);
+        let (vmax, dv) = (
+            j.velocity * lim.velocity_scale,
+            j.acceleration * lim.acceleration_scale * lim.dt,
+        );
+        let mut x = v[k]
+            .clamp(v_prev[k] - dv, v_prev[k] + dv)
+            .clamp(-vmax, vmax);
         // Never further past a limit than the joint already is.
-        let (lo, hi) = ((j.lower + lim.margin).min(q[k]), (j.upper - lim.margin).max(q[k]));
+        let (lo, hi) = (
+            (j.lower + lim.margin).min(q[k]),
+            (j.upper - lim.margin).max(q[k]),
+        );
         x = x.clamp((lo - q[k]) / lim.dt, (hi - q[k]) / lim.dt);
         v[k] = x;
     }
@@ -335,7 +349,18 @@ impl Tracker for IkTracker {
             })
             .fold(1.0, f64::min);
         v.iter_mut().for_each(|x| *x *= scale);
-        limit_command(&self.arm, q, &mut v, &self.v_prev, CommandLimits { dt, velocity_scale: self.cfg.velocity_scale, acceleration_scale: self.cfg.acceleration_scale, margin: self.cfg.joint_limit_margin_rad });
+        limit_command(
+            &self.arm,
+            q,
+            &mut v,
+            &self.v_prev,
+            CommandLimits {
+                dt,
+                velocity_scale: self.cfg.velocity_scale,
+                acceleration_scale: self.cfg.acceleration_scale,
+                margin: self.cfg.joint_limit_margin_rad,
+            },
+        );
         self.v_prev = v.clone();
         let next_q: Vec<f64> = q.iter().zip(&v).map(|(a, b)| a + b * dt).collect();
         Ok(TrackerStep {
@@ -426,7 +451,18 @@ mod tests {
         let q = [0.5, 0.2, 0.0, 0.01, 0.0, 0.0, 0.0];
         let mut v = vec![10.0, -10.0, 0.0, -10.0, 0.0, 0.0, 0.0];
         let v_prev = vec![j[0].velocity, 0.0, 0.0, -j[3].velocity * 0.9, 0.0, 0.0, 0.0];
-        limit_command(&arm, &q, &mut v, &v_prev, CommandLimits { dt: 0.05, velocity_scale: 0.9, acceleration_scale: 0.9, margin: 0.0 });
+        limit_command(
+            &arm,
+            &q,
+            &mut v,
+            &v_prev,
+            CommandLimits {
+                dt: 0.05,
+                velocity_scale: 0.9,
+                acceleration_scale: 0.9,
+                margin: 0.0,
+            },
+        );
         assert!((v[0] - 0.9 * j[0].velocity).abs() < 1e-12, "velocity limit");
         assert!(
             (v[1] + 0.9 * j[1].acceleration * 0.05).abs() < 1e-12,

@@ -7,15 +7,19 @@ use ct_control::{
     ArmModel, BoxObstacle, IkTrackerConfig, MpcConfig, SolveStatus, Tracker, TrackerStep,
     constant_velocity_reference, make_tracker,
 };
-use ct_types::Vec3;
+use ct_scene::RobotModel;
+use ct_types::{Shape, Vec3, na};
 
-fn arm() -> ArmModel {
-    let model = ct_scene::load_robot(
+fn meka() -> RobotModel {
+    ct_scene::load_robot(
         &ct_scene::embedded::source(),
         "robots/meka/meka.urdf".as_ref(),
     )
-    .unwrap_or_else(|e| panic!("{e}"));
-    ArmModel::meka_right_arm(&model).expect("arm")
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn arm() -> ArmModel {
+    ArmModel::meka_right_arm(&meka()).expect("arm")
 }
 
 /// The belt's bounding box in `worlds/meka_conveyor.toml`: 0.30 m wide along x about 0.55 m,
@@ -96,6 +100,101 @@ fn min_clearance(arm: &ArmModel, run: &Run, obstacle: &BoxObstacle) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// Smallest clearance of the hand's, wrist's and forearm's collision shapes (their surfaces
+/// sampled every 4 mm, so at most about 3 mm too large) to `obstacle` over the run.
+/// `full` holds the positions of the joints outside the arm (URDF order).
+fn min_shape_clearance(
+    model: &RobotModel,
+    full: &[f64],
+    arm: &ArmModel,
+    run: &Run,
+    obstacle: &BoxObstacle,
+) -> f64 {
+    let links = [
+        "elbowclevis_RIGHT",
+        "wrist_RIGHT",
+        "w_differential_RIGHT",
+        "handmount_RIGHT",
+        "palm",
+        "hand_finger_left",
+        "hand_finger_right",
+    ];
+    // Surface samples of every collision shape of those links, in their link frames.
+    let mut samples: Vec<(usize, Vec<Vec3>)> = Vec::new();
+    for name in links {
+        let li = model.link_index(name).expect("link");
+        for c in &model.links[li].collisions {
+            let local = surface_samples(&c.shape, 0.004);
+            samples.push((
+                li,
+                local
+                    .iter()
+                    .map(|p| (c.link_from_shape * na::Point3::from(*p)).coords)
+                    .collect(),
+            ));
+        }
+    }
+    let mut worst = f64::INFINITY;
+    for q in &run.q {
+        let mut full = model.complete_positions(full);
+        arm.chain.into_full(q, &mut full);
+        let fk = model.forward_kinematics(&full);
+        for (li, pts) in &samples {
+            for p in pts {
+                worst =
+                    worst.min(obstacle.signed_distance(&(fk[*li] * na::Point3::from(*p)).coords));
+            }
+        }
+    }
+    worst
+}
+
+/// Points on the surface of a box or cylinder, about `step` apart.
+fn surface_samples(shape: &Shape, step: f64) -> Vec<Vec3> {
+    let grid = |a: f64, b: f64| {
+        let n = ((b - a) / step).ceil().max(1.0) as usize;
+        (0..=n).map(move |i| a + (b - a) * i as f64 / n as f64)
+    };
+    let mut out = Vec::new();
+    match *shape {
+        Shape::Cuboid { half_extents: h } => {
+            for axis in 0..3 {
+                let (u, w) = ((axis + 1) % 3, (axis + 2) % 3);
+                for s in [-1.0, 1.0] {
+                    for a in grid(-h[u], h[u]) {
+                        for b in grid(-h[w], h[w]) {
+                            let mut p = Vec3::zeros();
+                            (p[axis], p[u], p[w]) = (s * h[axis], a, b);
+                            out.push(p);
+                        }
+                    }
+                }
+            }
+        }
+        Shape::Cylinder {
+            radius,
+            half_length,
+        } => {
+            let n = ((std::f64::consts::TAU * radius / step).ceil() as usize).max(8);
+            for z in grid(-half_length, half_length) {
+                for k in 0..n {
+                    let t = std::f64::consts::TAU * k as f64 / n as f64;
+                    out.push(Vec3::new(radius * t.cos(), radius * t.sin(), z));
+                }
+            }
+            for r in grid(0.0, radius) {
+                for k in 0..n {
+                    let t = std::f64::consts::TAU * k as f64 / n as f64;
+                    out.push(Vec3::new(r * t.cos(), r * t.sin(), half_length));
+                    out.push(Vec3::new(r * t.cos(), r * t.sin(), -half_length));
+                }
+            }
+        }
+        _ => panic!("the Meka's arm has boxes and cylinders only"),
+    }
+    out
+}
+
 /// Every command within the velocity and acceleration limits (the trackers' 0.9 share of the
 /// URDF's) and every position within the joint limits.
 fn assert_within_limits(arm: &ArmModel, run: &Run, dt: f64) {
@@ -140,14 +239,14 @@ fn rms_error(arm: &ArmModel, run: &Run, from: usize, count: impl Fn(Vec3) -> boo
     )
 }
 
-/// Fig. 7a: from above the belt's near edge the reference dips in a V to 3 cm above the belt
-/// top at its edge (inside the box inflated for the hand's sphere and the margin) and rises
-/// again, 0.2 m along the belt each way at 5 cm/s.
+/// Fig. 7a: from above the belt's near edge the reference dips in a V to 2 cm inside the belt's
+/// box (1 cm below its top, 2 cm in from its edge) and rises again, 0.2 m along the belt each
+/// way at about 5 cm/s.
 fn dip(t: f64) -> Vec3 {
     let (a, m, b) = (
-        Vec3::new(0.36, -0.40, 1.05),
-        Vec3::new(0.36, -0.20, 0.88),
-        Vec3::new(0.36, 0.0, 1.05),
+        Vec3::new(0.40, -0.40, 1.05),
+        Vec3::new(0.42, -0.20, 0.84),
+        Vec3::new(0.40, 0.0, 1.05),
     );
     let leg = (m - a).norm() / 0.05;
     let t = (t - 2.0).max(0.0);
@@ -162,18 +261,38 @@ fn dip(t: f64) -> Vec3 {
 
 #[test]
 fn the_mpc_keeps_the_arm_out_of_the_belt_box_where_ik_enters_it() {
-    let arm = arm();
+    // Upright, no part of the arm reaches the belt's box (its near top edge is 0.82 m from the
+    // shoulder, the finger tips 0.80 m at most): the torso leans forward 10° (the slave joint
+    // doubles it at the shoulders) for the arm to reach into it.
+    let model = meka();
+    let torso = model
+        .positions_from_names([("m3joint_mt3_j1", 10f64.to_radians())])
+        .expect("torso");
+    let arm = ArmModel::new(
+        &model,
+        "upper",
+        "hand_tcp",
+        &torso,
+        ct_control::meka_arm_points(),
+    )
+    .expect("arm");
     let belt = belt();
     let cfg = MpcConfig::default();
-    let periods = 240;
-    let mut mpc = tracker("mpc");
+    let periods = 300;
+    let mut mpc =
+        make_tracker("mpc", arm.clone(), cfg.clone(), IkTrackerConfig::default()).expect("mpc");
     let with_mpc = run(mpc.as_mut(), ready(), periods, &[belt], dip);
-    let mut ik = tracker("ik");
+    let mut ik =
+        make_tracker("ik", arm.clone(), cfg.clone(), IkTrackerConfig::default()).expect("ik");
     let with_ik = run(ik.as_mut(), ready(), periods, &[belt], dip);
 
     let (c_mpc, c_ik) = (
         min_clearance(&arm, &with_mpc, &belt),
         min_clearance(&arm, &with_ik, &belt),
+    );
+    let (s_mpc, s_ik) = (
+        min_shape_clearance(&model, &torso, &arm, &with_mpc, &belt),
+        min_shape_clearance(&model, &torso, &arm, &with_ik, &belt),
     );
     let tcp_r = arm.points().next().map(|p| p.radius).unwrap_or(0.0);
     // Where the reference leaves the hand's sphere room (clearance ≥ margin + 1 cm), after a
@@ -198,7 +317,7 @@ fn the_mpc_keeps_the_arm_out_of_the_belt_box_where_ik_enters_it() {
         .filter(|s| s.constraints.iter().any(|c| c.binding))
         .count();
     println!(
-        "Fig. 7a dip: min sphere clearance MPC {c_mpc:.4} m (margin {}), IK {c_ik:.4} m; tracking RMS where feasible MPC {rms:.4} m over {counted} periods (IK {rms_ik:.4} m); {bound} periods with a binding face; {worst_status} infeasible periods; at most {iters} iterations",
+        "Fig. 7a dip: min sphere clearance MPC {c_mpc:.4} m (margin {}), IK {c_ik:.4} m; min collision-shape clearance MPC {s_mpc:.4} m, IK {s_ik:.4} m; tracking RMS where feasible MPC {rms:.4} m over {counted} periods (IK {rms_ik:.4} m); {bound} periods with a binding face; {worst_status} infeasible periods; at most {iters} iterations",
         cfg.margin_m
     );
     assert!(
@@ -206,8 +325,12 @@ fn the_mpc_keeps_the_arm_out_of_the_belt_box_where_ik_enters_it() {
         "the MPC's arm came within {c_mpc} m of the belt box"
     );
     assert!(
-        c_ik < 0.0,
-        "the IK baseline was expected to enter the box, its clearance stayed {c_ik} m"
+        s_mpc > 0.0,
+        "the MPC's hand or forearm collision shapes touched the belt box ({s_mpc} m)"
+    );
+    assert!(
+        c_ik < 0.0 && s_ik < 0.0,
+        "the IK baseline was expected to enter the box, its clearances stayed {c_ik} m (spheres) and {s_ik} m (shapes)"
     );
     assert!(bound > 0, "the box constraint never bound");
     assert!(

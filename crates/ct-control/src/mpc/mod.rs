@@ -32,8 +32,8 @@ use ct_types::{Vec3, na};
 use crate::arm::ArmModel;
 use crate::error::ControlError;
 use crate::tracker::{
-    CommandLimits, ConstraintFace, SolveStatus, Tracker, TrackerStep, check_inputs, check_period_and_scales,
-    limit_command,
+    CommandLimits, ConstraintFace, SolveStatus, Tracker, TrackerStep, check_inputs,
+    check_period_and_scales, limit_command,
 };
 use qp::Qp;
 
@@ -244,7 +244,12 @@ impl MpcTracker {
     /// Braking at the acceleration limits toward rest, within the joint limits.
     fn brake(&self, q: &[f64]) -> Vec<f64> {
         let mut v = vec![0.0; q.len()];
-        let lim = CommandLimits { dt: self.cfg.period_s, velocity_scale: self.cfg.velocity_scale, acceleration_scale: self.cfg.acceleration_scale, margin: self.cfg.joint_limit_margin_rad };
+        let lim = CommandLimits {
+            dt: self.cfg.period_s,
+            velocity_scale: self.cfg.velocity_scale,
+            acceleration_scale: self.cfg.acceleration_scale,
+            margin: self.cfg.joint_limit_margin_rad,
+        };
         limit_command(&self.arm, q, &mut v, &self.v_prev, lim);
         v
     }
@@ -304,6 +309,17 @@ impl Tracker for MpcTracker {
         let lin: Vec<_> = bars.iter().map(|qb| self.arm.kinematics(qb)).collect();
         let radii: Vec<f64> = self.arm.points().map(|p| p.radius).collect();
 
+        // How far each joint can have moved after k periods (k = 0…N) under the velocity and
+        // acceleration limits: rows that cannot bind within that reach are left out, which
+        // changes no solution and keeps the problem small.
+        let mut travel = vec![vec![0.0; n]; nh + 1];
+        for k in 1..=nh {
+            for j in 0..n {
+                let speed = (v_prev[j].abs() + k as f64 * dvmax[j]).min(vmax[j]);
+                travel[k][j] = travel[k - 1][j] + speed * dt;
+            }
+        }
+
         // Variables: v_k at k·n + j (k = 0…N−1); q_k at (N + k − 1)·n + j (k = 1…N).
         let vi = |k: usize, j: usize| k * n + j;
         let qi = |k: usize, j: usize| (nh + k - 1) * n + j;
@@ -353,9 +369,12 @@ impl Tracker for MpcTracker {
                     0.0
                 };
                 qp.equal(row, rhs);
-                // Velocity and acceleration (hard: v_k = v_{k−1} always meets them).
-                qp.le(vec![(vi(k, j), 1.0)], vmax[j], false);
-                qp.le(vec![(vi(k, j), -1.0)], vmax[j], false);
+                // Velocity and acceleration (hard: v_k = v_{k−1} always meets them). The
+                // velocity rows only where the acceleration rows let the joint reach the limit.
+                if v_prev[j].abs() + (k + 1) as f64 * dvmax[j] > vmax[j] {
+                    qp.le(vec![(vi(k, j), 1.0)], vmax[j], false);
+                    qp.le(vec![(vi(k, j), -1.0)], vmax[j], false);
+                }
                 if k == 0 {
                     qp.le(vec![(vi(0, j), 1.0)], v_prev[j] + dvmax[j], false);
                     qp.le(vec![(vi(0, j), -1.0)], dvmax[j] - v_prev[j], false);
@@ -364,13 +383,11 @@ impl Tracker for MpcTracker {
                     qp.le(vec![(vi(k, j), -1.0), (vi(k - 1, j), 1.0)], dvmax[j], false);
                 }
                 // Joint limits (soft: relaxed only when the hard problem is infeasible), where
-                // the joint can reach them by step k + 1 at its velocity limit (elsewhere the
-                // row could never bind).
-                let travel = (k + 1) as f64 * dt * vmax[j];
-                if q0[j] + travel >= hi[j] {
+                // the joint can reach them by step k + 1 (elsewhere the row could never bind).
+                if q0[j] + travel[k + 1][j] >= hi[j] {
                     qp.le(vec![(qi(k + 1, j), 1.0)], hi[j], true);
                 }
-                if q0[j] - travel <= lo[j] {
+                if q0[j] - travel[k + 1][j] <= lo[j] {
                     qp.le(vec![(qi(k + 1, j), -1.0)], -lo[j], true);
                 }
             }
@@ -388,9 +405,17 @@ impl Tracker for MpcTracker {
                 for k in 1..=nh {
                     let l = &lin[k - 1];
                     let jac = &l.point_jacobians[pi];
-                    let nj = jac.transpose() * normal;
                     let bound = need + (s0 + k as f64 * dt * cfg.escape_speed_mps).min(0.0);
                     let qb = &bars[k - 1];
+                    // The linearised centre ĉ = c̄ + J̄ (q_k − q̄) lies within `reach` of c₀.
+                    let reach = (l.points[pi] - c_now).norm()
+                        + (0..n)
+                            .map(|j| jac.column(j).norm() * (travel[k][j] + (qb[j] - q0[j]).abs()))
+                            .sum::<f64>();
+                    if normal.dot(c_now) - reach >= bound {
+                        continue;
+                    }
+                    let nj = jac.transpose() * normal;
                     let constant = normal.dot(&l.points[pi])
                         - nj.iter().zip(qb).map(|(a, x)| a * x).sum::<f64>();
                     let terms: Vec<(usize, f64)> = (0..n)

@@ -222,8 +222,8 @@ impl ArmModel {
 /// Spheres covering the Meka's hand, wrist and forearm in `meka.urdf` (whose collision shapes
 /// envelope the real A2 arm and H2 hand, fingers closed and straight): the finger tips about
 /// the tool point, the palm's upper and lower half, the thumb, the wrist joint and the middle
-/// and elbow end of the forearm. Each real surface point of those links lies within about
-/// 25 mm of a sphere, less than the default MPC margin. The upper arm is not listed: it stays
+/// and elbow end of the forearm. Every point of those links' collision shapes lies within
+/// 18 mm of a sphere (a test holds it under 25 mm), less than the default MPC margin. The upper arm is not listed: it stays
 /// well above the belt.
 pub fn meka_arm_points() -> Vec<ArmPoint> {
     vec![
@@ -277,6 +277,61 @@ mod tests {
         let fk = model.forward_kinematics(&[])[model.link_index("upper").expect("upper")]
             * arm.chain.forward(&q);
         assert!((fk.translation.vector - k.tcp).norm() < 1e-12);
+    }
+
+    /// Every point of the collision shapes of the Meka's forearm, wrist and hand (fingers
+    /// closed) lies within 25 mm of one of [`meka_arm_points`]' spheres, so spheres kept 30 mm
+    /// (the MPC's default margin) from an obstacle keep the shapes out of it.
+    #[test]
+    fn the_meka_spheres_cover_the_hand_and_forearm_shapes() {
+        let model = meka();
+        let arm = ArmModel::meka_right_arm(&model).expect("arm");
+        let q = [0.3, 0.2, 0.1, 0.9, 0.4, 0.3, -0.2];
+        let mut full = vec![0.0; model.joints.len()];
+        arm.chain.into_full(&q, &mut full);
+        let fk = model.forward_kinematics(&full);
+        let k = arm.kinematics(&q);
+        let radii: Vec<f64> = arm.points().map(|p| p.radius).collect();
+        let mut worst = (0.0f64, "");
+        for link in [
+            "wrist_RIGHT",
+            "w_differential_RIGHT",
+            "handmount_RIGHT",
+            "palm",
+            "hand_finger_left",
+            "hand_finger_right",
+        ] {
+            let li = model.link_index(link).expect("link");
+            for c in &model.links[li].collisions {
+                // The shape's corners and rim points are where it reaches farthest.
+                let mesh = c.shape.to_trimesh();
+                for p in &mesh.positions {
+                    let x = fk[li]
+                        * c.link_from_shape
+                        * na::Point3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+                    let d = k
+                        .points
+                        .iter()
+                        .zip(&radii)
+                        .map(|(c, r)| (x.coords - c).norm() - r)
+                        .fold(f64::INFINITY, f64::min);
+                    if d > worst.0 {
+                        worst = (d, link);
+                    }
+                }
+            }
+        }
+        println!(
+            "farthest shape point outside the spheres: {:.1} mm ({})",
+            worst.0 * 1e3,
+            worst.1
+        );
+        assert!(
+            worst.0 <= 0.025,
+            "a point of {} lies {:.1} mm outside every sphere",
+            worst.1,
+            worst.0 * 1e3
+        );
     }
 
     #[test]

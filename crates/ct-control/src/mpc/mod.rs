@@ -3,8 +3,9 @@
 //! follows a moving target at a stand-off and stays out of the conveyor's bounding box).
 //!
 //! Each control period of length `dt` it solves, over a horizon of `N` periods, the QP in the
-//! joint velocities `v₀…v_{N−1}` (held over each period) and the joint positions
-//! `q₁…q_N` they lead to (`q_{k+1} = q_k + dt·v_k`, equality rows; `q₀` is measured):
+//! joint velocities `v₀…v_{N−1}` (held over each period), carried as the joint positions
+//! `q₁…q_N` they lead to (`q_{k+1} = q_k + dt·v_k`, `q₀` measured: an invertible change of
+//! variables that leaves the QP without equality rows):
 //!
 //! ```text
 //! min Σₖ wₖ‖p̂ₖ(q_k) − r_k‖² + w_v Σ‖v_k‖² + w_a Σ‖(v_k − v_{k−1})/dt‖² + w_n Σ‖N_k(q_k − q_rest)‖²
@@ -320,10 +321,34 @@ impl Tracker for MpcTracker {
             }
         }
 
-        // Variables: v_k at k·n + j (k = 0…N−1); q_k at (N + k − 1)·n + j (k = 1…N).
-        let vi = |k: usize, j: usize| k * n + j;
-        let qi = |k: usize, j: usize| (nh + k - 1) * n + j;
-        let mut qp = Qp::new(2 * n * nh);
+        // Variables: the joint velocities v₀…v_{N−1}, carried as the positions q₁…q_N they
+        // reach (q_{k+1} = q_k + dt·v_k with q₀ measured, an invertible change of variables that
+        // needs no equality rows): q_k at (k − 1)·n + j. v_k is the expression `vel(k, j)`.
+        let qi = |k: usize, j: usize| (k - 1) * n + j;
+        let vel = |k: usize, j: usize| -> (Vec<(usize, f64)>, f64) {
+            if k == 0 {
+                (vec![(qi(1, j), 1.0 / dt)], -q0[j] / dt)
+            } else {
+                (vec![(qi(k + 1, j), 1.0 / dt), (qi(k, j), -1.0 / dt)], 0.0)
+            }
+        };
+        // v_k − v_{k−1} (v_{−1} the last command).
+        let dvel = |k: usize, j: usize| -> (Vec<(usize, f64)>, f64) {
+            let (mut t, c) = vel(k, j);
+            if k == 0 {
+                return (t, c - v_prev[j]);
+            }
+            let (t1, c1) = vel(k - 1, j);
+            for (col, a) in t1 {
+                match t.iter_mut().find(|e| e.0 == col) {
+                    Some(e) => e.1 -= a,
+                    None => t.push((col, -a)),
+                }
+            }
+            (t, c - c1)
+        };
+        let neg = |t: &[(usize, f64)]| t.iter().map(|&(c, a)| (c, -a)).collect::<Vec<_>>();
+        let mut qp = Qp::new(n * nh);
         let qcols = |k: usize| (0..n).map(|j| qi(k, j)).collect::<Vec<_>>();
         for k in 1..=nh {
             // Tracking: w‖J q_k + (p̄ − J q̄) − r‖².
@@ -348,40 +373,22 @@ impl Tracker for MpcTracker {
                 }
             }
         }
+        let wa = cfg.acceleration_weight / (dt * dt);
         for k in 0..nh {
             for j in 0..n {
                 // Effort and smoothness.
-                qp.add_p(vi(k, j), vi(k, j), 2.0 * cfg.velocity_weight);
-                let wa = cfg.acceleration_weight / (dt * dt);
-                qp.add_p(vi(k, j), vi(k, j), 2.0 * wa);
-                if k == 0 {
-                    qp.add_c(vi(0, j), -2.0 * wa * v_prev[j]);
-                } else {
-                    qp.add_p(vi(k - 1, j), vi(k - 1, j), 2.0 * wa);
-                    qp.add_p(vi(k - 1, j), vi(k, j), -2.0 * wa);
-                }
-                // Dynamics: q_{k+1} − q_k − dt v_k = 0.
-                let mut row = vec![(qi(k + 1, j), 1.0), (vi(k, j), -dt)];
-                let rhs = if k == 0 {
-                    q0[j]
-                } else {
-                    row.push((qi(k, j), -1.0));
-                    0.0
-                };
-                qp.equal(row, rhs);
+                let (tv, cv) = vel(k, j);
+                let (ta, ca) = dvel(k, j);
+                qp.add_square(&tv, cv, cfg.velocity_weight);
+                qp.add_square(&ta, ca, wa);
                 // Velocity and acceleration (hard: v_k = v_{k−1} always meets them). The
                 // velocity rows only where the acceleration rows let the joint reach the limit.
                 if v_prev[j].abs() + (k + 1) as f64 * dvmax[j] > vmax[j] {
-                    qp.le(vec![(vi(k, j), 1.0)], vmax[j], false);
-                    qp.le(vec![(vi(k, j), -1.0)], vmax[j], false);
+                    qp.le(tv.clone(), vmax[j] - cv, false);
+                    qp.le(neg(&tv), vmax[j] + cv, false);
                 }
-                if k == 0 {
-                    qp.le(vec![(vi(0, j), 1.0)], v_prev[j] + dvmax[j], false);
-                    qp.le(vec![(vi(0, j), -1.0)], dvmax[j] - v_prev[j], false);
-                } else {
-                    qp.le(vec![(vi(k, j), 1.0), (vi(k - 1, j), -1.0)], dvmax[j], false);
-                    qp.le(vec![(vi(k, j), -1.0), (vi(k - 1, j), 1.0)], dvmax[j], false);
-                }
+                qp.le(ta.clone(), dvmax[j] - ca, false);
+                qp.le(neg(&ta), dvmax[j] + ca, false);
                 // Joint limits (soft: relaxed only when the hard problem is infeasible), where
                 // the joint can reach them by step k + 1 (elsewhere the row could never bind).
                 if q0[j] + travel[k + 1][j] >= hi[j] {
@@ -481,7 +488,7 @@ impl Tracker for MpcTracker {
         };
         let (velocity, plan, binding) = match &solution {
             Some(x) => {
-                let mut v: Vec<f64> = (0..n).map(|j| x[vi(0, j)]).collect();
+                let mut v: Vec<f64> = (0..n).map(|j| (x[qi(1, j)] - q0[j]) / dt).collect();
                 // Interior-point solutions sit a hair inside or outside their bounds: clip
                 // the command onto the limits it was solved under.
                 for j in 0..n {

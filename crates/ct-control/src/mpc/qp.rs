@@ -1,10 +1,8 @@
-//! A small sparse QP front end over clarabel: rows and quadratic terms added one by one,
-//! equalities and inequalities kept apart, and "soft" inequality rows that a relaxed solve
-//! may violate at a price (the least-violating solution when the hard problem is
-//! infeasible).
+//! A small sparse QP front end over clarabel: rows and quadratic terms added one by one, and
+//! "soft" rows that a relaxed solve may violate at a price (the least-violating solution when
+//! the hard problem is infeasible).
 //!
-//! The problem is `min ½ xᵀPx + cᵀx` subject to `A_eq x = b_eq` and `A x ≤ b`; with
-//! relaxation each soft row `a·x ≤ b` becomes `a·x − s ≤ b`, `s ≥ 0`, and the objective gains
+//! The problem is `min ½ xᵀPx + cᵀx` subject to `A x ≤ b`; with relaxation each soft row `a·x ≤ b` becomes `a·x − s ≤ b`, `s ≥ 0`, and the objective gains
 //! `ρ₁ s + ρ₂ s²`.
 
 use clarabel::algebra::CscMatrix;
@@ -25,7 +23,6 @@ pub(crate) struct Qp {
     /// Upper-triangle entries of P, (row, col, value), duplicates summed.
     p: Vec<(usize, usize, f64)>,
     c: Vec<f64>,
-    eq: Vec<Row>,
     le: Vec<Row>,
 }
 
@@ -93,13 +90,15 @@ impl Qp {
         }
     }
 
-    /// Adds the equality `terms·x = rhs`.
-    pub fn equal(&mut self, terms: Vec<(usize, f64)>, rhs: f64) {
-        self.eq.push(Row {
-            terms,
-            rhs,
-            soft: false,
-        });
+    /// Adds `w·(terms·x + constant)²` (distinct columns in `terms`).
+    pub fn add_square(&mut self, terms: &[(usize, f64)], constant: f64, w: f64) {
+        for (a, &(i, ci)) in terms.iter().enumerate() {
+            self.add_p(i, i, 2.0 * w * ci * ci);
+            self.add_c(i, 2.0 * w * constant * ci);
+            for &(j, cj) in &terms[a + 1..] {
+                self.add_p(i, j, 2.0 * w * ci * cj);
+            }
+        }
     }
 
     /// Adds the inequality `terms·x ≤ rhs`; returns its index among the inequalities.
@@ -119,9 +118,8 @@ impl Qp {
         self.p.iter().all(|t| t.2.is_finite())
             && self.c.iter().all(|v| v.is_finite())
             && self
-                .eq
+                .le
                 .iter()
-                .chain(&self.le)
                 .all(|r| r.rhs.is_finite() && r.terms.iter().all(|t| t.1.is_finite()))
     }
 
@@ -141,18 +139,17 @@ impl Qp {
         let mut c = self.c.clone();
         c.resize(nx, 0.0);
         let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nx];
-        let mut b = Vec::with_capacity(self.eq.len() + self.le.len() + soft.len());
-        for (r, row) in self.eq.iter().chain(&self.le).enumerate() {
+        let mut b = Vec::with_capacity(self.le.len() + soft.len());
+        for (r, row) in self.le.iter().enumerate() {
             for &(j, a) in &row.terms {
                 cols[j].push((r, a));
             }
             b.push(row.rhs);
         }
         if let Some((rho1, rho2)) = relax {
-            let m0 = self.eq.len();
             for (k, &r) in soft.iter().enumerate() {
                 let s = self.n + k;
-                cols[s].push((m0 + r, -1.0));
+                cols[s].push((r, -1.0));
                 cols[s].push((b.len(), -1.0));
                 b.push(0.0);
                 c[s] = rho1;
@@ -162,10 +159,7 @@ impl Qp {
         let m = b.len();
         let a = csc_from_columns(m, &cols);
         let pm = csc_upper(nx, &p);
-        let cones = [
-            SupportedConeT::ZeroConeT(self.eq.len()),
-            SupportedConeT::NonnegativeConeT(m - self.eq.len()),
-        ];
+        let cones = [SupportedConeT::NonnegativeConeT(m)];
         let settings = DefaultSettings {
             verbose: false,
             max_iter: max_iterations,
@@ -174,6 +168,9 @@ impl Qp {
             tol_gap_abs: 1e-7,
             tol_gap_rel: 1e-7,
             tol_feas: 1e-7,
+            // The KKT systems are small and well scaled: iterative refinement cost a quarter of
+            // the solve time and changed no result in the tracking tests.
+            iterative_refinement_enable: false,
             ..DefaultSettings::default()
         };
         let mut solver =
@@ -242,13 +239,14 @@ mod tests {
 
     #[test]
     fn a_box_constrained_qp_and_its_relaxation() {
-        // min (x0 − 2)² + (x1 − 1)² s.t. x0 + x1 ≤ 1 (soft), x0 − x1 = 0.
+        // min (x0 − 2)² + (x1 − 1)² s.t. x0 + x1 ≤ 1 (soft), x0 − x1 = 0 (two hard rows).
         let mut qp = Qp::new(2);
         qp.add_p(0, 0, 2.0);
         qp.add_p(1, 1, 2.0);
         qp.add_c(0, -4.0);
         qp.add_c(1, -2.0);
-        qp.equal(vec![(0, 1.0), (1, -1.0)], 0.0);
+        qp.le(vec![(0, 1.0), (1, -1.0)], 0.0, false);
+        qp.le(vec![(0, -1.0), (1, 1.0)], 0.0, false);
         let row = qp.le(vec![(0, 1.0), (1, 1.0)], 1.0, true);
         let s = qp.solve(None, 50).expect("solved");
         assert!(

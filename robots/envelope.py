@@ -1,6 +1,7 @@
 """Collision shapes of our own that envelope a link's real mesh: a few boxes and cylinders,
-axis-aligned in the link frame, found by splitting the mesh greedily where that saves the
-most volume. Used by generate_urdfs.py for the Meka arm and hand; reads binary STL and the
+axis-aligned in the link frame, found by splitting the mesh greedily at the planes that most
+lower how far the worst piece's shape reaches beyond the mesh's convex hull. Used by
+generate_urdfs.py for the Meka arm and hand; reads binary STL and the
 reference URDF's joint and collision origins, and never copies a mesh.
 
 Every mesh triangle is clipped at the split planes, so each piece's shape holds its part of

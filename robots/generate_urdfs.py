@@ -88,6 +88,8 @@ def meka_envelopes():
     other half, so at opening 0 our hand holds the whole real hand. Also prints each fit's
     worst reach beyond the real mesh's convex hull."""
     root = os.environ.get('MEKA_DESCRIPTION', '../../shared/reference/meka/meka_description')
+    if not os.path.isfile(f'{root}/robots/uta.urdf'):
+        raise SystemExit(f'generate_urdfs.py: the Meka arm shapes are fitted to the real meshes, and {root}/robots/uta.urdf is missing (set MEKA_DESCRIPTION)')
     ref = envelope.Reference(f'{root}/robots/uta.urdf', root)
     out = {}
     def fitted(key, tris):

@@ -24,8 +24,13 @@ fn setup(horizon: usize) -> (MpcTracker, Vec<f64>, Vec<Vec3>, BoxObstacle) {
         ct_control::meka_arm_points(),
     )
     .expect("arm");
-    let belt = BoxObstacle::from_corners(Vec3::new(0.40, -0.80, 0.0), Vec3::new(0.70, 0.80, 0.85))
-        .expect("box");
+    let yaw = ct_types::UnitQuat::from_axis_angle(&Vec3::z_axis(), std::f64::consts::FRAC_PI_2);
+    let belt = BoxObstacle::new(
+        Vec3::new(0.55, 0.0, 0.425),
+        yaw,
+        Vec3::new(0.80, 0.17, 0.425),
+    )
+    .expect("box");
     let mut mpc = MpcTracker::new(
         arm,
         MpcConfig {

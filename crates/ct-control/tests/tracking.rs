@@ -22,11 +22,17 @@ fn arm() -> ArmModel {
     ArmModel::meka_right_arm(&meka()).expect("arm")
 }
 
-/// The belt's bounding box in `worlds/meka_conveyor.toml`: 0.30 m wide along x about 0.55 m,
-/// 1.6 m long along y, from the floor to its top at 0.85 m.
+/// The conveyor's bounding box in `worlds/meka_conveyor.toml`, in its own frame (yawed 90°:
+/// its length runs along world y): 1.6 m long, the 0.30 m belt on a frame 2 cm wider each side
+/// (as ct-physics builds it), from the floor to the belt top at 0.85 m, centred 0.55 m ahead.
 fn belt() -> BoxObstacle {
-    BoxObstacle::from_corners(Vec3::new(0.40, -0.80, 0.0), Vec3::new(0.70, 0.80, 0.85))
-        .expect("box")
+    let yaw = ct_types::UnitQuat::from_axis_angle(&Vec3::z_axis(), std::f64::consts::FRAC_PI_2);
+    BoxObstacle::new(
+        Vec3::new(0.55, 0.0, 0.425),
+        yaw,
+        Vec3::new(0.80, 0.17, 0.425),
+    )
+    .expect("box")
 }
 
 /// The world's ready pose: j0 = 30°, j1 = 10°, j3 = 60°.
@@ -239,9 +245,9 @@ fn rms_error(arm: &ArmModel, run: &Run, from: usize, count: impl Fn(Vec3) -> boo
     )
 }
 
-/// Fig. 7a: from above the belt's near edge the reference dips in a V to 2 cm inside the belt's
-/// box (1 cm below its top, 2 cm in from its edge) and rises again, 0.2 m along the belt each
-/// way at about 5 cm/s.
+/// Fig. 7a: from above the belt's near edge the reference dips in a V to 1 cm below the belt
+/// top, 2 cm in from the belt's edge (inside the conveyor's box), and rises again, 0.2 m along
+/// the belt each way at about 5 cm/s.
 fn dip(t: f64) -> Vec3 {
     let (a, m, b) = (
         Vec3::new(0.40, -0.40, 1.05),

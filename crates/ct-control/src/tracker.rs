@@ -3,7 +3,18 @@
 //! keeps the arm out of obstacle boxes; [`IkTracker`], the baseline, aims the tool point
 //! straight at the reference with damped least squares and knows no obstacle. A cell picks
 //! one by name with [`make_tracker`].
-
+//!
+//! # Driving a cell's position servos
+//! Every control period (`period_s`, 50 ms by default: 12 physics steps at 240 Hz) the cell
+//! passes the measured arm joints (`arm.chain.from_full(..)`), the tool positions wanted one,
+//! two, … `horizon()` periods ahead in the robot's base frame (a target's stand-off point
+//! predicted at constant velocity: [`constant_velocity_reference`]) and the obstacle boxes.
+//! The command `velocity` is held for the period. For position servos, integrate it from the
+//! last *commanded* positions (not the measured ones, so servo lag does not accumulate) into
+//! a ramp `q_c(t) = q_c(t₀) + v·(t − t₀)`, and at each physics step command
+//! `q_c(t) + v·|v|/(2·a) + v·h/2` (`a` the servo's acceleration limit, `h` the physics step):
+//! a setpoint generator that plans to stop at its goal then moves at `v` instead of braking.
+//! Commanding `next_q` once per period also works, with a few millimetres more lag.
 use ct_types::{Vec3, na};
 
 use crate::arm::ArmModel;

@@ -18,10 +18,34 @@
 //! the measured joints where no plan fits). `N_k` projects onto the Jacobian's null space, so
 //! the posture pull toward `q_rest` (the first posture seen) never competes with tracking.
 //! `v_{−1}` is the last command. The face `f` and its half-space are chosen per sphere and
-//! obstacle ([`obstacle`] explains the choice and its failure modes). The QP is solved with
-//! clarabel. When it is infeasible, the obstacle and joint-limit rows are relaxed with priced
+//! obstacle (see *Outside a box* below). Rows that cannot bind within the horizon (a joint
+//! or sphere farther from its bound than the velocity and acceleration limits let it move)
+//! are left out, which changes no solution. The QP is solved with clarabel. When it is
+//! infeasible, the obstacle and joint-limit rows are relaxed with priced
 //! slacks and the least-violating solution is commanded ([`SolveStatus::Relaxed`]); if even
 //! that fails the arm brakes ([`SolveStatus::Stopped`]). It never panics on its inputs.
+//!
+//! # Outside a box
+//!
+//! The outside of a box is not convex, so a QP cannot hold it. Each solve picks, per
+//! constrained point, the face whose plane the point is farthest beyond (the largest of the
+//! six face distances; with hysteresis, the face of the last solve unless another is better
+//! by more than a set amount) and constrains the predicted point to the half-space beyond
+//! that face, inflated by the point's radius and the margin. Every point of that half-space
+//! is outside the inflated box, so the constraint is safe; it is also conservative. Failure
+//! modes:
+//! - **No way around.** A half-space is a wall as wide as the world: a point above the belt
+//!   may slide over it but cannot, within one solve, go round its side, even where that is
+//!   shorter. It can change side only when it has moved to where another face is best.
+//! - **Chattering at edges.** Near an edge or corner two faces are nearly equally good; the
+//!   choice can flip from one period to the next. The hysteresis damps this.
+//! - **Between the points.** Only the listed spheres are held out; an edge of the box can
+//!   still slip between two spheres if they do not overlap along the link.
+//! - **Inside.** A point already inside the inflated box has no separating face; the face of
+//!   least penetration is chosen and the bound ramps out from where the point is (see
+//!   `MpcConfig::escape_speed_mps`) so the problem stays feasible.
+//! - **Linearisation.** The constraint holds the *linearised* point; the executed point can
+//!   differ by the second-order error of one period's motion (sub-millimetre at 20 Hz).
 
 mod obstacle;
 mod qp;

@@ -1,25 +1,6 @@
 //! Oriented boxes to keep out of, and the convex stand-in the MPC uses for "outside a box":
-//! the half-space beyond one face.
-//!
-//! The outside of a box is not convex, so a QP cannot hold it. Each solve picks, per
-//! constrained point, the face whose plane the point is farthest beyond (the largest of the
-//! six face distances; with hysteresis, the face of the last solve unless another is better
-//! by more than a set amount) and constrains the predicted point to the half-space beyond
-//! that face, inflated by the point's radius and the margin. Every point of that half-space
-//! is outside the inflated box, so the constraint is safe; it is also conservative. Failure
-//! modes:
-//! - **No way around.** A half-space is a wall as wide as the world: a point above the belt
-//!   may slide over it but cannot, within one solve, go round its side, even where that is
-//!   shorter. It can change side only when it has moved to where another face is best.
-//! - **Chattering at edges.** Near an edge or corner two faces are nearly equally good; the
-//!   choice can flip from one period to the next. The hysteresis damps this.
-//! - **Between the points.** Only the listed spheres are held out; an edge of the box can
-//!   still slip between two spheres if they do not overlap along the link.
-//! - **Inside.** A point already inside the inflated box has no separating face; the face of
-//!   least penetration is chosen and the bound ramps out from where the point is (see
-//!   `MpcConfig::escape_speed_mps`) so the problem stays feasible.
-//! - **Linearisation.** The constraint holds the *linearised* point; the executed point can
-//!   differ by the second-order error of one period's motion (sub-millimetre at 20 Hz).
+//! the half-space beyond one face. The choice of face and its failure modes are described in
+//! the `mpc` module's documentation.
 
 use ct_types::{Iso3, UnitQuat, Vec3, na};
 

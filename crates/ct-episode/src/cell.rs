@@ -36,6 +36,8 @@ pub struct CellOptions {
     pub parts: Option<PartSet>,
     /// KR16: the part to pick (default: drawn per episode).
     pub target: Option<PartKind>,
+    /// Bin picking: parts in the heap (default: the world's `[heap] count`).
+    pub heap_parts: Option<usize>,
 }
 
 /// The cell a world describes, from its sensor: a stereo pair is the KR16 cell, a
@@ -60,6 +62,9 @@ pub fn cell_kind(world: &WorldSpec) -> Result<CellKind, EpisodeError> {
 /// Prepares the cell `world` describes, drawing from `seed`.
 pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions) -> Result<Box<dyn Cell>, EpisodeError> {
     let kind = cell_kind(&world)?;
+    if options.heap_parts.is_some() && kind != CellKind::BinPicking {
+        return Err(EpisodeError::Options(format!("--heap-parts applies to the bin-picking cell only, not to the {kind} cell of world {:?}", world.name)));
+    }
     let refuse = |what: &str| EpisodeError::Options(format!("{what} applies to the KR16 cell only, not to the {kind} cell of world {:?}", world.name));
     match kind {
         CellKind::Kr16Stereo => {
@@ -75,7 +80,23 @@ pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions) -> Resul
             }
             Ok(Box::new(cell))
         }
-        CellKind::BinPicking | CellKind::MekaConveyor => {
+        CellKind::BinPicking => {
+            if options.parts.is_some() {
+                return Err(refuse("--parts"));
+            }
+            if options.target.is_some() {
+                return Err(refuse("--target"));
+            }
+            let mut cell = crate::binpick::BinCell::prepare(world, seed)?;
+            if let Some(n) = options.heap_parts {
+                if n == 0 || n > 200 {
+                    return Err(EpisodeError::Options(format!("a heap of {n} parts: between 1 and 200")));
+                }
+                cell.episode.parts = Some(n);
+            }
+            Ok(Box::new(cell))
+        }
+        CellKind::MekaConveyor => {
             if options.parts.is_some() {
                 return Err(refuse("--parts"));
             }

@@ -53,6 +53,9 @@ pub struct RunArgs {
     /// KR16 cell: the part to pick (default: drawn per episode among those laid out).
     #[arg(long)]
     pub target: Option<String>,
+    /// Bin-picking cell: parts in each episode's heap (default: the world's [heap] count).
+    #[arg(long)]
+    pub heap_parts: Option<usize>,
 }
 
 /// Runs `celltwin run`.
@@ -76,6 +79,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
             Parts::AllEight => PartSet::AllEight,
         }),
         target,
+        heap_parts: args.heap_parts,
     };
     let kind = ct_episode::cell_kind(&spec).with_context(|| origin.clone())?;
     eprintln!("celltwin: {origin}: preparing the {kind} cell (calibrations, training)");

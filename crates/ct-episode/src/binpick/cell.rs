@@ -230,3 +230,33 @@ fn calibrate_hand_eye(
     let (fit, kept) = fit_rigid_robust(&in_base, &in_camera).ok_or_else(|| EpisodeError::Calibration("the marker positions are degenerate".into()))?;
     Ok((fit, kept.len()))
 }
+
+impl crate::cell::Cell for BinCell {
+    fn kind(&self) -> crate::record::CellKind {
+        crate::record::CellKind::BinPicking
+    }
+
+    fn world(&self) -> &WorldSpec {
+        &self.world
+    }
+
+    fn preparation(&self) -> serde_json::Value {
+        serde_json::to_value(&self.report).unwrap_or(serde_json::Value::Null)
+    }
+
+    fn preparation_summary(&self) -> String {
+        let r = &self.report;
+        format!(
+            "DFD calibrated on {} plate distances; hand-eye from {} marker views: RMS {:.2} mm; {} faces trained ({} database entries)",
+            r.dfd_plate_distances_m.len(),
+            r.hand_eye_views,
+            r.hand_eye_rms_m * 1000.0,
+            r.faces.len(),
+            r.database_entries
+        )
+    }
+
+    fn run_episode(&self, index: usize, batch_seed: u64, observer: &mut dyn crate::observer::Observer) -> crate::record::EpisodeRecord {
+        super::episode::run_episode(self, &self.episode, index, batch_seed, observer)
+    }
+}

@@ -34,6 +34,20 @@ pub enum BinVisionError {
         /// Expected height.
         expected_height: usize,
     },
+    /// An image is smaller than an operator's window.
+    #[error("{what} are {width}x{height} but the operator's window needs at least {min_width}x{min_height}")]
+    ImageTooSmall {
+        /// Which images.
+        what: &'static str,
+        /// Their width.
+        width: usize,
+        /// Their height.
+        height: usize,
+        /// Least width.
+        min_width: usize,
+        /// Least height.
+        min_height: usize,
+    },
     /// A configuration parameter is out of range.
     #[error("{field} = {value} is invalid ({expected})")]
     Config {

@@ -39,8 +39,8 @@
 //! `saturated` the fraction of the window's pixels at the saturation level in either image.
 //! Depth is `0` (and confidence `0`) where the amplitude is below `min_amplitude` (dark or
 //! shadowed surfaces, no surface), where more than `max_saturated_fraction` of the window is
-//! saturated (clipping flattens the sharper image's stripes and biases `q`), and where `q`
-//! lies outside the calibrated range.
+//! saturated (clipping flattens the sharper image's stripes and biases `q`), where `q`
+//! lies outside the calibrated range, and within `border_px` of the image edge.
 
 mod curve;
 mod focus;
@@ -88,6 +88,12 @@ pub struct DfdConfig {
     /// Largest fraction of saturated pixels in a window that still gives depth.
     #[serde(default = "d_max_saturated")]
     pub max_saturated_fraction: f64,
+    /// Pixels this close to the image edge get no depth: their windows, moved inward, still
+    /// see blur circles cut by the edge of the field (in rendered images the light from
+    /// beyond the field is missing). Measured on plates: errors up to 4 % within 7 px of
+    /// the edge, none beyond 8 px.
+    #[serde(default = "d_border")]
+    pub border_px: usize,
 }
 
 fn d_window_periods() -> usize {
@@ -108,6 +114,9 @@ fn d_saturation_level() -> u8 {
 fn d_max_saturated() -> f64 {
     0.05
 }
+fn d_border() -> usize {
+    8
+}
 
 impl Default for DfdConfig {
     fn default() -> Self {
@@ -120,6 +129,7 @@ impl Default for DfdConfig {
             full_amplitude: d_full_amplitude(),
             saturation_level: d_saturation_level(),
             max_saturated_fraction: d_max_saturated(),
+            border_px: d_border(),
         }
     }
 }
@@ -160,6 +170,9 @@ impl DfdConfig {
         }
         if !(0.0..=1.0).contains(&self.max_saturated_fraction) {
             return Err(config_error("max_saturated_fraction", self.max_saturated_fraction, "a fraction in [0, 1]"));
+        }
+        if self.border_px > 1000 {
+            return Err(config_error("border_px", self.border_px, "at most 1000 px"));
         }
         Ok(())
     }
@@ -387,7 +400,9 @@ fn valid(m: &FocusMeasures, i: usize, config: &DfdConfig) -> bool {
 fn plate_knot(view: &PlateView, op: &Operator, config: &DfdConfig) -> Result<PlateKnot> {
     let (w, h) = (view.near.width(), view.near.height());
     let m = focus::measure(view.near.as_slice(), view.far.as_slice(), w, h, op);
-    let idx: Vec<usize> = (0..w * h).filter(|&i| valid(&m, i, config)).collect();
+    let b = config.border_px;
+    let inside = |i: usize| (b..w.saturating_sub(b)).contains(&(i % w)) && (b..h.saturating_sub(b)).contains(&(i / w));
+    let idx: Vec<usize> = (0..w * h).filter(|&i| inside(i) && valid(&m, i, config)).collect();
     let valid_fraction = idx.len() as f64 / (w * h) as f64;
     if valid_fraction < MIN_VALID_FRACTION {
         return Err(BinVisionError::Calibration(format!(
@@ -433,7 +448,7 @@ pub fn depth_from_defocus(near: &GrayImage, far: &GrayImage, calibration: &DfdCa
     let (a0, a1) = (config.min_amplitude as f32, config.full_amplitude as f32);
     let max_sat = config.max_saturated_fraction as f32;
     let e0 = a0 * a0;
-    let out: Vec<[f32; 2]> = focus::map_measures(near.as_slice(), far.as_slice(), w, h, &config.operator(), &|row: focus::RowMeasures<'_>, out: &mut [[f32; 2]]| {
+    let mut out: Vec<[f32; 2]> = focus::map_measures(near.as_slice(), far.as_slice(), w, h, &config.operator(), &|row: focus::RowMeasures<'_>, out: &mut [[f32; 2]]| {
         for (i, o) in out.iter_mut().enumerate() {
             let (e, sat) = (row.energy[i], row.saturated[i]);
             if e < e0 || sat > max_sat {
@@ -445,6 +460,15 @@ pub fn depth_from_defocus(near: &GrayImage, far: &GrayImage, calibration: &DfdCa
             *o = [z, (c_amp * c_sat).max(MIN_CONFIDENCE)];
         }
     });
+    let b = config.border_px;
+    for (y, row) in out.chunks_mut(w).enumerate() {
+        if y < b || y + b >= h {
+            row.fill([0.0; 2]);
+        } else {
+            row[..b.min(w)].fill([0.0; 2]);
+            row[w.saturating_sub(b)..].fill([0.0; 2]);
+        }
+    }
     let image = |v: Vec<f32>| Image::from_vec(w, h, v).ok_or_else(|| BinVisionError::Calibration("internal: depth buffer size".into()));
     Ok(DepthMap { depth_m: image(out.iter().map(|o| o[0]).collect())?, confidence: image(out.iter().map(|o| o[1]).collect())? })
 }

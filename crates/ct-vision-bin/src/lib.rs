@@ -40,6 +40,8 @@ pub mod pipeline;
 pub mod plane;
 pub mod pose;
 pub mod regions;
+#[cfg(test)]
+pub(crate) mod synth;
 pub mod topmost;
 mod types;
 

@@ -138,73 +138,103 @@ pub fn isef_detect(image: &GrayImage, config: &IsefConfig) -> Result<IsefResult>
     config.validate()?;
     let (w, h) = (image.width(), image.height());
     check_not_empty("isef image", w, h)?;
-    let no_edges = |ladder| IsefResult { edges: EdgeMap { edges: Image::filled(w, h, false) }, thresholds: None, ladder };
     if w < 3 || h < 3 {
-        return Ok(no_edges(Vec::new()));
+        return Ok(no_edges(w, h, Vec::new()));
     }
+    SCRATCH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut scratch) => detect(image, config, &mut scratch),
+        // Called again on this thread while it runs (a rayon worker that stole a job):
+        // fresh buffers.
+        Err(_) => detect(image, config, &mut Scratch::default()),
+    })
+}
+
+fn no_edges(w: usize, h: usize, ladder: Vec<LevelStats>) -> IsefResult {
+    IsefResult { edges: EdgeMap { edges: Image::filled(w, h, false) }, thresholds: None, ladder }
+}
+
+/// Buffers reused between calls on a thread (their size is the image's; reusing them
+/// spares the allocator and the kernel a few megabytes of fresh pages per call).
+#[derive(Default)]
+struct Scratch {
+    strips: Vec<Vec<f32>>,
+    smooth: Vec<f32>,
+    grad: Vec<f32>,
+    candidates: threshold::Candidates,
+    union_find: threshold::UnionFind,
+    edge: Vec<bool>,
+    pixels: Vec<u32>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+}
+
+fn detect(image: &GrayImage, config: &IsefConfig, sc: &mut Scratch) -> Result<IsefResult> {
+    let (w, h) = (image.width(), image.height());
     let x = image.as_slice();
-    let s = smooth::isef_2d(x, w, h, (1.0 - config.scale) as f32);
-    let grad = candidates(x, &s, w, h);
-    let g_max = grad.par_chunks(w).map(|r| r.iter().copied().fold(0f32, f32::max)).reduce(|| 0.0, f32::max);
+    smooth::isef_2d(x, w, h, (1.0 - config.scale) as f32, &mut sc.strips, &mut sc.smooth);
+    candidates(x, &sc.smooth, w, h, &mut sc.grad);
+    let g_max = sc.grad.par_chunks(w).map(|r| r.iter().copied().fold(0f32, f32::max)).reduce(|| 0.0, f32::max);
     if g_max <= 0.0 {
-        return Ok(no_edges(Vec::new()));
+        return Ok(no_edges(w, h, Vec::new()));
     }
-    let (edge, thresholds, ladder) = match config.thresholds {
+    let grad = &sc.grad;
+    let (thresholds, ladder) = match config.thresholds {
         IsefThresholds::Fixed { low, high } => {
             // Levels: 0 = strong, 1 = weak, NONE = below both.
-            let level: Vec<u8> = grad.par_iter().map(|&g| if g <= 0.0 || f64::from(g) < low { threshold::NONE } else if f64::from(g) >= high { 0 } else { 1 }).collect();
-            (threshold::hysteresis(&level, w, 0, 1), Some((low, high)), Vec::new())
+            let (low32, high32) = (low as f32, high as f32);
+            sc.candidates.of_gradients(grad, |g| if g < low32 { threshold::NONE } else if g >= high32 { 0 } else { 1 });
+            threshold::hysteresis(&sc.candidates, w, 0, 1, &mut sc.edge, &mut sc.pixels);
+            (Some((low, high)), Vec::new())
         }
         IsefThresholds::Auto { low_ratio, min_segment_px, max_short_fraction } => {
             let k = ((-low_ratio.log2() * threshold::STEPS_PER_OCTAVE).round().max(0.0) as usize).min(threshold::LEVELS - 1);
-            let level: Vec<u8> = grad.par_iter().map(|&g| threshold::level_of(g, g_max)).collect();
-            let ladder = threshold::ladder(&level, w, g_max, k, min_segment_px);
+            let inv = 1.0 / g_max;
+            sc.candidates.of_gradients(grad, |g| threshold::level_of(g, inv));
+            let ladder = threshold::ladder(&sc.candidates, &mut sc.union_find, w, g_max, k, min_segment_px, Some(max_short_fraction));
             let Some(j) = threshold::choose(&ladder, max_short_fraction) else {
-                return Ok(no_edges(ladder));
+                return Ok(no_edges(w, h, ladder));
             };
             let t = (ladder[j].low, ladder[j].high);
-            (threshold::hysteresis(&level, w, j as u8, (j + k) as u8), Some(t), ladder)
+            threshold::hysteresis(&sc.candidates, w, j as u8, (j + k) as u8, &mut sc.edge, &mut sc.pixels);
+            (Some(t), ladder)
         }
     };
-    finish(edge, w, h, thresholds, ladder)
-}
-
-fn finish(mut edge: Vec<bool>, w: usize, h: usize, thresholds: Option<(f64, f64)>, ladder: Vec<LevelStats>) -> Result<IsefResult> {
-    thin::thin(&mut edge, w, h);
-    let edges = Image::from_vec(w, h, edge).ok_or_else(|| BinVisionError::Config { field: "internal", value: "edge buffer".into(), expected: "w × h" })?;
+    thin::thin(&mut sc.edge, &mut sc.pixels, w, h);
+    let edges = Image::from_vec(w, h, sc.edge.clone()).ok_or_else(|| BinVisionError::Config { field: "internal", value: "edge buffer".into(), expected: "w × h" })?;
     Ok(IsefResult { edges: EdgeMap { edges }, thresholds, ladder })
 }
 
 /// Gradient magnitude of `s` at the zero crossings of `s − x` (`0` elsewhere and on the
 /// one-pixel border).
-fn candidates(x: &[u8], s: &[f32], w: usize, h: usize) -> Vec<f32> {
-    let mut grad = vec![0f32; w * h];
+fn candidates(x: &[u8], s: &[f32], w: usize, h: usize, grad: &mut Vec<f32>) {
+    grad.clear();
+    grad.resize(w * h, 0.0);
     grad.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
         if y == 0 || y + 1 == h {
             return;
         }
-        let lap = |yy: usize, i: usize| s[yy * w + i] - f32::from(x[yy * w + i]);
-        let (up, mid, down) = ((y - 1) * w, y * w, (y + 1) * w);
-        for i in 1..w - 1 {
-            if !(lap(y, i) > 0.0) {
-                continue;
-            }
+        let lap = |yy: usize| -> Vec<f32> { s[yy * w..(yy + 1) * w].iter().zip(&x[yy * w..(yy + 1) * w]).map(|(&a, &b)| a - f32::from(b)).collect() };
+        let (lu, lm, ld) = (lap(y - 1), lap(y), lap(y + 1));
+        let (su, sm, sd) = (&s[(y - 1) * w..y * w], &s[y * w..(y + 1) * w], &s[(y + 1) * w..(y + 2) * w]);
+        let n = w - 2;
+        // Shifted views: centre, west, east, north, south.
+        let (l0, lw, le, ln, ls) = (&lm[1..=n], &lm[..n], &lm[2..], &lu[1..=n], &ld[1..=n]);
+        let (s0, sw, se, sn, ss) = (&sm[1..=n], &sm[..n], &sm[2..n + 2], &su[1..=n], &sd[1..=n]);
+        let o = &mut out[1..=n];
+        for i in 0..n {
             // A crossing to a negative neighbour counts only where the smoothed image rises
-            // towards that neighbour: positive `L` is the darker side of a true edge, and the
-            // opposite crossings are the Laplacian's "false" zero crossings.
-            let c = s[mid + i];
-            let real = (lap(y, i - 1) < 0.0 && s[mid + i - 1] > c)
-                || (lap(y, i + 1) < 0.0 && s[mid + i + 1] > c)
-                || (lap(y - 1, i) < 0.0 && s[up + i] > c)
-                || (lap(y + 1, i) < 0.0 && s[down + i] > c);
-            if real {
-                let gx = s[mid + i + 1] - s[mid + i - 1];
-                let gy = s[down + i] - s[up + i];
-                out[i] = 0.5 * (gx * gx + gy * gy).sqrt();
-            }
+            // towards that neighbour: positive `L` is the darker side of a true edge, and
+            // the opposite crossings are the Laplacian's "false" zero crossings.
+            let c = s0[i];
+            let real = ((lw[i] < 0.0) & (sw[i] > c)) | ((le[i] < 0.0) & (se[i] > c)) | ((ln[i] < 0.0) & (sn[i] > c)) | ((ls[i] < 0.0) & (ss[i] > c));
+            let gx = se[i] - sw[i];
+            let gy = ss[i] - sn[i];
+            let g = 0.5 * (gx * gx + gy * gy).sqrt();
+            o[i] = if real & (l0[i] > 0.0) { g } else { 0.0 };
         }
     });
-    grad
 }
 
 #[cfg(test)]

@@ -21,23 +21,25 @@ const BAND_ROWS: usize = 16;
 /// Rows whose horizontal recursions are interleaved.
 const LANES: usize = 4;
 
-/// Smooths the 8-bit image `x` (`w × h`, row-major) with the ISEF of parameter `b`.
-pub(crate) fn isef_2d(x: &[u8], w: usize, h: usize, b: f32) -> Vec<f32> {
-    let strips = vertical(x, w, h, b);
-    horizontal(&strips, w, h, b)
+/// Smooths the 8-bit image `x` (`w × h`, row-major) with the ISEF of parameter `b` into
+/// `out`; `strips` is scratch space.
+pub(crate) fn isef_2d(x: &[u8], w: usize, h: usize, b: f32, strips: &mut Vec<Vec<f32>>, out: &mut Vec<f32>) {
+    vertical(x, w, h, b, strips);
+    out.resize(w * h, 0.0);
+    horizontal(strips, w, h, b, out);
 }
 
 /// The vertical passes; strip `s` holds columns `s·STRIP..` row by row.
-fn vertical(x: &[u8], w: usize, h: usize, b: f32) -> Vec<Vec<f32>> {
+fn vertical(x: &[u8], w: usize, h: usize, b: f32, strips: &mut Vec<Vec<f32>>) {
     let a = 1.0 - b;
     let k = 1.0 / (1.0 + b);
-    (0..w.div_ceil(STRIP))
-        .into_par_iter()
-        .map(|s| {
+    strips.resize_with(w.div_ceil(STRIP), Vec::new);
+    strips.truncate(w.div_ceil(STRIP));
+    strips.par_iter_mut().enumerate().for_each(|(s, out)| {
             let (x0, x1) = (s * STRIP, ((s + 1) * STRIP).min(w));
             let n = x1 - x0;
             let row = |y: usize| &x[y * w + x0..y * w + x1];
-            let mut out = vec![0f32; n * h];
+            out.resize(n * h, 0.0);
             let mut p: Vec<f32> = row(0).iter().map(|&v| f32::from(v)).collect();
             for (y, o) in out.chunks_mut(n).enumerate() {
                 for ((pi, oi), &xi) in p.iter_mut().zip(o.iter_mut()).zip(row(y)) {
@@ -53,16 +55,14 @@ fn vertical(x: &[u8], w: usize, h: usize, b: f32) -> Vec<Vec<f32>> {
                     *oi = (*oi + *qi - a * xf) * k;
                 }
             }
-            out
-        })
-        .collect()
+        });
 }
 
-/// The horizontal passes over the strips' rows, into a row-major image.
-fn horizontal(strips: &[Vec<f32>], w: usize, h: usize, b: f32) -> Vec<f32> {
+/// The horizontal passes over the strips' rows, into the row-major image `out`.
+fn horizontal(strips: &[Vec<f32>], w: usize, h: usize, b: f32, out: &mut [f32]) {
     let a = 1.0 - b;
     let k = 1.0 / (1.0 + b);
-    let mut out = vec![0f32; w * h];
+    let _ = h;
     out.par_chunks_mut(BAND_ROWS * w).enumerate().for_each(|(band, rows_out)| {
         let y_first = band * BAND_ROWS;
         // Gather the band's rows from the strips.
@@ -85,7 +85,6 @@ fn horizontal(strips: &[Vec<f32>], w: usize, h: usize, b: f32) -> Vec<f32> {
             }
         }
     });
-    out
 }
 
 /// Both horizontal passes on `LANES` rows at once, in place. Lane `l`'s causal output at
@@ -154,7 +153,8 @@ mod tests {
         let (w, h) = (70, 23);
         let x: Vec<u8> = (0..w * h).map(|i| ((i * 37 + (i / w) * 11) % 251) as u8).collect();
         let b = 0.55;
-        let got = isef_2d(&x, w, h, b as f32);
+        let mut got = Vec::new();
+        isef_2d(&x, w, h, b as f32, &mut Vec::new(), &mut got);
         let want = direct(&x, w, h, b);
         for i in 0..w * h {
             assert!((f64::from(got[i]) - want[i]).abs() < 2e-3, "pixel {i}: {} vs {}", got[i], want[i]);
@@ -164,6 +164,8 @@ mod tests {
     #[test]
     fn a_flat_image_stays_flat() {
         let x = vec![77u8; 50 * 40];
-        assert!(isef_2d(&x, 50, 40, 0.9).iter().all(|&v| (v - 77.0).abs() < 1e-3));
+        let mut s = Vec::new();
+        isef_2d(&x, 50, 40, 0.9, &mut Vec::new(), &mut s);
+        assert!(s.iter().all(|&v| (v - 77.0).abs() < 1e-3));
     }
 }

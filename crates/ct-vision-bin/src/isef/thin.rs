@@ -45,13 +45,14 @@ pub(crate) fn mask(edge: &[bool], w: usize, h: usize, x: usize, y: usize) -> usi
     m
 }
 
-/// Thins `edge` in place.
-pub(crate) fn thin(edge: &mut [bool], w: usize, h: usize) {
+/// Thins `edge` in place; `pixels` lists its edge pixels in raster order (and is left
+/// listing those that remain).
+pub(crate) fn thin(edge: &mut [bool], pixels: &mut Vec<u32>, w: usize, h: usize) {
     let table = removable_table();
-    let mut pixels: Vec<usize> = edge.iter().enumerate().filter_map(|(i, &e)| e.then_some(i)).collect();
     loop {
         let mut changed = false;
-        for &i in &pixels {
+        for &i in pixels.iter() {
+            let i = i as usize;
             if edge[i] && table[mask(edge, w, h, i % w, i / w)] {
                 edge[i] = false;
                 changed = true;
@@ -60,7 +61,7 @@ pub(crate) fn thin(edge: &mut [bool], w: usize, h: usize) {
         if !changed {
             break;
         }
-        pixels.retain(|&i| edge[i]);
+        pixels.retain(|&i| edge[i as usize]);
     }
 }
 
@@ -79,7 +80,8 @@ mod tests {
     #[test]
     fn removes_staircase_corners_and_keeps_line_ends_and_crossings() {
         let (mut e, w, h) = parse(&["#.......", "##......", ".##.....", "..##....", "...#####", "...#....", "...#...."]);
-        thin(&mut e, w, h);
+        let mut pixels = (0..e.len() as u32).filter(|&i| e[i as usize]).collect();
+        thin(&mut e, &mut pixels, w, h);
         // The junction pixel goes too: its three neighbours stay joined diagonally.
         assert_eq!(show(&e, w), ["#.......", ".#......", "..#.....", "...#....", "....####", "...#....", "...#...."].map(String::from).to_vec());
     }
@@ -87,7 +89,8 @@ mod tests {
     #[test]
     fn a_thick_closed_contour_stays_closed_and_becomes_thin() {
         let (mut e, w, h) = parse(&["..........", ".########.", ".########.", ".##....##.", ".##....##.", ".########.", ".########.", ".........."]);
-        thin(&mut e, w, h);
+        let mut pixels = (0..e.len() as u32).filter(|&i| e[i as usize]).collect();
+        thin(&mut e, &mut pixels, w, h);
         // No pixel is left that thinning could remove, none has a 2×2 block, and the
         // inside is still cut off from the outside.
         for y in 0..h - 1 {

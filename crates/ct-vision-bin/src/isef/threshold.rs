@@ -21,8 +21,10 @@
 
 /// Ladder steps per octave.
 pub(crate) const STEPS_PER_OCTAVE: f64 = 4.0;
-/// Steps of the ladder.
-pub(crate) const LEVELS: usize = 40;
+/// Steps of the ladder (6 octaves below the strongest candidate: an 8-bit image's
+/// strongest gradient is at most 127.5 grey levels per pixel, and its quantisation noise
+/// about 0.3, so the noise onset lies within 6–8 octaves of any edge that matters).
+pub(crate) const LEVELS: usize = 24;
 /// Marks a pixel that is not a candidate (or is below the ladder).
 pub(crate) const NONE: u8 = u8::MAX;
 
@@ -43,15 +45,22 @@ pub struct LevelStats {
     pub short_segments: usize,
 }
 
-/// Ladder level of a gradient `g` (the smallest `j` with `g ≥ t_j`), or [`NONE`].
+/// Mantissa bits of `2^(q/4)`, `q = 1, 2, 3`.
+const QUARTER_MANTISSAS: [u32; 3] = [0x0018_37f0, 0x0035_04f3, 0x0057_44fd];
+
+/// Ladder level of a gradient `g` (the smallest `j` with `g ≥ g_max·2^(−j/4)`, from the
+/// bits of `g_max/g`), or [`NONE`] (no candidate, or below the ladder).
 #[inline]
-pub(crate) fn level_of(g: f32, g_max: f32) -> u8 {
-    if !(g > 0.0) || g_max <= 0.0 {
-        return NONE;
-    }
-    let j = ((f64::from(g_max) / f64::from(g)).log2() * STEPS_PER_OCTAVE).ceil();
-    // Rounding may put g exactly at a level boundary one step low; clamp to the ladder.
-    if j < 0.0 { 0 } else if j >= LEVELS as f64 { NONE } else { j as u8 }
+pub(crate) fn level_of(g: f32, inv: f32) -> u8 {
+    // inv = 1/g_max: r = g_max/g = 1/(g·inv).
+    let r = 1.0 / (g * inv);
+    let bits = r.to_bits();
+    let e = ((bits >> 23) & 0xff) as i32 - 127;
+    let m = bits & 0x7f_ffff;
+    let q = i32::from(m > 0) + i32::from(m > QUARTER_MANTISSAS[0]) + i32::from(m > QUARTER_MANTISSAS[1]) + i32::from(m > QUARTER_MANTISSAS[2]);
+    let j = 4 * e + q;
+    // g = 0 gives r = ∞ (e = 128): NONE; g slightly above g_max by rounding: level 0.
+    if (g > 0.0) & (j < LEVELS as i32) { j.max(0) as u8 } else { NONE }
 }
 
 /// Threshold of ladder level `j`.
@@ -66,11 +75,67 @@ fn neighbours(w: usize) -> [isize; 8] {
     [-w - 1, -w, -w + 1, -1, 1, w - 1, w, w + 1]
 }
 
-struct UnionFind {
+/// The candidates by level, each level's pixels in raster order.
+#[derive(Default)]
+pub(crate) struct Candidates {
+    /// Level per pixel ([`NONE`] where none).
+    pub level: Vec<u8>,
+    /// Pixel indices of each level.
+    pub by_level: Vec<Vec<u32>>,
+}
+
+impl Candidates {
+    /// Rebuilds the buckets from `self.level` (reusing their storage).
+    pub fn bucket(&mut self) {
+        self.by_level.resize_with(LEVELS, Vec::new);
+        for b in &mut self.by_level {
+            b.clear();
+        }
+        for (i, &l) in self.level.iter().enumerate() {
+            if l != NONE {
+                self.by_level[l as usize].push(i as u32);
+            }
+        }
+    }
+
+    /// Sets the levels and buckets of the gradients `grad` (`0` = no candidate) in one
+    /// pass, with `level_of`.
+    pub fn of_gradients(&mut self, grad: &[f32], level_of: impl Fn(f32) -> u8) {
+        self.by_level.resize_with(LEVELS, Vec::new);
+        for b in &mut self.by_level {
+            b.clear();
+        }
+        self.level.clear();
+        self.level.resize(grad.len(), NONE);
+        for (i, (&g, l)) in grad.iter().zip(self.level.iter_mut()).enumerate() {
+            if g > 0.0 {
+                let v = level_of(g);
+                *l = v;
+                if v != NONE {
+                    self.by_level[v as usize].push(i as u32);
+                }
+            }
+        }
+    }
+
+    #[cfg(test)]
+    pub fn of(level: Vec<u8>) -> Self {
+        let mut c = Self { level, by_level: Vec::new() };
+        c.bucket();
+        c
+    }
+}
+
+/// Union-find over pixels (reused between calls).
+#[derive(Default)]
+pub(crate) struct UnionFind {
     parent: Vec<u32>,
     size: Vec<u32>,
     kept: Vec<bool>,
 }
+
+/// Marks a pixel not (yet) in the union-find.
+const ABSENT: u32 = u32::MAX;
 
 impl UnionFind {
     fn find(&mut self, mut p: usize) -> usize {
@@ -93,46 +158,51 @@ struct Totals {
 }
 
 impl Totals {
-    fn add(&mut self, size: u32, min_len: u32, sign: isize) {
-        let s = size as usize;
-        let short = size < min_len;
-        let apply = |v: &mut usize, d: usize| {
-            if sign > 0 { *v += d } else { *v -= d }
-        };
-        apply(&mut self.kept_px, s);
-        apply(&mut self.segments, 1);
-        if short {
-            apply(&mut self.short_px, s);
-            apply(&mut self.short_segments, 1);
+    fn add(&mut self, size: u32, min_len: u32) {
+        self.kept_px += size as usize;
+        self.segments += 1;
+        if size < min_len {
+            self.short_px += size as usize;
+            self.short_segments += 1;
+        }
+    }
+
+    fn remove(&mut self, size: u32, min_len: u32) {
+        self.kept_px -= size as usize;
+        self.segments -= 1;
+        if size < min_len {
+            self.short_px -= size as usize;
+            self.short_segments -= 1;
         }
     }
 }
 
-/// Statistics of every ladder level `j` (high `t_j`, low `t_{j+k}`) for the candidates of
-/// `level` (`w × h`, [`NONE`] on the one-pixel border).
-pub(crate) fn ladder(level: &[u8], w: usize, g_max: f32, k: usize, min_len: usize) -> Vec<LevelStats> {
-    // Candidates by level.
-    let mut by_level: Vec<Vec<u32>> = vec![Vec::new(); LEVELS];
-    for (i, &l) in level.iter().enumerate() {
-        if l != NONE {
-            by_level[l as usize].push(i as u32);
-        }
-    }
-    let n = level.len();
-    let mut uf = UnionFind { parent: vec![0; n], size: vec![0; n], kept: vec![false; n] };
-    let mut present = vec![false; n];
+/// Whether level statistics meet the short-segment bound.
+fn meets(s: &LevelStats, max_short_fraction: f64) -> bool {
+    s.kept_px > 0 && (s.short_px as f64) <= max_short_fraction * s.kept_px as f64
+}
+
+/// Statistics of the ladder levels `j` (high `t_j`, low `t_{j+k}`) for `c` (`w` wide, no
+/// candidate on the one-pixel border). With `stop = Some(ε)` the sweep ends at the first
+/// level that breaks the bound `ε` after one has met it (the scheme's choice is then the
+/// level before the last).
+pub(crate) fn ladder(c: &Candidates, uf: &mut UnionFind, w: usize, g_max: f32, k: usize, min_len: usize, stop: Option<f64>) -> Vec<LevelStats> {
+    let n = c.level.len();
+    uf.parent.clear();
+    uf.parent.resize(n, ABSENT);
+    uf.size.resize(n, 0);
+    uf.kept.resize(n, false);
     let mut totals = Totals::default();
     let nb = neighbours(w);
     let min_len = min_len as u32;
     let mut stats = Vec::new();
-    let add = |p: usize, uf: &mut UnionFind, present: &mut Vec<bool>, totals: &mut Totals| {
-        present[p] = true;
+    let add = |p: usize, uf: &mut UnionFind, totals: &mut Totals| {
         uf.parent[p] = p as u32;
         uf.size[p] = 1;
         uf.kept[p] = false;
         for &d in &nb {
             let q = (p as isize + d) as usize;
-            if !present[q] {
+            if uf.parent[q] == ABSENT {
                 continue;
             }
             let (rp, rq) = (uf.find(p), uf.find(q));
@@ -142,45 +212,54 @@ pub(crate) fn ladder(level: &[u8], w: usize, g_max: f32, k: usize, min_len: usiz
             let (big, small) = if uf.size[rp] >= uf.size[rq] { (rp, rq) } else { (rq, rp) };
             let kept = uf.kept[big] || uf.kept[small];
             if uf.kept[big] {
-                totals.add(uf.size[big], min_len, -1);
+                totals.remove(uf.size[big], min_len);
             }
             if uf.kept[small] {
-                totals.add(uf.size[small], min_len, -1);
+                totals.remove(uf.size[small], min_len);
             }
             uf.parent[small] = big as u32;
             uf.size[big] += uf.size[small];
             uf.kept[big] = kept;
             if kept {
-                totals.add(uf.size[big], min_len, 1);
+                totals.add(uf.size[big], min_len);
             }
         }
     };
     for l in 0..=k.min(LEVELS - 1) {
-        for &p in &by_level[l] {
-            add(p as usize, &mut uf, &mut present, &mut totals);
+        for &p in &c.by_level[l] {
+            add(p as usize, uf, &mut totals);
         }
     }
+    let mut met = false;
     for j in 0..LEVELS - k {
-        if j > 0 && j + k < LEVELS {
-            for &p in &by_level[j + k] {
-                add(p as usize, &mut uf, &mut present, &mut totals);
+        if j > 0 {
+            for &p in &c.by_level[j + k] {
+                add(p as usize, uf, &mut totals);
             }
         }
-        for &p in &by_level[j] {
+        for &p in &c.by_level[j] {
             let r = uf.find(p as usize);
             if !uf.kept[r] {
                 uf.kept[r] = true;
-                totals.add(uf.size[r], min_len, 1);
+                totals.add(uf.size[r], min_len);
             }
         }
-        stats.push(LevelStats {
+        let s = LevelStats {
             high: threshold(g_max, j as f64),
             low: threshold(g_max, (j + k) as f64),
             kept_px: totals.kept_px,
             short_px: totals.short_px,
             segments: totals.segments,
             short_segments: totals.short_segments,
-        });
+        };
+        stats.push(s);
+        if let Some(eps) = stop {
+            if meets(&s, eps) {
+                met = true;
+            } else if met {
+                break;
+            }
+        }
     }
     stats
 }
@@ -189,8 +268,7 @@ pub(crate) fn ladder(level: &[u8], w: usize, g_max: f32, k: usize, min_len: usiz
 pub(crate) fn choose(stats: &[LevelStats], max_short_fraction: f64) -> Option<usize> {
     let mut best = None;
     for (j, s) in stats.iter().enumerate() {
-        let ok = s.kept_px > 0 && (s.short_px as f64) <= max_short_fraction * s.kept_px as f64;
-        if ok {
+        if meets(s, max_short_fraction) {
             best = Some(j);
         } else if best.is_some() {
             break;
@@ -200,27 +278,36 @@ pub(crate) fn choose(stats: &[LevelStats], max_short_fraction: f64) -> Option<us
 }
 
 /// Hysteresis: the candidates with level `≤ low` that are 8-connected through such
-/// candidates to one with level `≤ high`.
-pub(crate) fn hysteresis(level: &[u8], w: usize, high: u8, low: u8) -> Vec<bool> {
-    let mut edge = vec![false; level.len()];
+/// candidates to one with level `≤ high`, into `edge` and its pixels (raster order) into
+/// `pixels`.
+pub(crate) fn hysteresis(c: &Candidates, w: usize, high: u8, low: u8, edge: &mut Vec<bool>, pixels: &mut Vec<u32>) {
+    edge.clear();
+    edge.resize(c.level.len(), false);
+    pixels.clear();
     let nb = neighbours(w);
     let mut stack: Vec<usize> = Vec::new();
-    for (i, &l) in level.iter().enumerate() {
-        if l <= high && !edge[i] {
-            edge[i] = true;
-            stack.push(i);
+    for l in 0..=usize::from(high).min(LEVELS - 1) {
+        for &seed in &c.by_level[l] {
+            let seed = seed as usize;
+            if edge[seed] {
+                continue;
+            }
+            edge[seed] = true;
+            pixels.push(seed as u32);
+            stack.push(seed);
             while let Some(p) = stack.pop() {
                 for &d in &nb {
                     let q = (p as isize + d) as usize;
-                    if !edge[q] && level[q] <= low {
+                    if !edge[q] && c.level[q] <= low {
                         edge[q] = true;
+                        pixels.push(q as u32);
                         stack.push(q);
                     }
                 }
             }
         }
     }
-    edge
+    pixels.sort_unstable();
 }
 
 #[cfg(test)]
@@ -242,11 +329,21 @@ mod tests {
 
     #[test]
     fn levels_follow_quarter_octaves() {
-        assert_eq!(level_of(100.0, 100.0), 0);
-        assert_eq!(level_of(50.0, 100.0), 4);
-        assert_eq!(level_of(49.0, 100.0), 5);
-        assert_eq!(level_of(0.0, 100.0), NONE);
-        assert_eq!(level_of(1e-9, 100.0), NONE);
+        let inv = 1.0 / 100.0;
+        assert_eq!(level_of(100.0, inv), 0);
+        assert_eq!(level_of(100.5, inv), 0);
+        assert_eq!(level_of(50.0, inv), 4);
+        assert_eq!(level_of(49.0, inv), 5);
+        assert_eq!(level_of(0.0, inv), NONE);
+        assert_eq!(level_of(1e-9, inv), NONE);
+        // Against the thresholds themselves, away from the boundaries.
+        for j in 0..LEVELS {
+            let t = threshold(100.0, j as f64) as f32;
+            assert_eq!(level_of(t * 1.001, inv), j as u8, "just above t_{j}");
+            if j + 1 < LEVELS {
+                assert_eq!(level_of(t * 0.999, inv), (j + 1) as u8, "just below t_{j}");
+            }
+        }
     }
 
     #[test]
@@ -254,7 +351,9 @@ mod tests {
         // A long segment of levels 0..3, a weak tail of level 5, a short strong segment, and
         // an isolated weak dot.
         let (lv, w) = image(&["0123555......", ".............", "..........00.", "....7........"]);
-        let stats = ladder(&lv, w, 100.0, 2, 4);
+        let c = Candidates::of(lv);
+        let mut uf = UnionFind::default();
+        let stats = ladder(&c, &mut uf, w, 100.0, 2, 4, None);
         // j = 0, low level 2: "012" (3 px, short) and "00" (short): 5 px, all short.
         assert_eq!((stats[0].kept_px, stats[0].short_px, stats[0].segments), (5, 5, 2));
         // j = 1, low 3: "0123" (4 px, not short) and "00".
@@ -265,7 +364,16 @@ mod tests {
         assert_eq!(stats[5].kept_px, 9);
         assert_eq!((stats[7].kept_px, stats[7].segments), (10, 3));
         // Hysteresis at j = 3 gives the same pixels.
-        assert_eq!(hysteresis(&lv, w, 3, 5).iter().filter(|&&e| e).count(), 9);
+        let (mut edge, mut pixels) = (Vec::new(), Vec::new());
+        hysteresis(&c, w, 3, 5, &mut edge, &mut pixels);
+        assert_eq!((edge.iter().filter(|&&e| e).count(), pixels.len()), (9, 9));
+        assert!(pixels.windows(2).all(|p| p[0] < p[1]));
+        // With ε = 0.25: levels 0–2 break the bound before any met it (5/5, 2/6), 3–6 meet
+        // it (2/9), and 7 breaks it again (3/10): the sweep stops there, the choice is 6.
+        let stopped = ladder(&c, &mut uf, w, 100.0, 2, 4, Some(0.25));
+        assert_eq!(stopped.len(), 8);
+        assert_eq!(stopped[..], stats[..8]);
+        assert_eq!(choose(&stopped, 0.25), Some(6));
     }
 
     #[test]

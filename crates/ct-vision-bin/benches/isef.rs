@@ -1,0 +1,24 @@
+//! ISEF edge detection on a 640 × 480 image of the kind the peer benchmark's Canny runs on
+//! (`shared/peers/skimage_features.py`: 30 random filled convex polygons, Gaussian blur
+//! σ = 1, noise σ = 3).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use ct_vision_bin::isef::{IsefConfig, isef_edges};
+
+#[allow(dead_code)]
+#[path = "../src/synth.rs"]
+mod synth;
+
+fn bench(c: &mut Criterion) {
+    let img = synth::peer_like_image(640, 480, 0);
+    let cfg = IsefConfig::default();
+    let threads = rayon::current_num_threads();
+    c.bench_function(&format!("isef_edges 640x480 peer-like polygons ({threads} threads)"), |b| b.iter(|| isef_edges(std::hint::black_box(&img), &cfg).expect("edges")));
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(60).measurement_time(std::time::Duration::from_secs(4));
+    targets = bench
+}
+criterion_main!(benches);

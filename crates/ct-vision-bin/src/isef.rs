@@ -22,7 +22,7 @@
 //! the segmentation input is already averaged over a stripe period and over two images.
 
 mod smooth;
-mod thin;
+pub(crate) mod thin;
 pub mod threshold;
 
 use ct_types::{GrayImage, Image};

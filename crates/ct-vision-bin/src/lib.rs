@@ -31,15 +31,18 @@
 //! - [`pipeline`]: all of the above on one capture ([`pipeline::perceive`]).
 
 pub mod database;
+pub mod depth_edges;
 pub mod dfd;
 mod error;
 pub mod features;
+pub mod intensity;
 pub mod isef;
 pub mod linking;
 pub mod pipeline;
 pub mod plane;
 pub mod pose;
 pub mod regions;
+pub mod segmentation;
 #[cfg(test)]
 pub(crate) mod synth;
 pub mod topmost;

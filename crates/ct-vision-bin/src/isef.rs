@@ -184,15 +184,20 @@ fn detect(image: &GrayImage, config: &IsefConfig, sc: &mut Scratch) -> Result<Is
         IsefThresholds::Fixed { low, high } => {
             // Levels: 0 = strong, 1 = weak, NONE = below both.
             let (low32, high32) = (low as f32, high as f32);
-            sc.candidates.of_gradients(grad, |g| if g < low32 { threshold::NONE } else if g >= high32 { 0 } else { 1 });
+            // Branch-free: NONE below `low` (and for non-candidates, g = 0), else 1 − strong.
+            sc.candidates.of_gradients(grad, |g| {
+                let weak = (g > 0.0) & (g >= low32);
+                let strong = u8::from(g >= high32);
+                if weak { 1 - strong } else { threshold::NONE }
+            });
             threshold::hysteresis(&sc.candidates, w, 0, 1, &mut sc.edge, &mut sc.pixels);
             (Some((low, high)), Vec::new())
         }
         IsefThresholds::Auto { low_ratio, min_segment_px, max_short_fraction } => {
             let k = ((-low_ratio.log2() * threshold::STEPS_PER_OCTAVE).round().max(0.0) as usize).min(threshold::LEVELS - 1);
-            let inv = 1.0 / g_max;
-            sc.candidates.of_gradients(grad, |g| threshold::level_of(g, inv));
-            let ladder = threshold::ladder(&sc.candidates, &mut sc.union_find, w, g_max, k, min_segment_px, Some(max_short_fraction));
+            let steps = threshold::Ladder::above(g_max);
+            sc.candidates.of_gradients(grad, |g| steps.level_of(g));
+            let ladder = threshold::ladder(&sc.candidates, &mut sc.union_find, w, &steps, k, min_segment_px, Some(max_short_fraction));
             let Some(j) = threshold::choose(&ladder, max_short_fraction) else {
                 return Ok(no_edges(w, h, ladder));
             };
@@ -209,32 +214,62 @@ fn detect(image: &GrayImage, config: &IsefConfig, sc: &mut Scratch) -> Result<Is
 /// Gradient magnitude of `s` at the zero crossings of `s − x` (`0` elsewhere and on the
 /// one-pixel border).
 fn candidates(x: &[u8], s: &[f32], w: usize, h: usize, grad: &mut Vec<f32>) {
-    grad.clear();
+    // Every pixel is written below: no clearing.
     grad.resize(w * h, 0.0);
-    grad.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
-        if y == 0 || y + 1 == h {
-            return;
+    let lap_row = |yy: usize, out: &mut [f32]| {
+        for ((o, &a), &b) in out.iter_mut().zip(&s[yy * w..(yy + 1) * w]).zip(&x[yy * w..(yy + 1) * w]) {
+            *o = a - f32::from(b);
         }
-        let lap = |yy: usize| -> Vec<f32> { s[yy * w..(yy + 1) * w].iter().zip(&x[yy * w..(yy + 1) * w]).map(|(&a, &b)| a - f32::from(b)).collect() };
-        let (lu, lm, ld) = (lap(y - 1), lap(y), lap(y + 1));
-        let (su, sm, sd) = (&s[(y - 1) * w..y * w], &s[y * w..(y + 1) * w], &s[(y + 1) * w..(y + 2) * w]);
-        let n = w - 2;
-        // Shifted views: centre, west, east, north, south.
-        let (l0, lw, le, ln, ls) = (&lm[1..=n], &lm[..n], &lm[2..], &lu[1..=n], &ld[1..=n]);
-        let (s0, sw, se, sn, ss) = (&sm[1..=n], &sm[..n], &sm[2..n + 2], &su[1..=n], &sd[1..=n]);
-        let o = &mut out[1..=n];
-        for i in 0..n {
-            // A crossing to a negative neighbour counts only where the smoothed image rises
-            // towards that neighbour: positive `L` is the darker side of a true edge, and
-            // the opposite crossings are the Laplacian's "false" zero crossings.
-            let c = s0[i];
-            let real = ((lw[i] < 0.0) & (sw[i] > c)) | ((le[i] < 0.0) & (se[i] > c)) | ((ln[i] < 0.0) & (sn[i] > c)) | ((ls[i] < 0.0) & (ss[i] > c));
-            let gx = se[i] - sw[i];
-            let gy = ss[i] - sn[i];
-            let g = 0.5 * (gx * gx + gy * gy).sqrt();
-            o[i] = if real & (l0[i] > 0.0) { g } else { 0.0 };
+    };
+    grad.par_chunks_mut(BAND_ROWS * w).enumerate().for_each(|(band, out_band)| {
+        // The band's rows of L = s − x, with one row above and below: a ring of three.
+        let mut ring = [vec![0f32; w], vec![0f32; w], vec![0f32; w]];
+        let y0 = band * BAND_ROWS;
+        for (r, out) in out_band.chunks_mut(w).enumerate() {
+            let y = y0 + r;
+            if y == 0 || y + 1 == h {
+                out.fill(0.0);
+                continue;
+            }
+            if r == 0 || y == 1 {
+                lap_row(y - 1, &mut ring[(y - 1) % 3]);
+                lap_row(y, &mut ring[y % 3]);
+            }
+            let (a, rest) = ring.split_at_mut(1);
+            let (b, c) = rest.split_at_mut(1);
+            let rows: [&mut Vec<f32>; 3] = [&mut a[0], &mut b[0], &mut c[0]];
+            lap_row(y + 1, rows[(y + 1) % 3]);
+            let (lu, lm, ld) = (&*rows[(y - 1) % 3], &*rows[y % 3], &*rows[(y + 1) % 3]);
+            row_candidates(lu, lm, ld, &s[(y - 1) * w..y * w], &s[y * w..(y + 1) * w], &s[(y + 1) * w..(y + 2) * w], out);
         }
     });
+}
+
+/// Rows of bands of [`candidates`].
+const BAND_ROWS: usize = 16;
+
+/// One row of [`candidates`]: `l*` the Laplacian rows above, at and below, `s*` the
+/// smoothed rows.
+fn row_candidates(lu: &[f32], lm: &[f32], ld: &[f32], su: &[f32], sm: &[f32], sd: &[f32], out: &mut [f32]) {
+    let w = out.len();
+    out[0] = 0.0;
+    out[w - 1] = 0.0;
+    let n = w - 2;
+    // Shifted views: centre, west, east, north, south.
+    let (l0, lw, le, ln, ls) = (&lm[1..=n], &lm[..n], &lm[2..n + 2], &lu[1..=n], &ld[1..=n]);
+    let (s0, sw, se, sn, ss) = (&sm[1..=n], &sm[..n], &sm[2..n + 2], &su[1..=n], &sd[1..=n]);
+    let o = &mut out[1..=n];
+    for i in 0..n {
+        // A crossing to a negative neighbour counts only where the smoothed image rises
+        // towards that neighbour: positive `L` is the darker side of a true edge, and the
+        // opposite crossings are the Laplacian's "false" zero crossings.
+        let c = s0[i];
+        let real = ((lw[i] < 0.0) & (sw[i] > c)) | ((le[i] < 0.0) & (se[i] > c)) | ((ln[i] < 0.0) & (sn[i] > c)) | ((ls[i] < 0.0) & (ss[i] > c));
+        let gx = se[i] - sw[i];
+        let gy = ss[i] - sn[i];
+        let g = 0.5 * (gx * gx + gy * gy).sqrt();
+        o[i] = if real & (l0[i] > 0.0) { g } else { 0.0 };
+    }
 }
 
 #[cfg(test)]
@@ -313,6 +348,7 @@ mod tests {
         false_px: usize,
         edge_px: usize,
         short: usize,
+        short_px: usize,
         segments: usize,
     }
 
@@ -323,7 +359,8 @@ mod tests {
         let false_px = e.iter().filter(|&&p| nearest(p, contour) > 2.0).count();
         let seg = segments(&r.edges);
         let short = seg.iter().filter(|&&n| n < 10).count();
-        (Quality { recall, false_px, edge_px: e.len(), short, segments: seg.len() }, r)
+        let short_px = seg.iter().filter(|&&n| n < 10).sum();
+        (Quality { recall, false_px, edge_px: e.len(), short, short_px, segments: seg.len() }, r)
     }
 
     #[test]
@@ -346,11 +383,13 @@ mod tests {
             println!("  thresholds × 0.6: {} short segments", low.short);
             assert!(low.short >= 4 * q.short.max(3), "{} short segments at lower thresholds", low.short);
         }
-        // Heavy noise (σ = 8 on a contrast of 50): reported, not asserted beyond sanity.
+        // Heavy noise (σ = 8 on a contrast of 50): reported; asserted only that most of the
+        // outline is found and that short segments hold at most what the scheme allows (1 %
+        // of the edge pixels before thinning; 2 % after it).
         let (img, contour) = scene(8.0, 2);
         let (q, r) = quality(&img, &contour, &IsefConfig::default());
-        println!("ISEF noise σ = 8: thresholds {:?}, recall {:.3}, {} short segments of {}", r.thresholds, q.recall, q.short, q.segments);
-        assert!(q.recall > 0.5 && q.short <= 6);
+        println!("ISEF noise σ = 8: thresholds {:?}, recall {:.3}, {} short segments of {} ({} of {} px)", r.thresholds, q.recall, q.short, q.segments, q.short_px, q.edge_px);
+        assert!(q.recall > 0.5 && q.short_px * 50 <= q.edge_px);
     }
 
     #[test]

@@ -3,7 +3,8 @@
 //!
 //! **Scheme.** Noise makes zero crossings everywhere, with small gradients; true edges are
 //! long chains of zero crossings with larger ones. Over a ladder of high thresholds
-//! `t_j = g_max·2^(−j/4)` (quarter-octave steps from the strongest candidate down), with the
+//! `t_j = t_0·2^(−j/4)` (quarter-octave steps down from `t_0`, the quarter octave at or
+//! just above the strongest candidate's gradient), with the
 //! low threshold a fixed number of steps below (`low_ratio`, default ½), the edges that
 //! hysteresis keeps are measured: how many of their pixels lie in segments (8-connected
 //! components) shorter than `min_segment_px`. Going down the ladder adds the weaker parts
@@ -48,24 +49,48 @@ pub struct LevelStats {
 /// Mantissa bits of `2^(q/4)`, `q = 1, 2, 3`.
 const QUARTER_MANTISSAS: [u32; 3] = [0x0018_37f0, 0x0035_04f3, 0x0057_44fd];
 
-/// Ladder level of a gradient `g` (the smallest `j` with `g ≥ g_max·2^(−j/4)`, from the
-/// bits of `g_max/g`), or [`NONE`] (no candidate, or below the ladder).
+/// `floor(4·log2 g)` for a finite `g > 0`, from the bits of `g` (exponent and mantissa
+/// against the quarter-octave mantissas; no division, no logarithm).
 #[inline]
-pub(crate) fn level_of(g: f32, inv: f32) -> u8 {
-    // inv = 1/g_max: r = g_max/g = 1/(g·inv).
-    let r = 1.0 / (g * inv);
-    let bits = r.to_bits();
+fn quarter_log2(g: f32) -> i32 {
+    let bits = g.to_bits();
     let e = ((bits >> 23) & 0xff) as i32 - 127;
     let m = bits & 0x7f_ffff;
-    let q = i32::from(m > 0) + i32::from(m > QUARTER_MANTISSAS[0]) + i32::from(m > QUARTER_MANTISSAS[1]) + i32::from(m > QUARTER_MANTISSAS[2]);
-    let j = 4 * e + q;
-    // g = 0 gives r = ∞ (e = 128): NONE; g slightly above g_max by rounding: level 0.
-    if (g > 0.0) & (j < LEVELS as i32) { j.max(0) as u8 } else { NONE }
+    4 * e + i32::from(m >= QUARTER_MANTISSAS[0]) + i32::from(m >= QUARTER_MANTISSAS[1]) + i32::from(m >= QUARTER_MANTISSAS[2])
 }
 
-/// Threshold of ladder level `j`.
-pub(crate) fn threshold(g_max: f32, j: f64) -> f64 {
-    f64::from(g_max) * (-j / STEPS_PER_OCTAVE).exp2()
+/// The threshold ladder: `t_j = 2^((T − j)/4)`, its top `2^(T/4)` the quarter octave at or
+/// just above the strongest candidate, so that the level of a gradient is the integer
+/// `T − floor(4·log2 g)`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Ladder {
+    top: i32,
+}
+
+impl Ladder {
+    /// The ladder whose top is at or above `g_max` (> 0).
+    pub fn above(g_max: f32) -> Self {
+        let k = quarter_log2(g_max);
+        // g_max itself is on a quarter octave only if it equals 2^(k/4).
+        let top = if f64::from(g_max) <= (f64::from(k) / STEPS_PER_OCTAVE).exp2() { k } else { k + 1 };
+        Self { top }
+    }
+
+    /// Level of gradient `g`: the smallest `j` with `g ≥ t_j`, or [`NONE`] (no candidate,
+    /// or below the ladder).
+    #[inline]
+    pub fn level_of(&self, g: f32) -> u8 {
+        // Branch-free (most pixels are noise, and a branch on them mispredicts): g = 0 has
+        // an exponent of −127 and lands far below the ladder.
+        let j = self.top - quarter_log2(g);
+        let on = (g > 0.0) & g.is_finite() & (j < LEVELS as i32);
+        if on { j.max(0) as u8 } else { NONE }
+    }
+
+    /// Threshold of level `j`.
+    pub fn threshold(&self, j: f64) -> f64 {
+        ((f64::from(self.top) - j) / STEPS_PER_OCTAVE).exp2()
+    }
 }
 
 /// Offsets of the eight neighbours (the caller's one-pixel border of [`NONE`] keeps them
@@ -105,15 +130,12 @@ impl Candidates {
         for b in &mut self.by_level {
             b.clear();
         }
-        self.level.clear();
         self.level.resize(grad.len(), NONE);
         for (i, (&g, l)) in grad.iter().zip(self.level.iter_mut()).enumerate() {
-            if g > 0.0 {
-                let v = level_of(g);
-                *l = v;
-                if v != NONE {
-                    self.by_level[v as usize].push(i as u32);
-                }
+            let v = level_of(g);
+            *l = v;
+            if v != NONE {
+                self.by_level[v as usize].push(i as u32);
             }
         }
     }
@@ -133,9 +155,6 @@ pub(crate) struct UnionFind {
     size: Vec<u32>,
     kept: Vec<bool>,
 }
-
-/// Marks a pixel not (yet) in the union-find.
-const ABSENT: u32 = u32::MAX;
 
 impl UnionFind {
     fn find(&mut self, mut p: usize) -> usize {
@@ -186,56 +205,59 @@ fn meets(s: &LevelStats, max_short_fraction: f64) -> bool {
 /// candidate on the one-pixel border). With `stop = Some(ε)` the sweep ends at the first
 /// level that breaks the bound `ε` after one has met it (the scheme's choice is then the
 /// level before the last).
-pub(crate) fn ladder(c: &Candidates, uf: &mut UnionFind, w: usize, g_max: f32, k: usize, min_len: usize, stop: Option<f64>) -> Vec<LevelStats> {
+pub(crate) fn ladder(c: &Candidates, uf: &mut UnionFind, w: usize, steps: &Ladder, k: usize, min_len: usize, stop: Option<f64>) -> Vec<LevelStats> {
     let n = c.level.len();
-    uf.parent.clear();
-    uf.parent.resize(n, ABSENT);
+    // Every pixel's union-find entry is set when its level is added; a neighbour is
+    // present when its level has been added (`≤ added`), so nothing needs clearing.
+    uf.parent.resize(n, 0);
     uf.size.resize(n, 0);
     uf.kept.resize(n, false);
     let mut totals = Totals::default();
     let nb = neighbours(w);
     let min_len = min_len as u32;
     let mut stats = Vec::new();
-    let add = |p: usize, uf: &mut UnionFind, totals: &mut Totals| {
-        uf.parent[p] = p as u32;
-        uf.size[p] = 1;
-        uf.kept[p] = false;
-        for &d in &nb {
-            let q = (p as isize + d) as usize;
-            if uf.parent[q] == ABSENT {
-                continue;
-            }
-            let (rp, rq) = (uf.find(p), uf.find(q));
-            if rp == rq {
-                continue;
-            }
-            let (big, small) = if uf.size[rp] >= uf.size[rq] { (rp, rq) } else { (rq, rp) };
-            let kept = uf.kept[big] || uf.kept[small];
-            if uf.kept[big] {
-                totals.remove(uf.size[big], min_len);
-            }
-            if uf.kept[small] {
-                totals.remove(uf.size[small], min_len);
-            }
-            uf.parent[small] = big as u32;
-            uf.size[big] += uf.size[small];
-            uf.kept[big] = kept;
-            if kept {
-                totals.add(uf.size[big], min_len);
+    let add_level = |l: usize, uf: &mut UnionFind, totals: &mut Totals| {
+        for &p in &c.by_level[l] {
+            let p = p as usize;
+            uf.parent[p] = p as u32;
+            uf.size[p] = 1;
+            uf.kept[p] = false;
+        }
+        for &p in &c.by_level[l] {
+            let p = p as usize;
+            for &d in &nb {
+                let q = (p as isize + d) as usize;
+                if c.level[q] as usize > l {
+                    continue;
+                }
+                let (rp, rq) = (uf.find(p), uf.find(q));
+                if rp == rq {
+                    continue;
+                }
+                let (big, small) = if uf.size[rp] >= uf.size[rq] { (rp, rq) } else { (rq, rp) };
+                let kept = uf.kept[big] || uf.kept[small];
+                if uf.kept[big] {
+                    totals.remove(uf.size[big], min_len);
+                }
+                if uf.kept[small] {
+                    totals.remove(uf.size[small], min_len);
+                }
+                uf.parent[small] = big as u32;
+                uf.size[big] += uf.size[small];
+                uf.kept[big] = kept;
+                if kept {
+                    totals.add(uf.size[big], min_len);
+                }
             }
         }
     };
     for l in 0..=k.min(LEVELS - 1) {
-        for &p in &c.by_level[l] {
-            add(p as usize, uf, &mut totals);
-        }
+        add_level(l, uf, &mut totals);
     }
     let mut met = false;
     for j in 0..LEVELS - k {
         if j > 0 {
-            for &p in &c.by_level[j + k] {
-                add(p as usize, uf, &mut totals);
-            }
+            add_level(j + k, uf, &mut totals);
         }
         for &p in &c.by_level[j] {
             let r = uf.find(p as usize);
@@ -245,8 +267,8 @@ pub(crate) fn ladder(c: &Candidates, uf: &mut UnionFind, w: usize, g_max: f32, k
             }
         }
         let s = LevelStats {
-            high: threshold(g_max, j as f64),
-            low: threshold(g_max, (j + k) as f64),
+            high: steps.threshold(j as f64),
+            low: steps.threshold((j + k) as f64),
             kept_px: totals.kept_px,
             short_px: totals.short_px,
             segments: totals.segments,
@@ -329,19 +351,24 @@ mod tests {
 
     #[test]
     fn levels_follow_quarter_octaves() {
-        let inv = 1.0 / 100.0;
-        assert_eq!(level_of(100.0, inv), 0);
-        assert_eq!(level_of(100.5, inv), 0);
-        assert_eq!(level_of(50.0, inv), 4);
-        assert_eq!(level_of(49.0, inv), 5);
-        assert_eq!(level_of(0.0, inv), NONE);
-        assert_eq!(level_of(1e-9, inv), NONE);
+        // g_max = 100 lies between 2^(26/4) = 90.5 and 2^(27/4) = 107.6: the top is 107.6.
+        let l = Ladder::above(100.0);
+        assert!((l.threshold(0.0) - 107.63).abs() < 0.01);
+        assert_eq!(l.level_of(100.0), 1, "t_0 = 107.6 > 100 ≥ t_1 = 90.5");
+        assert_eq!(l.level_of(200.0), 0);
+        assert_eq!(l.level_of(50.0), 5);
+        assert_eq!(l.level_of(0.0), NONE);
+        assert_eq!(l.level_of(f32::NAN), NONE);
+        assert_eq!(l.level_of(1e-9), NONE);
+        // On a quarter octave exactly, the top is that value.
+        assert_eq!(Ladder::above(64.0).threshold(0.0), 64.0);
+        assert_eq!(Ladder::above(64.0).level_of(64.0), 0);
         // Against the thresholds themselves, away from the boundaries.
         for j in 0..LEVELS {
-            let t = threshold(100.0, j as f64) as f32;
-            assert_eq!(level_of(t * 1.001, inv), j as u8, "just above t_{j}");
+            let t = l.threshold(j as f64) as f32;
+            assert_eq!(l.level_of(t * 1.001), j as u8, "just above t_{j}");
             if j + 1 < LEVELS {
-                assert_eq!(level_of(t * 0.999, inv), (j + 1) as u8, "just below t_{j}");
+                assert_eq!(l.level_of(t * 0.999), (j + 1) as u8, "just below t_{j}");
             }
         }
     }
@@ -353,7 +380,8 @@ mod tests {
         let (lv, w) = image(&["0123555......", ".............", "..........00.", "....7........"]);
         let c = Candidates::of(lv);
         let mut uf = UnionFind::default();
-        let stats = ladder(&c, &mut uf, w, 100.0, 2, 4, None);
+        let steps = Ladder::above(100.0);
+        let stats = ladder(&c, &mut uf, w, &steps, 2, 4, None);
         // j = 0, low level 2: "012" (3 px, short) and "00" (short): 5 px, all short.
         assert_eq!((stats[0].kept_px, stats[0].short_px, stats[0].segments), (5, 5, 2));
         // j = 1, low 3: "0123" (4 px, not short) and "00".
@@ -370,7 +398,7 @@ mod tests {
         assert!(pixels.windows(2).all(|p| p[0] < p[1]));
         // With ε = 0.25: levels 0–2 break the bound before any met it (5/5, 2/6), 3–6 meet
         // it (2/9), and 7 breaks it again (3/10): the sweep stops there, the choice is 6.
-        let stopped = ladder(&c, &mut uf, w, 100.0, 2, 4, Some(0.25));
+        let stopped = ladder(&c, &mut uf, w, &steps, 2, 4, Some(0.25));
         assert_eq!(stopped.len(), 8);
         assert_eq!(stopped[..], stats[..8]);
         assert_eq!(choose(&stopped, 0.25), Some(6));

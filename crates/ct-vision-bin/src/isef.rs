@@ -121,8 +121,8 @@ pub struct IsefResult {
     /// The thin edges.
     pub edges: EdgeMap,
     /// The hysteresis thresholds used, `(low, high)`, grey levels per pixel (`None` when
-    /// the image has no candidate at all, or no level of the automatic scheme met its
-    /// bound: then there are no edges).
+    /// no level of the automatic scheme met its bound, as in an image without edges: then
+    /// there are no edges).
     pub thresholds: Option<(f64, f64)>,
     /// The automatic scheme's statistics per ladder level (empty with fixed thresholds).
     pub ladder: Vec<LevelStats>,
@@ -159,7 +159,6 @@ fn no_edges(w: usize, h: usize, ladder: Vec<LevelStats>) -> IsefResult {
 struct Scratch {
     strips: Vec<Vec<f32>>,
     smooth: Vec<f32>,
-    grad: Vec<f32>,
     candidates: threshold::Candidates,
     union_find: threshold::UnionFind,
     edge: Vec<bool>,
@@ -174,30 +173,24 @@ fn detect(image: &GrayImage, config: &IsefConfig, sc: &mut Scratch) -> Result<Is
     let (w, h) = (image.width(), image.height());
     let x = image.as_slice();
     smooth::isef_2d(x, w, h, (1.0 - config.scale) as f32, &mut sc.strips, &mut sc.smooth);
-    candidates(x, &sc.smooth, w, h, &mut sc.grad);
-    let g_max = sc.grad.par_chunks(w).map(|r| r.iter().copied().fold(0f32, f32::max)).reduce(|| 0.0, f32::max);
-    if g_max <= 0.0 {
-        return Ok(no_edges(w, h, Vec::new()));
-    }
-    let grad = &sc.grad;
     let (thresholds, ladder) = match config.thresholds {
         IsefThresholds::Fixed { low, high } => {
-            // Levels: 0 = strong, 1 = weak, NONE = below both.
+            // Levels: 0 = strong, 1 = weak, NONE = below both (branch-free).
             let (low32, high32) = (low as f32, high as f32);
-            // Branch-free: NONE below `low` (and for non-candidates, g = 0), else 1 − strong.
-            sc.candidates.of_gradients(grad, |g| {
+            candidates(x, &sc.smooth, w, h, &mut sc.candidates.level, |g| {
                 let weak = (g > 0.0) & (g >= low32);
                 let strong = u8::from(g >= high32);
                 if weak { 1 - strong } else { threshold::NONE }
             });
+            sc.candidates.bucket();
             threshold::hysteresis(&sc.candidates, w, 0, 1, &mut sc.edge, &mut sc.pixels);
             (Some((low, high)), Vec::new())
         }
         IsefThresholds::Auto { low_ratio, min_segment_px, max_short_fraction } => {
             let k = ((-low_ratio.log2() * threshold::STEPS_PER_OCTAVE).round().max(0.0) as usize).min(threshold::LEVELS - 1);
-            let steps = threshold::Ladder::above(g_max);
-            sc.candidates.of_gradients(grad, |g| steps.level_of(g));
-            let ladder = threshold::ladder(&sc.candidates, &mut sc.union_find, w, &steps, k, min_segment_px, Some(max_short_fraction));
+            candidates(x, &sc.smooth, w, h, &mut sc.candidates.level, threshold::Ladder::level_of);
+            sc.candidates.bucket();
+            let ladder = threshold::ladder(&sc.candidates, &mut sc.union_find, w, k, min_segment_px, Some(max_short_fraction));
             let Some(j) = threshold::choose(&ladder, max_short_fraction) else {
                 return Ok(no_edges(w, h, ladder));
             };
@@ -211,24 +204,25 @@ fn detect(image: &GrayImage, config: &IsefConfig, sc: &mut Scratch) -> Result<Is
     Ok(IsefResult { edges: EdgeMap { edges }, thresholds, ladder })
 }
 
-/// Gradient magnitude of `s` at the zero crossings of `s − x` (`0` elsewhere and on the
-/// one-pixel border).
-fn candidates(x: &[u8], s: &[f32], w: usize, h: usize, grad: &mut Vec<f32>) {
+/// The ladder level (`level_of` of the gradient magnitude of `s`) of each zero crossing of
+/// `s − x`; [`threshold::NONE`] elsewhere and on the one-pixel border.
+fn candidates(x: &[u8], s: &[f32], w: usize, h: usize, level: &mut Vec<u8>, level_of: impl Fn(f32) -> u8 + Sync) {
     // Every pixel is written below: no clearing.
-    grad.resize(w * h, 0.0);
+    level.resize(w * h, threshold::NONE);
     let lap_row = |yy: usize, out: &mut [f32]| {
         for ((o, &a), &b) in out.iter_mut().zip(&s[yy * w..(yy + 1) * w]).zip(&x[yy * w..(yy + 1) * w]) {
             *o = a - f32::from(b);
         }
     };
-    grad.par_chunks_mut(BAND_ROWS * w).enumerate().for_each(|(band, out_band)| {
+    level.par_chunks_mut(BAND_ROWS * w).enumerate().for_each(|(band, out_band)| {
         // The band's rows of L = s − x, with one row above and below: a ring of three.
         let mut ring = [vec![0f32; w], vec![0f32; w], vec![0f32; w]];
+        let mut grad = vec![0f32; w];
         let y0 = band * BAND_ROWS;
         for (r, out) in out_band.chunks_mut(w).enumerate() {
             let y = y0 + r;
             if y == 0 || y + 1 == h {
-                out.fill(0.0);
+                out.fill(threshold::NONE);
                 continue;
             }
             if r == 0 || y == 1 {
@@ -240,7 +234,10 @@ fn candidates(x: &[u8], s: &[f32], w: usize, h: usize, grad: &mut Vec<f32>) {
             let rows: [&mut Vec<f32>; 3] = [&mut a[0], &mut b[0], &mut c[0]];
             lap_row(y + 1, rows[(y + 1) % 3]);
             let (lu, lm, ld) = (&*rows[(y - 1) % 3], &*rows[y % 3], &*rows[(y + 1) % 3]);
-            row_candidates(lu, lm, ld, &s[(y - 1) * w..y * w], &s[y * w..(y + 1) * w], &s[(y + 1) * w..(y + 2) * w], out);
+            row_candidates(lu, lm, ld, &s[(y - 1) * w..y * w], &s[y * w..(y + 1) * w], &s[(y + 1) * w..(y + 2) * w], &mut grad);
+            for (o, &g) in out.iter_mut().zip(&grad) {
+                *o = level_of(g);
+            }
         }
     });
 }

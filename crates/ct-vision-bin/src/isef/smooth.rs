@@ -19,7 +19,7 @@ const STRIP: usize = 64;
 /// Rows per band of the horizontal passes.
 const BAND_ROWS: usize = 16;
 /// Rows whose horizontal recursions are interleaved.
-const LANES: usize = 4;
+const LANES: usize = 8;
 
 /// Smooths the 8-bit image `x` (`w × h`, row-major) with the ISEF of parameter `b` into
 /// `out`; `strips` is scratch space.

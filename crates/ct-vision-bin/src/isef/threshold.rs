@@ -3,8 +3,9 @@
 //!
 //! **Scheme.** Noise makes zero crossings everywhere, with small gradients; true edges are
 //! long chains of zero crossings with larger ones. Over a ladder of high thresholds
-//! `t_j = t_0·2^(−j/4)` (quarter-octave steps down from `t_0`, the quarter octave at or
-//! just above the strongest candidate's gradient), with the
+//! `t_j = t_0·2^(−j/4)` (quarter-octave steps down from `t_0 = 181` grey levels per pixel,
+//! above any gradient of an 8-bit image; levels above the strongest edge are empty), with
+//! the
 //! low threshold a fixed number of steps below (`low_ratio`, default ½), the edges that
 //! hysteresis keeps are measured: how many of their pixels lie in segments (8-connected
 //! components) shorter than `min_segment_px`. Going down the ladder adds the weaker parts
@@ -22,10 +23,12 @@
 
 /// Ladder steps per octave.
 pub(crate) const STEPS_PER_OCTAVE: f64 = 4.0;
-/// Steps of the ladder (6 octaves below the strongest candidate: an 8-bit image's
-/// strongest gradient is at most 127.5 grey levels per pixel, and its quantisation noise
-/// about 0.3, so the noise onset lies within 6–8 octaves of any edge that matters).
-pub(crate) const LEVELS: usize = 24;
+/// Steps of the ladder: 10 octaves down from `t_0 = 2^7.5 = 181`, which is above the
+/// largest gradient of an 8-bit image (`½·255·√2 = 180.3` grey levels per pixel), to
+/// 0.18, below the quantisation noise of the smoothed image.
+pub(crate) const LEVELS: usize = 40;
+/// `4·log2 t_0`.
+const TOP: i32 = 30;
 /// Marks a pixel that is not a candidate (or is below the ladder).
 pub(crate) const NONE: u8 = u8::MAX;
 
@@ -59,37 +62,27 @@ fn quarter_log2(g: f32) -> i32 {
     4 * e + i32::from(m >= QUARTER_MANTISSAS[0]) + i32::from(m >= QUARTER_MANTISSAS[1]) + i32::from(m >= QUARTER_MANTISSAS[2])
 }
 
-/// The threshold ladder: `t_j = 2^((T − j)/4)`, its top `2^(T/4)` the quarter octave at or
-/// just above the strongest candidate, so that the level of a gradient is the integer
-/// `T − floor(4·log2 g)`.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Ladder {
-    top: i32,
-}
+/// The threshold ladder: `t_j = 2^((TOP − j)/4)`, fixed in absolute gradient units, so the
+/// level of a gradient is the integer `TOP − floor(4·log2 g)` and can be computed while
+/// the gradients are (no pass to find the strongest one first).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Ladder;
 
 impl Ladder {
-    /// The ladder whose top is at or above `g_max` (> 0).
-    pub fn above(g_max: f32) -> Self {
-        let k = quarter_log2(g_max);
-        // g_max itself is on a quarter octave only if it equals 2^(k/4).
-        let top = if f64::from(g_max) <= (f64::from(k) / STEPS_PER_OCTAVE).exp2() { k } else { k + 1 };
-        Self { top }
-    }
-
     /// Level of gradient `g`: the smallest `j` with `g ≥ t_j`, or [`NONE`] (no candidate,
-    /// or below the ladder).
+    /// `g = 0`, or below the ladder). Branch-free: most pixels are noise, and a branch on
+    /// them mispredicts.
     #[inline]
-    pub fn level_of(&self, g: f32) -> u8 {
-        // Branch-free (most pixels are noise, and a branch on them mispredicts): g = 0 has
-        // an exponent of −127 and lands far below the ladder.
-        let j = self.top - quarter_log2(g);
+    pub fn level_of(g: f32) -> u8 {
+        // g = 0 has an exponent of −127 and lands far below the ladder.
+        let j = TOP - quarter_log2(g);
         let on = (g > 0.0) & g.is_finite() & (j < LEVELS as i32);
         if on { j.max(0) as u8 } else { NONE }
     }
 
     /// Threshold of level `j`.
-    pub fn threshold(&self, j: f64) -> f64 {
-        ((f64::from(self.top) - j) / STEPS_PER_OCTAVE).exp2()
+    pub fn threshold(j: f64) -> f64 {
+        ((f64::from(TOP) - j) / STEPS_PER_OCTAVE).exp2()
     }
 }
 
@@ -110,32 +103,32 @@ pub(crate) struct Candidates {
 }
 
 impl Candidates {
-    /// Rebuilds the buckets from `self.level` (reusing their storage).
+    /// Rebuilds the buckets from `self.level` (reusing their storage). Most pixels are no
+    /// candidate, so eight at a time are skipped when all are [`NONE`].
     pub fn bucket(&mut self) {
         self.by_level.resize_with(LEVELS, Vec::new);
         for b in &mut self.by_level {
             b.clear();
         }
-        for (i, &l) in self.level.iter().enumerate() {
-            if l != NONE {
-                self.by_level[l as usize].push(i as u32);
+        let chunks = self.level.chunks_exact(8);
+        let tail = chunks.remainder().len();
+        for (c, chunk) in chunks.enumerate() {
+            let mut word = [0u8; 8];
+            word.copy_from_slice(chunk);
+            if u64::from_le_bytes(word) == u64::MAX {
+                continue;
+            }
+            for (k, &l) in chunk.iter().enumerate() {
+                if l != NONE {
+                    self.by_level[l as usize].push((c * 8 + k) as u32);
+                }
             }
         }
-    }
-
-    /// Sets the levels and buckets of the gradients `grad` (`0` = no candidate) in one
-    /// pass, with `level_of`.
-    pub fn of_gradients(&mut self, grad: &[f32], level_of: impl Fn(f32) -> u8) {
-        self.by_level.resize_with(LEVELS, Vec::new);
-        for b in &mut self.by_level {
-            b.clear();
-        }
-        self.level.resize(grad.len(), NONE);
-        for (i, (&g, l)) in grad.iter().zip(self.level.iter_mut()).enumerate() {
-            let v = level_of(g);
-            *l = v;
-            if v != NONE {
-                self.by_level[v as usize].push(i as u32);
+        let n = self.level.len();
+        for i in n - tail..n {
+            let l = self.level[i];
+            if l != NONE {
+                self.by_level[l as usize].push(i as u32);
             }
         }
     }
@@ -205,7 +198,7 @@ fn meets(s: &LevelStats, max_short_fraction: f64) -> bool {
 /// candidate on the one-pixel border). With `stop = Some(ε)` the sweep ends at the first
 /// level that breaks the bound `ε` after one has met it (the scheme's choice is then the
 /// level before the last).
-pub(crate) fn ladder(c: &Candidates, uf: &mut UnionFind, w: usize, steps: &Ladder, k: usize, min_len: usize, stop: Option<f64>) -> Vec<LevelStats> {
+pub(crate) fn ladder(c: &Candidates, uf: &mut UnionFind, w: usize, k: usize, min_len: usize, stop: Option<f64>) -> Vec<LevelStats> {
     let n = c.level.len();
     // Every pixel's union-find entry is set when its level is added; a neighbour is
     // present when its level has been added (`≤ added`), so nothing needs clearing.
@@ -267,8 +260,8 @@ pub(crate) fn ladder(c: &Candidates, uf: &mut UnionFind, w: usize, steps: &Ladde
             }
         }
         let s = LevelStats {
-            high: steps.threshold(j as f64),
-            low: steps.threshold((j + k) as f64),
+            high: Ladder::threshold(j as f64),
+            low: Ladder::threshold((j + k) as f64),
             kept_px: totals.kept_px,
             short_px: totals.short_px,
             segments: totals.segments,
@@ -351,24 +344,20 @@ mod tests {
 
     #[test]
     fn levels_follow_quarter_octaves() {
-        // g_max = 100 lies between 2^(26/4) = 90.5 and 2^(27/4) = 107.6: the top is 107.6.
-        let l = Ladder::above(100.0);
-        assert!((l.threshold(0.0) - 107.63).abs() < 0.01);
-        assert_eq!(l.level_of(100.0), 1, "t_0 = 107.6 > 100 ≥ t_1 = 90.5");
-        assert_eq!(l.level_of(200.0), 0);
-        assert_eq!(l.level_of(50.0), 5);
-        assert_eq!(l.level_of(0.0), NONE);
-        assert_eq!(l.level_of(f32::NAN), NONE);
-        assert_eq!(l.level_of(1e-9), NONE);
-        // On a quarter octave exactly, the top is that value.
-        assert_eq!(Ladder::above(64.0).threshold(0.0), 64.0);
-        assert_eq!(Ladder::above(64.0).level_of(64.0), 0);
-        // Against the thresholds themselves, away from the boundaries.
+        assert_eq!(Ladder::threshold(0.0), 2f64.powf(7.5));
+        assert_eq!(Ladder::level_of(200.0), 0);
+        // 100 lies between t_3 = 2^6.75 = 107.6 and t_4 = 2^6.5 = 90.5.
+        assert_eq!(Ladder::level_of(100.0), 4);
+        assert_eq!(Ladder::level_of(50.0), 8);
+        assert_eq!(Ladder::level_of(64.0), 6, "exactly on t_6 = 64");
+        assert_eq!(Ladder::level_of(0.0), NONE);
+        assert_eq!(Ladder::level_of(f32::NAN), NONE);
+        assert_eq!(Ladder::level_of(0.1), NONE, "below the ladder");
         for j in 0..LEVELS {
-            let t = l.threshold(j as f64) as f32;
-            assert_eq!(l.level_of(t * 1.001), j as u8, "just above t_{j}");
+            let t = Ladder::threshold(j as f64) as f32;
+            assert_eq!(Ladder::level_of(t * 1.001), j as u8, "just above t_{j}");
             if j + 1 < LEVELS {
-                assert_eq!(l.level_of(t * 0.999), (j + 1) as u8, "just below t_{j}");
+                assert_eq!(Ladder::level_of(t * 0.999), (j + 1) as u8, "just below t_{j}");
             }
         }
     }
@@ -380,8 +369,7 @@ mod tests {
         let (lv, w) = image(&["0123555......", ".............", "..........00.", "....7........"]);
         let c = Candidates::of(lv);
         let mut uf = UnionFind::default();
-        let steps = Ladder::above(100.0);
-        let stats = ladder(&c, &mut uf, w, &steps, 2, 4, None);
+        let stats = ladder(&c, &mut uf, w, 2, 4, None);
         // j = 0, low level 2: "012" (3 px, short) and "00" (short): 5 px, all short.
         assert_eq!((stats[0].kept_px, stats[0].short_px, stats[0].segments), (5, 5, 2));
         // j = 1, low 3: "0123" (4 px, not short) and "00".
@@ -398,7 +386,7 @@ mod tests {
         assert!(pixels.windows(2).all(|p| p[0] < p[1]));
         // With ε = 0.25: levels 0–2 break the bound before any met it (5/5, 2/6), 3–6 meet
         // it (2/9), and 7 breaks it again (3/10): the sweep stops there, the choice is 6.
-        let stopped = ladder(&c, &mut uf, w, &steps, 2, 4, Some(0.25));
+        let stopped = ladder(&c, &mut uf, w, 2, 4, Some(0.25));
         assert_eq!(stopped.len(), 8);
         assert_eq!(stopped[..], stats[..8]);
         assert_eq!(choose(&stopped, 0.25), Some(6));

@@ -448,29 +448,33 @@ pub fn depth_from_defocus(near: &GrayImage, far: &GrayImage, calibration: &DfdCa
     let (a0, a1) = (config.min_amplitude as f32, config.full_amplitude as f32);
     let max_sat = config.max_saturated_fraction as f32;
     let e0 = a0 * a0;
-    let mut out: Vec<[f32; 2]> = focus::map_measures(near.as_slice(), far.as_slice(), w, h, &config.operator(), &|row: focus::RowMeasures<'_>, out: &mut [[f32; 2]]| {
-        for (i, o) in out.iter_mut().enumerate() {
+    let inv_ramp = 1.0 / (a1 - a0);
+    let inv_sat = if max_sat > 0.0 { 1.0 / max_sat } else { 0.0 };
+    let b = config.border_px;
+    let (mut depth, mut confidence): (Vec<f32>, Vec<f32>) = focus::map_measures(near.as_slice(), far.as_slice(), w, h, &config.operator(), &|row: focus::RowMeasures<'_>, d_row: &mut [f32], c_row: &mut [f32]| {
+        for (i, (d, c)) in d_row.iter_mut().zip(c_row.iter_mut()).enumerate() {
             let (e, sat) = (row.energy[i], row.saturated[i]);
             if e < e0 || sat > max_sat {
                 continue;
             }
             let Some(z) = curve.depth(row.ratio[i]) else { continue };
-            let c_amp = ((e.sqrt() - a0) / (a1 - a0)).clamp(0.0, 1.0);
-            let c_sat = if max_sat > 0.0 { 1.0 - sat / max_sat } else { 1.0 };
-            *o = [z, (c_amp * c_sat).max(MIN_CONFIDENCE)];
+            let c_amp = ((e.sqrt() - a0) * inv_ramp).clamp(0.0, 1.0);
+            *d = z;
+            *c = (c_amp * (1.0 - sat * inv_sat)).max(MIN_CONFIDENCE);
         }
     });
-    let b = config.border_px;
-    for (y, row) in out.chunks_mut(w).enumerate() {
-        if y < b || y + b >= h {
-            row.fill([0.0; 2]);
-        } else {
-            row[..b.min(w)].fill([0.0; 2]);
-            row[w.saturating_sub(b)..].fill([0.0; 2]);
+    for img in [&mut depth, &mut confidence] {
+        for (y, row) in img.chunks_mut(w).enumerate() {
+            if y < b || y + b >= h {
+                row.fill(0.0);
+            } else {
+                row[..b.min(w)].fill(0.0);
+                row[w.saturating_sub(b)..].fill(0.0);
+            }
         }
     }
     let image = |v: Vec<f32>| Image::from_vec(w, h, v).ok_or_else(|| BinVisionError::Calibration("internal: depth buffer size".into()));
-    Ok(DepthMap { depth_m: image(out.iter().map(|o| o[0]).collect())?, confidence: image(out.iter().map(|o| o[1]).collect())? })
+    Ok(DepthMap { depth_m: image(depth)?, confidence: image(confidence)? })
 }
 
 /// The per-pixel focus ratio `q` and stripe amplitude of a pair (for diagnostics and for

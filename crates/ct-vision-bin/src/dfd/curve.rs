@@ -82,13 +82,14 @@ impl Monotone {
     }
 }
 
-/// A uniform table of depth over the covered range of `q`, linearly interpolated.
+/// A uniform table of depth over the covered range of `q`, linearly interpolated (each
+/// entry holds its value and the step to the next).
 #[derive(Clone, Debug)]
 pub(crate) struct DenseCurve {
     q0: f32,
     q1: f32,
     scale: f32,
-    depth: Vec<f32>,
+    table: Vec<[f32; 2]>,
 }
 
 impl DenseCurve {
@@ -96,8 +97,9 @@ impl DenseCurve {
     pub fn of(inverse_depth: &Monotone) -> Self {
         let (q0, q1) = inverse_depth.domain();
         let step = (q1 - q0) / (DENSE_SAMPLES - 1) as f64;
-        let depth = (0..DENSE_SAMPLES).map(|i| (1.0 / inverse_depth.eval(q0 + step * i as f64)) as f32).collect();
-        Self { q0: q0 as f32, q1: q1 as f32, scale: (1.0 / step) as f32, depth }
+        let depth: Vec<f32> = (0..DENSE_SAMPLES).map(|i| (1.0 / inverse_depth.eval(q0 + step * i as f64)) as f32).collect();
+        let table = (0..DENSE_SAMPLES).map(|i| [depth[i], if i + 1 < DENSE_SAMPLES { depth[i + 1] - depth[i] } else { 0.0 }]).collect();
+        Self { q0: q0 as f32, q1: q1 as f32, scale: (1.0 / step) as f32, table }
     }
 
     /// Depth at `q`, or `None` outside the covered range.
@@ -107,9 +109,11 @@ impl DenseCurve {
             return None;
         }
         let t = (q - self.q0) * self.scale;
-        let i = (t as usize).min(DENSE_SAMPLES - 2);
+        // t ∈ [0, DENSE_SAMPLES − 1]: the 32-bit conversion is the cheap one.
+        let i = (t as i32).clamp(0, DENSE_SAMPLES as i32 - 2) as usize;
         let f = t - i as f32;
-        Some(self.depth[i] + f * (self.depth[i + 1] - self.depth[i]))
+        let [d, step] = self.table[i];
+        Some(d + f * step)
     }
 }
 

@@ -100,15 +100,18 @@ fn transpose<T: Copy + Default>(v: &[T], width: usize, height: usize) -> Vec<T> 
     out
 }
 
-/// Fills `out` (`width × height`, row-major) row by row: `emit(measures, out_row)` gets the
-/// measures of one row of the pair. Bands of rows run in parallel.
-fn measure_vertical<T: Send>(near: &[u8], far: &[u8], width: usize, height: usize, op: &Operator, out: &mut [T], emit: &(impl Fn(RowMeasures<'_>, &mut [T]) + Sync)) {
+/// Fills the two images of `out` (`width × height`, row-major) row by row:
+/// `emit(measures, row_a, row_b)` gets the measures of one row of the pair. Bands of rows
+/// run in parallel.
+fn measure_vertical<T: Send, U: Send>(near: &[u8], far: &[u8], width: usize, height: usize, op: &Operator, out: (&mut [T], &mut [U]), emit: &(impl Fn(RowMeasures<'_>, &mut [T], &mut [U]) + Sync)) {
     let (ww, wh) = (op.n_across, op.n_along);
     let (cos, sin) = carrier(width, op.period_px);
     let n = (ww * wh) as f32;
     let norm = 2.0 / (n * CARRIER_ONE as f32);
+    let inv_n = 1.0 / n;
     let sat = op.saturation_level;
-    out.par_chunks_mut(BAND_ROWS * width).enumerate().for_each(|(band, out_band)| {
+    let (out_a, out_b) = out;
+    out_a.par_chunks_mut(BAND_ROWS * width).zip(out_b.par_chunks_mut(BAND_ROWS * width)).enumerate().for_each(|(band, (band_a, band_b))| {
         let y_first = band * BAND_ROWS;
         let y_last = (y_first + BAND_ROWS).min(height) - 1;
         let row = |r: usize| (&near[r * width..(r + 1) * width], &far[r * width..(r + 1) * width]);
@@ -126,7 +129,7 @@ fn measure_vertical<T: Send>(near: &[u8], far: &[u8], width: usize, height: usiz
         // Prefix sums across: near·cos, near·sin, far·cos, far·sin, saturated.
         let mut p: [Vec<i32>; 5] = std::array::from_fn(|_| vec![0i32; width + 1]);
         let (mut ratio, mut energy, mut satf) = (vec![0f32; width], vec![0f32; width], vec![0f32; width]);
-        for (y, out_row) in (y_first..=y_last).zip(out_band.chunks_mut(width)) {
+        for ((y, row_a), row_b) in (y_first..=y_last).zip(band_a.chunks_mut(width)).zip(band_b.chunks_mut(width)) {
             let y0 = window_start(y, wh, height);
             while start < y0 {
                 let ((ai, bi), (ao, bo)) = (row(start + wh), row(start));
@@ -169,7 +172,7 @@ fn measure_vertical<T: Send>(near: &[u8], far: &[u8], width: usize, height: usiz
                     // `sum` is 0 only where both images are flat: q = 0 there.
                     ratio[i] = (gn - gf) / sum.max(f32::MIN_POSITIVE);
                     energy[i] = 0.5 * sum;
-                    satf[i] = (h4[i] - l4[i]) as f32 / n;
+                    satf[i] = (h4[i] - l4[i]) as f32 * inv_n;
                 }
             };
             for x in (0..lo).chain(x_end..width) {
@@ -177,29 +180,38 @@ fn measure_vertical<T: Send>(near: &[u8], far: &[u8], width: usize, height: usiz
                 finish(x0, 1, &mut ratio[x..x + 1], &mut energy[x..x + 1], &mut satf[x..x + 1]);
             }
             finish(0, x_end - lo, &mut ratio[lo..x_end], &mut energy[lo..x_end], &mut satf[lo..x_end]);
-            emit(RowMeasures { ratio: &ratio, energy: &energy, saturated: &satf }, out_row);
+            emit(RowMeasures { ratio: &ratio, energy: &energy, saturated: &satf }, row_a, row_b);
         }
     });
 }
 
-/// Maps every pixel's measures through `emit(measures_of_a_row, out_row)` into a
-/// `width × height` image of `T`. Stripes along the rows are handled on the transposed
-/// images (so `emit` then sees columns), and the result is transposed back.
-pub(crate) fn map_measures<T: Send + Copy + Default>(near: &[u8], far: &[u8], width: usize, height: usize, op: &Operator, emit: &(impl Fn(RowMeasures<'_>, &mut [T]) + Sync)) -> Vec<T> {
-    let mut out = vec![T::default(); width * height];
+/// Maps every pixel's measures through `emit(measures_of_a_row, row_a, row_b)` into two
+/// `width × height` images. Stripes along the rows are handled on the transposed images (so
+/// `emit` then sees columns), and the results are transposed back.
+#[allow(clippy::type_complexity)]
+pub(crate) fn map_measures<T: Send + Copy + Default, U: Send + Copy + Default>(
+    near: &[u8],
+    far: &[u8],
+    width: usize,
+    height: usize,
+    op: &Operator,
+    emit: &(impl Fn(RowMeasures<'_>, &mut [T], &mut [U]) + Sync),
+) -> (Vec<T>, Vec<U>) {
+    let mut a = vec![T::default(); width * height];
+    let mut b = vec![U::default(); width * height];
     if op.horizontal_stripes {
         let (tn, tf) = (transpose(near, width, height), transpose(far, width, height));
-        measure_vertical(&tn, &tf, height, width, op, &mut out, emit);
-        transpose(&out, height, width)
+        measure_vertical(&tn, &tf, height, width, op, (&mut a, &mut b), emit);
+        (transpose(&a, height, width), transpose(&b, height, width))
     } else {
-        measure_vertical(near, far, width, height, op, &mut out, emit);
-        out
+        measure_vertical(near, far, width, height, op, (&mut a, &mut b), emit);
+        (a, b)
     }
 }
 
 /// The focus measures of `near` and `far` as images.
 pub(crate) fn measure(near: &[u8], far: &[u8], width: usize, height: usize, op: &Operator) -> FocusMeasures {
-    let all: Vec<[f32; 3]> = map_measures(near, far, width, height, op, &|m: RowMeasures<'_>, o: &mut [[f32; 3]]| {
+    let (all, _): (Vec<[f32; 3]>, Vec<u8>) = map_measures(near, far, width, height, op, &|m: RowMeasures<'_>, o: &mut [[f32; 3]], _: &mut [u8]| {
         for (i, o) in o.iter_mut().enumerate() {
             *o = [m.ratio[i], m.energy[i].sqrt(), m.saturated[i]];
         }

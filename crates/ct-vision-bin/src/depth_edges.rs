@@ -134,7 +134,7 @@ pub fn depth_edges(depth: &DepthMap, config: &DepthEdgeConfig) -> Result<EdgeMap
     let mut cands = threshold::Candidates { level, by_level: Vec::new() };
     cands.bucket();
     let (mut edge, mut pixels) = (Vec::new(), Vec::new());
-    threshold::hysteresis(&cands, w, 0, 1, &mut edge, &mut pixels);
+    threshold::hysteresis(&cands, w, 0, 1, None, &mut edge, &mut pixels);
     crate::isef::thin::thin(&mut edge, &mut pixels, w, h);
     let edges = Image::from_vec(w, h, edge).ok_or_else(|| BinVisionError::Config { field: "internal", value: "edge buffer".into(), expected: "w × h" })?;
     Ok(EdgeMap { edges })

@@ -8,9 +8,14 @@
 //! stays whole. Along the stripes nothing is smoothed, so edges parallel to the stripes are
 //! spread over one period and edges across them stay sharp.
 //!
-//! The near- and far-focused images are then averaged ([`ImageSource::Mean`], the
-//! default): parts nearer than the middle of the heap are sharper in the near image, the
-//! floor in the far one, and the mean halves the noise. Either image alone can be chosen.
+//! Either image, or their mean, can be used ([`ImageSource`]). The default is the
+//! near-focused image: the heap's top faces (0.66–0.84 m) lie closer to its focal plane
+//! (0.70 m) than to the far one (0.95 m), so their outlines are sharpest there. Measured on
+//! a rendered scene of six parts over five noise seeds (exposure 120): with the near image
+//! 30 of 30 top faces came out as their own closed region (each region ≥ 95 % face, each
+//! face ≥ 96 % covered), with the far image 30 of 30 (a star's region only 91 % face), with
+//! the mean 29 of 30 — where the near and far images blur an edge differently, their mean
+//! has a two-step ramp that can give two parallel zero crossings.
 
 use ct_types::{GrayImage, Image};
 use rayon::prelude::*;
@@ -46,12 +51,12 @@ pub struct IntensityConfig {
 }
 
 fn d_source() -> ImageSource {
-    ImageSource::Mean
+    ImageSource::Near
 }
 
 impl Default for IntensityConfig {
     fn default() -> Self {
-        Self { stripe_period_px: 6.0, horizontal_stripes: false, source: ImageSource::Mean }
+        Self { stripe_period_px: 6.0, horizontal_stripes: false, source: d_source() }
     }
 }
 

@@ -46,6 +46,10 @@ pub enum IsefThresholds {
         min_segment_px: usize,
         /// Largest fraction of the kept edge pixels that may lie in short segments.
         max_short_fraction: f64,
+        /// Weak segments (no pixel above the high threshold) of at least this many pixels
+        /// are kept too (see [`threshold`]); `0` keeps only segments with a strong pixel.
+        #[serde(default = "d_long")]
+        long_segment_px: usize,
     },
     /// Given thresholds on the gradient magnitude (grey levels per pixel).
     Fixed {
@@ -56,9 +60,13 @@ pub enum IsefThresholds {
     },
 }
 
+fn d_long() -> usize {
+    40
+}
+
 impl Default for IsefThresholds {
     fn default() -> Self {
-        IsefThresholds::Auto { low_ratio: 0.5, min_segment_px: 10, max_short_fraction: 0.01 }
+        IsefThresholds::Auto { low_ratio: 0.5, min_segment_px: 10, max_short_fraction: 0.01, long_segment_px: d_long() }
     }
 }
 
@@ -91,7 +99,10 @@ impl IsefConfig {
             return Err(config_error("scale", self.scale, "a value in (0, 1): the filter's a0"));
         }
         match self.thresholds {
-            IsefThresholds::Auto { low_ratio, min_segment_px, max_short_fraction } => {
+            IsefThresholds::Auto { low_ratio, min_segment_px, max_short_fraction, long_segment_px } => {
+                if long_segment_px > 0 && long_segment_px <= min_segment_px {
+                    return Err(config_error("thresholds.long_segment_px", long_segment_px, "0 or more than min_segment_px"));
+                }
                 if !(low_ratio > 0.0 && low_ratio <= 1.0) {
                     return Err(config_error("thresholds.low_ratio", low_ratio, "a fraction in (0, 1]"));
                 }
@@ -183,19 +194,20 @@ fn detect(image: &GrayImage, config: &IsefConfig, sc: &mut Scratch) -> Result<Is
                 if weak { 1 - strong } else { threshold::NONE }
             });
             sc.candidates.bucket();
-            threshold::hysteresis(&sc.candidates, w, 0, 1, &mut sc.edge, &mut sc.pixels);
+            threshold::hysteresis(&sc.candidates, w, 0, 1, None, &mut sc.edge, &mut sc.pixels);
             (Some((low, high)), Vec::new())
         }
-        IsefThresholds::Auto { low_ratio, min_segment_px, max_short_fraction } => {
+        IsefThresholds::Auto { low_ratio, min_segment_px, max_short_fraction, long_segment_px } => {
+            let long = (long_segment_px > 0).then_some(long_segment_px);
             let k = ((-low_ratio.log2() * threshold::STEPS_PER_OCTAVE).round().max(0.0) as usize).min(threshold::LEVELS - 1);
             candidates(x, &sc.smooth, w, h, &mut sc.candidates.level, threshold::Ladder::level_of);
             sc.candidates.bucket();
-            let ladder = threshold::ladder(&sc.candidates, &mut sc.union_find, w, k, min_segment_px, Some(max_short_fraction));
+            let ladder = threshold::ladder(&sc.candidates, &mut sc.union_find, w, k, min_segment_px, long, Some(max_short_fraction));
             let Some(j) = threshold::choose(&ladder, max_short_fraction) else {
                 return Ok(no_edges(w, h, ladder));
             };
             let t = (ladder[j].low, ladder[j].high);
-            threshold::hysteresis(&sc.candidates, w, j as u8, (j + k) as u8, &mut sc.edge, &mut sc.pixels);
+            threshold::hysteresis(&sc.candidates, w, j as u8, (j + k) as u8, long, &mut sc.edge, &mut sc.pixels);
             (Some(t), ladder)
         }
     };

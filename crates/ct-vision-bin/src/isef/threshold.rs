@@ -16,6 +16,13 @@
 //! the first level past the noise onset (the first level that breaks the bound once at
 //! least one level has met it).
 //!
+//! **Long weak segments.** A component of weak pixels (between the two thresholds) with no
+//! strong pixel is kept when it has at least `long_segment_px` pixels: noise does not make
+//! long chains above the low threshold at the chosen level (that is what the scheme
+//! checks), so such a chain is a real but faint boundary — for example between two faces
+//! of one white part, or along the stripes, where the stripe removal spreads an edge
+//! over a period.
+//!
 //! **Cost.** One sweep over the candidates in decreasing gradient order with a union-find
 //! (union by size, path halving) gives the statistics of every level at once: adding a
 //! pixel merges its components, and lowering the high threshold marks the components it
@@ -198,7 +205,8 @@ fn meets(s: &LevelStats, max_short_fraction: f64) -> bool {
 /// candidate on the one-pixel border). With `stop = Some(ε)` the sweep ends at the first
 /// level that breaks the bound `ε` after one has met it (the scheme's choice is then the
 /// level before the last).
-pub(crate) fn ladder(c: &Candidates, uf: &mut UnionFind, w: usize, k: usize, min_len: usize, stop: Option<f64>) -> Vec<LevelStats> {
+pub(crate) fn ladder(c: &Candidates, uf: &mut UnionFind, w: usize, k: usize, min_len: usize, long: Option<usize>, stop: Option<f64>) -> Vec<LevelStats> {
+    let long = long.map_or(u32::MAX, |l| l as u32);
     let n = c.level.len();
     // Every pixel's union-find entry is set when its level is added; a neighbour is
     // present when its level has been added (`≤ added`), so nothing needs clearing.
@@ -228,7 +236,7 @@ pub(crate) fn ladder(c: &Candidates, uf: &mut UnionFind, w: usize, k: usize, min
                     continue;
                 }
                 let (big, small) = if uf.size[rp] >= uf.size[rq] { (rp, rq) } else { (rq, rp) };
-                let kept = uf.kept[big] || uf.kept[small];
+                let kept = uf.kept[big] || uf.kept[small] || uf.size[big] + uf.size[small] >= long;
                 if uf.kept[big] {
                     totals.remove(uf.size[big], min_len);
                 }
@@ -293,9 +301,10 @@ pub(crate) fn choose(stats: &[LevelStats], max_short_fraction: f64) -> Option<us
 }
 
 /// Hysteresis: the candidates with level `≤ low` that are 8-connected through such
-/// candidates to one with level `≤ high`, into `edge` and its pixels (raster order) into
+/// candidates to one with level `≤ high` — or, with `long = Some(n)`, that form a
+/// component of at least `n` pixels — into `edge`, and its pixels (raster order) into
 /// `pixels`.
-pub(crate) fn hysteresis(c: &Candidates, w: usize, high: u8, low: u8, edge: &mut Vec<bool>, pixels: &mut Vec<u32>) {
+pub(crate) fn hysteresis(c: &Candidates, w: usize, high: u8, low: u8, long: Option<usize>, edge: &mut Vec<bool>, pixels: &mut Vec<u32>) {
     edge.clear();
     edge.resize(c.level.len(), false);
     pixels.clear();
@@ -317,6 +326,38 @@ pub(crate) fn hysteresis(c: &Candidates, w: usize, high: u8, low: u8, edge: &mut
                         edge[q] = true;
                         pixels.push(q as u32);
                         stack.push(q);
+                    }
+                }
+            }
+        }
+    }
+    if let Some(long) = long {
+        // Weak components without a strong pixel: kept if long enough.
+        let mut seen = vec![false; c.level.len()];
+        let mut component = Vec::new();
+        for l in usize::from(high) + 1..=usize::from(low).min(LEVELS - 1) {
+            for &seed in &c.by_level[l] {
+                let seed = seed as usize;
+                if edge[seed] || seen[seed] {
+                    continue;
+                }
+                seen[seed] = true;
+                component.clear();
+                stack.push(seed);
+                while let Some(p) = stack.pop() {
+                    component.push(p);
+                    for &d in &nb {
+                        let q = (p as isize + d) as usize;
+                        if !seen[q] && !edge[q] && c.level[q] <= low {
+                            seen[q] = true;
+                            stack.push(q);
+                        }
+                    }
+                }
+                if component.len() >= long {
+                    for &p in &component {
+                        edge[p] = true;
+                        pixels.push(p as u32);
                     }
                 }
             }
@@ -369,7 +410,7 @@ mod tests {
         let (lv, w) = image(&["0123555......", ".............", "..........00.", "....7........"]);
         let c = Candidates::of(lv);
         let mut uf = UnionFind::default();
-        let stats = ladder(&c, &mut uf, w, 2, 4, None);
+        let stats = ladder(&c, &mut uf, w, 2, 4, None, None);
         // j = 0, low level 2: "012" (3 px, short) and "00" (short): 5 px, all short.
         assert_eq!((stats[0].kept_px, stats[0].short_px, stats[0].segments), (5, 5, 2));
         // j = 1, low 3: "0123" (4 px, not short) and "00".
@@ -381,15 +422,26 @@ mod tests {
         assert_eq!((stats[7].kept_px, stats[7].segments), (10, 3));
         // Hysteresis at j = 3 gives the same pixels.
         let (mut edge, mut pixels) = (Vec::new(), Vec::new());
-        hysteresis(&c, w, 3, 5, &mut edge, &mut pixels);
+        hysteresis(&c, w, 3, 5, None, &mut edge, &mut pixels);
         assert_eq!((edge.iter().filter(|&&e| e).count(), pixels.len()), (9, 9));
         assert!(pixels.windows(2).all(|p| p[0] < p[1]));
         // With ε = 0.25: levels 0–2 break the bound before any met it (5/5, 2/6), 3–6 meet
         // it (2/9), and 7 breaks it again (3/10): the sweep stops there, the choice is 6.
-        let stopped = ladder(&c, &mut uf, w, 2, 4, Some(0.25));
+        let stopped = ladder(&c, &mut uf, w, 2, 4, None, Some(0.25));
         assert_eq!(stopped.len(), 8);
         assert_eq!(stopped[..], stats[..8]);
         assert_eq!(choose(&stopped, 0.25), Some(6));
+        // Long weak segments count as kept without a strong pixel: with `long = 3` a weak
+        // line "555" far from any strong pixel is kept once its level is in (j = 3).
+        let (lv2, w2) = image(&["555......", ".........", ".......0."]);
+        let c2 = Candidates::of(lv2);
+        let with_long = ladder(&c2, &mut uf, w2, 2, 2, Some(3), None);
+        assert_eq!((with_long[2].kept_px, with_long[3].kept_px), (1, 4));
+        let (mut e2, mut p2) = (Vec::new(), Vec::new());
+        hysteresis(&c2, w2, 3, 5, Some(3), &mut e2, &mut p2);
+        assert_eq!(p2.len(), 4);
+        hysteresis(&c2, w2, 3, 5, None, &mut e2, &mut p2);
+        assert_eq!(p2.len(), 1);
     }
 
     #[test]

@@ -79,31 +79,42 @@ fn depth_on_the_top_faces_and_one_closed_region_per_top_face() {
         assert!(max <= 1.0, "{name}: max error {max:.3} %");
     }
     // Segmentation: each top face is covered by one region that holds little else, and no
-    // two faces share a region.
-    for source in [EdgeSource::Intensity, EdgeSource::IntensityAndDepth] {
-        let seg = segment(&near, &far, &depth, &SegmentationConfig { edges: source, ..SegmentationConfig::default() }).expect("segmentation");
-        let mut used = Vec::new();
-        let mut closed = 0;
-        for ((name, ..), face) in PARTS.iter().zip(&faces) {
-            let face_px = face.as_slice().iter().filter(|&&b| b).count();
-            let mut overlap = std::collections::BTreeMap::new();
-            for (&f, &l) in face.as_slice().iter().zip(seg.regions.labels.as_slice()) {
-                if f && l != 0 {
-                    *overlap.entry(l).or_insert(0usize) += 1;
+    // two faces share a region; over three noise seeds, both edge sources.
+    for seed in [5, 9, 11] {
+        let (near, far, depth) = if seed == 5 {
+            (near.clone(), far.clone(), depth.clone())
+        } else {
+            let (n, f, _) = render(&snapshot, SAFE_EXPOSURE, seed);
+            let d = depth_from_defocus(&n, &f, safe_calibration(), &DfdConfig::default()).expect("depth");
+            (n, f, d)
+        };
+        for source in [EdgeSource::Intensity, EdgeSource::IntensityAndDepth] {
+            let seg = segment(&near, &far, &depth, &SegmentationConfig { edges: source, ..SegmentationConfig::default() }).expect("segmentation");
+            let mut used = Vec::new();
+            let mut closed = 0;
+            for ((name, ..), face) in PARTS.iter().zip(&faces) {
+                let face_px = face.as_slice().iter().filter(|&&b| b).count();
+                let mut overlap = std::collections::BTreeMap::new();
+                for (&f, &l) in face.as_slice().iter().zip(seg.regions.labels.as_slice()) {
+                    if f && l != 0 {
+                        *overlap.entry(l).or_insert(0usize) += 1;
+                    }
                 }
+                let (label, ov) = overlap.iter().max_by_key(|(_, n)| **n).map(|(l, n)| (*l, *n)).unwrap_or((0, 0));
+                let region_px = if label > 0 { seg.regions.regions[label as usize - 1].area_px } else { 0 };
+                let (covered, purity) = (ov as f64 / face_px as f64, ov as f64 / region_px.max(1) as f64);
+                if seed == 5 {
+                    println!("ACCEPT bin scene segmentation ({source:?}), {name}: region {label} covers {:.1} % of the face, {:.1} % of the region is the face", 100.0 * covered, 100.0 * purity);
+                }
+                if covered >= 0.9 && purity >= 0.9 && !used.contains(&label) {
+                    closed += 1;
+                }
+                used.push(label);
             }
-            let (label, ov) = overlap.iter().max_by_key(|(_, n)| **n).map(|(l, n)| (*l, *n)).unwrap_or((0, 0));
-            let region_px = if label > 0 { seg.regions.regions[label as usize - 1].area_px } else { 0 };
-            let (covered, purity) = (ov as f64 / face_px as f64, ov as f64 / region_px.max(1) as f64);
-            println!("ACCEPT bin scene segmentation ({source:?}), {name}: region {label} covers {:.1} % of the face, {:.1} % of the region is the face", 100.0 * covered, 100.0 * purity);
-            if covered >= 0.9 && purity >= 0.9 && !used.contains(&label) {
-                closed += 1;
+            println!("ACCEPT bin scene segmentation ({source:?}, noise seed {seed}): {closed} of {} top faces closed as their own region, {} regions", PARTS.len(), seg.regions.regions.len());
+            if source == SegmentationConfig::default().edges {
+                assert_eq!(closed, PARTS.len(), "seed {seed}");
             }
-            used.push(label);
-        }
-        println!("ACCEPT bin scene segmentation ({source:?}): {closed} of {} top faces closed as their own region, {} regions", PARTS.len(), seg.regions.regions.len());
-        if source == SegmentationConfig::default().edges {
-            assert_eq!(closed, PARTS.len());
         }
     }
 }

@@ -6,7 +6,9 @@ use ct_render::fixtures::{self, SceneBuilder};
 use ct_render::{Renderer, SensorOutput};
 use ct_types::na::Translation3;
 use ct_types::sensor::StripeProjector;
-use ct_types::{BodyClass, DefocusConfig, GrayImage, Iso3, Material, SensorModel, Shape, UnitQuat, Visual};
+use ct_types::{
+    BodyClass, DefocusConfig, GrayImage, Iso3, Material, SensorModel, Shape, UnitQuat, Visual,
+};
 use ct_vision_bin::dfd::{DfdCalibration, DfdConfig, PlateView, depth_from_defocus};
 
 fn sensor() -> DefocusConfig {
@@ -20,15 +22,29 @@ fn sensor() -> DefocusConfig {
         focus_far_m: 0.95,
         telecentric: true,
         exposure: 120.0,
-        projector: StripeProjector { period_px: 6.0, duty: 0.5, irradiance: 1.0, horizontal: false },
+        projector: StripeProjector {
+            period_px: 6.0,
+            duty: 0.5,
+            irradiance: 1.0,
+            horizontal: false,
+        },
         ..DefocusConfig::default()
     }
 }
 
 fn render(b: SceneBuilder) -> (GrayImage, GrayImage) {
     let snapshot = b.ambient(0.25).sensor("dfd", Iso3::identity()).build();
-    let frame = Renderer::new().render_sensor(&snapshot, &fixtures::sensor("dfd", SensorModel::Defocus(sensor())), 1, 0).expect("render");
-    let SensorOutput::Defocus(d) = frame.output else { panic!("defocus output") };
+    let frame = Renderer::new()
+        .render_sensor(
+            &snapshot,
+            &fixtures::sensor("dfd", SensorModel::Defocus(sensor())),
+            1,
+            0,
+        )
+        .expect("render");
+    let SensorOutput::Defocus(d) = frame.output else {
+        panic!("defocus output")
+    };
     (d.near, d.far)
 }
 
@@ -38,19 +54,45 @@ fn bench(c: &mut Criterion) {
         .map(|k| {
             let distance_m = 0.64 + 0.02 * f64::from(k);
             let (near, far) = render(fixtures::plane_facing_camera(distance_m, 0.4));
-            PlateView { near, far, distance_m }
+            PlateView {
+                near,
+                far,
+                distance_m,
+            }
         })
         .collect();
     let calibration = DfdCalibration::from_plates(&views, &cfg).expect("calibration");
     let mut b = SceneBuilder::new();
-    let pose = Iso3::from_parts(Translation3::new(0.0, 0.0, 0.8), UnitQuat::from_euler_angles(25f64.to_radians(), 0.0, 0.0));
-    let visuals = std::sync::Arc::new(vec![Visual { body_from_shape: Iso3::identity(), shape: Shape::Cuboid { half_extents: [0.5, 0.5, 0.005] }, material: Material::matte(0.6) }]);
-    b.add_body("plane", BodyClass::Fixture { fixture: "plane".into() }, pose, visuals);
+    let pose = Iso3::from_parts(
+        Translation3::new(0.0, 0.0, 0.8),
+        UnitQuat::from_euler_angles(25f64.to_radians(), 0.0, 0.0),
+    );
+    let visuals = std::sync::Arc::new(vec![Visual {
+        body_from_shape: Iso3::identity(),
+        shape: Shape::Cuboid {
+            half_extents: [0.5, 0.5, 0.005],
+        },
+        material: Material::matte(0.6),
+    }]);
+    b.add_body(
+        "plane",
+        BodyClass::Fixture {
+            fixture: "plane".into(),
+        },
+        pose,
+        visuals,
+    );
     let (near, far) = render(b);
     let threads = rayon::current_num_threads();
-    c.bench_function(&format!("depth_from_defocus 640x480 ({threads} threads)"), |bench| {
-        bench.iter(|| depth_from_defocus(std::hint::black_box(&near), &far, &calibration, &cfg).expect("depth"))
-    });
+    c.bench_function(
+        &format!("depth_from_defocus 640x480 ({threads} threads)"),
+        |bench| {
+            bench.iter(|| {
+                depth_from_defocus(std::hint::black_box(&near), &far, &calibration, &cfg)
+                    .expect("depth")
+            })
+        },
+    );
 }
 
 criterion_group! {

@@ -13,16 +13,24 @@ fn bench(c: &mut Criterion) {
     let img = synth::peer_like_image(640, 480, 0);
     let cfg = IsefConfig::default();
     let threads = rayon::current_num_threads();
-    c.bench_function(&format!("isef_edges 640x480 peer-like polygons, automatic thresholds ({threads} threads)"), |b| {
-        b.iter(|| isef_edges(std::hint::black_box(&img), &cfg).expect("edges"))
-    });
+    c.bench_function(
+        &format!("isef_edges 640x480 peer-like polygons, automatic thresholds ({threads} threads)"),
+        |b| b.iter(|| isef_edges(std::hint::black_box(&img), &cfg).expect("edges")),
+    );
     // Fixed thresholds, as the peer's cv2.Canny(50, 150): the automatic scheme's choice on
     // this image, given.
-    let (low, high) = isef_detect(&img, &cfg).expect("edges").thresholds.expect("thresholds");
-    let fixed = IsefConfig { thresholds: IsefThresholds::Fixed { low, high }, ..cfg.clone() };
-    c.bench_function(&format!("isef_edges 640x480 peer-like polygons, fixed thresholds ({threads} threads)"), |b| {
-        b.iter(|| isef_edges(std::hint::black_box(&img), &fixed).expect("edges"))
-    });
+    let (low, high) = isef_detect(&img, &cfg)
+        .expect("edges")
+        .thresholds
+        .expect("thresholds");
+    let fixed = IsefConfig {
+        thresholds: IsefThresholds::Fixed { low, high },
+        ..cfg.clone()
+    };
+    c.bench_function(
+        &format!("isef_edges 640x480 peer-like polygons, fixed thresholds ({threads} threads)"),
+        |b| b.iter(|| isef_edges(std::hint::black_box(&img), &fixed).expect("edges")),
+    );
 }
 
 criterion_group! {

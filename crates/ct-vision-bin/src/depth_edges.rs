@@ -39,7 +39,12 @@ pub struct DepthEdgeConfig {
 
 impl Default for DepthEdgeConfig {
     fn default() -> Self {
-        Self { high_step_m: 0.012, low_step_m: 0.006, step_radius_px: 6, min_confidence: 0.05 }
+        Self {
+            high_step_m: 0.012,
+            low_step_m: 0.006,
+            step_radius_px: 6,
+            min_confidence: 0.05,
+        }
     }
 }
 
@@ -47,16 +52,32 @@ impl DepthEdgeConfig {
     /// `Err(Config)` naming the first field out of range.
     pub fn validate(&self) -> Result<()> {
         if !(self.low_step_m.is_finite() && self.low_step_m > 0.0) {
-            return Err(BinVisionError::Config { field: "low_step_m", value: self.low_step_m.to_string(), expected: "a finite step > 0 m" });
+            return Err(BinVisionError::Config {
+                field: "low_step_m",
+                value: self.low_step_m.to_string(),
+                expected: "a finite step > 0 m",
+            });
         }
         if !(self.high_step_m.is_finite() && self.high_step_m >= self.low_step_m) {
-            return Err(BinVisionError::Config { field: "high_step_m", value: self.high_step_m.to_string(), expected: "a finite step >= low_step_m" });
+            return Err(BinVisionError::Config {
+                field: "high_step_m",
+                value: self.high_step_m.to_string(),
+                expected: "a finite step >= low_step_m",
+            });
         }
         if !(1..=100).contains(&self.step_radius_px) {
-            return Err(BinVisionError::Config { field: "step_radius_px", value: self.step_radius_px.to_string(), expected: "1 to 100 px" });
+            return Err(BinVisionError::Config {
+                field: "step_radius_px",
+                value: self.step_radius_px.to_string(),
+                expected: "1 to 100 px",
+            });
         }
         if !(0.0..=1.0).contains(&self.min_confidence) {
-            return Err(BinVisionError::Config { field: "min_confidence", value: self.min_confidence.to_string(), expected: "a confidence in [0, 1]" });
+            return Err(BinVisionError::Config {
+                field: "min_confidence",
+                value: self.min_confidence.to_string(),
+                expected: "a confidence in [0, 1]",
+            });
         }
         Ok(())
     }
@@ -78,7 +99,9 @@ pub fn depth_edges(depth: &DepthMap, config: &DepthEdgeConfig) -> Result<EdgeMap
     }
     let r = config.step_radius_px;
     if w <= 2 * r + 2 || h <= 2 * r + 2 {
-        return Ok(EdgeMap { edges: Image::filled(w, h, false) });
+        return Ok(EdgeMap {
+            edges: Image::filled(w, h, false),
+        });
     }
     let z = depth.depth_m.as_slice();
     let c = depth.confidence.as_slice();
@@ -121,22 +144,33 @@ pub fn depth_edges(depth: &DepthMap, config: &DepthEdgeConfig) -> Result<EdgeMap
         for (x, l) in row.iter_mut().enumerate().take(w - r - 1).skip(r + 1) {
             let i = y * w + x;
             let (m, d) = step[i];
-            if !(m >= low) {
+            // `m` is finite here (a difference of two positive finite depths).
+            if m < low {
                 continue;
             }
             let o = dirs[d as usize];
-            let (a, b) = (step[(i as isize - o) as usize].0, step[(i as isize + o) as usize].0);
-            if !(a > m) && !(b >= m) {
+            let (a, b) = (
+                step[(i as isize - o) as usize].0,
+                step[(i as isize + o) as usize].0,
+            );
+            if a <= m && b < m {
                 *l = if m >= high { 0 } else { 1 };
             }
         }
     });
-    let mut cands = threshold::Candidates { level, by_level: Vec::new() };
+    let mut cands = threshold::Candidates {
+        level,
+        by_level: Vec::new(),
+    };
     cands.bucket();
     let (mut edge, mut pixels) = (Vec::new(), Vec::new());
     threshold::hysteresis(&cands, w, 0, 1, None, &mut edge, &mut pixels);
     crate::isef::thin::thin(&mut edge, &mut pixels, w, h);
-    let edges = Image::from_vec(w, h, edge).ok_or_else(|| BinVisionError::Config { field: "internal", value: "edge buffer".into(), expected: "w × h" })?;
+    let edges = Image::from_vec(w, h, edge).ok_or_else(|| BinVisionError::Config {
+        field: "internal",
+        value: "edge buffer".into(),
+        expected: "w × h",
+    })?;
     Ok(EdgeMap { edges })
 }
 
@@ -153,10 +187,17 @@ mod tests {
             let plane = 0.85 + 0.0004 * x as f64;
             let inside = signed_distance(x, y);
             let v = plane - 0.02 * ramp(inside);
-            if (5..10).contains(&x) && (5..10).contains(&y) { 0.0 } else { v as f32 }
+            if (5..10).contains(&x) && (5..10).contains(&y) {
+                0.0
+            } else {
+                v as f32
+            }
         });
         let c = z.map(|&v| if v > 0.0 { 1.0 } else { 0.0 });
-        DepthMap { depth_m: z, confidence: c }
+        DepthMap {
+            depth_m: z,
+            confidence: c,
+        }
     }
 
     /// Signed distance to the boundary of the square `[40, 80] × [30, 70]` (positive inside).
@@ -188,19 +229,46 @@ mod tests {
         // the corners (where the diagonal samples still straddle the step), which linking
         // removes. The square's outline is about 160 px long.
         let within = dist.iter().filter(|&&d| d <= 2.0).count();
-        assert!(within * 100 >= dist.len() * 85 && dist.iter().all(|&d| d <= 10.0), "{dist:?}");
+        assert!(
+            within * 100 >= dist.len() * 85 && dist.iter().all(|&d| d <= 10.0),
+            "{dist:?}"
+        );
         assert!(dist.len() > 130, "{} edge px", dist.len());
         // And it closes the square.
-        let r = crate::regions::closed_regions(&crate::linking::link_edges(&e, &crate::linking::LinkConfig::default()), &crate::regions::RegionConfig { min_area_px: 200 });
-        assert!(r.regions.iter().any(|g| !g.touches_border && (g.centroid_px[0] - 60.0).abs() < 2.0 && g.area_px > 1200), "{:?}", r.regions);
+        let r = crate::regions::closed_regions(
+            &crate::linking::link_edges(&e, &crate::linking::LinkConfig::default()),
+            &crate::regions::RegionConfig { min_area_px: 200 },
+        );
+        assert!(
+            r.regions.iter().any(|g| !g.touches_border
+                && (g.centroid_px[0] - 60.0).abs() < 2.0
+                && g.area_px > 1200),
+            "{:?}",
+            r.regions
+        );
     }
 
     #[test]
     fn bad_input_is_an_error() {
         let d = scene();
-        let bad = DepthEdgeConfig { low_step_m: 0.02, ..DepthEdgeConfig::default() };
-        assert!(matches!(depth_edges(&d, &bad), Err(BinVisionError::Config { field: "high_step_m", .. })));
-        let odd = DepthMap { depth_m: d.depth_m.clone(), confidence: Image::filled(3, 3, 1.0) };
-        assert!(matches!(depth_edges(&odd, &DepthEdgeConfig::default()), Err(BinVisionError::SizeMismatch { .. })));
+        let bad = DepthEdgeConfig {
+            low_step_m: 0.02,
+            ..DepthEdgeConfig::default()
+        };
+        assert!(matches!(
+            depth_edges(&d, &bad),
+            Err(BinVisionError::Config {
+                field: "high_step_m",
+                ..
+            })
+        ));
+        let odd = DepthMap {
+            depth_m: d.depth_m.clone(),
+            confidence: Image::filled(3, 3, 1.0),
+        };
+        assert!(matches!(
+            depth_edges(&odd, &DepthEdgeConfig::default()),
+            Err(BinVisionError::SizeMismatch { .. })
+        ));
     }
 }

@@ -6,7 +6,7 @@
 //! two focus measures, `q = (g_n − g_f)/(g_n + g_f)`, is a monotone function of depth between
 //! the focal planes that does not depend on albedo or light level. Here:
 //!
-//! 1. **Focus operator** ([`focus`]): a complex Gabor filter tuned to the stripes — carrier
+//! 1. **Focus operator** (module `focus`): a complex Gabor filter tuned to the stripes — carrier
 //!    across them at `2π/P`, a box envelope of `window_periods` whole periods across and
 //!    `window_along_px` along — whose squared magnitude `g` is the locally accumulated
 //!    stripe energy (coherently: the stripes' phase is fixed in the image).
@@ -134,8 +134,16 @@ impl Default for DfdConfig {
     }
 }
 
-fn config_error(field: &'static str, value: impl ToString, expected: &'static str) -> BinVisionError {
-    BinVisionError::Config { field, value: value.to_string(), expected }
+fn config_error(
+    field: &'static str,
+    value: impl ToString,
+    expected: &'static str,
+) -> BinVisionError {
+    BinVisionError::Config {
+        field,
+        value: value.to_string(),
+        expected,
+    }
 }
 
 impl DfdConfig {
@@ -148,28 +156,56 @@ impl DfdConfig {
     pub fn validate(&self) -> Result<()> {
         let p = self.stripe_period_px;
         if !(p.is_finite() && (3.0..=1000.0).contains(&p)) {
-            return Err(config_error("stripe_period_px", p, "a stripe period of 3 to 1000 px"));
+            return Err(config_error(
+                "stripe_period_px",
+                p,
+                "a stripe period of 3 to 1000 px",
+            ));
         }
         if !(1..=256).contains(&self.window_periods) {
-            return Err(config_error("window_periods", self.window_periods, "1 to 256 periods"));
+            return Err(config_error(
+                "window_periods",
+                self.window_periods,
+                "1 to 256 periods",
+            ));
         }
         if self.window_along_px == 0 {
             return Err(config_error("window_along_px", 0, "at least 1 px"));
         }
         if self.window_across_px() * self.window_along_px > MAX_WINDOW_AREA_PX {
-            return Err(config_error("window_along_px", self.window_along_px, "a window of at most 4096 px (window_periods · stripe_period_px · window_along_px)"));
+            return Err(config_error(
+                "window_along_px",
+                self.window_along_px,
+                "a window of at most 4096 px (window_periods · stripe_period_px · window_along_px)",
+            ));
         }
         if !(self.min_amplitude.is_finite() && self.min_amplitude >= 0.0) {
-            return Err(config_error("min_amplitude", self.min_amplitude, "a finite amplitude >= 0 grey levels"));
+            return Err(config_error(
+                "min_amplitude",
+                self.min_amplitude,
+                "a finite amplitude >= 0 grey levels",
+            ));
         }
         if !(self.full_amplitude.is_finite() && self.full_amplitude > self.min_amplitude) {
-            return Err(config_error("full_amplitude", self.full_amplitude, "a finite amplitude above min_amplitude"));
+            return Err(config_error(
+                "full_amplitude",
+                self.full_amplitude,
+                "a finite amplitude above min_amplitude",
+            ));
         }
         if self.saturation_level == 0 {
-            return Err(config_error("saturation_level", 0, "a grey level of 1 to 255"));
+            return Err(config_error(
+                "saturation_level",
+                0,
+                "a grey level of 1 to 255",
+            ));
         }
         if !(0.0..=1.0).contains(&self.max_saturated_fraction) {
-            return Err(config_error("max_saturated_fraction", self.max_saturated_fraction, "a fraction in [0, 1]"));
+            return Err(config_error(
+                "max_saturated_fraction",
+                self.max_saturated_fraction,
+                "a fraction in [0, 1]",
+            ));
         }
         if self.border_px > 1000 {
             return Err(config_error("border_px", self.border_px, "at most 1000 px"));
@@ -268,11 +304,19 @@ impl DfdCalibration {
     pub fn from_plates(views: &[PlateView], config: &DfdConfig) -> Result<Self> {
         config.validate()?;
         if views.len() < 2 {
-            return Err(BinVisionError::Calibration(format!("needs plate views at 2 or more distances, got {}", views.len())));
+            return Err(BinVisionError::Calibration(format!(
+                "needs plate views at 2 or more distances, got {}",
+                views.len()
+            )));
         }
         let (width, height) = (views[0].near.width(), views[0].near.height());
         for v in views {
-            check_pair(&v.near, &v.far, "plate view near image", "plate view far image")?;
+            check_pair(
+                &v.near,
+                &v.far,
+                "plate view near image",
+                "plate view far image",
+            )?;
             if v.near.width() != width || v.near.height() != height {
                 return Err(BinVisionError::SizeMismatch {
                     what: "plate view",
@@ -284,14 +328,25 @@ impl DfdCalibration {
                 });
             }
             if !(v.distance_m.is_finite() && v.distance_m > 0.0) {
-                return Err(BinVisionError::Calibration(format!("plate distance {} m is not a finite distance > 0", v.distance_m)));
+                return Err(BinVisionError::Calibration(format!(
+                    "plate distance {} m is not a finite distance > 0",
+                    v.distance_m
+                )));
             }
         }
         check_window_fits(config, width, height)?;
         let op = config.operator();
-        let mut plates: Vec<PlateKnot> = views.par_iter().map(|v| plate_knot(v, &op, config)).collect::<Result<_>>()?;
+        let mut plates: Vec<PlateKnot> = views
+            .par_iter()
+            .map(|v| plate_knot(v, &op, config))
+            .collect::<Result<_>>()?;
         plates.sort_by(|a, b| a.distance_m.total_cmp(&b.distance_m));
-        let calibration = Self { width, height, operator: config.settings(), plates };
+        let calibration = Self {
+            width,
+            height,
+            operator: config.settings(),
+            plates,
+        };
         calibration.validate()?;
         Ok(calibration)
     }
@@ -302,17 +357,30 @@ impl DfdCalibration {
     pub fn validate(&self) -> Result<()> {
         check_not_empty("calibration", self.width, self.height)?;
         if self.plates.len() < 2 {
-            return Err(BinVisionError::Calibration(format!("needs plates at 2 or more distances, has {}", self.plates.len())));
+            return Err(BinVisionError::Calibration(format!(
+                "needs plates at 2 or more distances, has {}",
+                self.plates.len()
+            )));
         }
         for p in &self.plates {
-            if !(p.distance_m.is_finite() && p.distance_m > 0.0 && p.ratio.is_finite() && (-1.0..=1.0).contains(&p.ratio)) {
-                return Err(BinVisionError::Calibration(format!("plate at {} m has ratio {}: expected a finite distance > 0 and a ratio in [-1, 1]", p.distance_m, p.ratio)));
+            if !(p.distance_m.is_finite()
+                && p.distance_m > 0.0
+                && p.ratio.is_finite()
+                && (-1.0..=1.0).contains(&p.ratio))
+            {
+                return Err(BinVisionError::Calibration(format!(
+                    "plate at {} m has ratio {}: expected a finite distance > 0 and a ratio in [-1, 1]",
+                    p.distance_m, p.ratio
+                )));
             }
         }
         let mut sign = 0.0;
         for w in self.plates.windows(2) {
             if w[1].distance_m <= w[0].distance_m {
-                return Err(BinVisionError::Calibration(format!("plate distances must be distinct and increasing: {} m then {} m", w[0].distance_m, w[1].distance_m)));
+                return Err(BinVisionError::Calibration(format!(
+                    "plate distances must be distinct and increasing: {} m then {} m",
+                    w[0].distance_m, w[1].distance_m
+                )));
             }
             let d = (w[1].ratio - w[0].ratio).signum();
             if w[1].ratio == w[0].ratio || (sign != 0.0 && d != sign) {
@@ -329,12 +397,18 @@ impl DfdCalibration {
     /// Range of focus ratios the calibration covers, `(min, max)`.
     pub fn ratio_range(&self) -> (f64, f64) {
         let r = self.plates.iter().map(|p| p.ratio);
-        (r.clone().fold(f64::INFINITY, f64::min), r.fold(f64::NEG_INFINITY, f64::max))
+        (
+            r.clone().fold(f64::INFINITY, f64::min),
+            r.fold(f64::NEG_INFINITY, f64::max),
+        )
     }
 
     /// Depth range covered, metres, `(nearest, farthest plate)`.
     pub fn depth_range_m(&self) -> (f64, f64) {
-        (self.plates[0].distance_m, self.plates[self.plates.len() - 1].distance_m)
+        (
+            self.plates[0].distance_m,
+            self.plates[self.plates.len() - 1].distance_m,
+        )
     }
 
     /// The calibration as pretty JSON (a sensor's `dfd.json`).
@@ -344,7 +418,9 @@ impl DfdCalibration {
 
     /// Reads and validates a calibration from JSON.
     pub fn from_json(json: &str) -> Result<Self> {
-        let c: Self = serde_json::from_str(json).map_err(|e| BinVisionError::Calibration(format!("malformed dfd calibration JSON: {e}")))?;
+        let c: Self = serde_json::from_str(json).map_err(|e| {
+            BinVisionError::Calibration(format!("malformed dfd calibration JSON: {e}"))
+        })?;
         c.validate()?;
         Ok(c)
     }
@@ -356,13 +432,25 @@ impl DfdCalibration {
     }
 
     fn inverse_depth_curve(&self) -> Monotone {
-        let mut knots: Vec<(f64, f64)> = self.plates.iter().map(|p| (p.ratio, 1.0 / p.distance_m)).collect();
+        let mut knots: Vec<(f64, f64)> = self
+            .plates
+            .iter()
+            .map(|p| (p.ratio, 1.0 / p.distance_m))
+            .collect();
         knots.sort_by(|a, b| a.0.total_cmp(&b.0));
-        Monotone::new(knots.iter().map(|k| k.0).collect(), knots.iter().map(|k| k.1).collect())
+        Monotone::new(
+            knots.iter().map(|k| k.0).collect(),
+            knots.iter().map(|k| k.1).collect(),
+        )
     }
 }
 
-fn check_pair(near: &GrayImage, far: &GrayImage, what_near: &'static str, what_far: &'static str) -> Result<()> {
+fn check_pair(
+    near: &GrayImage,
+    far: &GrayImage,
+    what_near: &'static str,
+    what_far: &'static str,
+) -> Result<()> {
     check_not_empty(what_near, near.width(), near.height())?;
     check_not_empty(what_far, far.width(), far.height())?;
     if !near.same_size(far) {
@@ -381,7 +469,13 @@ fn check_pair(near: &GrayImage, far: &GrayImage, what_near: &'static str, what_f
 fn check_window_fits(config: &DfdConfig, width: usize, height: usize) -> Result<()> {
     let (ww, wh) = config.operator().window_wh();
     if width < ww || height < wh {
-        return Err(BinVisionError::ImageTooSmall { what: "dfd images", width, height, min_width: ww, min_height: wh });
+        return Err(BinVisionError::ImageTooSmall {
+            what: "dfd images",
+            width,
+            height,
+            min_width: ww,
+            min_height: wh,
+        });
     }
     Ok(())
 }
@@ -394,15 +488,20 @@ fn median(v: &mut [f32]) -> f64 {
 }
 
 fn valid(m: &FocusMeasures, i: usize, config: &DfdConfig) -> bool {
-    f64::from(m.amplitude[i]) >= config.min_amplitude && f64::from(m.saturated[i]) <= config.max_saturated_fraction
+    f64::from(m.amplitude[i]) >= config.min_amplitude
+        && f64::from(m.saturated[i]) <= config.max_saturated_fraction
 }
 
 fn plate_knot(view: &PlateView, op: &Operator, config: &DfdConfig) -> Result<PlateKnot> {
     let (w, h) = (view.near.width(), view.near.height());
     let m = focus::measure(view.near.as_slice(), view.far.as_slice(), w, h, op);
     let b = config.border_px;
-    let inside = |i: usize| (b..w.saturating_sub(b)).contains(&(i % w)) && (b..h.saturating_sub(b)).contains(&(i / w));
-    let idx: Vec<usize> = (0..w * h).filter(|&i| inside(i) && valid(&m, i, config)).collect();
+    let inside = |i: usize| {
+        (b..w.saturating_sub(b)).contains(&(i % w)) && (b..h.saturating_sub(b)).contains(&(i / w))
+    };
+    let idx: Vec<usize> = (0..w * h)
+        .filter(|&i| inside(i) && valid(&m, i, config))
+        .collect();
     let valid_fraction = idx.len() as f64 / (w * h) as f64;
     if valid_fraction < MIN_VALID_FRACTION {
         return Err(BinVisionError::Calibration(format!(
@@ -415,17 +514,31 @@ fn plate_knot(view: &PlateView, op: &Operator, config: &DfdConfig) -> Result<Pla
     }
     let mut q: Vec<f32> = idx.iter().map(|&i| m.ratio[i]).collect();
     let ratio = median(&mut q);
-    let mut dev: Vec<f32> = q.iter().map(|&v| (f64::from(v) - ratio).abs() as f32).collect();
+    let mut dev: Vec<f32> = q
+        .iter()
+        .map(|&v| (f64::from(v) - ratio).abs() as f32)
+        .collect();
     let ratio_spread = 1.4826 * median(&mut dev);
     let mut a: Vec<f32> = idx.iter().map(|&i| m.amplitude[i]).collect();
-    Ok(PlateKnot { distance_m: view.distance_m, ratio, ratio_spread, amplitude: median(&mut a), valid_fraction })
+    Ok(PlateKnot {
+        distance_m: view.distance_m,
+        ratio,
+        ratio_spread,
+        amplitude: median(&mut a),
+        valid_fraction,
+    })
 }
 
 /// Depth from the two images through `calibration` (see the module doc for the
 /// confidence). Errors: empty images, images of different sizes or of another size than
 /// the calibration's, a config out of range or with other operator settings than the
 /// calibration's, an invalid calibration.
-pub fn depth_from_defocus(near: &GrayImage, far: &GrayImage, calibration: &DfdCalibration, config: &DfdConfig) -> Result<DepthMap> {
+pub fn depth_from_defocus(
+    near: &GrayImage,
+    far: &GrayImage,
+    calibration: &DfdCalibration,
+    config: &DfdConfig,
+) -> Result<DepthMap> {
     config.validate()?;
     calibration.validate()?;
     check_pair(near, far, "near image", "far image")?;
@@ -440,7 +553,11 @@ pub fn depth_from_defocus(near: &GrayImage, far: &GrayImage, calibration: &DfdCa
         });
     }
     if config.settings() != calibration.operator {
-        return Err(BinVisionError::Calibration(format!("made with operator {:?} but the config asks for {:?}", calibration.operator, config.settings())));
+        return Err(BinVisionError::Calibration(format!(
+            "made with operator {:?} but the config asks for {:?}",
+            calibration.operator,
+            config.settings()
+        )));
     }
     let (w, h) = (near.width(), near.height());
     check_window_fits(config, w, h)?;
@@ -451,18 +568,27 @@ pub fn depth_from_defocus(near: &GrayImage, far: &GrayImage, calibration: &DfdCa
     let inv_ramp = 1.0 / (a1 - a0);
     let inv_sat = if max_sat > 0.0 { 1.0 / max_sat } else { 0.0 };
     let b = config.border_px;
-    let (mut depth, mut confidence): (Vec<f32>, Vec<f32>) = focus::map_measures(near.as_slice(), far.as_slice(), w, h, &config.operator(), &|row: focus::RowMeasures<'_>, d_row: &mut [f32], c_row: &mut [f32]| {
-        for (i, (d, c)) in d_row.iter_mut().zip(c_row.iter_mut()).enumerate() {
-            let (e, sat) = (row.energy[i], row.saturated[i]);
-            if e < e0 || sat > max_sat {
-                continue;
+    let (mut depth, mut confidence): (Vec<f32>, Vec<f32>) = focus::map_measures(
+        near.as_slice(),
+        far.as_slice(),
+        w,
+        h,
+        &config.operator(),
+        &|row: focus::RowMeasures<'_>, d_row: &mut [f32], c_row: &mut [f32]| {
+            for (i, (d, c)) in d_row.iter_mut().zip(c_row.iter_mut()).enumerate() {
+                let (e, sat) = (row.energy[i], row.saturated[i]);
+                if e < e0 || sat > max_sat {
+                    continue;
+                }
+                let Some(z) = curve.depth(row.ratio[i]) else {
+                    continue;
+                };
+                let c_amp = ((e.sqrt() - a0) * inv_ramp).clamp(0.0, 1.0);
+                *d = z;
+                *c = (c_amp * (1.0 - sat * inv_sat)).max(MIN_CONFIDENCE);
             }
-            let Some(z) = curve.depth(row.ratio[i]) else { continue };
-            let c_amp = ((e.sqrt() - a0) * inv_ramp).clamp(0.0, 1.0);
-            *d = z;
-            *c = (c_amp * (1.0 - sat * inv_sat)).max(MIN_CONFIDENCE);
-        }
-    });
+        },
+    );
     for img in [&mut depth, &mut confidence] {
         for (y, row) in img.chunks_mut(w).enumerate() {
             if y < b || y + b >= h {
@@ -473,18 +599,31 @@ pub fn depth_from_defocus(near: &GrayImage, far: &GrayImage, calibration: &DfdCa
             }
         }
     }
-    let image = |v: Vec<f32>| Image::from_vec(w, h, v).ok_or_else(|| BinVisionError::Calibration("internal: depth buffer size".into()));
-    Ok(DepthMap { depth_m: image(depth)?, confidence: image(confidence)? })
+    let image = |v: Vec<f32>| {
+        Image::from_vec(w, h, v)
+            .ok_or_else(|| BinVisionError::Calibration("internal: depth buffer size".into()))
+    };
+    Ok(DepthMap {
+        depth_m: image(depth)?,
+        confidence: image(confidence)?,
+    })
 }
 
 /// The per-pixel focus ratio `q` and stripe amplitude of a pair (for diagnostics and for
 /// checking a calibration on new plate views).
-pub fn focus_ratio(near: &GrayImage, far: &GrayImage, config: &DfdConfig) -> Result<(Image<f32>, Image<f32>)> {
+pub fn focus_ratio(
+    near: &GrayImage,
+    far: &GrayImage,
+    config: &DfdConfig,
+) -> Result<(Image<f32>, Image<f32>)> {
     config.validate()?;
     check_pair(near, far, "near image", "far image")?;
     let (w, h) = (near.width(), near.height());
     check_window_fits(config, w, h)?;
     let m = focus::measure(near.as_slice(), far.as_slice(), w, h, &config.operator());
-    let image = |v: Vec<f32>| Image::from_vec(w, h, v).ok_or_else(|| BinVisionError::Calibration("internal: ratio buffer size".into()));
+    let image = |v: Vec<f32>| {
+        Image::from_vec(w, h, v)
+            .ok_or_else(|| BinVisionError::Calibration("internal: ratio buffer size".into()))
+    };
     Ok((image(m.ratio)?, image(m.amplitude)?))
 }

@@ -21,8 +21,8 @@ use ct_types::{GrayImage, Image};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{BinVisionError, check_not_empty};
 use crate::Result;
+use crate::error::{BinVisionError, check_not_empty};
 
 /// Which DFD image(s) the intensity image comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -56,7 +56,11 @@ fn d_source() -> ImageSource {
 
 impl Default for IntensityConfig {
     fn default() -> Self {
-        Self { stripe_period_px: 6.0, horizontal_stripes: false, source: d_source() }
+        Self {
+            stripe_period_px: 6.0,
+            horizontal_stripes: false,
+            source: d_source(),
+        }
     }
 }
 
@@ -65,7 +69,11 @@ impl IntensityConfig {
     pub fn validate(&self) -> Result<()> {
         let p = self.stripe_period_px;
         if !(p.is_finite() && (2.0..=1000.0).contains(&p)) {
-            return Err(BinVisionError::Config { field: "stripe_period_px", value: p.to_string(), expected: "a stripe period of 2 to 1000 px" });
+            return Err(BinVisionError::Config {
+                field: "stripe_period_px",
+                value: p.to_string(),
+                expected: "a stripe period of 2 to 1000 px",
+            });
         }
         Ok(())
     }
@@ -74,13 +82,22 @@ impl IntensityConfig {
     fn kernel(&self) -> Vec<f32> {
         let half = self.stripe_period_px / 2.0;
         let r = (half - 0.5).ceil().max(0.0) as isize;
-        (-r..=r).map(|k| ((k as f64 + 0.5).min(half) - (k as f64 - 0.5).max(-half)).max(0.0) as f32 / self.stripe_period_px as f32).collect()
+        (-r..=r)
+            .map(|k| {
+                ((k as f64 + 0.5).min(half) - (k as f64 - 0.5).max(-half)).max(0.0) as f32
+                    / self.stripe_period_px as f32
+            })
+            .collect()
     }
 }
 
 /// The stripe-free intensity image of a DFD pair (see the module doc). Errors: empty or
 /// mismatched images, a bad period, images narrower than one period.
-pub fn segmentation_image(near: &GrayImage, far: &GrayImage, config: &IntensityConfig) -> Result<GrayImage> {
+pub fn segmentation_image(
+    near: &GrayImage,
+    far: &GrayImage,
+    config: &IntensityConfig,
+) -> Result<GrayImage> {
     config.validate()?;
     check_not_empty("near image", near.width(), near.height())?;
     check_not_empty("far image", far.width(), far.height())?;
@@ -99,7 +116,13 @@ pub fn segmentation_image(near: &GrayImage, far: &GrayImage, config: &IntensityC
     let n = kernel.len();
     let across = if config.horizontal_stripes { h } else { w };
     if across < n {
-        return Err(BinVisionError::ImageTooSmall { what: "dfd images", width: w, height: h, min_width: if config.horizontal_stripes { 1 } else { n }, min_height: if config.horizontal_stripes { n } else { 1 } });
+        return Err(BinVisionError::ImageTooSmall {
+            what: "dfd images",
+            width: w,
+            height: h,
+            min_width: if config.horizontal_stripes { 1 } else { n },
+            min_height: if config.horizontal_stripes { n } else { 1 },
+        });
     }
     let (wn, wf) = match config.source {
         ImageSource::Near => (1.0, 0.0),
@@ -108,22 +131,39 @@ pub fn segmentation_image(near: &GrayImage, far: &GrayImage, config: &IntensityC
     };
     let r = n / 2;
     // Mixed image first (the box is linear), then the box across the stripes.
-    let mixed: Vec<f32> = near.as_slice().iter().zip(far.as_slice()).map(|(&a, &b)| wn * f32::from(a) + wf * f32::from(b)).collect();
+    let mixed: Vec<f32> = near
+        .as_slice()
+        .iter()
+        .zip(far.as_slice())
+        .map(|(&a, &b)| wn * f32::from(a) + wf * f32::from(b))
+        .collect();
     let mut out = vec![0u8; w * h];
     out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
         for (x, o) in row.iter_mut().enumerate() {
-            let (i, len) = if config.horizontal_stripes { (y, h) } else { (x, w) };
+            let (i, len) = if config.horizontal_stripes {
+                (y, h)
+            } else {
+                (x, w)
+            };
             let start = i.saturating_sub(r).min(len - n);
             let mut s = 0.0;
             for (k, &wk) in kernel.iter().enumerate() {
                 let j = start + k;
-                let v = if config.horizontal_stripes { mixed[j * w + x] } else { mixed[y * w + j] };
+                let v = if config.horizontal_stripes {
+                    mixed[j * w + x]
+                } else {
+                    mixed[y * w + j]
+                };
                 s += wk * v;
             }
             *o = s.round().clamp(0.0, 255.0) as u8;
         }
     });
-    Image::from_vec(w, h, out).ok_or_else(|| BinVisionError::Config { field: "internal", value: "intensity buffer".into(), expected: "w × h" })
+    Image::from_vec(w, h, out).ok_or_else(|| BinVisionError::Config {
+        field: "internal",
+        value: "intensity buffer".into(),
+        expected: "w × h",
+    })
 }
 
 #[cfg(test)]
@@ -149,7 +189,11 @@ mod tests {
         let k = IntensityConfig::default().kernel();
         assert_eq!(k.len(), 7);
         assert!((k[0] - 1.0 / 12.0).abs() < 1e-7 && (k[3] - 1.0 / 6.0).abs() < 1e-7);
-        let k = IntensityConfig { stripe_period_px: 4.5, ..IntensityConfig::default() }.kernel();
+        let k = IntensityConfig {
+            stripe_period_px: 4.5,
+            ..IntensityConfig::default()
+        }
+        .kernel();
         assert!((k.iter().sum::<f32>() - 1.0).abs() < 1e-6 && k.len() == 5);
     }
 
@@ -158,11 +202,23 @@ mod tests {
         for (period, phase) in [(6.0, 0.0), (6.0, 2.5), (5.0, 1.0)] {
             let near = striped(120, 8, period, phase, 0.8, 0.3);
             let far = striped(120, 8, period, phase, 0.8, 0.3);
-            let img = segmentation_image(&near, &far, &IntensityConfig { stripe_period_px: period, ..IntensityConfig::default() }).expect("image");
+            let img = segmentation_image(
+                &near,
+                &far,
+                &IntensityConfig {
+                    stripe_period_px: period,
+                    ..IntensityConfig::default()
+                },
+            )
+            .expect("image");
             // Flat on each side away from the edge: 0.8·(40 + 80) = 96 and 0.3·120 = 36.
             for x in (4..55).chain(65..116) {
                 let want = if x < 60 { 96.0 } else { 36.0 };
-                assert!((f64::from(*img.get(x, 3)) - want).abs() <= 1.0, "period {period}, x {x}: {}", img.get(x, 3));
+                assert!(
+                    (f64::from(*img.get(x, 3)) - want).abs() <= 1.0,
+                    "period {period}, x {x}: {}",
+                    img.get(x, 3)
+                );
             }
             // The edge stays within one period of its place.
             let mid = (0..120).find(|&x| *img.get(x, 3) < 66).expect("edge");
@@ -173,10 +229,37 @@ mod tests {
     #[test]
     fn bad_input_is_an_error() {
         let a = GrayImage::filled(20, 10, 9);
-        assert!(matches!(segmentation_image(&a, &GrayImage::filled(20, 11, 9), &IntensityConfig::default()), Err(BinVisionError::SizeMismatch { .. })));
-        assert!(matches!(segmentation_image(&GrayImage::filled(0, 0, 0), &GrayImage::filled(0, 0, 0), &IntensityConfig::default()), Err(BinVisionError::EmptyImage { .. })));
-        assert!(matches!(segmentation_image(&a, &a, &IntensityConfig { stripe_period_px: f64::INFINITY, ..IntensityConfig::default() }), Err(BinVisionError::Config { .. })));
+        assert!(matches!(
+            segmentation_image(
+                &a,
+                &GrayImage::filled(20, 11, 9),
+                &IntensityConfig::default()
+            ),
+            Err(BinVisionError::SizeMismatch { .. })
+        ));
+        assert!(matches!(
+            segmentation_image(
+                &GrayImage::filled(0, 0, 0),
+                &GrayImage::filled(0, 0, 0),
+                &IntensityConfig::default()
+            ),
+            Err(BinVisionError::EmptyImage { .. })
+        ));
+        assert!(matches!(
+            segmentation_image(
+                &a,
+                &a,
+                &IntensityConfig {
+                    stripe_period_px: f64::INFINITY,
+                    ..IntensityConfig::default()
+                }
+            ),
+            Err(BinVisionError::Config { .. })
+        ));
         let narrow = GrayImage::filled(4, 10, 9);
-        assert!(matches!(segmentation_image(&narrow, &narrow, &IntensityConfig::default()), Err(BinVisionError::ImageTooSmall { .. })));
+        assert!(matches!(
+            segmentation_image(&narrow, &narrow, &IntensityConfig::default()),
+            Err(BinVisionError::ImageTooSmall { .. })
+        ));
     }
 }

@@ -8,17 +8,20 @@
 //!
 //! # Brief overview
 //! The pipeline of the paper (its Fig. 1), one module per step:
-//! - [`dfd`]: active depth from defocus — a focus operator tuned to the projected stripes,
-//!   the normalised ratio of the two focus measures, depth through a calibration made from
-//!   images of a flat plate at known distances ([`dfd::DfdCalibration`] →
-//!   [`DepthMap`]).
+//! - [`dfd`]: active depth from defocus — a Gabor operator tuned to the projected stripes
+//!   (box envelope, coherent accumulation), the normalised ratio of the two focus measures,
+//!   depth through a calibration made from images of a flat plate at known distances
+//!   ([`dfd::DfdCalibration`], JSON) → [`DepthMap`] with a confidence.
+//! - [`intensity`]: the stripe-free intensity image the segmentation works on, from the two
+//!   DFD images alone; [`depth_edges`]: edges from depth steps of the [`DepthMap`].
 //! - [`isef`]: the Shen–Castan ISEF edge detector with hysteresis thresholds chosen to
 //!   minimise short spurious segments ([`EdgeMap`]).
 //! - [`linking`]: the paper's morphological edge linking (endpoints, their direction, an
 //!   11×11 search on that side, cost `k_d·dist + k_e + k_dir`, Bresenham gaps, removal of
 //!   unconnected segments).
 //! - [`regions`]: the closed regions of the linked edge map, the candidate surfaces
-//!   ([`RegionMap`]).
+//!   ([`RegionMap`]); [`segmentation`]: intensity image → edges → linking → regions in one
+//!   call ([`segmentation::segment`]).
 //! - [`plane`]: per surface, the least-squares plane `z = a1·x + a2·y + a3`, the angles
 //!   `A_x`, `A_y` and the orthographic alignment `H = T⁻¹·R_y·R_x·T`.
 //! - [`features`]: macro features of an aligned surface (area, perimeter, shape factor,

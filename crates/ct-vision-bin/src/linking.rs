@@ -18,9 +18,11 @@
 //!      `ep − et` (0 straight ahead, `dir_cost` at 90°), plus, for an endpoint `ep`,
 //!      `dir_cost·(1 + cos φ)/2`, `φ` the angle between the two endpoints' directions (0
 //!      when they face each other).
+//!
 //!    The cheapest candidate below `max_cost` is joined to the endpoint by a Bresenham
 //!    line. Endpoints are taken in raster order; a line drawn counts for the later ones,
 //!    and an endpoint that was joined to is not linked again from its own side.
+//!
 //! Lines are only ever drawn between two existing edge pixels. After the iterations
 //! (the paper shows two), the map is thinned again and **unconnected segments are
 //! removed**: endpoints are deleted until none is left, which removes open segments,
@@ -107,12 +109,23 @@ impl Default for LinkConfig {
 }
 
 /// Ring order: E, NE, N, NW, W, SW, S, SE.
-const RING: [(isize, isize); 8] = [(1, 0), (1, -1), (0, -1), (-1, -1), (-1, 0), (-1, 1), (0, 1), (1, 1)];
+const RING: [(isize, isize); 8] = [
+    (1, 0),
+    (1, -1),
+    (0, -1),
+    (-1, -1),
+    (-1, 0),
+    (-1, 1),
+    (0, 1),
+    (1, 1),
+];
 
 /// Whether a neighbour mask (bit k = RING[k]) is the end of a thin line.
 fn is_end(m: usize) -> bool {
     let n = (m as u32).count_ones();
-    let transitions = (0..8).filter(|&k| (m >> k) & 1 == 0 && (m >> ((k + 1) % 8)) & 1 == 1).count();
+    let transitions = (0..8)
+        .filter(|&k| (m >> k) & 1 == 0 && (m >> ((k + 1) % 8)) & 1 == 1)
+        .count();
     (n == 1 || n == 2) && transitions == 1
 }
 
@@ -124,7 +137,11 @@ struct Map {
 
 impl Map {
     fn at(&self, x: isize, y: isize) -> bool {
-        x >= 0 && y >= 0 && (x as usize) < self.w && (y as usize) < self.h && self.edge[y as usize * self.w + x as usize]
+        x >= 0
+            && y >= 0
+            && (x as usize) < self.w
+            && (y as usize) < self.h
+            && self.edge[y as usize * self.w + x as usize]
     }
 
     fn mask(&self, x: usize, y: usize) -> usize {
@@ -139,7 +156,9 @@ impl Map {
 
     fn neighbours(&self, p: usize) -> impl Iterator<Item = usize> + '_ {
         let (x, y) = ((p % self.w) as isize, (p / self.w) as isize);
-        RING.iter().filter(move |(dx, dy)| self.at(x + dx, y + dy)).map(move |(dx, dy)| (y + dy) as usize * self.w + (x + dx) as usize)
+        RING.iter()
+            .filter(move |(dx, dy)| self.at(x + dx, y + dy))
+            .map(move |(dx, dy)| (y + dy) as usize * self.w + (x + dx) as usize)
     }
 
     /// 8-connected segment label per pixel (`u32::MAX` off the edges), labels in raster
@@ -198,7 +217,10 @@ impl Map {
     fn direction(&self, p: usize, steps: usize) -> Option<[f64; 2]> {
         let (mut prev, mut cur) = (usize::MAX, p);
         for _ in 0..steps {
-            let next: Vec<usize> = self.neighbours(cur).filter(|&q| q != prev && q != p).collect();
+            let next: Vec<usize> = self
+                .neighbours(cur)
+                .filter(|&q| q != prev && q != p)
+                .collect();
             // Prefer the 4-neighbour when a diagonal one is also adjacent (thin lines step
             // one pixel at a time); stop at junctions.
             let Some(&n) = next.first() else { break };
@@ -211,13 +233,21 @@ impl Map {
         if cur == p {
             return None;
         }
-        let (dx, dy) = ((p % self.w) as f64 - (cur % self.w) as f64, (p / self.w) as f64 - (cur / self.w) as f64);
+        let (dx, dy) = (
+            (p % self.w) as f64 - (cur % self.w) as f64,
+            (p / self.w) as f64 - (cur / self.w) as f64,
+        );
         let n = dx.hypot(dy);
         Some([dx / n, dy / n])
     }
 
     fn adjacent(&self, a: usize, b: usize) -> bool {
-        let (ax, ay, bx, by) = ((a % self.w) as isize, (a / self.w) as isize, (b % self.w) as isize, (b / self.w) as isize);
+        let (ax, ay, bx, by) = (
+            (a % self.w) as isize,
+            (a / self.w) as isize,
+            (b % self.w) as isize,
+            (b / self.w) as isize,
+        );
         (ax - bx).abs() <= 1 && (ay - by).abs() <= 1
     }
 
@@ -250,12 +280,17 @@ impl Map {
 fn link_once(map: &mut Map, config: &LinkConfig) -> usize {
     let (w, h) = (map.w, map.h);
     let label = map.segments();
-    let ends: Vec<usize> = (0..w * h).filter(|&p| map.edge[p] && is_end(map.mask(p % w, p / w))).collect();
+    let ends: Vec<usize> = (0..w * h)
+        .filter(|&p| map.edge[p] && is_end(map.mask(p % w, p / w)))
+        .collect();
     let mut is_endpoint = vec![false; w * h];
     for &e in &ends {
         is_endpoint[e] = true;
     }
-    let dirs: Vec<Option<[f64; 2]>> = ends.iter().map(|&e| map.direction(e, config.direction_px)).collect();
+    let dirs: Vec<Option<[f64; 2]>> = ends
+        .iter()
+        .map(|&e| map.direction(e, config.direction_px))
+        .collect();
     let dir_of = |p: usize| ends.binary_search(&p).ok().and_then(|i| dirs[i]);
     let r = (config.window / 2) as isize;
     let mut used = vec![false; w * h];
@@ -266,7 +301,11 @@ fn link_once(map: &mut Map, config: &LinkConfig) -> usize {
             continue;
         }
         let (ex, ey) = ((e % w) as isize, (e / w) as isize);
-        let near: Vec<usize> = map.near_along(e, 2 * config.window).into_iter().map(|(p, _)| p).collect();
+        let near: Vec<usize> = map
+            .near_along(e, 2 * config.window)
+            .into_iter()
+            .map(|(p, _)| p)
+            .collect();
         let mut best: Option<(f64, usize)> = None;
         for dy in -r..=r {
             for dx in -r..=r {
@@ -294,7 +333,11 @@ fn link_once(map: &mut Map, config: &LinkConfig) -> usize {
                         cost += config.dir_cost * (1.0 + d[0] * dq[0] + d[1] * dq[1]) / 2.0;
                     }
                 } else {
-                    cost += if same { config.same_segment_cost } else { config.edge_cost };
+                    cost += if same {
+                        config.same_segment_cost
+                    } else {
+                        config.edge_cost
+                    };
                 }
                 // Ties: the first in raster order of the window.
                 if cost <= config.max_cost && best.is_none_or(|(c, _)| cost < c) {
@@ -342,17 +385,37 @@ fn remove_unconnected(map: &mut Map, border: usize) {
 impl LinkConfig {
     /// `Err(Config)` naming the first field out of range.
     pub fn validate(&self) -> Result<()> {
-        let bad = |field: &'static str, value: String, expected: &'static str| Err(BinVisionError::Config { field, value, expected });
+        let bad = |field: &'static str, value: String, expected: &'static str| {
+            Err(BinVisionError::Config {
+                field,
+                value,
+                expected,
+            })
+        };
         if !(3..=101).contains(&self.window) {
-            return bad("window", self.window.to_string(), "a search window of 3 to 101 px");
+            return bad(
+                "window",
+                self.window.to_string(),
+                "a search window of 3 to 101 px",
+            );
         }
         if self.iterations > 100 {
-            return bad("iterations", self.iterations.to_string(), "at most 100 iterations");
+            return bad(
+                "iterations",
+                self.iterations.to_string(),
+                "at most 100 iterations",
+            );
         }
         if !(1..=100).contains(&self.direction_px) {
             return bad("direction_px", self.direction_px.to_string(), "1 to 100 px");
         }
-        for (field, v) in [("k_d", self.k_d), ("edge_cost", self.edge_cost), ("same_segment_cost", self.same_segment_cost), ("dir_cost", self.dir_cost), ("max_cost", self.max_cost)] {
+        for (field, v) in [
+            ("k_d", self.k_d),
+            ("edge_cost", self.edge_cost),
+            ("same_segment_cost", self.same_segment_cost),
+            ("dir_cost", self.dir_cost),
+            ("max_cost", self.max_cost),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(field, v.to_string(), "a finite cost >= 0");
             }
@@ -378,16 +441,28 @@ pub fn try_link_edges(edges: &EdgeMap, config: &LinkConfig) -> Result<EdgeMap> {
     if w == 0 || h == 0 {
         return Ok(edges.clone());
     }
-    let mut map = Map { w, h, edge: edges.edges.as_slice().to_vec() };
+    let mut map = Map {
+        w,
+        h,
+        edge: edges.edges.as_slice().to_vec(),
+    };
     for _ in 0..config.iterations {
         if link_once(&mut map, config) == 0 {
             break;
         }
     }
-    let mut pixels: Vec<u32> = (0..w * h).filter(|&p| map.edge[p]).map(|p| p as u32).collect();
+    let mut pixels: Vec<u32> = (0..w * h)
+        .filter(|&p| map.edge[p])
+        .map(|p| p as u32)
+        .collect();
     thin::thin(&mut map.edge, &mut pixels, w, h);
     remove_unconnected(&mut map, config.border_px);
-    let edges = ct_types::Image::from_vec(w, h, map.edge).ok_or_else(|| BinVisionError::Config { field: "internal", value: "edge buffer".into(), expected: "w × h" })?;
+    let edges =
+        ct_types::Image::from_vec(w, h, map.edge).ok_or_else(|| BinVisionError::Config {
+            field: "internal",
+            value: "edge buffer".into(),
+            expected: "w × h",
+        })?;
     Ok(EdgeMap { edges })
 }
 
@@ -397,11 +472,17 @@ mod tests {
     use ct_types::Image;
 
     fn map(w: usize, h: usize) -> Map {
-        Map { w, h, edge: vec![false; w * h] }
+        Map {
+            w,
+            h,
+            edge: vec![false; w * h],
+        }
     }
 
     fn edge_map(m: &Map) -> EdgeMap {
-        EdgeMap { edges: Image::from_vec(m.w, m.h, m.edge.clone()).expect("size") }
+        EdgeMap {
+            edges: Image::from_vec(m.w, m.h, m.edge.clone()).expect("size"),
+        }
     }
 
     /// The outline of a polygon drawn with Bresenham lines, with the pixels of `gaps`
@@ -432,7 +513,16 @@ mod tests {
 
     /// Rows of `#` and `.` for failure messages.
     fn show(e: &EdgeMap) -> String {
-        e.edges.as_slice().chunks(e.edges.width()).map(|r| r.iter().map(|&b| if b { '#' } else { '.' }).collect::<String>()).collect::<Vec<_>>().join("\n")
+        e.edges
+            .as_slice()
+            .chunks(e.edges.width())
+            .map(|r| {
+                r.iter()
+                    .map(|&b| if b { '#' } else { '.' })
+                    .collect::<String>()
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
     }
 
     /// Whether the 4-connected background region of `inside` avoids the image border.
@@ -472,10 +562,19 @@ mod tests {
     fn closes_a_polygon_outline_with_gaps() {
         let corners = [(20, 15), (70, 20), (80, 60), (45, 75), (15, 55)];
         // Gaps of 2 to 4 pixels: the 11 × 11 window reaches 5 px, so at most 4 are missing.
-        let broken = outline(100, 90, &corners, &[(10, 13), (60, 64), (120, 124), (170, 172)]);
+        let broken = outline(
+            100,
+            90,
+            &corners,
+            &[(10, 13), (60, 64), (120, 124), (170, 172)],
+        );
         assert!(!enclosed(&broken, (45, 45)), "the gaps let the inside out");
         let linked = link_edges(&broken, &LinkConfig::default());
-        assert!(enclosed(&linked, (45, 45)), "outline not closed:\n{}", show(&linked));
+        assert!(
+            enclosed(&linked, (45, 45)),
+            "outline not closed:\n{}",
+            show(&linked)
+        );
         // Only the gaps were filled: a few pixels more than the broken outline, not a
         // scribble.
         let added = count(&linked) as i64 - count(&broken) as i64;
@@ -487,7 +586,11 @@ mod tests {
         let corners = [(20, 15), (70, 20), (80, 60), (45, 75), (15, 55)];
         let broken = outline(100, 90, &corners, &[(30, 42)]);
         let linked = link_edges(&broken, &LinkConfig::default());
-        assert_eq!(count(&linked), 0, "an open outline is an unconnected segment");
+        assert_eq!(
+            count(&linked),
+            0,
+            "an open outline is an unconnected segment"
+        );
     }
 
     #[test]
@@ -509,10 +612,17 @@ mod tests {
         let noisy = edge_map(&m);
         let linked = link_edges(&noisy, &LinkConfig::default());
         // What is left is the outline (less a few staircase pixels thinning takes), closed.
-        let stray: Vec<usize> = (0..100 * 90).filter(|&p| linked.edges.as_slice()[p] && !clean.edges.as_slice()[p]).collect();
+        let stray: Vec<usize> = (0..100 * 90)
+            .filter(|&p| linked.edges.as_slice()[p] && !clean.edges.as_slice()[p])
+            .collect();
         assert!(stray.is_empty(), "left over: {stray:?}\n{}", show(&linked));
         assert!(enclosed(&linked, (45, 45)));
-        assert!(count(&linked) + 8 >= count(&clean), "{} of {} outline pixels left", count(&linked), count(&clean));
+        assert!(
+            count(&linked) + 8 >= count(&clean),
+            "{} of {} outline pixels left",
+            count(&linked),
+            count(&clean)
+        );
     }
 
     #[test]
@@ -528,18 +638,39 @@ mod tests {
         let e = edge_map(&m);
         let linked = link_edges(&e, &LinkConfig::default());
         assert!(enclosed(&linked, (25, 10)) && enclosed(&linked, (25, 30)));
-        let r = crate::regions::closed_regions(&linked, &crate::regions::RegionConfig { min_area_px: 50 });
+        let r = crate::regions::closed_regions(
+            &linked,
+            &crate::regions::RegionConfig { min_area_px: 50 },
+        );
         assert_eq!(r.regions.iter().filter(|g| !g.touches_border).count(), 2);
         // Every added pixel lies on the 3-px gap.
-        for (i, (&a, &b)) in linked.edges.as_slice().iter().zip(e.edges.as_slice()).enumerate() {
+        for (i, (&a, &b)) in linked
+            .edges
+            .as_slice()
+            .iter()
+            .zip(e.edges.as_slice())
+            .enumerate()
+        {
             if a && !b {
-                assert!(i / 60 == 20 && (47..50).contains(&(i % 60)), "pixel ({}, {}) drawn", i % 60, i / 60);
+                assert!(
+                    i / 60 == 20 && (47..50).contains(&(i % 60)),
+                    "pixel ({}, {}) drawn",
+                    i % 60,
+                    i / 60
+                );
             }
         }
         // A lone line: nothing is drawn (the line itself is then removed).
         let mut lone = map(60, 40);
         lone.line(20 * 60 + 10, 20 * 60 + 30);
-        let out = try_link_edges(&edge_map(&lone), &LinkConfig { border_px: 0, ..LinkConfig::default() }).expect("config");
+        let out = try_link_edges(
+            &edge_map(&lone),
+            &LinkConfig {
+                border_px: 0,
+                ..LinkConfig::default()
+            },
+        )
+        .expect("config");
         assert_eq!(count(&out), 0);
     }
 
@@ -548,8 +679,24 @@ mod tests {
         let mut m = map(20, 20);
         m.line(20 * 5 + 5, 20 * 5 + 12);
         let e = edge_map(&m);
-        for cfg in [LinkConfig { window: 1, ..LinkConfig::default() }, LinkConfig { k_d: f64::NAN, ..LinkConfig::default() }, LinkConfig { max_cost: -1.0, ..LinkConfig::default() }] {
-            assert!(matches!(try_link_edges(&e, &cfg), Err(BinVisionError::Config { .. })));
+        for cfg in [
+            LinkConfig {
+                window: 1,
+                ..LinkConfig::default()
+            },
+            LinkConfig {
+                k_d: f64::NAN,
+                ..LinkConfig::default()
+            },
+            LinkConfig {
+                max_cost: -1.0,
+                ..LinkConfig::default()
+            },
+        ] {
+            assert!(matches!(
+                try_link_edges(&e, &cfg),
+                Err(BinVisionError::Config { .. })
+            ));
             assert_eq!(link_edges(&e, &cfg), e);
         }
     }

@@ -79,18 +79,32 @@ pub fn closed_regions(edges: &EdgeMap, config: &RegionConfig) -> RegionMap {
             let (x, y) = (p % w, p / w);
             sx += x as f64;
             sy += y as f64;
-            bbox = [bbox[0].min(x), bbox[1].min(y), bbox[2].max(x), bbox[3].max(y)];
+            bbox = [
+                bbox[0].min(x),
+                bbox[1].min(y),
+                bbox[2].max(x),
+                bbox[3].max(y),
+            ];
         }
         let n = pixels.len() as f64;
         let touches_border = bbox[0] == 0 || bbox[1] == 0 || bbox[2] + 1 == w || bbox[3] + 1 == h;
-        regions.push(Region { label, area_px: pixels.len(), centroid_px: [sx / n, sy / n], bbox, touches_border });
+        regions.push(Region {
+            label,
+            area_px: pixels.len(),
+            centroid_px: [sx / n, sy / n],
+            bbox,
+            touches_border,
+        });
     }
     for l in &mut labels {
         if *l == FILLING - 1 {
             *l = 0;
         }
     }
-    RegionMap { labels: Image::from_vec(w, h, labels).unwrap_or_else(|| Image::filled(w, h, 0)), regions }
+    RegionMap {
+        labels: Image::from_vec(w, h, labels).unwrap_or_else(|| Image::filled(w, h, 0)),
+        regions,
+    }
 }
 
 #[cfg(test)]
@@ -99,7 +113,9 @@ mod tests {
 
     fn edges(rows: &[&str]) -> EdgeMap {
         let (w, h) = (rows[0].len(), rows.len());
-        EdgeMap { edges: Image::from_fn(w, h, |x, y| rows[y].as_bytes()[x] == b'#') }
+        EdgeMap {
+            edges: Image::from_fn(w, h, |x, y| rows[y].as_bytes()[x] == b'#'),
+        }
     }
 
     #[test]
@@ -121,15 +137,38 @@ mod tests {
         assert_eq!(r.regions.len(), 4, "{areas:?}");
         assert_eq!(r.regions[0].label, 1);
         assert!(r.regions[0].touches_border);
-        assert_eq!((r.regions[1].area_px, r.regions[1].bbox, r.regions[1].touches_border), (2, [2, 2, 3, 2], false));
+        assert_eq!(
+            (
+                r.regions[1].area_px,
+                r.regions[1].bbox,
+                r.regions[1].touches_border
+            ),
+            (2, [2, 2, 3, 2], false)
+        );
         assert_eq!(r.regions[1].centroid_px, [2.5, 2.0]);
-        assert_eq!((r.regions[2].area_px, r.regions[2].centroid_px), (1, [7.0, 3.0]));
-        assert_eq!((r.regions[3].area_px, r.regions[3].bbox, r.regions[3].touches_border), (1, [0, 6, 0, 6], true));
+        assert_eq!(
+            (r.regions[2].area_px, r.regions[2].centroid_px),
+            (1, [7.0, 3.0])
+        );
+        assert_eq!(
+            (
+                r.regions[3].area_px,
+                r.regions[3].bbox,
+                r.regions[3].touches_border
+            ),
+            (1, [0, 6, 0, 6], true)
+        );
         assert_eq!(*r.labels.get(7, 3), 3);
         assert_eq!(*r.labels.get(1, 1), 0);
         // Small regions dropped; the others renumbered in order.
         let big = closed_regions(&e, &RegionConfig { min_area_px: 2 });
-        assert_eq!(big.regions.iter().map(|g| (g.label, g.area_px)).collect::<Vec<_>>(), vec![(1, areas[0]), (2, 2)]);
+        assert_eq!(
+            big.regions
+                .iter()
+                .map(|g| (g.label, g.area_px))
+                .collect::<Vec<_>>(),
+            vec![(1, areas[0]), (2, 2)]
+        );
         assert_eq!(*big.labels.get(7, 3), 0);
         assert_eq!(*big.labels.get(0, 6), 0);
     }
@@ -140,7 +179,12 @@ mod tests {
         assert!(r.regions.is_empty(), "8 px is below the default minimum");
         let r = closed_regions(&edges(&["....", "...."]), &RegionConfig { min_area_px: 0 });
         assert_eq!(r.regions.len(), 1);
-        let empty = closed_regions(&EdgeMap { edges: Image::filled(0, 0, false) }, &RegionConfig::default());
+        let empty = closed_regions(
+            &EdgeMap {
+                edges: Image::filled(0, 0, false),
+            },
+            &RegionConfig::default(),
+        );
         assert!(empty.regions.is_empty());
     }
 }

@@ -86,7 +86,12 @@ pub struct Segmentation {
 }
 
 /// The edges that go into linking (before linking), per `config.edges`.
-pub fn segmentation_edges(near: &GrayImage, far: &GrayImage, depth: &DepthMap, config: &SegmentationConfig) -> Result<(GrayImage, EdgeMap)> {
+pub fn segmentation_edges(
+    near: &GrayImage,
+    far: &GrayImage,
+    depth: &DepthMap,
+    config: &SegmentationConfig,
+) -> Result<(GrayImage, EdgeMap)> {
     let image = segmentation_image(near, far, &config.intensity)?;
     let mut edges = isef_edges(&image, &config.isef)?;
     if config.edges == EdgeSource::IntensityAndDepth {
@@ -108,22 +113,45 @@ pub fn segmentation_edges(near: &GrayImage, far: &GrayImage, depth: &DepthMap, c
         let closed = try_link_edges(&edges, &config.link)?;
         let near_px = config.depth_near_intensity_px as isize;
         let has_intensity_edge_near = |x: usize, y: usize| {
-            (-near_px..=near_px).any(|dy| (-near_px..=near_px).any(|dx| closed.edges.try_get(x as isize + dx, y as isize + dy).copied().unwrap_or(false)))
+            (-near_px..=near_px).any(|dy| {
+                (-near_px..=near_px).any(|dx| {
+                    closed
+                        .edges
+                        .try_get(x as isize + dx, y as isize + dy)
+                        .copied()
+                        .unwrap_or(false)
+                })
+            })
         };
-        let add: Vec<usize> = (0..w * h).filter(|&i| d.edges.as_slice()[i] && !has_intensity_edge_near(i % w, i / w)).collect();
+        let add: Vec<usize> = (0..w * h)
+            .filter(|&i| d.edges.as_slice()[i] && !has_intensity_edge_near(i % w, i / w))
+            .collect();
         for i in add {
             edges.edges.as_mut_slice()[i] = true;
         }
-        let mut pixels: Vec<u32> = (0..w * h).filter(|&i| edges.edges.as_slice()[i]).map(|i| i as u32).collect();
+        let mut pixels: Vec<u32> = (0..w * h)
+            .filter(|&i| edges.edges.as_slice()[i])
+            .map(|i| i as u32)
+            .collect();
         crate::isef::thin::thin(edges.edges.as_mut_slice(), &mut pixels, w, h);
     }
     Ok((image, edges))
 }
 
 /// The whole segmentation of one capture.
-pub fn segment(near: &GrayImage, far: &GrayImage, depth: &DepthMap, config: &SegmentationConfig) -> Result<Segmentation> {
+pub fn segment(
+    near: &GrayImage,
+    far: &GrayImage,
+    depth: &DepthMap,
+    config: &SegmentationConfig,
+) -> Result<Segmentation> {
     let (image, edges) = segmentation_edges(near, far, depth, config)?;
     let linked = try_link_edges(&edges, &config.link)?;
     let regions = closed_regions(&linked, &config.regions);
-    Ok(Segmentation { image, edges, linked, regions })
+    Ok(Segmentation {
+        image,
+        edges,
+        linked,
+        regions,
+    })
 }

@@ -32,7 +32,10 @@ pub fn polygons(w: usize, h: usize, background: f64, polys: &[Polygon]) -> Image
         let mut sum = 0.0;
         for sy in 0..4 {
             for sx in 0..4 {
-                let (px, py) = (x as f64 - 0.375 + 0.25 * f64::from(sx), y as f64 - 0.375 + 0.25 * f64::from(sy));
+                let (px, py) = (
+                    x as f64 - 0.375 + 0.25 * f64::from(sx),
+                    y as f64 - 0.375 + 0.25 * f64::from(sy),
+                );
                 let mut v = background;
                 for p in polys {
                     if inside(&p.vertices, px, py) {
@@ -49,7 +52,9 @@ pub fn polygons(w: usize, h: usize, background: f64, polys: &[Polygon]) -> Image
 /// Separable Gaussian blur, edges clamped.
 pub fn blur(img: &Image<f32>, sigma: f64) -> Image<f32> {
     let r = (3.0 * sigma).ceil() as isize;
-    let k: Vec<f64> = (-r..=r).map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp()).collect();
+    let k: Vec<f64> = (-r..=r)
+        .map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp())
+        .collect();
     let ks: f64 = k.iter().sum();
     let (w, h) = (img.width() as isize, img.height() as isize);
     let pass = |src: &Image<f32>, dx: isize, dy: isize| {
@@ -82,7 +87,9 @@ pub fn noisy(img: &Image<f32>, sigma: f64, seed: u64) -> GrayImage {
 /// Convex hull (monotone chain) of `pts`.
 fn hull(mut pts: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
     pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
     let mut lower: Vec<[f64; 2]> = Vec::new();
     for &p in &pts {
         while lower.len() >= 2 && cross(lower[lower.len() - 2], lower[lower.len() - 1], p) <= 0.0 {
@@ -111,8 +118,18 @@ pub fn peer_like_image(w: usize, h: usize, seed: u64) -> GrayImage {
     let polys: Vec<Polygon> = (0..30)
         .map(|_| {
             let n = rng.random_range(3..7);
-            let pts = (0..n).map(|_| [rng.random_range(0.0..w as f64), rng.random_range(0.0..h as f64)]).collect();
-            Polygon { vertices: hull(pts), grey: f64::from(rng.random_range(0u32..256)) }
+            let pts = (0..n)
+                .map(|_| {
+                    [
+                        rng.random_range(0.0..w as f64),
+                        rng.random_range(0.0..h as f64),
+                    ]
+                })
+                .collect();
+            Polygon {
+                vertices: hull(pts),
+                grey: f64::from(rng.random_range(0u32..256)),
+            }
         })
         .collect();
     noisy(&blur(&polygons(w, h, 100.0, &polys), 1.0), 3.0, seed)

@@ -23,7 +23,9 @@ impl Monotone {
     /// caller checks).
     pub fn new(x: Vec<f64>, y: Vec<f64>) -> Self {
         let n = x.len();
-        let d: Vec<f64> = (0..n - 1).map(|k| (y[k + 1] - y[k]) / (x[k + 1] - x[k])).collect();
+        let d: Vec<f64> = (0..n - 1)
+            .map(|k| (y[k + 1] - y[k]) / (x[k + 1] - x[k]))
+            .collect();
         let h: Vec<f64> = (0..n - 1).map(|k| x[k + 1] - x[k]).collect();
         // Three-point tangents (exact for quadratics), one-sided at the ends.
         let mut m = vec![0.0; n];
@@ -34,7 +36,11 @@ impl Monotone {
             let (a, b) = (h[n - 2], h[n - 3]);
             m[n - 1] = ((2.0 * a + b) * d[n - 2] - a * d[n - 3]) / (a + b);
             for k in 1..n - 1 {
-                m[k] = if d[k - 1] * d[k] <= 0.0 { 0.0 } else { (h[k] * d[k - 1] + h[k - 1] * d[k]) / (h[k - 1] + h[k]) };
+                m[k] = if d[k - 1] * d[k] <= 0.0 {
+                    0.0
+                } else {
+                    (h[k] * d[k - 1] + h[k - 1] * d[k]) / (h[k - 1] + h[k])
+                };
             }
             // An end tangent against the data's direction would overshoot.
             for (k, dk) in [(0, d[0]), (n - 1, d[n - 2])] {
@@ -97,9 +103,27 @@ impl DenseCurve {
     pub fn of(inverse_depth: &Monotone) -> Self {
         let (q0, q1) = inverse_depth.domain();
         let step = (q1 - q0) / (DENSE_SAMPLES - 1) as f64;
-        let depth: Vec<f32> = (0..DENSE_SAMPLES).map(|i| (1.0 / inverse_depth.eval(q0 + step * i as f64)) as f32).collect();
-        let table = (0..DENSE_SAMPLES).map(|i| [depth[i], if i + 1 < DENSE_SAMPLES { depth[i + 1] - depth[i] } else { 0.0 }]).collect();
-        Self { q0: q0 as f32, q1: q1 as f32, scale: (1.0 / step) as f32, table }
+        let depth: Vec<f32> = (0..DENSE_SAMPLES)
+            .map(|i| (1.0 / inverse_depth.eval(q0 + step * i as f64)) as f32)
+            .collect();
+        let table = (0..DENSE_SAMPLES)
+            .map(|i| {
+                [
+                    depth[i],
+                    if i + 1 < DENSE_SAMPLES {
+                        depth[i + 1] - depth[i]
+                    } else {
+                        0.0
+                    },
+                ]
+            })
+            .collect();
+        Self {
+            q0: q0 as f32,
+            q1: q1 as f32,
+            scale: (1.0 / step) as f32,
+            table,
+        }
     }
 
     /// Depth at `q`, or `None` outside the covered range.

@@ -44,7 +44,11 @@ pub(crate) struct Operator {
 impl Operator {
     /// Window width and height in image axes.
     pub fn window_wh(&self) -> (usize, usize) {
-        if self.horizontal_stripes { (self.n_along, self.n_across) } else { (self.n_across, self.n_along) }
+        if self.horizontal_stripes {
+            (self.n_along, self.n_across)
+        } else {
+            (self.n_across, self.n_along)
+        }
     }
 }
 
@@ -78,8 +82,12 @@ pub(crate) struct FocusMeasures {
 /// Integer carrier `(cos, sin)` at each coordinate across the stripes.
 fn carrier(len: usize, period_px: f64) -> (Vec<i32>, Vec<i32>) {
     let w = std::f64::consts::TAU / period_px;
-    let c = (0..len).map(|i| (CARRIER_ONE * (w * i as f64).cos()).round() as i32).collect();
-    let s = (0..len).map(|i| (CARRIER_ONE * (w * i as f64).sin()).round() as i32).collect();
+    let c = (0..len)
+        .map(|i| (CARRIER_ONE * (w * i as f64).cos()).round() as i32)
+        .collect();
+    let s = (0..len)
+        .map(|i| (CARRIER_ONE * (w * i as f64).sin()).round() as i32)
+        .collect();
     (c, s)
 }
 
@@ -103,7 +111,15 @@ fn transpose<T: Copy + Default>(v: &[T], width: usize, height: usize) -> Vec<T> 
 /// Fills the two images of `out` (`width × height`, row-major) row by row:
 /// `emit(measures, row_a, row_b)` gets the measures of one row of the pair. Bands of rows
 /// run in parallel.
-fn measure_vertical<T: Send, U: Send>(near: &[u8], far: &[u8], width: usize, height: usize, op: &Operator, out: (&mut [T], &mut [U]), emit: &(impl Fn(RowMeasures<'_>, &mut [T], &mut [U]) + Sync)) {
+fn measure_vertical<T: Send, U: Send>(
+    near: &[u8],
+    far: &[u8],
+    width: usize,
+    height: usize,
+    op: &Operator,
+    out: (&mut [T], &mut [U]),
+    emit: &(impl Fn(RowMeasures<'_>, &mut [T], &mut [U]) + Sync),
+) {
     let (ww, wh) = (op.n_across, op.n_along);
     let (cos, sin) = carrier(width, op.period_px);
     let n = (ww * wh) as f32;
@@ -111,78 +127,118 @@ fn measure_vertical<T: Send, U: Send>(near: &[u8], far: &[u8], width: usize, hei
     let inv_n = 1.0 / n;
     let sat = op.saturation_level;
     let (out_a, out_b) = out;
-    out_a.par_chunks_mut(BAND_ROWS * width).zip(out_b.par_chunks_mut(BAND_ROWS * width)).enumerate().for_each(|(band, (band_a, band_b))| {
-        let y_first = band * BAND_ROWS;
-        let y_last = (y_first + BAND_ROWS).min(height) - 1;
-        let row = |r: usize| (&near[r * width..(r + 1) * width], &far[r * width..(r + 1) * width]);
-        // Column sums over the window rows: near, far, saturated count.
-        let (mut sn, mut sf, mut ss) = (vec![0i32; width], vec![0i32; width], vec![0i32; width]);
-        let mut start = window_start(y_first, wh, height);
-        for r in start..start + wh {
-            let (a, b) = row(r);
-            for x in 0..width {
-                sn[x] += i32::from(a[x]);
-                sf[x] += i32::from(b[x]);
-                ss[x] += i32::from(a[x] >= sat) | i32::from(b[x] >= sat);
-            }
-        }
-        // Prefix sums across: near·cos, near·sin, far·cos, far·sin, saturated.
-        let mut p: [Vec<i32>; 5] = std::array::from_fn(|_| vec![0i32; width + 1]);
-        let (mut ratio, mut energy, mut satf) = (vec![0f32; width], vec![0f32; width], vec![0f32; width]);
-        for ((y, row_a), row_b) in (y_first..=y_last).zip(band_a.chunks_mut(width)).zip(band_b.chunks_mut(width)) {
-            let y0 = window_start(y, wh, height);
-            while start < y0 {
-                let ((ai, bi), (ao, bo)) = (row(start + wh), row(start));
-                for x in 0..width {
-                    sn[x] += i32::from(ai[x]) - i32::from(ao[x]);
-                    sf[x] += i32::from(bi[x]) - i32::from(bo[x]);
-                    ss[x] += (i32::from(ai[x] >= sat) | i32::from(bi[x] >= sat)) - (i32::from(ao[x] >= sat) | i32::from(bo[x] >= sat));
-                }
-                start += 1;
-            }
-            let (mut a0, mut a1, mut a2, mut a3, mut a4) = (0i32, 0i32, 0i32, 0i32, 0i32);
-            for x in 0..width {
-                // Wrapping: only window differences are used, and they fit in i32.
-                a0 = a0.wrapping_add(sn[x].wrapping_mul(cos[x]));
-                a1 = a1.wrapping_add(sn[x].wrapping_mul(sin[x]));
-                a2 = a2.wrapping_add(sf[x].wrapping_mul(cos[x]));
-                a3 = a3.wrapping_add(sf[x].wrapping_mul(sin[x]));
-                a4 += ss[x];
-                p[0][x + 1] = a0;
-                p[1][x + 1] = a1;
-                p[2][x + 1] = a2;
-                p[3][x + 1] = a3;
-                p[4][x + 1] = a4;
-            }
-            // Window sums: p[x0 + ww] − p[x0], with x0 = x − ww/2 inside, clamped at the
-            // borders; the interior is one straight loop over shifted slices.
-            let lo = ww / 2;
-            let x_end = width - ww + lo + 1;
-            let finish = |x0: usize, len: usize, ratio: &mut [f32], energy: &mut [f32], satf: &mut [f32]| {
-                let d = |k: usize| (&p[k][x0 + ww..x0 + ww + len], &p[k][x0..x0 + len]);
-                let ((h0, l0), (h1, l1), (h2, l2), (h3, l3), (h4, l4)) = (d(0), d(1), d(2), d(3), d(4));
-                for i in 0..len {
-                    let nc = h0[i].wrapping_sub(l0[i]) as f32 * norm;
-                    let ns = h1[i].wrapping_sub(l1[i]) as f32 * norm;
-                    let fc = h2[i].wrapping_sub(l2[i]) as f32 * norm;
-                    let fs = h3[i].wrapping_sub(l3[i]) as f32 * norm;
-                    let gn = nc * nc + ns * ns;
-                    let gf = fc * fc + fs * fs;
-                    let sum = gn + gf;
-                    // `sum` is 0 only where both images are flat: q = 0 there.
-                    ratio[i] = (gn - gf) / sum.max(f32::MIN_POSITIVE);
-                    energy[i] = 0.5 * sum;
-                    satf[i] = (h4[i] - l4[i]) as f32 * inv_n;
-                }
+    out_a
+        .par_chunks_mut(BAND_ROWS * width)
+        .zip(out_b.par_chunks_mut(BAND_ROWS * width))
+        .enumerate()
+        .for_each(|(band, (band_a, band_b))| {
+            let y_first = band * BAND_ROWS;
+            let y_last = (y_first + BAND_ROWS).min(height) - 1;
+            let row = |r: usize| {
+                (
+                    &near[r * width..(r + 1) * width],
+                    &far[r * width..(r + 1) * width],
+                )
             };
-            for x in (0..lo).chain(x_end..width) {
-                let x0 = window_start(x, ww, width);
-                finish(x0, 1, &mut ratio[x..x + 1], &mut energy[x..x + 1], &mut satf[x..x + 1]);
+            // Column sums over the window rows: near, far, saturated count.
+            let (mut sn, mut sf, mut ss) =
+                (vec![0i32; width], vec![0i32; width], vec![0i32; width]);
+            let mut start = window_start(y_first, wh, height);
+            for r in start..start + wh {
+                let (a, b) = row(r);
+                for x in 0..width {
+                    sn[x] += i32::from(a[x]);
+                    sf[x] += i32::from(b[x]);
+                    ss[x] += i32::from(a[x] >= sat) | i32::from(b[x] >= sat);
+                }
             }
-            finish(0, x_end - lo, &mut ratio[lo..x_end], &mut energy[lo..x_end], &mut satf[lo..x_end]);
-            emit(RowMeasures { ratio: &ratio, energy: &energy, saturated: &satf }, row_a, row_b);
-        }
-    });
+            // Prefix sums across: near·cos, near·sin, far·cos, far·sin, saturated.
+            let mut p: [Vec<i32>; 5] = std::array::from_fn(|_| vec![0i32; width + 1]);
+            let (mut ratio, mut energy, mut satf) =
+                (vec![0f32; width], vec![0f32; width], vec![0f32; width]);
+            for ((y, row_a), row_b) in (y_first..=y_last)
+                .zip(band_a.chunks_mut(width))
+                .zip(band_b.chunks_mut(width))
+            {
+                let y0 = window_start(y, wh, height);
+                while start < y0 {
+                    let ((ai, bi), (ao, bo)) = (row(start + wh), row(start));
+                    for x in 0..width {
+                        sn[x] += i32::from(ai[x]) - i32::from(ao[x]);
+                        sf[x] += i32::from(bi[x]) - i32::from(bo[x]);
+                        ss[x] += (i32::from(ai[x] >= sat) | i32::from(bi[x] >= sat))
+                            - (i32::from(ao[x] >= sat) | i32::from(bo[x] >= sat));
+                    }
+                    start += 1;
+                }
+                let (mut a0, mut a1, mut a2, mut a3, mut a4) = (0i32, 0i32, 0i32, 0i32, 0i32);
+                for x in 0..width {
+                    // Wrapping: only window differences are used, and they fit in i32.
+                    a0 = a0.wrapping_add(sn[x].wrapping_mul(cos[x]));
+                    a1 = a1.wrapping_add(sn[x].wrapping_mul(sin[x]));
+                    a2 = a2.wrapping_add(sf[x].wrapping_mul(cos[x]));
+                    a3 = a3.wrapping_add(sf[x].wrapping_mul(sin[x]));
+                    a4 += ss[x];
+                    p[0][x + 1] = a0;
+                    p[1][x + 1] = a1;
+                    p[2][x + 1] = a2;
+                    p[3][x + 1] = a3;
+                    p[4][x + 1] = a4;
+                }
+                // Window sums: p[x0 + ww] − p[x0], with x0 = x − ww/2 inside, clamped at the
+                // borders; the interior is one straight loop over shifted slices.
+                let lo = ww / 2;
+                let x_end = width - ww + lo + 1;
+                let finish = |x0: usize,
+                              len: usize,
+                              ratio: &mut [f32],
+                              energy: &mut [f32],
+                              satf: &mut [f32]| {
+                    let d = |k: usize| (&p[k][x0 + ww..x0 + ww + len], &p[k][x0..x0 + len]);
+                    let ((h0, l0), (h1, l1), (h2, l2), (h3, l3), (h4, l4)) =
+                        (d(0), d(1), d(2), d(3), d(4));
+                    for i in 0..len {
+                        let nc = h0[i].wrapping_sub(l0[i]) as f32 * norm;
+                        let ns = h1[i].wrapping_sub(l1[i]) as f32 * norm;
+                        let fc = h2[i].wrapping_sub(l2[i]) as f32 * norm;
+                        let fs = h3[i].wrapping_sub(l3[i]) as f32 * norm;
+                        let gn = nc * nc + ns * ns;
+                        let gf = fc * fc + fs * fs;
+                        let sum = gn + gf;
+                        // `sum` is 0 only where both images are flat: q = 0 there.
+                        ratio[i] = (gn - gf) / sum.max(f32::MIN_POSITIVE);
+                        energy[i] = 0.5 * sum;
+                        satf[i] = (h4[i] - l4[i]) as f32 * inv_n;
+                    }
+                };
+                for x in (0..lo).chain(x_end..width) {
+                    let x0 = window_start(x, ww, width);
+                    finish(
+                        x0,
+                        1,
+                        &mut ratio[x..x + 1],
+                        &mut energy[x..x + 1],
+                        &mut satf[x..x + 1],
+                    );
+                }
+                finish(
+                    0,
+                    x_end - lo,
+                    &mut ratio[lo..x_end],
+                    &mut energy[lo..x_end],
+                    &mut satf[lo..x_end],
+                );
+                emit(
+                    RowMeasures {
+                        ratio: &ratio,
+                        energy: &energy,
+                        saturated: &satf,
+                    },
+                    row_a,
+                    row_b,
+                );
+            }
+        });
 }
 
 /// Maps every pixel's measures through `emit(measures_of_a_row, row_a, row_b)` into two
@@ -200,7 +256,10 @@ pub(crate) fn map_measures<T: Send + Copy + Default, U: Send + Copy + Default>(
     let mut a = vec![T::default(); width * height];
     let mut b = vec![U::default(); width * height];
     if op.horizontal_stripes {
-        let (tn, tf) = (transpose(near, width, height), transpose(far, width, height));
+        let (tn, tf) = (
+            transpose(near, width, height),
+            transpose(far, width, height),
+        );
         measure_vertical(&tn, &tf, height, width, op, (&mut a, &mut b), emit);
         (transpose(&a, height, width), transpose(&b, height, width))
     } else {
@@ -210,12 +269,25 @@ pub(crate) fn map_measures<T: Send + Copy + Default, U: Send + Copy + Default>(
 }
 
 /// The focus measures of `near` and `far` as images.
-pub(crate) fn measure(near: &[u8], far: &[u8], width: usize, height: usize, op: &Operator) -> FocusMeasures {
-    let (all, _): (Vec<[f32; 3]>, Vec<u8>) = map_measures(near, far, width, height, op, &|m: RowMeasures<'_>, o: &mut [[f32; 3]], _: &mut [u8]| {
-        for (i, o) in o.iter_mut().enumerate() {
-            *o = [m.ratio[i], m.energy[i].sqrt(), m.saturated[i]];
-        }
-    });
+pub(crate) fn measure(
+    near: &[u8],
+    far: &[u8],
+    width: usize,
+    height: usize,
+    op: &Operator,
+) -> FocusMeasures {
+    let (all, _): (Vec<[f32; 3]>, Vec<u8>) = map_measures(
+        near,
+        far,
+        width,
+        height,
+        op,
+        &|m: RowMeasures<'_>, o: &mut [[f32; 3]], _: &mut [u8]| {
+            for (i, o) in o.iter_mut().enumerate() {
+                *o = [m.ratio[i], m.energy[i].sqrt(), m.saturated[i]];
+            }
+        },
+    );
     FocusMeasures {
         width,
         height,
@@ -230,12 +302,23 @@ mod tests {
     use super::*;
 
     fn op(n_across: usize, n_along: usize) -> Operator {
-        Operator { period_px: 6.0, horizontal_stripes: false, n_across, n_along, saturation_level: 255 }
+        Operator {
+            period_px: 6.0,
+            horizontal_stripes: false,
+            n_across,
+            n_along,
+            saturation_level: 255,
+        }
     }
 
     /// Vertical stripes `dc + amp·cos(2πx/6 + phase)`.
     fn stripes(w: usize, h: usize, dc: f64, amp: f64, phase: f64) -> Vec<u8> {
-        (0..w * h).map(|i| (dc + amp * (std::f64::consts::TAU * (i % w) as f64 / 6.0 + phase).cos()).round() as u8).collect()
+        (0..w * h)
+            .map(|i| {
+                (dc + amp * (std::f64::consts::TAU * (i % w) as f64 / 6.0 + phase).cos()).round()
+                    as u8
+            })
+            .collect()
     }
 
     #[test]
@@ -248,8 +331,16 @@ mod tests {
             // Energies 6400 and 1600: q = 0.6, amplitude √4000 (rounding to 8 bits moves
             // them a little: the same six phases repeat, so rounding does not average out).
             for i in 0..w * h {
-                assert!((m.ratio[i] - 0.6).abs() < 0.008, "q {} at {i}, mean level {dc}", m.ratio[i]);
-                assert!((m.amplitude[i] - 4000f32.sqrt()).abs() < 0.4, "amplitude {} at {i}", m.amplitude[i]);
+                assert!(
+                    (m.ratio[i] - 0.6).abs() < 0.008,
+                    "q {} at {i}, mean level {dc}",
+                    m.ratio[i]
+                );
+                assert!(
+                    (m.amplitude[i] - 4000f32.sqrt()).abs() < 0.4,
+                    "amplitude {} at {i}",
+                    m.amplitude[i]
+                );
                 assert_eq!(m.saturated[i], 0.0);
             }
         }
@@ -258,12 +349,26 @@ mod tests {
     #[test]
     fn horizontal_stripes_are_measured_along_columns() {
         let (w, h) = (30, 60);
-        let transpose = |v: &[u8]| -> Vec<u8> { (0..w * h).map(|i| v[(i % w) * h + i / w]).collect() };
+        let transpose =
+            |v: &[u8]| -> Vec<u8> { (0..w * h).map(|i| v[(i % w) * h + i / w]).collect() };
         let near = transpose(&stripes(h, w, 120.0, 30.0, 0.4));
         let far = transpose(&stripes(h, w, 120.0, 30.0, 0.4));
-        let m = measure(&near, &far, w, h, &Operator { horizontal_stripes: true, ..op(12, 9) });
+        let m = measure(
+            &near,
+            &far,
+            w,
+            h,
+            &Operator {
+                horizontal_stripes: true,
+                ..op(12, 9)
+            },
+        );
         assert!(m.ratio.iter().all(|q| q.abs() < 0.01));
-        assert!(m.amplitude.iter().all(|a| (a - 30.0).abs() < 0.5), "{:?}", &m.amplitude[..5]);
+        assert!(
+            m.amplitude.iter().all(|a| (a - 30.0).abs() < 0.5),
+            "{:?}",
+            &m.amplitude[..5]
+        );
         // Read across the wrong axis, the same images carry no stripes.
         let wrong = measure(&near, &far, w, h, &op(12, 9));
         assert!(wrong.amplitude.iter().all(|&a| a < 1.0));
@@ -276,7 +381,11 @@ mod tests {
         let far = stripes(w, h, 100.0, 10.0, 0.0);
         let m = measure(&near, &far, w, h, &op(12, 12));
         // 200 + 80·cos reaches 255 at phase 0 only: one pixel in six.
-        assert!(m.saturated.iter().all(|&s| (s - 1.0 / 6.0).abs() < 1e-6), "{:?}", &m.saturated[..4]);
+        assert!(
+            m.saturated.iter().all(|&s| (s - 1.0 / 6.0).abs() < 1e-6),
+            "{:?}",
+            &m.saturated[..4]
+        );
     }
 
     #[test]
@@ -284,7 +393,14 @@ mod tests {
         // A taller image than one band, with a depth-like gradient of the far amplitude.
         let (w, h) = (40, 100);
         let near = stripes(w, h, 120.0, 30.0, 0.0);
-        let far: Vec<u8> = (0..w * h).map(|i| (120.0 + (10.0 + 0.2 * (i / w) as f64) * (std::f64::consts::TAU * (i % w) as f64 / 6.0).cos()).round() as u8).collect();
+        let far: Vec<u8> = (0..w * h)
+            .map(|i| {
+                (120.0
+                    + (10.0 + 0.2 * (i / w) as f64)
+                        * (std::f64::consts::TAU * (i % w) as f64 / 6.0).cos())
+                .round() as u8
+            })
+            .collect();
         let m = measure(&near, &far, w, h, &op(12, 7));
         // Direct sums at a few pixels.
         for &(x, y) in &[(0usize, 0usize), (20, 31), (20, 32), (39, 99), (5, 64)] {
@@ -303,7 +419,11 @@ mod tests {
             let gn = (s[0] * s[0] + s[1] * s[1]) as f64;
             let gf = (s[2] * s[2] + s[3] * s[3]) as f64;
             let q = (gn - gf) / (gn + gf);
-            assert!((f64::from(m.ratio[y * w + x]) - q).abs() < 1e-5, "({x}, {y}): {} vs {q}", m.ratio[y * w + x]);
+            assert!(
+                (f64::from(m.ratio[y * w + x]) - q).abs() < 1e-5,
+                "({x}, {y}): {} vs {q}",
+                m.ratio[y * w + x]
+            );
         }
     }
 }

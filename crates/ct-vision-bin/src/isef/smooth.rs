@@ -23,7 +23,14 @@ const LANES: usize = 8;
 
 /// Smooths the 8-bit image `x` (`w × h`, row-major) with the ISEF of parameter `b` into
 /// `out`; `strips` is scratch space.
-pub(crate) fn isef_2d(x: &[u8], w: usize, h: usize, b: f32, strips: &mut Vec<Vec<f32>>, out: &mut Vec<f32>) {
+pub(crate) fn isef_2d(
+    x: &[u8],
+    w: usize,
+    h: usize,
+    b: f32,
+    strips: &mut Vec<Vec<f32>>,
+    out: &mut Vec<f32>,
+) {
     vertical(x, w, h, b, strips);
     out.resize(w * h, 0.0);
     horizontal(strips, w, h, b, out);
@@ -36,26 +43,26 @@ fn vertical(x: &[u8], w: usize, h: usize, b: f32, strips: &mut Vec<Vec<f32>>) {
     strips.resize_with(w.div_ceil(STRIP), Vec::new);
     strips.truncate(w.div_ceil(STRIP));
     strips.par_iter_mut().enumerate().for_each(|(s, out)| {
-            let (x0, x1) = (s * STRIP, ((s + 1) * STRIP).min(w));
-            let n = x1 - x0;
-            let row = |y: usize| &x[y * w + x0..y * w + x1];
-            out.resize(n * h, 0.0);
-            let mut p: Vec<f32> = row(0).iter().map(|&v| f32::from(v)).collect();
-            for (y, o) in out.chunks_mut(n).enumerate() {
-                for ((pi, oi), &xi) in p.iter_mut().zip(o.iter_mut()).zip(row(y)) {
-                    *pi = a * f32::from(xi) + b * *pi;
-                    *oi = *pi;
-                }
+        let (x0, x1) = (s * STRIP, ((s + 1) * STRIP).min(w));
+        let n = x1 - x0;
+        let row = |y: usize| &x[y * w + x0..y * w + x1];
+        out.resize(n * h, 0.0);
+        let mut p: Vec<f32> = row(0).iter().map(|&v| f32::from(v)).collect();
+        for (y, o) in out.chunks_mut(n).enumerate() {
+            for ((pi, oi), &xi) in p.iter_mut().zip(o.iter_mut()).zip(row(y)) {
+                *pi = a * f32::from(xi) + b * *pi;
+                *oi = *pi;
             }
-            let mut q: Vec<f32> = row(h - 1).iter().map(|&v| f32::from(v)).collect();
-            for (y, o) in out.chunks_mut(n).enumerate().rev() {
-                for ((qi, oi), &xi) in q.iter_mut().zip(o.iter_mut()).zip(row(y)) {
-                    let xf = f32::from(xi);
-                    *qi = a * xf + b * *qi;
-                    *oi = (*oi + *qi - a * xf) * k;
-                }
+        }
+        let mut q: Vec<f32> = row(h - 1).iter().map(|&v| f32::from(v)).collect();
+        for (y, o) in out.chunks_mut(n).enumerate().rev() {
+            for ((qi, oi), &xi) in q.iter_mut().zip(o.iter_mut()).zip(row(y)) {
+                let xf = f32::from(xi);
+                *qi = a * xf + b * *qi;
+                *oi = (*oi + *qi - a * xf) * k;
             }
-        });
+        }
+    });
 }
 
 /// The horizontal passes over the strips' rows, into the row-major image `out`.
@@ -63,28 +70,30 @@ fn horizontal(strips: &[Vec<f32>], w: usize, h: usize, b: f32, out: &mut [f32]) 
     let a = 1.0 - b;
     let k = 1.0 / (1.0 + b);
     let _ = h;
-    out.par_chunks_mut(BAND_ROWS * w).enumerate().for_each(|(band, rows_out)| {
-        let y_first = band * BAND_ROWS;
-        // Gather the band's rows from the strips.
-        for (i, row) in rows_out.chunks_mut(w).enumerate() {
-            let y = y_first + i;
-            for (s, strip) in strips.iter().enumerate() {
-                let (x0, x1) = (s * STRIP, ((s + 1) * STRIP).min(w));
-                let n = x1 - x0;
-                row[x0..x1].copy_from_slice(&strip[y * n..(y + 1) * n]);
-            }
-        }
-        let mut fwd = vec![0f32; LANES * w];
-        for rows in rows_out.chunks_mut(LANES * w) {
-            if rows.len() == LANES * w {
-                interleaved(rows, &mut fwd, w, a, b, k);
-            } else {
-                for row in rows.chunks_mut(w) {
-                    one_row(row, &mut fwd[..w], a, b, k);
+    out.par_chunks_mut(BAND_ROWS * w)
+        .enumerate()
+        .for_each(|(band, rows_out)| {
+            let y_first = band * BAND_ROWS;
+            // Gather the band's rows from the strips.
+            for (i, row) in rows_out.chunks_mut(w).enumerate() {
+                let y = y_first + i;
+                for (s, strip) in strips.iter().enumerate() {
+                    let (x0, x1) = (s * STRIP, ((s + 1) * STRIP).min(w));
+                    let n = x1 - x0;
+                    row[x0..x1].copy_from_slice(&strip[y * n..(y + 1) * n]);
                 }
             }
-        }
-    });
+            let mut fwd = vec![0f32; LANES * w];
+            for rows in rows_out.chunks_mut(LANES * w) {
+                if rows.len() == LANES * w {
+                    interleaved(rows, &mut fwd, w, a, b, k);
+                } else {
+                    for row in rows.chunks_mut(w) {
+                        one_row(row, &mut fwd[..w], a, b, k);
+                    }
+                }
+            }
+        });
 }
 
 /// Both horizontal passes on `LANES` rows at once, in place. Lane `l`'s causal output at
@@ -131,7 +140,11 @@ mod tests {
     fn direct(x: &[u8], w: usize, h: usize, b: f64) -> Vec<f64> {
         let c = (1.0 - b) / (1.0 + b);
         let reach = 60i64;
-        let at = |xx: i64, yy: i64| f64::from(x[(yy.clamp(0, h as i64 - 1) as usize) * w + xx.clamp(0, w as i64 - 1) as usize]);
+        let at = |xx: i64, yy: i64| {
+            f64::from(
+                x[(yy.clamp(0, h as i64 - 1) as usize) * w + xx.clamp(0, w as i64 - 1) as usize],
+            )
+        };
         let mut out = vec![0.0; w * h];
         for y in 0..h as i64 {
             for xx in 0..w as i64 {
@@ -151,13 +164,20 @@ mod tests {
     fn equals_the_direct_convolution_with_the_exponential_kernel() {
         // Odd sizes: partial strips and bands, rows outside the interleaved groups.
         let (w, h) = (70, 23);
-        let x: Vec<u8> = (0..w * h).map(|i| ((i * 37 + (i / w) * 11) % 251) as u8).collect();
+        let x: Vec<u8> = (0..w * h)
+            .map(|i| ((i * 37 + (i / w) * 11) % 251) as u8)
+            .collect();
         let b = 0.55;
         let mut got = Vec::new();
         isef_2d(&x, w, h, b as f32, &mut Vec::new(), &mut got);
         let want = direct(&x, w, h, b);
         for i in 0..w * h {
-            assert!((f64::from(got[i]) - want[i]).abs() < 2e-3, "pixel {i}: {} vs {}", got[i], want[i]);
+            assert!(
+                (f64::from(got[i]) - want[i]).abs() < 2e-3,
+                "pixel {i}: {} vs {}",
+                got[i],
+                want[i]
+            );
         }
     }
 

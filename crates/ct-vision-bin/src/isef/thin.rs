@@ -12,7 +12,16 @@
 use std::sync::OnceLock;
 
 /// Neighbour bit order: E, NE, N, NW, W, SW, S, SE (bit 0 = E).
-const RING: [(isize, isize); 8] = [(1, 0), (1, -1), (0, -1), (-1, -1), (-1, 0), (-1, 1), (0, 1), (1, 1)];
+const RING: [(isize, isize); 8] = [
+    (1, 0),
+    (1, -1),
+    (0, -1),
+    (-1, -1),
+    (-1, 0),
+    (-1, 1),
+    (0, 1),
+    (1, 1),
+];
 
 /// Whether a pixel with neighbour mask `m` may be removed.
 fn removable_table() -> &'static [bool; 256] {
@@ -23,9 +32,14 @@ fn removable_table() -> &'static [bool; 256] {
             let x = |k: usize| (m >> (k % 8)) & 1;
             let nx = |k: usize| 1 - x(k);
             // Yokoi's 8-connectivity number.
-            let n8: usize = [0, 2, 4, 6].iter().map(|&k| nx(k) - nx(k) * nx(k + 1) * nx(k + 2)).sum();
+            let n8: usize = [0, 2, 4, 6]
+                .iter()
+                .map(|&k| nx(k) - nx(k) * nx(k + 1) * nx(k + 2))
+                .sum();
             // A right angle of 4-neighbours: N&E, E&S, S&W, W&N (bits 2&0, 0&6, 6&4, 4&2).
-            let corner = [(2, 0), (0, 6), (6, 4), (4, 2)].iter().any(|&(a, b)| x(a) == 1 && x(b) == 1);
+            let corner = [(2, 0), (0, 6), (6, 4), (4, 2)]
+                .iter()
+                .any(|&(a, b)| x(a) == 1 && x(b) == 1);
             *entry = n8 == 1 && corner;
         }
         t
@@ -38,7 +52,12 @@ pub(crate) fn mask(edge: &[bool], w: usize, h: usize, x: usize, y: usize) -> usi
     let mut m = 0;
     for (k, (dx, dy)) in RING.iter().enumerate() {
         let (xx, yy) = (x as isize + dx, y as isize + dy);
-        if xx >= 0 && yy >= 0 && (xx as usize) < w && (yy as usize) < h && edge[yy as usize * w + xx as usize] {
+        if xx >= 0
+            && yy >= 0
+            && (xx as usize) < w
+            && (yy as usize) < h
+            && edge[yy as usize * w + xx as usize]
+        {
             m |= 1 << k;
         }
     }
@@ -70,32 +89,65 @@ mod tests {
     use super::*;
 
     fn parse(rows: &[&str]) -> (Vec<bool>, usize, usize) {
-        (rows.iter().flat_map(|r| r.bytes().map(|c| c == b'#')).collect(), rows[0].len(), rows.len())
+        (
+            rows.iter()
+                .flat_map(|r| r.bytes().map(|c| c == b'#'))
+                .collect(),
+            rows[0].len(),
+            rows.len(),
+        )
     }
 
     fn show(e: &[bool], w: usize) -> Vec<String> {
-        e.chunks(w).map(|r| r.iter().map(|&b| if b { '#' } else { '.' }).collect()).collect()
+        e.chunks(w)
+            .map(|r| r.iter().map(|&b| if b { '#' } else { '.' }).collect())
+            .collect()
     }
 
     #[test]
     fn removes_staircase_corners_and_keeps_line_ends_and_crossings() {
-        let (mut e, w, h) = parse(&["#.......", "##......", ".##.....", "..##....", "...#####", "...#....", "...#...."]);
+        let (mut e, w, h) = parse(&[
+            "#.......", "##......", ".##.....", "..##....", "...#####", "...#....", "...#....",
+        ]);
         let mut pixels = (0..e.len() as u32).filter(|&i| e[i as usize]).collect();
         thin(&mut e, &mut pixels, w, h);
         // The junction pixel goes too: its three neighbours stay joined diagonally.
-        assert_eq!(show(&e, w), ["#.......", ".#......", "..#.....", "...#....", "....####", "...#....", "...#...."].map(String::from).to_vec());
+        assert_eq!(
+            show(&e, w),
+            [
+                "#.......", ".#......", "..#.....", "...#....", "....####", "...#....", "...#...."
+            ]
+            .map(String::from)
+            .to_vec()
+        );
     }
 
     #[test]
     fn a_thick_closed_contour_stays_closed_and_becomes_thin() {
-        let (mut e, w, h) = parse(&["..........", ".########.", ".########.", ".##....##.", ".##....##.", ".########.", ".########.", ".........."]);
+        let (mut e, w, h) = parse(&[
+            "..........",
+            ".########.",
+            ".########.",
+            ".##....##.",
+            ".##....##.",
+            ".########.",
+            ".########.",
+            "..........",
+        ]);
         let mut pixels = (0..e.len() as u32).filter(|&i| e[i as usize]).collect();
         thin(&mut e, &mut pixels, w, h);
         // No pixel is left that thinning could remove, none has a 2×2 block, and the
         // inside is still cut off from the outside.
         for y in 0..h - 1 {
             for x in 0..w - 1 {
-                assert!(!(e[y * w + x] && e[y * w + x + 1] && e[(y + 1) * w + x] && e[(y + 1) * w + x + 1]), "{:?}", show(&e, w));
+                assert!(
+                    !(e[y * w + x]
+                        && e[y * w + x + 1]
+                        && e[(y + 1) * w + x]
+                        && e[(y + 1) * w + x + 1]),
+                    "{:?}",
+                    show(&e, w)
+                );
             }
         }
         for y in 0..h {
@@ -120,6 +172,10 @@ mod tests {
                 }
             }
         }
-        assert!(!seen[4 * w + 5], "inside reached from outside: {:?}", show(&e, w));
+        assert!(
+            !seen[4 * w + 5],
+            "inside reached from outside: {:?}",
+            show(&e, w)
+        );
     }
 }

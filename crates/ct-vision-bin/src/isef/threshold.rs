@@ -66,7 +66,10 @@ fn quarter_log2(g: f32) -> i32 {
     let bits = g.to_bits();
     let e = ((bits >> 23) & 0xff) as i32 - 127;
     let m = bits & 0x7f_ffff;
-    4 * e + i32::from(m >= QUARTER_MANTISSAS[0]) + i32::from(m >= QUARTER_MANTISSAS[1]) + i32::from(m >= QUARTER_MANTISSAS[2])
+    4 * e
+        + i32::from(m >= QUARTER_MANTISSAS[0])
+        + i32::from(m >= QUARTER_MANTISSAS[1])
+        + i32::from(m >= QUARTER_MANTISSAS[2])
 }
 
 /// The threshold ladder: `t_j = 2^((TOP − j)/4)`, fixed in absolute gradient units, so the
@@ -142,7 +145,10 @@ impl Candidates {
 
     #[cfg(test)]
     pub fn of(level: Vec<u8>) -> Self {
-        let mut c = Self { level, by_level: Vec::new() };
+        let mut c = Self {
+            level,
+            by_level: Vec::new(),
+        };
         c.bucket();
         c
     }
@@ -205,7 +211,15 @@ fn meets(s: &LevelStats, max_short_fraction: f64) -> bool {
 /// candidate on the one-pixel border). With `stop = Some(ε)` the sweep ends at the first
 /// level that breaks the bound `ε` after one has met it (the scheme's choice is then the
 /// level before the last).
-pub(crate) fn ladder(c: &Candidates, uf: &mut UnionFind, w: usize, k: usize, min_len: usize, long: Option<usize>, stop: Option<f64>) -> Vec<LevelStats> {
+pub(crate) fn ladder(
+    c: &Candidates,
+    uf: &mut UnionFind,
+    w: usize,
+    k: usize,
+    min_len: usize,
+    long: Option<usize>,
+    stop: Option<f64>,
+) -> Vec<LevelStats> {
     let long = long.map_or(u32::MAX, |l| l as u32);
     let n = c.level.len();
     // Every pixel's union-find entry is set when its level is added; a neighbour is
@@ -235,7 +249,11 @@ pub(crate) fn ladder(c: &Candidates, uf: &mut UnionFind, w: usize, k: usize, min
                 if rp == rq {
                     continue;
                 }
-                let (big, small) = if uf.size[rp] >= uf.size[rq] { (rp, rq) } else { (rq, rp) };
+                let (big, small) = if uf.size[rp] >= uf.size[rq] {
+                    (rp, rq)
+                } else {
+                    (rq, rp)
+                };
                 let kept = uf.kept[big] || uf.kept[small] || uf.size[big] + uf.size[small] >= long;
                 if uf.kept[big] {
                     totals.remove(uf.size[big], min_len);
@@ -304,7 +322,15 @@ pub(crate) fn choose(stats: &[LevelStats], max_short_fraction: f64) -> Option<us
 /// candidates to one with level `≤ high` — or, with `long = Some(n)`, that form a
 /// component of at least `n` pixels — into `edge`, and its pixels (raster order) into
 /// `pixels`.
-pub(crate) fn hysteresis(c: &Candidates, w: usize, high: u8, low: u8, long: Option<usize>, edge: &mut Vec<bool>, pixels: &mut Vec<u32>) {
+pub(crate) fn hysteresis(
+    c: &Candidates,
+    w: usize,
+    high: u8,
+    low: u8,
+    long: Option<usize>,
+    edge: &mut Vec<bool>,
+    pixels: &mut Vec<u32>,
+) {
     edge.clear();
     edge.resize(c.level.len(), false);
     pixels.clear();
@@ -398,7 +424,11 @@ mod tests {
             let t = Ladder::threshold(j as f64) as f32;
             assert_eq!(Ladder::level_of(t * 1.001), j as u8, "just above t_{j}");
             if j + 1 < LEVELS {
-                assert_eq!(Ladder::level_of(t * 0.999), (j + 1) as u8, "just below t_{j}");
+                assert_eq!(
+                    Ladder::level_of(t * 0.999),
+                    (j + 1) as u8,
+                    "just below t_{j}"
+                );
             }
         }
     }
@@ -407,16 +437,27 @@ mod tests {
     fn ladder_counts_kept_and_short_segments_per_level() {
         // A long segment of levels 0..3, a weak tail of level 5, a short strong segment, and
         // an isolated weak dot.
-        let (lv, w) = image(&["0123555......", ".............", "..........00.", "....7........"]);
+        let (lv, w) = image(&[
+            "0123555......",
+            ".............",
+            "..........00.",
+            "....7........",
+        ]);
         let c = Candidates::of(lv);
         let mut uf = UnionFind::default();
         let stats = ladder(&c, &mut uf, w, 2, 4, None, None);
         // j = 0, low level 2: "012" (3 px, short) and "00" (short): 5 px, all short.
-        assert_eq!((stats[0].kept_px, stats[0].short_px, stats[0].segments), (5, 5, 2));
+        assert_eq!(
+            (stats[0].kept_px, stats[0].short_px, stats[0].segments),
+            (5, 5, 2)
+        );
         // j = 1, low 3: "0123" (4 px, not short) and "00".
         assert_eq!((stats[1].kept_px, stats[1].short_px), (6, 2));
         // j = 3, low 5: the tail joins: 7 + 2 px.
-        assert_eq!((stats[3].kept_px, stats[3].short_px, stats[3].short_segments), (9, 2, 1));
+        assert_eq!(
+            (stats[3].kept_px, stats[3].short_px, stats[3].short_segments),
+            (9, 2, 1)
+        );
         // j = 5, low 7: the dot has level 7 but reaches no strong pixel until j = 7.
         assert_eq!(stats[5].kept_px, 9);
         assert_eq!((stats[7].kept_px, stats[7].segments), (10, 3));
@@ -446,7 +487,14 @@ mod tests {
 
     #[test]
     fn chooses_the_lowest_level_before_the_short_segments_take_over() {
-        let s = |kept_px, short_px| LevelStats { high: 0.0, low: 0.0, kept_px, short_px, segments: 0, short_segments: 0 };
+        let s = |kept_px, short_px| LevelStats {
+            high: 0.0,
+            low: 0.0,
+            kept_px,
+            short_px,
+            segments: 0,
+            short_segments: 0,
+        };
         let stats = [s(10, 10), s(100, 4), s(200, 8), s(300, 40), s(5000, 100)];
         assert_eq!(choose(&stats, 0.05), Some(2));
         assert_eq!(choose(&[s(10, 10)], 0.05), None);

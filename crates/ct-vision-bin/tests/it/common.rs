@@ -6,7 +6,10 @@ use ct_render::fixtures::{self, SceneBuilder};
 use ct_render::{Renderer, SensorFrame, SensorOutput};
 use ct_types::na::Translation3;
 use ct_types::sensor::StripeProjector;
-use ct_types::{BodyClass, DefocusConfig, GrayImage, Image, Iso3, Material, SceneSnapshot, SensorModel, Shape, UnitQuat, Visual};
+use ct_types::{
+    BodyClass, DefocusConfig, GrayImage, Image, Iso3, Material, SceneSnapshot, SensorModel, Shape,
+    UnitQuat, Visual,
+};
 use ct_vision_bin::DepthMap;
 use ct_vision_bin::dfd::{DfdCalibration, DfdConfig, PlateView};
 
@@ -26,7 +29,12 @@ pub fn sensor(exposure: f64) -> DefocusConfig {
         focus_far_m: 0.95,
         telecentric: true,
         exposure,
-        projector: StripeProjector { period_px: 6.0, duty: 0.5, irradiance: 1.0, horizontal: false },
+        projector: StripeProjector {
+            period_px: 6.0,
+            duty: 0.5,
+            irradiance: 1.0,
+            horizontal: false,
+        },
         ..DefocusConfig::default()
     }
 }
@@ -37,24 +45,56 @@ pub const CELL_EXPOSURE: f64 = 200.0;
 pub const SAFE_EXPOSURE: f64 = 120.0;
 
 /// Renders `snapshot` (sensor `"dfd"`) with the cell's sensor at `exposure`.
-pub fn render(snapshot: &SceneSnapshot, exposure: f64, seed: u64) -> (GrayImage, GrayImage, SensorFrame) {
-    let frame = Renderer::new().render_sensor(snapshot, &fixtures::sensor("dfd", SensorModel::Defocus(sensor(exposure))), seed, 0).expect("render");
-    let SensorOutput::Defocus(d) = &frame.output else { panic!("defocus output") };
+pub fn render(
+    snapshot: &SceneSnapshot,
+    exposure: f64,
+    seed: u64,
+) -> (GrayImage, GrayImage, SensorFrame) {
+    let frame = Renderer::new()
+        .render_sensor(
+            snapshot,
+            &fixtures::sensor("dfd", SensorModel::Defocus(sensor(exposure))),
+            seed,
+            0,
+        )
+        .expect("render");
+    let SensorOutput::Defocus(d) = &frame.output else {
+        panic!("defocus output")
+    };
     (d.near.clone(), d.far.clone(), frame)
 }
 
 /// A frontal plate filling the view at `distance_m` (camera at the origin looking along
 /// `+z`).
 pub fn plate(distance_m: f64, albedo: f64) -> SceneSnapshot {
-    fixtures::plane_facing_camera(distance_m, albedo).ambient(AMBIENT).sensor("dfd", Iso3::identity()).build()
+    fixtures::plane_facing_camera(distance_m, albedo)
+        .ambient(AMBIENT)
+        .sensor("dfd", Iso3::identity())
+        .build()
 }
 
 /// A plane through `(0, 0, distance_m)` tilted by `tilt_deg` about the camera's `x` axis.
 pub fn tilted(distance_m: f64, tilt_deg: f64, albedo: f64) -> SceneSnapshot {
     let mut b = SceneBuilder::new().ambient(AMBIENT);
-    let pose = Iso3::from_parts(Translation3::new(0.0, 0.0, distance_m), UnitQuat::from_euler_angles(tilt_deg.to_radians(), 0.0, 0.0));
-    let visuals = Arc::new(vec![Visual { body_from_shape: Iso3::translation(0.0, 0.0, 0.005), shape: Shape::Cuboid { half_extents: [0.6, 0.6, 0.005] }, material: Material::matte(albedo) }]);
-    b.add_body("plane", BodyClass::Fixture { fixture: "plane".into() }, pose, visuals);
+    let pose = Iso3::from_parts(
+        Translation3::new(0.0, 0.0, distance_m),
+        UnitQuat::from_euler_angles(tilt_deg.to_radians(), 0.0, 0.0),
+    );
+    let visuals = Arc::new(vec![Visual {
+        body_from_shape: Iso3::translation(0.0, 0.0, 0.005),
+        shape: Shape::Cuboid {
+            half_extents: [0.6, 0.6, 0.005],
+        },
+        material: Material::matte(albedo),
+    }]);
+    b.add_body(
+        "plane",
+        BodyClass::Fixture {
+            fixture: "plane".into(),
+        },
+        pose,
+        visuals,
+    );
     b.sensor("dfd", Iso3::identity()).build()
 }
 
@@ -66,7 +106,11 @@ pub fn calibrate(exposure: f64, from_m: f64, to_m: f64, step_m: f64) -> DfdCalib
         .map(|k| {
             let distance_m = from_m + step_m * k as f64;
             let (near, far, _) = render(&plate(distance_m, 0.4), exposure, 1000 + k);
-            PlateView { near, far, distance_m }
+            PlateView {
+                near,
+                far,
+                distance_m,
+            }
         })
         .collect();
     DfdCalibration::from_plates(&views, &DfdConfig::default()).expect("calibration")
@@ -86,7 +130,11 @@ pub fn cell_calibration() -> &'static DfdCalibration {
 
 /// Relative depth errors `(z − truth)/truth` over the pixels of `mask` that have a depth,
 /// and how many of them have none.
-pub fn errors(depth: &DepthMap, truth: &Image<f32>, mask: impl Fn(usize, usize) -> bool) -> (Vec<f64>, usize) {
+pub fn errors(
+    depth: &DepthMap,
+    truth: &Image<f32>,
+    mask: impl Fn(usize, usize) -> bool,
+) -> (Vec<f64>, usize) {
     let (w, h) = (truth.width(), truth.height());
     let (mut e, mut missing) = (Vec::new(), 0);
     for y in 0..h {
@@ -94,7 +142,10 @@ pub fn errors(depth: &DepthMap, truth: &Image<f32>, mask: impl Fn(usize, usize) 
             if !mask(x, y) {
                 continue;
             }
-            let (z, t) = (f64::from(*depth.depth_m.get(x, y)), f64::from(*truth.get(x, y)));
+            let (z, t) = (
+                f64::from(*depth.depth_m.get(x, y)),
+                f64::from(*truth.get(x, y)),
+            );
             if z == 0.0 {
                 missing += 1;
             } else {

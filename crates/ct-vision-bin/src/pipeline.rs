@@ -31,11 +31,9 @@ use crate::crop::check_sizes;
 use crate::database::{Match, ModelDatabase};
 use crate::dfd::{DfdCalibration, DfdConfig, depth_from_defocus};
 use crate::features::{MacroFeatures, macro_features};
-use crate::isef::{IsefConfig, isef_edges};
-use crate::linking::{LinkConfig, link_edges};
 use crate::plane::{AlignedSurface, PlaneConfig, PlaneFit, fit_region, rasterise};
 use crate::pose::{AngleEstimate, Eigenspace};
-use crate::regions::{RegionConfig, closed_regions};
+use crate::segmentation::{Segmentation, SegmentationConfig, segment};
 use crate::topmost::{Occlusion, TopmostConfig, occlusion_checked};
 use crate::{BinVisionError, DepthMap, EdgeMap, Region, RegionMap, Result};
 
@@ -80,12 +78,9 @@ impl MatchConfig {
 pub struct BinPipelineConfig {
     /// Depth from defocus.
     pub dfd: DfdConfig,
-    /// ISEF edges.
-    pub isef: IsefConfig,
-    /// Edge linking.
-    pub link: LinkConfig,
-    /// Closed regions.
-    pub region: RegionConfig,
+    /// Segmentation: the stripe-free intensity image, ISEF edges, edge linking, closed
+    /// regions.
+    pub segmentation: SegmentationConfig,
     /// Plane fit and aligned mask.
     pub plane: PlaneConfig,
     /// Topmost test.
@@ -97,6 +92,8 @@ pub struct BinPipelineConfig {
 impl BinPipelineConfig {
     /// Checks the back half's parameters (the front half's are checked by its stages).
     pub fn validate(&self) -> Result<()> {
+        self.segmentation.intensity.validate()?;
+        self.segmentation.link.validate()?;
         self.plane.validate()?;
         self.topmost.validate()?;
         self.matching.validate()
@@ -205,6 +202,13 @@ impl BinModels {
             return Err(BinVisionError::Model(format!("models format {} (this build reads {MODELS_FORMAT})", m.format)));
         }
         m.intrinsics.validate().map_err(|e| BinVisionError::Calibration(format!("intrinsics: {e}")))?;
+        m.dfd.validate()?;
+        if (m.dfd.width, m.dfd.height) != (m.intrinsics.width as usize, m.intrinsics.height as usize) {
+            return Err(BinVisionError::Calibration(format!(
+                "the DFD calibration is for {}x{} images, the intrinsics for {}x{}",
+                m.dfd.width, m.dfd.height, m.intrinsics.width, m.intrinsics.height
+            )));
+        }
         Ok(Self { recognition: m.recognition.validated()?, ..m })
     }
 }
@@ -300,6 +304,8 @@ pub struct RecognisedPart {
 pub struct BinScene {
     /// Depth from defocus.
     pub depth: DepthMap,
+    /// The stripe-free intensity image the edges were found in.
+    pub image: GrayImage,
     /// ISEF edges.
     pub edges: EdgeMap,
     /// Linked edges.
@@ -321,23 +327,14 @@ pub struct Interpretation {
     pub parts: Vec<RecognisedPart>,
 }
 
-/// Perceives one capture.
-///
-/// **Seam (to wire after the front half is merged):** `segmentation_image` is the intensity
-/// image the edges are found in. The front half provides the function that makes it from
-/// `near` and `far` (with the stripes removed); until then the caller passes it. After the
-/// merge this parameter can be replaced by that call, here.
-pub fn perceive(
-    near: &GrayImage,
-    far: &GrayImage,
-    segmentation_image: &GrayImage,
-    models: &BinModels,
-    config: &BinPipelineConfig,
-) -> Result<BinScene> {
+/// Perceives one capture: depth from the two images, the segmentation of their stripe-free
+/// intensity image ([`crate::segmentation::segment`]), then every region through the back
+/// half ([`interpret_regions`]).
+pub fn perceive(near: &GrayImage, far: &GrayImage, models: &BinModels, config: &BinPipelineConfig) -> Result<BinScene> {
     config.validate()?;
     let k = &models.intrinsics;
     let (w, h) = (k.width as usize, k.height as usize);
-    for (what, img) in [("near image", near), ("far image", far), ("segmentation image", segmentation_image)] {
+    for (what, img) in [("near image", near), ("far image", far)] {
         crate::error::check_not_empty(what, img.width(), img.height())?;
         if (img.width(), img.height()) != (w, h) {
             return Err(BinVisionError::SizeMismatch {
@@ -351,11 +348,9 @@ pub fn perceive(
         }
     }
     let depth = depth_from_defocus(near, far, &models.dfd, &config.dfd)?;
-    let edges = isef_edges(segmentation_image, &config.isef)?;
-    let linked = link_edges(&edges, &config.link);
-    let regions = closed_regions(&linked, &config.region);
+    let Segmentation { image, edges, linked, regions } = segment(near, far, &depth, &config.segmentation)?;
     let Interpretation { surfaces, parts } = interpret_regions(&depth, &regions, k, &models.recognition, config)?;
-    Ok(BinScene { depth, edges, linked, regions, surfaces, parts })
+    Ok(BinScene { depth, image, edges, linked, regions, surfaces, parts })
 }
 
 /// The back half: every region of `regions` through alignment, features, the topmost test,

@@ -51,3 +51,15 @@ pub fn region_of_face(cap: &SynthCapture, id: u32) -> Option<Region> {
         .max_by_key(|r| (r.area_px, std::cmp::Reverse(r.label)))
         .cloned()
 }
+
+/// A DFD calibration for `w × h` images from synthetic plate views (stripes whose near
+/// amplitude falls and far amplitude rises with distance), for tests that need a valid one.
+pub(crate) fn synthetic_dfd_calibration(w: usize, h: usize) -> crate::dfd::DfdCalibration {
+    use crate::dfd::{DfdCalibration, DfdConfig, PlateView};
+    let stripes = |a: f64| ct_types::GrayImage::from_fn(w, h, |x, _| (120.0 + a * (std::f64::consts::TAU * x as f64 / 6.0).cos()).round() as u8);
+    let view = |d: f64| {
+        let t = (d - 0.6) / 0.3;
+        PlateView { near: stripes(60.0 - 40.0 * t), far: stripes(20.0 + 40.0 * t), distance_m: d }
+    };
+    DfdCalibration::from_plates(&[0.6, 0.7, 0.8, 0.9].map(view), &DfdConfig::default()).expect("synthetic calibration")
+}

@@ -20,7 +20,6 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::episode::BinEpisodeConfig;
-use super::perception::segmentation_image;
 use super::scenes::empty_bin_world;
 use super::training::{FaceModel, calibrate_dfd, capture, train_models};
 use crate::calibration::fit_rigid_robust;
@@ -197,7 +196,7 @@ fn calibrate_hand_eye(
         }
         let x = rng.random_range(-0.3 * bx..0.3 * bx);
         let y = rng.random_range(-0.3 * by..0.3 * by);
-        let h = rng.random_range(0.06..0.22);
+        let h = rng.random_range(0.07..0.21);
         // The disc points away from the robot (its forearm would hide it otherwise).
         let yaw = rng.random_range(-0.9..0.9);
         let marker_world = bin.world_from_floor * Point3::new(x, y, h);
@@ -218,7 +217,7 @@ fn calibrate_hand_eye(
         let marker_in_base = model.forward_kinematics(&q_measured)[marker].translation.vector;
         let (_, images) = capture(renderer, &w, sensor, seed, 5_000_000 + view as u64)?;
         let depth = depth_from_defocus(&images.near, &images.far, calibration, &config.dfd).map_err(|e| EpisodeError::Calibration(format!("hand-eye view {view}: {e}")))?;
-        let intensity = segmentation_image(&images.near, &images.far, config);
+        let intensity = ct_vision_bin::intensity::segmentation_image(&images.near, &images.far, &config.segmentation.intensity).map_err(|e| EpisodeError::Calibration(format!("hand-eye view {view}: {e}")))?;
         let Some(p) = locate_disc(&intensity, &depth, intrinsics, &DiscMarker::default()).map_err(|e| EpisodeError::Calibration(e.to_string()))? else { continue };
         in_base.push(Point3::from(marker_in_base));
         in_camera.push(Point3::new(p[0], p[1], p[2]));

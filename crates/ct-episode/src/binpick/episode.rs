@@ -17,7 +17,6 @@ use ct_vision_bin::pipeline::{BinScene, SurfaceStatus, perceive};
 use serde::{Deserialize, Serialize};
 
 use super::cell::{BinCell, TCP_LINK};
-use super::perception::segmentation_image;
 use super::pick::{PickPlan, execute_pick, plan_pick};
 use super::training::capture;
 use super::truth::parts_in;
@@ -94,13 +93,12 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
         // Look (the arm is parked out of the sensor's view).
         let (frame, images) = capture(&mut renderer, &drive.world, &cell.sensor, seed, attempt as u64).map_err(|e| e.to_string())?;
         record.wall_profile.render_s += drive.lap();
-        let seg = segmentation_image(&images.near, &images.far, &cell.config);
-        let scene = perceive(&images.near, &images.far, &seg, &cell.models, &cell.config).map_err(|e| format!("recognition: {e}"))?;
+        let scene = perceive(&images.near, &images.far, &cell.models, &cell.config).map_err(|e| format!("recognition: {e}"))?;
         record.wall_profile.perception_s += drive.lap();
         let occupied = above_floor_pixels(cell, &scene);
         let plan = if occupied < EMPTY_BELOW_PX { None } else { choose(cell, &scene, &drive) };
         record.wall_profile.planning_s += drive.lap();
-        show_capture(drive.observer(), cell, &frame, &images, &seg, &scene, plan.as_ref().map(|p| p.part.region_label));
+        show_capture(drive.observer(), cell, &frame, &images, &scene, plan.as_ref().map(|p| p.part.region_label));
         record.wall_profile.observe_s += drive.lap();
         if occupied < EMPTY_BELOW_PX {
             stop_reason = Some(format!("the sensor shows the bin empty ({occupied} px above the floor)"));
@@ -234,12 +232,12 @@ fn choose(cell: &BinCell, scene: &BinScene, drive: &Drive<'_>) -> Option<PickPla
 
 /// Shows a capture: both images, the DFD depth, the edges, the regions, and the recognised
 /// parts (contours of their regions, labels, pose axes), the chosen one marked.
-fn show_capture(observer: &mut dyn Observer, cell: &BinCell, frame: &ct_render::SensorFrame, images: &ct_render::DefocusImages, seg: &ct_types::GrayImage, scene: &BinScene, chosen: Option<u32>) {
+fn show_capture(observer: &mut dyn Observer, cell: &BinCell, frame: &ct_render::SensorFrame, images: &ct_render::DefocusImages, scene: &BinScene, chosen: Option<u32>) {
     let camera = format!("{}/camera", cell.sensor.name);
     observer.camera(&camera, &cell.intrinsics, &frame.ground_truth.world_from_camera);
     observer.image(&camera, "near", ImageLayer::Gray(&images.near));
     observer.image(&camera, "far", ImageLayer::Gray(&images.far));
-    observer.image(&camera, "intensity", ImageLayer::Gray(seg));
+    observer.image(&camera, "intensity", ImageLayer::Gray(&scene.image));
     observer.image(&camera, "dfd_depth", ImageLayer::Depth(&scene.depth.depth_m));
     observer.image(&camera, "true_depth", ImageLayer::Depth(&frame.ground_truth.depth));
     observer.image(&camera, "edges", ImageLayer::Mask(&scene.linked.edges));

@@ -7,7 +7,6 @@
 pub mod cell;
 pub mod episode;
 pub mod faces;
-mod perception;
 mod pick;
 pub mod scenes;
 pub mod training;

@@ -8,9 +8,9 @@ use ct_scene::world::TableSpec;
 use ct_types::sensor::SensorConfig;
 use ct_types::{Iso3, UnitQuat, Vec3};
 
-/// Albedo of the calibration plate: a bright, non-specular target (the paper's accuracy
-/// figure is for such targets).
-pub const PLATE_ALBEDO: f64 = 0.78;
+/// Albedo of the calibration plate: a matte grey target, bright enough for strong stripes,
+/// not so bright that they saturate at the cell's exposure.
+pub const PLATE_ALBEDO: f64 = 0.4;
 
 /// Albedo of the dark worktable the training views are taken on.
 pub const TRAINING_TABLE_ALBEDO: f64 = 0.12;

@@ -12,10 +12,8 @@ use ct_scene::WorldSpec;
 use ct_types::sensor::SensorConfig;
 use ct_types::{CameraIntrinsics, Iso3, PartKind, Section, Vec3};
 use ct_vision_bin::dfd::{DfdCalibration, PlateView, depth_from_defocus};
-use ct_vision_bin::isef::isef_edges;
-use ct_vision_bin::linking::link_edges;
 use ct_vision_bin::pipeline::{BinPipelineConfig, RecognitionModels};
-use ct_vision_bin::regions::closed_regions;
+use ct_vision_bin::segmentation::segment;
 use ct_vision_bin::training::{ModelTrainer, TrainingConfig, training_surface};
 use serde::{Deserialize, Serialize};
 
@@ -23,11 +21,11 @@ use super::faces::{Face, distinct_faces, face_up_pose};
 use super::scenes::{plate_world, training_world};
 use crate::error::EpisodeError;
 
-/// Distances of the calibration plate from the sensor, metres: every 2 cm across the
-/// working range (the bin floor is 0.86 m away, the heap's top about 0.66 m, the hand–eye
-/// marker 0.60–0.80 m), a little beyond it on both sides.
+/// Distances of the calibration plate from the sensor, metres: every centimetre from 0.64 m
+/// (nearer, the far image loses its stripes and the focus ratio folds) to 0.90 m, past the
+/// bin floor at 0.86 m (2 cm steps leave interpolation biases of up to 0.34 %).
 pub fn plate_distances_m() -> Vec<f64> {
-    (0..=18).map(|k| 0.58 + 0.02 * f64::from(k)).collect()
+    (0..=26).map(|k| 0.64 + 0.01 * f64::from(k)).collect()
 }
 
 /// Training views of a large face (the paper's 24 at 15°) and of a side face.
@@ -143,10 +141,8 @@ pub(crate) fn train_models(
                 }
                 let (_, images) = capture(renderer, &w, sensor, seed, frame)?;
                 let depth = depth_from_defocus(&images.near, &images.far, dfd, &config.dfd).map_err(|e| EpisodeError::Vision(format!("training view {key} #{v}: {e}")))?;
-                let seg = super::perception::segmentation_image(&images.near, &images.far, config);
-                let edges = isef_edges(&seg, &config.isef).map_err(|e| EpisodeError::Vision(format!("training view {key} #{v}: {e}")))?;
-                let regions = closed_regions(&link_edges(&edges, &config.link), &config.region);
-                let Ok(surface) = training_surface(&depth, &regions, intrinsics, &config.plane) else { continue };
+                let seg = segment(&images.near, &images.far, &depth, &config.segmentation).map_err(|e| EpisodeError::Vision(format!("training view {key} #{v}: {e}")))?;
+                let Ok(surface) = training_surface(&depth, &seg.regions, intrinsics, &config.plane) else { continue };
                 // The vision stack's angle is about the camera's +z: the world yaw seen from a
                 // camera looking down, measured from the first view.
                 let camera_from_part = world_from_camera.inverse() * settled;

@@ -195,9 +195,8 @@ fn models_and_configuration_json() {
         |i: &Interpretation| i.parts.iter().map(|p| (p.region_label, p.class.clone(), (p.z_angle_rad * 1e6).round())).collect::<Vec<_>>();
     assert_eq!(summary(&a), summary(&b));
 
-    // The whole sensor model file (MERGE: build the DFD calibration with the front half's
-    // `DfdCalibration::from_plates` once it exists).
-    let dfd = DfdCalibration { width: 640, height: 480 };
+    // The whole sensor model file.
+    let dfd = crate::testutil::synthetic_dfd_calibration(640, 480);
     let models = BinModels::new(k, dfd, m.clone()).expect("models");
     let json = models.to_json();
     let loaded = BinModels::from_json(&json).expect("load");
@@ -245,14 +244,11 @@ fn bad_input_is_an_error_not_a_panic() {
     let out = interpret_regions(&cap.depth, &lying, &k, models(), &config).expect("interpret");
     assert!(out.surfaces.iter().any(|s| matches!(s.status, SurfaceStatus::Unaligned(_))));
     // perceive checks the images before any stage runs.
-    let models = BinModels::new(k, DfdCalibration { width: 640, height: 480 }, models().clone()).expect("models");
+    let models = BinModels::new(k, crate::testutil::synthetic_dfd_calibration(640, 480), models().clone()).expect("models");
     let img = ct_types::GrayImage::filled(640, 480, 0);
     let wrong = ct_types::GrayImage::filled(640, 479, 0);
-    assert!(matches!(perceive(&img, &img, &wrong, &models, &config), Err(BinVisionError::SizeMismatch { what: "segmentation image", .. })));
-    assert!(matches!(
-        perceive(&img, &ct_types::GrayImage::filled(0, 0, 0), &img, &models, &config),
-        Err(BinVisionError::EmptyImage { .. })
-    ));
+    assert!(matches!(perceive(&img, &wrong, &models, &config), Err(BinVisionError::SizeMismatch { what: "far image", .. })));
+    assert!(matches!(perceive(&img, &ct_types::GrayImage::filled(0, 0, 0), &models, &config), Err(BinVisionError::EmptyImage { .. })));
 }
 
 /// Random heaps: parts of random kinds dropped in layers, tilted up to 30°.

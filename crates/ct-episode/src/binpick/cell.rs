@@ -8,30 +8,21 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use ct_control::{Chain, Kr16Ik};
-use ct_physics::SimWorld;
 use ct_render::Renderer;
 use ct_scene::{BinSpec, SuctionSpec, WorldSpec};
 use ct_types::sensor::{Mount, SensorConfig, SensorModel};
-use ct_types::{CameraIntrinsics, Iso3, PartKind, Point3, UnitQuat, Vec3, stream_rng};
-use ct_vision_bin::dfd::depth_from_defocus;
-use ct_vision_bin::marker::{DiscMarker, locate_disc};
+use ct_types::{CameraIntrinsics, Iso3, PartKind};
 use ct_vision_bin::pipeline::{BinModels, BinPipelineConfig};
-use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::episode::BinEpisodeConfig;
-use super::scenes::empty_bin_world;
-use super::training::{FaceModel, calibrate_dfd, capture, train_models};
-use crate::calibration::fit_rigid_robust;
+use super::training::{FaceModel, calibrate_dfd, train_models};
 use crate::error::EpisodeError;
-use crate::kr16::grasp::top_down_grasp;
 
 /// Robot links the cell needs.
 pub const BASE_LINK: &str = "base_link";
 /// The tool centre point: the centre of the cup's lip, `+z` out of the cup.
 pub const TCP_LINK: &str = "tcp";
-/// The hand–eye calibration disc.
-pub const MARKER_LINK: &str = "calib_marker";
 
 /// How the bin cell was prepared, for reports.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -111,7 +102,7 @@ impl BinCell {
         let config = BinPipelineConfig::default();
         let mut renderer = Renderer::new();
         let calibration = calibrate_dfd(&world, &sensor, &config, &mut renderer, seed)?;
-        let (fit, views) = calibrate_hand_eye(&world, &robot.name, &chain, &ik, &sensor, &intrinsics, &calibration, &config, &mut renderer, seed)?;
+        let (fit, views) = super::handeye::calibrate(&world, &robot.name, &ik, &sensor, &intrinsics, &calibration, &config, &mut renderer, seed)?;
         let world_from_camera_est = robot.world_from_base * fit.a_from_b;
         let kinds = heap.kinds.clone();
         let (recognition, faces) = train_models(&world, &sensor, &intrinsics, &calibration, &config, &kinds, &world_from_camera_est, &mut renderer, seed)?;
@@ -158,76 +149,6 @@ impl BinCell {
     pub fn kinds(&self) -> Vec<PartKind> {
         self.world.heap.as_ref().map(|h| h.kinds.clone()).unwrap_or_default()
     }
-}
-
-/// Hand–eye calibration over the empty bin: the marker disc shown at `MARKER_VIEWS` poses
-/// 6–22 cm above the floor, located in the DFD capture (intensity blob at its DFD depth),
-/// against the marker's position from the measured joints.
-#[allow(clippy::too_many_arguments)]
-fn calibrate_hand_eye(
-    world: &WorldSpec,
-    robot: &str,
-    chain: &Chain,
-    ik: &Kr16Ik,
-    sensor: &SensorConfig,
-    intrinsics: &CameraIntrinsics,
-    calibration: &ct_vision_bin::dfd::DfdCalibration,
-    config: &BinPipelineConfig,
-    renderer: &mut Renderer,
-    seed: u64,
-) -> Result<(crate::calibration::RigidFit, usize), EpisodeError> {
-    const MARKER_VIEWS: usize = 12;
-    let spec = Arc::new(empty_bin_world(world));
-    let mut w = SimWorld::build(spec.clone(), seed)?;
-    let model = w.robot(robot)?.model.clone();
-    let marker = model.link_index(MARKER_LINK).ok_or_else(|| EpisodeError::Calibration(format!("robot {robot:?} has no {MARKER_LINK} link")))?;
-    let tcp = model.link_index(TCP_LINK).ok_or_else(|| EpisodeError::Calibration(format!("robot {robot:?} has no {TCP_LINK} link")))?;
-    let home = spec.robots[0].initial_positions.clone();
-    let fk = model.forward_kinematics(&home);
-    let tcp_from_marker = fk[tcp].inverse() * fk[marker];
-    let bin = spec.bins.first().ok_or_else(|| EpisodeError::Calibration("no bin".into()))?.clone();
-    let world_from_base = spec.robots[0].world_from_base;
-    let mut rng = stream_rng(seed, "bin-hand-eye");
-    let (mut in_base, mut in_camera) = (Vec::new(), Vec::new());
-    let [bx, by, _] = bin.inner_size_m;
-    for view in 0..MARKER_VIEWS * 3 {
-        if in_base.len() >= MARKER_VIEWS {
-            break;
-        }
-        let x = rng.random_range(-0.3 * bx..0.3 * bx);
-        let y = rng.random_range(-0.3 * by..0.3 * by);
-        let h = rng.random_range(0.07..0.21);
-        // The disc points away from the robot (its forearm would hide it otherwise).
-        let yaw = rng.random_range(-0.9..0.9);
-        let marker_world = bin.world_from_floor * Point3::new(x, y, h);
-        let outward = bin.world_from_floor.translation.vector - world_from_base.translation.vector;
-        let outward = Vec3::new(outward.x, outward.y, 0.0).normalize();
-        let closing = UnitQuat::from_axis_angle(&Vec3::z_axis(), yaw) * outward;
-        let orientation = top_down_grasp(&Point3::origin(), &closing).rotation;
-        let world_from_tcp = Iso3::from_parts((marker_world.coords - orientation * tcp_from_marker.translation.vector).into(), orientation);
-        let target = world_from_base.inverse() * world_from_tcp;
-        let start = chain.from_full(&home);
-        let Ok(q) = ik.solve_nearest(&target, &start) else { continue };
-        let mut full = home.clone();
-        chain.into_full(&q, &mut full);
-        w.set_robot_positions(robot, &full)?;
-        w.command_positions(robot, &full)?;
-        w.step_for(0.05);
-        let (q_measured, _) = w.joint_state(robot)?;
-        let marker_in_base = model.forward_kinematics(&q_measured)[marker].translation.vector;
-        let (_, images) = capture(renderer, &w, sensor, seed, 5_000_000 + view as u64)?;
-        let depth = depth_from_defocus(&images.near, &images.far, calibration, &config.dfd).map_err(|e| EpisodeError::Calibration(format!("hand-eye view {view}: {e}")))?;
-        let intensity = ct_vision_bin::intensity::segmentation_image(&images.near, &images.far, &config.segmentation.intensity).map_err(|e| EpisodeError::Calibration(format!("hand-eye view {view}: {e}")))?;
-        let Some(p) = locate_disc(&intensity, &depth, intrinsics, &DiscMarker::default()).map_err(|e| EpisodeError::Calibration(e.to_string()))? else { continue };
-        in_base.push(Point3::from(marker_in_base));
-        in_camera.push(Point3::new(p[0], p[1], p[2]));
-    }
-    let n = in_base.len();
-    if n < 6 {
-        return Err(EpisodeError::Calibration(format!("the marker was found in only {n} of the hand-eye views (need 6)")));
-    }
-    let (fit, kept) = fit_rigid_robust(&in_base, &in_camera).ok_or_else(|| EpisodeError::Calibration("the marker positions are degenerate".into()))?;
-    Ok((fit, kept.len()))
 }
 
 impl crate::cell::Cell for BinCell {

@@ -7,6 +7,7 @@
 pub mod cell;
 pub mod episode;
 pub mod faces;
+mod handeye;
 mod pick;
 pub mod scenes;
 pub mod training;

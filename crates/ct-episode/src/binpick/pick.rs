@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use ct_control::{JointTrajectory, cartesian_line};
+use ct_control::{JointTrajectory, Kr16Ik, cartesian_line};
 use ct_render::SensorFrame;
 use ct_types::{InstanceId, Iso3, Point3, UnitQuat, Vec3, na};
 use ct_vision_bin::pipeline::RecognisedPart;
@@ -25,8 +25,8 @@ const PRESS_M: f64 = 0.004;
 /// Height above the bin's rim and the tray's rim at which the arm travels, metres.
 const CLEAR_M: f64 = 0.12;
 /// Straight moves: fast and slow (the last centimetres to the surface) speeds, acceleration.
-const FAST_MPS: f64 = 0.25;
-const SLOW_MPS: f64 = 0.06;
+pub(crate) const FAST_MPS: f64 = 0.25;
+pub(crate) const SLOW_MPS: f64 = 0.06;
 const ACCEL_MPS2: f64 = 1.0;
 /// Largest tilt of a surface the cup approaches, degrees.
 const MAX_TILT_DEG: f64 = 35.0;
@@ -82,23 +82,24 @@ pub(crate) fn plan_pick(cell: &BinCell, part: &RecognisedPart, face: &FaceModel,
     Some(PickPlan { part: part.clone(), face: face.clone(), grasp, q_above, tool_to_face_rad: in_tool.y.atan2(in_tool.x) })
 }
 
-/// Moves the tool along a straight line from where it is to `to` (base frame).
-fn line(cell: &BinCell, drive: &mut Drive<'_>, to: &Iso3, speed: f64) -> Result<bool, String> {
-    let chain = cell.ik.chain();
-    let q_full = drive.world.joint_state(&cell.robot).map_err(|e| e.to_string())?.0;
+/// Moves the tool of `ik`'s chain along a straight line from where it is to `to` (base
+/// frame); `false` if the line is not reachable.
+pub(crate) fn line(ik: &Kr16Ik, drive: &mut Drive<'_>, to: &Iso3, speed: f64) -> Result<bool, String> {
+    let chain = ik.chain();
+    let q_full = drive.world.joint_state(&drive.robot).map_err(|e| e.to_string())?.0;
     let q = chain.from_full(&q_full);
     let from = chain.forward(&q);
-    let solve = |pose: &Iso3, prev: &[f64]| cell.ik.solve_nearest(pose, prev).map(|q| q.to_vec());
+    let solve = |pose: &Iso3, prev: &[f64]| ik.solve_nearest(pose, prev).map(|q| q.to_vec());
     let Ok(l) = cartesian_line(chain, &from, to, &q, 0.005, speed, ACCEL_MPS2, solve) else { return Ok(false) };
     let traj = &l.trajectory;
     drive.follow(traj.duration_s(), &|t| traj.sample(t).0)?;
     Ok(true)
 }
 
-/// Moves the arm in joint space to `q` (chain order).
-fn joint_move(cell: &BinCell, drive: &mut Drive<'_>, q: &[f64]) -> Result<(), String> {
-    let chain = cell.ik.chain();
-    let q_full = drive.world.joint_state(&cell.robot).map_err(|e| e.to_string())?.0;
+/// Moves the arm of `ik`'s chain in joint space to `q` (chain order).
+pub(crate) fn joint_move(ik: &Kr16Ik, drive: &mut Drive<'_>, q: &[f64]) -> Result<(), String> {
+    let chain = ik.chain();
+    let q_full = drive.world.joint_state(&drive.robot).map_err(|e| e.to_string())?.0;
     let start = chain.from_full(&q_full);
     let vmax: Vec<f64> = chain.joints.iter().map(|j| 0.8 * j.velocity).collect();
     let amax: Vec<f64> = chain.joints.iter().map(|j| 0.8 * j.acceleration).collect();
@@ -170,13 +171,13 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
     // Over the bin, then down the normal.
     let q_high = cell.ik.solve_nearest(&high, &plan.q_above).map_err(|e| e.to_string());
     let Ok(q_high) = q_high else { return Ok(end(Outcome::Unreachable, Some("no IK solution over the bin".into()), None, metrics, drive)) };
-    joint_move(cell, drive, &q_high)?;
-    if !line(cell, drive, &above, FAST_MPS)? {
+    joint_move(&cell.ik, drive, &q_high)?;
+    if !line(&cell.ik, drive, &above, FAST_MPS)? {
         return Ok(end(Outcome::Unreachable, Some("the move down to the approach point is not reachable".into()), None, metrics, drive));
     }
     drive.world.set_suction(&robot, true).map_err(|e| e.to_string())?;
     let standoff = Iso3::from_parts((p + n * STANDOFF_M).into(), plan.grasp.rotation);
-    line(cell, drive, &standoff, SLOW_MPS)?;
+    line(&cell.ik, drive, &standoff, SLOW_MPS)?;
     let sealed_on = |drive: &Drive<'_>| drive.world.suction_state(&robot).ok().filter(|s| s.sealed).and_then(|s| s.body);
     let mut held = None;
     drive.wait(0.5, |w| w.suction_state(&robot).is_ok_and(|s| s.sealed))?;
@@ -184,23 +185,23 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
         held = Some(b);
     } else {
         let press = Iso3::from_parts((p - n * PRESS_M).into(), plan.grasp.rotation);
-        line(cell, drive, &press, SLOW_MPS)?;
+        line(&cell.ik, drive, &press, SLOW_MPS)?;
         drive.wait(0.4, |w| w.suction_state(&robot).is_ok_and(|s| s.sealed))?;
         held = held.or(sealed_on(drive));
     }
     let Some(body) = held else {
         drive.world.set_suction(&robot, false).map_err(|e| e.to_string())?;
         let seal = drive.world.suction_state(&robot).map(|s| format!("{:?}", s.seal)).unwrap_or_default();
-        line(cell, drive, &high, FAST_MPS)?;
-        joint_move(cell, drive, &cell.ik.chain().from_full(&cell.home))?;
+        line(&cell.ik, drive, &high, FAST_MPS)?;
+        joint_move(&cell.ik, drive, &cell.ik.chain().from_full(&cell.home))?;
         return Ok(end(Outcome::Missed, Some(format!("the cup did not seal ({seal})")), None, metrics, drive));
     };
     drive.grasped = Some(body);
     let held_name = drive.world.body_info(body).map(|(n, _)| n.to_string());
     // Lift along the normal, then up over the rim.
     let lift = Iso3::from_parts((p + n * 0.06).into(), plan.grasp.rotation);
-    line(cell, drive, &lift, FAST_MPS)?;
-    line(cell, drive, &high, FAST_MPS)?;
+    line(&cell.ik, drive, &lift, FAST_MPS)?;
+    line(&cell.ik, drive, &high, FAST_MPS)?;
     // Over the tray, down, release.
     let tray_floor_z = (cell.world_from_base.inverse() * cell.tray.world_from_floor).translation.z;
     let layer = attempt / 9;
@@ -210,17 +211,17 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
     let q_now = cell.ik.chain().from_full(&drive.world.joint_state(&robot).map_err(|e| e.to_string())?.0);
     match cell.ik.solve_nearest(&over_tray, &q_now) {
         Ok(q) => {
-            joint_move(cell, drive, &q)?;
-            line(cell, drive, &drop, FAST_MPS)?;
+            joint_move(&cell.ik, drive, &q)?;
+            line(&cell.ik, drive, &drop, FAST_MPS)?;
         }
         Err(_) => {}
     }
     let was_held = sealed_on(drive) == Some(body);
     drive.world.set_suction(&robot, false).map_err(|e| e.to_string())?;
     drive.wait(0.5, |_| false)?;
-    line(cell, drive, &over_tray, FAST_MPS)?;
+    line(&cell.ik, drive, &over_tray, FAST_MPS)?;
     drive.grasped = None;
-    joint_move(cell, drive, &cell.ik.chain().from_full(&cell.home))?;
+    joint_move(&cell.ik, drive, &cell.ik.chain().from_full(&cell.home))?;
     // Where did the parts go?
     let placed: Vec<InstanceId> = parts_in(&drive.world, &cell.tray, 0.05).into_iter().map(|p| p.0).filter(|id| !tray_before.contains(id)).collect();
     let placed_names: Vec<String> = placed.iter().filter_map(|id| drive.world.body_info(*id).map(|(n, _)| n.to_string())).collect();

@@ -125,8 +125,8 @@ pub(crate) fn train_models(
             let views = if face.name == "top" { TOP_VIEWS } else { SIDE_VIEWS };
             let symmetry = symmetry_order(kind, &face);
             let key = format!("{}/{}", kind.name(), face.name);
-            let mut used = 0;
             let mut face_from_part: Option<Iso3> = None;
+            let mut captured: Vec<(ct_vision_bin::plane::AlignedSurface, f64)> = Vec::new();
             for v in 0..views {
                 frame += 1;
                 let yaw = std::f64::consts::TAU * v as f64 / views as f64;
@@ -143,24 +143,39 @@ pub(crate) fn train_models(
                 let depth = depth_from_defocus(&images.near, &images.far, dfd, &config.dfd).map_err(|e| EpisodeError::Vision(format!("training view {key} #{v}: {e}")))?;
                 let seg = segment(&images.near, &images.far, &depth, &config.segmentation).map_err(|e| EpisodeError::Vision(format!("training view {key} #{v}: {e}")))?;
                 let Ok(surface) = training_surface(&depth, &seg.regions, intrinsics, &config.plane) else { continue };
-                // The vision stack's angle is about the camera's +z: the world yaw seen from a
-                // camera looking down, measured from the first view.
-                let camera_from_part = world_from_camera.inverse() * settled;
-                let angle = camera_angle(&camera_from_part, &face, 0.0) - camera_angle(&(world_from_camera.inverse() * face_up_pose(kind, &face, &world_from_top, under, 0.0)), &face, 0.0);
-                if trainer.add_view(kind.name(), &face.name, &surface, Some(angle.rem_euclid(std::f64::consts::TAU))).is_err() {
+                if surface.clipped {
                     continue;
                 }
+                // The vision stack's angle is about the camera's +z: the part's in-face
+                // reference direction seen from the camera, from the first view's.
+                let camera_from_part = world_from_camera.inverse() * settled;
+                let reference = world_from_camera.inverse() * face_up_pose(kind, &face, &world_from_top, under, 0.0);
+                let angle = (camera_angle(&camera_from_part) - camera_angle(&reference)).rem_euclid(std::f64::consts::TAU);
                 if v == 0 {
                     // The face frame of the angle-0 view, as the stack reports it.
                     face_from_part = Some(surface.camera_from_face(0.0).inverse() * camera_from_part);
                 }
-                used += 1;
+                captured.push((surface, angle));
             }
             let Some(face_from_part) = face_from_part else { continue };
-            if used < views / 2 {
+            if captured.len() < views / 2 {
                 continue;
             }
-            trainer.set_symmetry(kind.name(), &face.name, symmetry);
+            // An eigenspace needs views around the whole turn, at most 45° apart; a face
+            // without them enters the database only (its rotation cannot be estimated).
+            let mut angles: Vec<f64> = captured.iter().map(|c| c.1).collect();
+            angles.sort_by(f64::total_cmp);
+            let widest = angles.windows(2).map(|a| a[1] - a[0]).chain(std::iter::once(std::f64::consts::TAU - angles[angles.len() - 1] + angles[0])).fold(0.0, f64::max);
+            let with_angles = widest <= std::f64::consts::FRAC_PI_4 + 1e-6;
+            let mut used = 0;
+            for (surface, angle) in &captured {
+                if trainer.add_view(kind.name(), &face.name, surface, with_angles.then_some(*angle)).is_ok() {
+                    used += 1;
+                }
+            }
+            if with_angles {
+                trainer.set_symmetry(kind.name(), &face.name, symmetry);
+            }
             let depth_below_m = kind.model().mesh.positions.iter().map(|p| (face_from_part * ct_types::Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]))).z).fold(0.0, f64::max);
             faces.insert(key, FaceModel { kind, face: face.name.clone(), symmetry, face_from_part, depth_below_m, views: used });
         }
@@ -170,12 +185,11 @@ pub(crate) fn train_models(
 }
 
 /// The rotation of a part about the camera's `+z`, in the stack's convention: the angle of
-/// the part's in-face reference direction (the part's `x` projected on the face) seen from
-/// the camera, plus `offset`.
-fn camera_angle(camera_from_part: &Iso3, _face: &Face, offset: f64) -> f64 {
+/// the part's in-face reference direction (its `x`, or its `y` for a face whose normal is
+/// along `x`) seen from the camera.
+fn camera_angle(camera_from_part: &Iso3) -> f64 {
     let x = camera_from_part.rotation * Vec3::x();
     let y = camera_from_part.rotation * Vec3::y();
-    // For a face whose normal is along the part's x, its in-face reference is the part's y.
     let d = if x.z.abs() > 0.9 { y } else { x };
-    d.y.atan2(d.x) + offset
+    d.y.atan2(d.x)
 }

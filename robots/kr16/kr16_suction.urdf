@@ -248,53 +248,9 @@
   </gazebo>
   <!-- tool centre point: the centre of the cup lip -->
   <link name="tcp"/>
-  <!-- Hand-eye calibration marker: the same matte white disc, on a short bracket from the
-       lance 90 mm above the cup lip, 55 mm along the tool's +y: low enough that the DFD
-       sensor sees it within its calibrated range (0.60-0.80 m) while the cup is over the
-       bin, high enough to clear the parts next to the one picked. The bracket runs under the
-       disc, so seen from above the disc is whole. -->
-  <link name="calib_bracket">
-    <inertial>
-      <origin xyz="0 0.031 0.2575" rpy="0 0 0"/>
-      <mass value="0.05"/>
-      <inertia ixx="9.41667e-06" ixy="0" ixz="0" iyy="1.2e-06" iyz="0" izz="9.41667e-06"/>
-    </inertial>
-    <visual>
-      <origin xyz="0 0.031 0.2575" rpy="0 0 0"/>
-      <geometry><box size="0.012 0.046 0.012"/></geometry>
-      <material name="grey"/>
-    </visual>
-    <collision>
-      <origin xyz="0 0.031 0.2575" rpy="0 0 0"/>
-      <geometry><box size="0.012 0.046 0.012"/></geometry>
-    </collision>
-  </link>
-  <link name="calib_marker">
-    <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.005"/>
-      <inertia ixx="2.82917e-07" ixy="0" ixz="0" iyy="2.82917e-07" iyz="0" izz="5.625e-07"/>
-    </inertial>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.015" length="0.002"/></geometry>
-      <material name="white"/>
-    </visual>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.015" length="0.002"/></geometry>
-    </collision>
-  </link>
-  <joint name="suction_tool-calib_bracket" type="fixed">
-    <origin xyz="0 0 0" rpy="0 0 0"/>
-    <parent link="suction_tool"/>
-    <child link="calib_bracket"/>
-  </joint>
-  <joint name="calib_bracket-calib_marker" type="fixed">
-    <origin xyz="0 0.055 0.25" rpy="0 0 0"/>
-    <parent link="calib_bracket"/>
-    <child link="calib_marker"/>
-  </joint>
+  <!-- No calibration marker on this tool: over the bin the wrist hides anything on the
+       lance from the DFD sensor above, and a bracket near the cup strikes the bin walls. The
+       cell calibrates hand-eye by placing a calibration cube with the cup instead. -->
   <joint name="tool0-suction_tool" type="fixed">
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <parent link="tool0"/>

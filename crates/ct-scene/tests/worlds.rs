@@ -53,7 +53,7 @@ fn bin_world_has_a_suction_kr16_and_an_out_tray() {
     // A 20 mm cup at 60 kPa: about 19 N, far more than a 50 g part weighs.
     let force = suction.holding_force_n();
     assert!((force - 60e3 * std::f64::consts::PI * 1e-4).abs() < 1e-9 && force > 18.0, "{force}");
-    assert!(robot.model.link_index("calib_marker").is_some() && robot.model.link_index("tcp").is_some());
+    assert!(robot.model.link_index("tcp").is_some());
     // The arm is the KR16's: same joints as the parallel-jaw variant's arm.
     let pj = load_world(&embedded::source(), Path::new("worlds/kr16_stereo.toml")).unwrap_or_else(|e| panic!("{e}"));
     for name in ["joint_a1", "joint_a2", "joint_a3", "joint_a4", "joint_a5", "joint_a6"] {

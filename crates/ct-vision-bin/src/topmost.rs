@@ -49,19 +49,32 @@ pub struct TopmostConfig {
     pub min_ring_samples: usize,
     /// Ring pixels with a lower depth confidence are not used.
     pub min_confidence: f32,
+    /// Ring pixels inside the region's convex hull (a cross's or a star's notches) are not
+    /// used: there the DFD focus window mixes the notch with the arms on both sides of it,
+    /// which reads as something above the surface.
+    #[serde(default = "d_true")]
+    pub skip_concavities: bool,
+}
+
+fn d_true() -> bool {
+    true
 }
 
 impl Default for TopmostConfig {
-    /// Ring 2–5 px outside (1.4–3.5 mm at 0.86 m), 6 mm height tolerance (three times a
-    /// 2 mm depth noise; the thinnest part is 20 mm), at most 5 % of the ring above the plane.
+    /// Ring 6–10 px outside (4–7 mm at 0.86 m): beyond the half-width of the DFD focus
+    /// window (12 px along the stripes), within which the depth mixes the surface with what
+    /// lies around it (with a ring 2–5 px out, a star's notches, filled by that mixing, read
+    /// as occluding it); 6 mm height tolerance (three times a 2 mm depth noise; the thinnest
+    /// part is 20 mm), at most 5 % of the ring above the plane.
     fn default() -> Self {
         Self {
-            ring_inner_px: 2,
-            ring_outer_px: 5,
+            ring_inner_px: 6,
+            ring_outer_px: 10,
             height_tolerance_m: 0.006,
             max_occluded_fraction: 0.05,
             min_ring_samples: 20,
             min_confidence: 0.25,
+            skip_concavities: true,
         }
     }
 }
@@ -131,11 +144,15 @@ pub(crate) fn occlusion_checked(
 ) -> Result<Occlusion> {
     let crop = RegionCrop::new(regions, region, config.ring_outer_px + 1, 0)?;
     let dist = chessboard_distance(&crop.inside, crop.w, crop.h);
+    let hull = if config.skip_concavities { convex_hull(&crop.inside, crop.w, crop.h) } else { Vec::new() };
     let (mut samples, mut above, mut max_above) = (0usize, 0usize, 0.0f64);
     for y in 0..crop.h {
         for x in 0..crop.w {
             let d = dist[y * crop.w + x] as usize;
             if d < config.ring_inner_px || d > config.ring_outer_px {
+                continue;
+            }
+            if hull.len() >= 3 && inside_convex(&hull, [x as f64, y as f64]) {
                 continue;
             }
             let (u, v) = (crop.x0 + x, crop.y0 + y);
@@ -157,6 +174,47 @@ pub(crate) fn occlusion_checked(
     let occluded_fraction = if samples == 0 { 1.0 } else { above as f64 / samples as f64 };
     let topmost = samples >= config.min_ring_samples && occluded_fraction <= config.max_occluded_fraction;
     Ok(Occlusion { ring_samples: samples, above, occluded_fraction, max_height_above_m: max_above, topmost })
+}
+
+/// The convex hull (counter-clockwise in pixel coordinates) of the `inside` pixels' centres.
+fn convex_hull(inside: &[u8], w: usize, h: usize) -> Vec<[f64; 2]> {
+    // The leftmost and rightmost inside pixel of each row suffice.
+    let mut pts: Vec<[f64; 2]> = Vec::new();
+    for y in 0..h {
+        let row = &inside[y * w..(y + 1) * w];
+        if let (Some(a), Some(b)) = (row.iter().position(|&v| v == 1), row.iter().rposition(|&v| v == 1)) {
+            pts.push([a as f64, y as f64]);
+            if b != a {
+                pts.push([b as f64, y as f64]);
+            }
+        }
+    }
+    pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    if pts.len() < 3 {
+        return pts;
+    }
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    let mut hull: Vec<[f64; 2]> = Vec::with_capacity(2 * pts.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 { Box::new(pts.iter()) } else { Box::new(pts.iter().rev()) };
+        for &p in iter {
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// Whether `p` lies strictly inside the counter-clockwise convex polygon `hull`.
+fn inside_convex(hull: &[[f64; 2]], p: [f64; 2]) -> bool {
+    (0..hull.len()).all(|i| {
+        let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
+        (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) > 0.0
+    })
 }
 
 /// Chessboard distance of every pixel to the nearest `inside` pixel (0 inside), two passes.

@@ -42,6 +42,12 @@ impl Default for BinEpisodeConfig {
     }
 }
 
+/// The cup's lip must fit inside the face, centred on its centroid, with this much to spare:
+/// a cross's centre square (11.3 mm from its centroid to the notches; the aligned mask
+/// measures 10.9 mm) and a star's inner pentagon (12 mm) take the 10 mm lip. The seal test in
+/// physics decides the rest.
+const LIP_MARGIN_M: f64 = 0.0005;
+
 /// Pixels of a capture nearer than the bin floor by this much are something in the bin.
 const ABOVE_FLOOR_M: f64 = 0.012;
 /// Fewer such pixels than this (away from the image border, where the walls show) and the
@@ -109,7 +115,11 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
             let refused = Attempt {
                 attempt,
                 outcome: if n == 0 { Outcome::Refused } else { Outcome::Unreachable },
-                failure_reason: Some(if n == 0 { format!("no surface recognised well enough to pick among {} regions", scene.regions.regions.len()) } else { format!("none of the {n} recognised parts can be reached with the cup along its normal") }),
+                failure_reason: Some(if n == 0 {
+                    format!("no surface recognised well enough to pick among {} regions", scene.regions.regions.len())
+                } else {
+                    format!("none of the {n} recognised parts has a face the cup can seal on and reach along its normal")
+                }),
                 recognized: None,
                 intended: None,
                 picked: None,
@@ -220,7 +230,7 @@ fn choose(cell: &BinCell, scene: &BinScene, drive: &Drive<'_>) -> Option<PickPla
         let Some(face) = cell.faces.get(&key) else { continue };
         let surface = scene.surfaces.iter().find(|s| s.region.label == part.region_label)?;
         let r_min = surface.features.as_ref().map(|f| f.min_radius_m).unwrap_or(0.0);
-        if r_min < cell.suction.cup_radius_m + 0.003 {
+        if r_min < cell.suction.cup_radius_m + LIP_MARGIN_M {
             continue;
         }
         if let Some(plan) = plan_pick(cell, part, face, &q_now) {

@@ -177,7 +177,11 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
     }
     drive.world.set_suction(&robot, true).map_err(|e| e.to_string())?;
     let standoff = Iso3::from_parts((p + n * STANDOFF_M).into(), plan.grasp.rotation);
-    line(&cell.ik, drive, &standoff, SLOW_MPS)?;
+    if !line(&cell.ik, drive, &standoff, SLOW_MPS)? {
+        drive.world.set_suction(&robot, false).map_err(|e| e.to_string())?;
+        joint_move(&cell.ik, drive, &cell.ik.chain().from_full(&cell.home))?;
+        return Ok(end(Outcome::Unreachable, Some("the straight move down the normal onto the surface is not reachable".into()), None, metrics, drive));
+    }
     let sealed_on = |drive: &Drive<'_>| drive.world.suction_state(&robot).ok().filter(|s| s.sealed).and_then(|s| s.body);
     let mut held = None;
     drive.wait(0.5, |w| w.suction_state(&robot).is_ok_and(|s| s.sealed))?;
@@ -191,7 +195,10 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
     }
     let Some(body) = held else {
         drive.world.set_suction(&robot, false).map_err(|e| e.to_string())?;
-        let seal = drive.world.suction_state(&robot).map(|s| format!("{:?}", s.seal)).unwrap_or_default();
+        let seal = drive.world.suction_state(&robot).map(|s| format!("{:?}, {} of {} lip rays on a surface", s.seal, s.rays_hit, s.rays)).unwrap_or_default();
+        let q = drive.world.joint_state(&robot).map_err(|e| e.to_string())?.0;
+        let tcp_now = cell.ik.chain().forward(&cell.ik.chain().from_full(&q));
+        metrics.insert("cup_to_surface_m".to_string(), (tcp_now.translation.vector - p).dot(&n));
         line(&cell.ik, drive, &high, FAST_MPS)?;
         joint_move(&cell.ik, drive, &cell.ik.chain().from_full(&cell.home))?;
         return Ok(end(Outcome::Missed, Some(format!("the cup did not seal ({seal})")), None, metrics, drive));

@@ -3,12 +3,13 @@
 //! The sensor looks straight down into the bin from 0.86 m, and an arm reaching into the bin
 //! fills its view: the wrist is 0.34 m above the cup, a third of the way to the lens, so a
 //! marker on the tool is hidden whenever the tool is over the bin. The cell is calibrated the
-//! other way round: the robot carries a calibration target — a white 4 cm cube held by the
-//! cup, handed to it by the operator — places it at a dozen points on the bin floor, parks
-//! out of the sensor's view, and the sensor locates the cube's top face (its bright square
-//! blob at its DFD depth). The points where the robot put the face (from its measured joints
-//! at the release) against the points the sensor measured give the rigid transform. The
-//! robot then picks the cube up again where it put it and moves on.
+//! other way round: the operator hands the cup a calibration target — a white 4 cm cube,
+//! centred on the lip — the robot places it on the bin floor, parks out of the sensor's view,
+//! and the sensor locates the cube's top face (its bright square blob at its DFD depth); the
+//! operator takes the cube away and hands over the next, a dozen times. The points where the
+//! robot put the face (from its measured joints at the release) against the points the
+//! sensor measured give the rigid transform. (Picking the same cube up again where it was put
+//! does not work: every release moves it a little in the cup, and the offsets add up.)
 
 use std::sync::Arc;
 
@@ -72,29 +73,39 @@ pub(crate) fn calibrate(
     let floor_z = (base_from_world * bin.world_from_floor).translation.z;
     let down = top_down_grasp(&Point3::origin(), &Vec3::x()).rotation;
     let over = |x: f64, y: f64, z: f64| Iso3::from_parts(na::Translation3::new(x, y, z), down);
-    // The operator hands the cube to the cup over the bin's centre.
+    // The robot takes each cube over the bin's centre.
     let centre = base_from_world * bin.world_from_floor * Point3::new(0.0, 0.0, 0.0);
-    let start = over(centre.x, centre.y, floor_z + 0.25);
-    let q = ik.solve_nearest(&start, &home).map_err(|e| fail(format!("cannot reach over the bin: {e}")))?;
+    let handover = over(centre.x, centre.y, floor_z + 0.25);
+    let q_handover = ik.solve_nearest(&handover, &home).map_err(|e| fail(format!("cannot reach over the bin: {e}")))?;
     let mut full = spec.robots[0].initial_positions.clone();
-    ik.chain().into_full(&q, &mut full);
+    ik.chain().into_full(&q_handover, &mut full);
     w.set_robot_positions(robot, &full)?;
     w.command_positions(robot, &full)?;
-    let cube = w.add_part(PartKind::Cube, &cube_under(&(world_from_base * start)), "calibration_cube")?;
-    w.set_suction(robot, true)?;
     w.step_for(0.2);
-    if !w.suction_state(robot)?.sealed {
-        return Err(fail("the cup did not take the calibration cube".into()));
-    }
     let mut observer = NoObserver;
     let mut drive = Drive::new(w, robot, ik.chain().clone(), tcp, &["suction_cup"], Lap::start(), &mut observer);
-    drive.grasped = Some(cube);
     let mut rng = stream_rng(seed, "bin-hand-eye");
     let [bx, by, _] = bin.inner_size_m;
     let (mut in_base, mut in_camera) = (Vec::new(), Vec::new());
-    let marker = DiscMarker { radius_m: CUBE_M / std::f64::consts::PI.sqrt(), ..DiscMarker::default() };
+    let marker = DiscMarker { radius_m: CUBE_M / std::f64::consts::PI.sqrt(), thickness_m: 0.0, ..DiscMarker::default() };
     let mut frame = 5_000_000u64;
-    for _ in 0..VIEWS {
+    let mut cube: Option<ct_types::InstanceId> = None;
+    for view in 0..VIEWS {
+        // The operator takes the last cube away and hands over a new one, centred on the lip.
+        joint_move(ik, &mut drive, &q_handover).map_err(fail)?;
+        if let Some(old) = cube.take() {
+            drive.world.remove_part(old);
+        }
+        let q_full = drive.world.joint_state(robot)?.0;
+        let lip = world_from_base * model.forward_kinematics(&q_full)[tcp];
+        let id = drive.world.add_part(PartKind::Cube, &cube_under(&lip), &format!("calibration_cube_{view}"))?;
+        cube = Some(id);
+        drive.world.set_suction(robot, true)?;
+        drive.grasped = Some(id);
+        drive.wait(0.3, |_| false).map_err(fail)?;
+        if !drive.world.suction_state(robot)?.sealed {
+            return Err(fail("the cup did not take the calibration cube".into()));
+        }
         let p = bin.world_from_floor * Point3::new(rng.random_range(-0.32 * bx..0.32 * bx), rng.random_range(-0.32 * by..0.32 * by), 0.0);
         let p = base_from_world * p;
         let sink = drive.world.suction_state(robot)?.max_gap_m.unwrap_or(0.0).min(0.0);
@@ -109,8 +120,7 @@ pub(crate) fn calibrate(
         // joints, the face held `sink` into the cup (tool +z points out of the cup), then the
         // drop.
         let q_full = drive.world.joint_state(robot)?.0;
-        let lip = model.forward_kinematics(&q_full)[tcp];
-        let placed = lip * Point3::new(0.0, 0.0, sink + RELEASE_GAP_M);
+        let placed = model.forward_kinematics(&q_full)[tcp] * Point3::new(0.0, 0.0, sink + RELEASE_GAP_M);
         drive.world.set_suction(robot, false)?;
         drive.grasped = None;
         drive.wait(0.4, |_| false).map_err(fail)?;
@@ -121,21 +131,10 @@ pub(crate) fn calibrate(
         let (_, images) = capture(renderer, &drive.world, sensor, seed, frame)?;
         let depth = depth_from_defocus(&images.near, &images.far, calibration, &config.dfd).map_err(|e| fail(e.to_string()))?;
         let intensity = ct_vision_bin::intensity::segmentation_image(&images.near, &images.far, &config.segmentation.intensity).map_err(|e| fail(e.to_string()))?;
-        if let Some(m) = locate_disc(&intensity, &depth, intrinsics, &DiscMarker { thickness_m: 0.0, ..marker.clone() }).map_err(|e| fail(e.to_string()))? {
+        if let Some(m) = locate_disc(&intensity, &depth, intrinsics, &marker).map_err(|e| fail(e.to_string()))? {
             in_base.push(placed);
             in_camera.push(Point3::new(m[0], m[1], m[2]));
         }
-        // Pick the cube up again where it was put.
-        joint_move(ik, &mut drive, &q_above).map_err(fail)?;
-        let pick = over(p.x, p.y, floor_z + CUBE_M + 0.002);
-        line(ik, &mut drive, &pick, SLOW_MPS).map_err(fail)?;
-        drive.world.set_suction(robot, true)?;
-        drive.wait(0.5, |w| w.suction_state(robot).is_ok_and(|s| s.sealed)).map_err(fail)?;
-        if !drive.world.suction_state(robot)?.sealed {
-            return Err(fail(format!("the cup did not take the calibration cube back after {} placements", in_base.len())));
-        }
-        drive.grasped = Some(cube);
-        line(ik, &mut drive, &above, FAST_MPS).map_err(fail)?;
     }
     let n = in_base.len();
     if n < 6 {

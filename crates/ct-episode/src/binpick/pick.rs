@@ -137,10 +137,11 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
             if z > 0.0 {
                 let true_point = gt.world_from_camera * gt.intrinsics.unproject(u, v, z);
                 let planned = cell.world_from_base * Point3::from(plan.grasp.translation.vector);
-                // Along the same ray: how far the planned point is from the surface there.
-                let camera_true = gt.world_from_camera.inverse() * true_point;
-                let _ = camera_true;
-                metrics.insert("grasp_position_error_m".to_string(), (planned - true_point).norm());
+                let e = planned - true_point;
+                metrics.insert("grasp_position_error_m".to_string(), e.norm());
+                metrics.insert("grasp_error_x_m".to_string(), e.x);
+                metrics.insert("grasp_error_y_m".to_string(), e.y);
+                metrics.insert("grasp_error_z_m".to_string(), e.z);
                 let n_true = gt.world_from_camera.rotation * Vec3::from(gt.normal.get(x, y).map(f64::from));
                 let n_est = cell.world_from_base.rotation * (plan.grasp.rotation * -Vec3::z());
                 if n_true.norm() > 0.5 {

@@ -196,7 +196,7 @@
   </joint>
   <!-- Vacuum suction tool on tool0: a flange adapter (80 mm diameter, 50 mm long, carrying
        the vacuum connection), a slim lance (16 mm tube, 270 mm) that reaches between heaped
-       parts and keeps the wrist above the bin walls, and a 20 mm bellows cup (20 mm long).
+       parts and keeps the wrist above the bin walls, and a 16 mm bellows cup (20 mm long).
        The collision shapes are these cylinders. `suction_cup` is the centre of the sealing
        lip with z along the cup axis out of the face (340 mm from the flange); `tcp` is the
        same frame. The vacuum (cup radius, pressure, seal tolerances) is set in the world
@@ -230,16 +230,16 @@
     <inertial>
       <origin xyz="0 0 -0.01" rpy="0 0 0"/>
       <mass value="0.02"/>
-      <inertia ixx="1.16667e-06" ixy="0" ixz="0" iyy="1.16667e-06" iyz="0" izz="1e-06"/>
+      <inertia ixx="9.86667e-07" ixy="0" ixz="0" iyy="9.86667e-07" iyz="0" izz="6.4e-07"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.01" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.01" length="0.02"/></geometry>
+      <geometry><cylinder radius="0.008" length="0.02"/></geometry>
       <material name="pad"/>
     </visual>
     <collision>
       <origin xyz="0 0 -0.01" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.01" length="0.02"/></geometry>
+      <geometry><cylinder radius="0.008" length="0.02"/></geometry>
     </collision>
   </link>
   <gazebo reference="suction_cup">

@@ -227,6 +227,10 @@ pub struct BinDetail {
     pub parts_cleared: usize,
     /// Every attempt in order.
     pub attempts: Vec<Attempt>,
+    /// The parts left in the bin at the end, with the tilt of their base's normal from the
+    /// vertical (a prism standing on its side is at 90°).
+    #[serde(default)]
+    pub left_in_bin: Vec<String>,
 }
 
 /// A tracking episode: what was tracked.

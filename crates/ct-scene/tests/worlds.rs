@@ -50,9 +50,9 @@ fn bin_world_has_a_suction_kr16_and_an_out_tray() {
     let robot = &w.robots[0];
     let suction = robot.suction.as_ref().expect("the KR16 carries a suction cup");
     assert_eq!(robot.model.links[suction.link_index].name, "suction_cup");
-    // A 20 mm cup at 60 kPa: about 19 N, far more than a 50 g part weighs.
+    // A 16 mm cup at 60 kPa: about 12 N, far more than a 50 g part weighs.
     let force = suction.holding_force_n();
-    assert!((force - 60e3 * std::f64::consts::PI * 1e-4).abs() < 1e-9 && force > 18.0, "{force}");
+    assert!((force - 60e3 * std::f64::consts::PI * 0.008 * 0.008).abs() < 1e-9 && force > 12.0, "{force}");
     assert!(robot.model.link_index("tcp").is_some());
     // The arm is the KR16's: same joints as the parallel-jaw variant's arm.
     let pj = load_world(&embedded::source(), Path::new("worlds/kr16_stereo.toml")).unwrap_or_else(|e| panic!("{e}"));

@@ -13,10 +13,11 @@ use std::sync::Arc;
 use ct_physics::SimWorld;
 use ct_render::Renderer;
 use ct_types::{Iso3, Vec3};
-use ct_vision_bin::pipeline::{BinScene, SurfaceStatus, perceive};
+use ct_vision_bin::pipeline::{BinScene, RecognisedPart, SurfaceResult, SurfaceStatus, perceive};
 use serde::{Deserialize, Serialize};
 
 use super::cell::{BinCell, TCP_LINK};
+use super::training::FaceModel;
 use super::pick::{PickPlan, execute_pick, plan_pick};
 use super::training::capture;
 use super::truth::parts_in;
@@ -144,7 +145,12 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
     }
     // Score the episode.
     let world = &drive.world;
-    let left = parts_in(world, &cell.bin, 0.05).len();
+    let remaining = parts_in(world, &cell.bin, 0.05);
+    let left = remaining.len();
+    detail.left_in_bin = remaining
+        .iter()
+        .map(|(id, _, pose)| format!("{} (tilt {:.0}°)", world.body_info(*id).map(|b| b.0).unwrap_or("?"), (pose.rotation * Vec3::z()).z.clamp(-1.0, 1.0).acos().to_degrees()))
+        .collect();
     detail.parts_cleared = parts_in(world, &cell.tray, 0.05).len();
     record.wall_profile.physics_s = drive.physics_s;
     record.wall_profile.observe_s += drive.observe_s;
@@ -222,22 +228,54 @@ fn above_floor_pixels(cell: &BinCell, scene: &BinScene) -> usize {
 }
 
 /// The part to pick: the nearest recognised part whose face the cup can seal on (trained,
-/// large enough for the lip) and whose grasp the arm can reach, with its plan.
+/// large enough for the lip) and whose grasp the arm can reach, with its plan. When no
+/// recognised part can be picked, the nearest topmost surface that matched a model face but
+/// could not be told apart from another part's (the 2 × 5 cm sides that square and triangle
+/// prisms share, a side without a pose eigenspace) is picked instead, as an unidentified part:
+/// emptying the bin does not need its identity, and the record says it was not identified.
 fn choose(cell: &BinCell, scene: &BinScene, drive: &Drive<'_>) -> Option<PickPlan> {
     let q_now = drive.world.joint_state(&cell.robot).ok()?.0;
+    let fits = |s: &SurfaceResult| s.features.as_ref().is_some_and(|f| f.min_radius_m >= cell.suction.cup_radius_m + LIP_MARGIN_M);
     for part in &scene.parts {
         let key = format!("{}/{}", part.class, part.face);
         let Some(face) = cell.faces.get(&key) else { continue };
-        let surface = scene.surfaces.iter().find(|s| s.region.label == part.region_label)?;
-        let r_min = surface.features.as_ref().map(|f| f.min_radius_m).unwrap_or(0.0);
-        if r_min < cell.suction.cup_radius_m + LIP_MARGIN_M {
+        let Some(surface) = scene.surfaces.iter().find(|s| s.region.label == part.region_label) else { continue };
+        if !fits(surface) {
             continue;
         }
         if let Some(plan) = plan_pick(cell, part, face, &q_now) {
             return Some(plan);
         }
     }
-    None
+    let mut unidentified: Vec<(f64, RecognisedPart, &FaceModel)> = Vec::new();
+    for s in &scene.surfaces {
+        if !matches!(s.status, SurfaceStatus::Ambiguous | SurfaceStatus::NoEigenspace) || !fits(s) {
+            continue;
+        }
+        let (Some(surface), Some(m)) = (&s.surface, &s.matched) else { continue };
+        let Some(face) = cell.faces.get(&format!("{}/{}", m.class, m.face)) else { continue };
+        let part = RecognisedPart {
+            region_label: s.region.label,
+            class: m.class.clone(),
+            face: format!("{}?", m.face),
+            distance: m.distance,
+            margin: m.margin,
+            second_class: m.second.as_ref().map(|x| x.0.clone()),
+            centroid_in_camera: surface.centroid_in_camera,
+            normal_in_camera: surface.normal_in_camera,
+            ax_rad: surface.ax_rad,
+            ay_rad: surface.ay_rad,
+            z_angle_rad: 0.0,
+            symmetry_order: 1,
+            camera_from_face: surface.camera_from_face(0.0),
+            occluded_fraction: s.occlusion.map(|o| o.occluded_fraction).unwrap_or(0.0),
+            area_ratio: 1.0,
+            pose_distance: f64::NAN,
+        };
+        unidentified.push((surface.centroid_in_camera[2], part, face));
+    }
+    unidentified.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.region_label.cmp(&b.1.region_label)));
+    unidentified.into_iter().find_map(|(_, part, face)| plan_pick(cell, &part, face, &q_now))
 }
 
 /// Shows a capture: both images, the DFD depth, the edges, the regions, and the recognised

@@ -30,8 +30,10 @@ pub fn plate_distances_m() -> Vec<f64> {
 
 /// Training views of a large face (the paper's 24 at 15°) and of a side face.
 pub const TOP_VIEWS: usize = 24;
-/// Side faces are narrow rectangles (2-fold symmetric): 8 views at 45° cover their turn.
-pub const SIDE_VIEWS: usize = 8;
+/// Side faces are narrow rectangles (2-fold symmetric): 12 views at 30° cover their turn with
+/// room to spare (the eigenspace wants views at most 45° apart, and a part turns a little as it
+/// settles).
+pub const SIDE_VIEWS: usize = 12;
 
 /// Renders the DFD pair of `sensor` in `world` after `settle_s` of physics.
 pub(crate) fn capture(renderer: &mut Renderer, world: &SimWorld, sensor: &SensorConfig, seed: u64, frame: u64) -> Result<(ct_render::SensorFrame, DefocusImages), EpisodeError> {
@@ -143,7 +145,7 @@ pub(crate) fn train_models(
                 let depth = depth_from_defocus(&images.near, &images.far, dfd, &config.dfd).map_err(|e| EpisodeError::Vision(format!("training view {key} #{v}: {e}")))?;
                 let seg = segment(&images.near, &images.far, &depth, &config.segmentation).map_err(|e| EpisodeError::Vision(format!("training view {key} #{v}: {e}")))?;
                 let Ok(surface) = training_surface(&depth, &seg.regions, intrinsics, &config.plane) else { continue };
-                if surface.clipped {
+                if surface.clipped || ct_vision_bin::features::macro_features(&surface.mask, surface.metres_per_cell).is_err() {
                     continue;
                 }
                 // The vision stack's angle is about the camera's +z: the part's in-face
@@ -166,7 +168,7 @@ pub(crate) fn train_models(
             let mut angles: Vec<f64> = captured.iter().map(|c| c.1).collect();
             angles.sort_by(f64::total_cmp);
             let widest = angles.windows(2).map(|a| a[1] - a[0]).chain(std::iter::once(std::f64::consts::TAU - angles[angles.len() - 1] + angles[0])).fold(0.0, f64::max);
-            let with_angles = widest <= std::f64::consts::FRAC_PI_4 + 1e-6;
+            let with_angles = widest < std::f64::consts::FRAC_PI_4;
             let mut used = 0;
             for (surface, angle) in &captured {
                 if trainer.add_view(kind.name(), &face.name, surface, with_angles.then_some(*angle)).is_ok() {

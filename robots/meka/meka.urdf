@@ -14,6 +14,7 @@
 <robot name="meka">
   <material name="silver"><color rgba="0.75 0.75 0.78 1"/></material>
   <material name="dark"><color rgba="0.2 0.2 0.22 1"/></material>
+  <material name="white"><color rgba="0.95 0.95 0.95 1"/></material>
   <material name="pad"><color rgba="0.2 0.2 0.25 1"/></material>
   <link name="base_link">
     <inertial>
@@ -931,6 +932,30 @@
     <origin xyz="0 0 -0.172" rpy="0 0 0"/>
     <parent link="palm"/>
     <child link="hand_tcp"/>
+  </joint>
+  <!-- Calibration marker for the ToF-to-robot calibration: a matte white sphere (30 mm
+       radius) on the back of the palm (its +x side), where the trunk camera sees it when the
+       hand is held out over the belt. The calib_marker frame is the sphere's centre. -->
+  <link name="calib_marker">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0.02"/>
+      <inertia ixx="7.2e-06" ixy="0" ixz="0" iyy="7.2e-06" iyz="0" izz="7.2e-06"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.03"/></geometry>
+      <material name="white"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.03"/></geometry>
+    </collision>
+  </link>
+  <joint name="palm-calib_marker" type="fixed">
+    <origin xyz="0.095 0 -0.06" rpy="0 0 0"/>
+    <parent link="palm"/>
+    <child link="calib_marker"/>
   </joint>
   <!-- S2R1 head -->
   <link name="neck_tilt">

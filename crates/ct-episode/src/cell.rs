@@ -38,6 +38,10 @@ pub struct CellOptions {
     pub target: Option<PartKind>,
     /// Bin picking: parts in the heap (default: the world's `[heap] count`).
     pub heap_parts: Option<usize>,
+    /// Meka: the controller, `mpc` or `ik` (default `mpc`).
+    pub controller: Option<String>,
+    /// Meka: the episode's simulated duration, seconds (default 30).
+    pub duration_s: Option<f64>,
 }
 
 /// The cell a world describes, from its sensor: a stereo pair is the KR16 cell, a
@@ -62,6 +66,9 @@ pub fn cell_kind(world: &WorldSpec) -> Result<CellKind, EpisodeError> {
 /// Prepares the cell `world` describes, drawing from `seed`.
 pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions) -> Result<Box<dyn Cell>, EpisodeError> {
     let kind = cell_kind(&world)?;
+    if (options.controller.is_some() || options.duration_s.is_some()) && kind != CellKind::MekaConveyor {
+        return Err(EpisodeError::Options(format!("--controller and --duration apply to the Meka cell only, not to the {kind} cell of world {:?}", world.name)));
+    }
     if options.heap_parts.is_some() && kind != CellKind::BinPicking {
         return Err(EpisodeError::Options(format!("--heap-parts applies to the bin-picking cell only, not to the {kind} cell of world {:?}", world.name)));
     }
@@ -103,7 +110,18 @@ pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions) -> Resul
             if options.target.is_some() {
                 return Err(refuse("--target"));
             }
-            Err(EpisodeError::World { world: world.name.clone(), message: format!("the {kind} cell's closed loop is not built yet") })
+            let mut cell = crate::meka::MekaCell::prepare(world, seed)?;
+            if let Some(c) = &options.controller {
+                c.parse::<ct_control::TrackerKind>().map_err(|e| EpisodeError::Options(format!("--controller: {e}")))?;
+                cell.episode.controller = c.clone();
+            }
+            if let Some(d) = options.duration_s {
+                if !(d.is_finite() && d > 0.0 && d <= 3600.0) {
+                    return Err(EpisodeError::Options(format!("--duration {d}: seconds in (0, 3600]")));
+                }
+                cell.episode.duration_s = d;
+            }
+            Ok(Box::new(cell))
         }
     }
 }

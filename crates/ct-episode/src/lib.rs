@@ -37,6 +37,7 @@ pub mod contacts;
 pub mod drive;
 mod error;
 pub mod kr16;
+pub mod meka;
 pub mod observer;
 pub mod placement;
 pub mod record;

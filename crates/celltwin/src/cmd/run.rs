@@ -56,6 +56,12 @@ pub struct RunArgs {
     /// Bin-picking cell: parts in each episode's heap (default: the world's [heap] count).
     #[arg(long)]
     pub heap_parts: Option<usize>,
+    /// Meka cell: the controller, mpc or ik (the baseline that knows no obstacle).
+    #[arg(long)]
+    pub controller: Option<String>,
+    /// Meka cell: simulated seconds per episode (default 30).
+    #[arg(long)]
+    pub duration: Option<f64>,
 }
 
 /// Runs `celltwin run`.
@@ -80,6 +86,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         }),
         target,
         heap_parts: args.heap_parts,
+        controller: args.controller.clone(),
+        duration_s: args.duration,
     };
     let kind = ct_episode::cell_kind(&spec).with_context(|| origin.clone())?;
     eprintln!("celltwin: {origin}: preparing the {kind} cell (calibrations, training)");

@@ -230,14 +230,13 @@ fn brute_force(w: &SimWorld, robot: &str, root: &str, body: &str) -> f64 {
         for &c in w.bodies[*b].colliders() {
             for &t in w.bodies[record.handle].colliders() {
                 let (a, o) = (&w.colliders[c], &w.colliders[t]);
-                let d = rapier3d::parry::query::distance(
-                    &w.collider_pose(a),
-                    a.shape(),
-                    &w.collider_pose(o),
-                    o.shape(),
-                )
-                .expect("supported");
-                best = best.min(f64::from(d.distance));
+                // The same pair query as the pruned search (parry's `contact`): the test is
+                // about which pairs the search visits, not about GJK's tolerance on curved
+                // shapes (`distance` and `contact` differ by tens of micrometres on cylinders).
+                let c = rapier3d::parry::query::contact(&w.collider_pose(a), a.shape(), &w.collider_pose(o), o.shape(), 1.0e4)
+                    .expect("supported")
+                    .expect("within the prediction");
+                best = best.min(f64::from(c.dist).max(0.0));
             }
         }
     }

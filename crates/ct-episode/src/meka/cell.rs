@@ -1,0 +1,325 @@
+//! Setting up the Meka conveyor cell before its episodes, as the real cell would be set up:
+//! calibrate the SR4000 to the robot (the arm shows the white sphere on the back of its palm to
+//! the camera at a dozen poses), and train the fusion stage's MLP on labelled frames of objects
+//! on the belt with the hand among them (labels from the scene the frames were made of, as an
+//! engineer labels exported frames; never inside an episode).
+
+use std::sync::Arc;
+
+use ct_control::ArmModel;
+use ct_physics::SimWorld;
+use ct_render::{Renderer, SensorOutput};
+use ct_scene::{ConveyorSpec, RobotModel, WorldSpec};
+use ct_types::sensor::{SensorConfig, SensorModel};
+use ct_types::{BodyClass, Iso3, PartKind, Point3, UnitQuat, Vec3, na, stream_rng};
+use ct_vision_tof::classifier::TargetClassifier;
+use ct_vision_tof::mlp::TrainConfig;
+use ct_vision_tof::training::{InstanceLabel, RegionLabel, TrainingLabels, training_samples};
+use ct_vision_tof::marker::locate_marker;
+use ct_vision_tof::{TofCalibration, TofFrame, TofPipeline, TofPipelineConfig};
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+
+use super::episode::MekaEpisodeConfig;
+use crate::calibration::fit_rigid_robust;
+use crate::error::EpisodeError;
+
+/// The ToF camera's calibration sphere on the palm.
+pub const MARKER_LINK: &str = "calib_marker";
+/// Its radius, metres.
+pub const MARKER_RADIUS_M: f64 = 0.03;
+/// The link the arm's subtree starts at (for clearance queries).
+pub const ARM_ROOT_LINK: &str = "shoulderupper_RIGHT";
+/// The hand's tool point.
+pub const TCP_LINK: &str = "hand_tcp";
+
+/// How the Meka cell was prepared, for reports.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MekaPreparation {
+    /// ToF-to-robot fit: RMS residual of the sphere centres, metres.
+    pub calibration_rms_m: f64,
+    /// Largest residual, metres.
+    pub calibration_max_m: f64,
+    /// Views kept in the fit.
+    pub calibration_views: usize,
+    /// Error of the estimated camera position against the truth, metres (scored, not used).
+    pub calibration_position_error_m: f64,
+    /// Error of the estimated camera rotation, degrees (scored, not used).
+    pub calibration_rotation_error_deg: f64,
+    /// Labelled training frames rendered.
+    pub training_frames: usize,
+    /// Region samples the MLP was trained on (targets, non-targets).
+    pub training_samples: [usize; 2],
+    /// The training's final mean squared error and epochs.
+    pub training_mse: f64,
+    /// Epochs run.
+    pub training_epochs: usize,
+}
+
+/// A prepared Meka cell.
+#[derive(Clone, Debug)]
+pub struct MekaCell {
+    /// The world.
+    pub world: Arc<WorldSpec>,
+    /// Robot name.
+    pub robot: String,
+    /// Its model.
+    pub model: Arc<RobotModel>,
+    /// The ToF camera.
+    pub sensor: SensorConfig,
+    /// Its calibration as the vision stack is given it.
+    pub calibration: TofCalibration,
+    /// The perception pipeline with the trained classifier.
+    pub pipeline: TofPipeline,
+    /// The trained classifier.
+    pub classifier: TargetClassifier,
+    /// Estimated pose of the camera in the robot base frame.
+    pub base_from_camera: Iso3,
+    /// World pose of the robot base (the cell layout).
+    pub world_from_base: Iso3,
+    /// The arm as the controller sees it.
+    pub arm: ArmModel,
+    /// The conveyor (cell layout; scoring uses it for the true box).
+    pub belt: ConveyorSpec,
+    /// The robot's start posture (URDF joint order).
+    pub home: Vec<f64>,
+    /// How preparation went.
+    pub report: MekaPreparation,
+    /// What the batch's episodes do.
+    pub episode: MekaEpisodeConfig,
+}
+
+/// A ToF frame of `sensor` in `world` now, and its ground truth.
+pub(crate) fn tof_frame(renderer: &mut Renderer, world: &SimWorld, sensor: &SensorConfig, seed: u64, frame: u64) -> Result<(ct_render::SensorFrame, TofFrame), EpisodeError> {
+    let f = renderer.render_sensor(&world.snapshot(), sensor, seed, frame).map_err(|e| EpisodeError::Render(e.to_string()))?;
+    match &f.output {
+        SensorOutput::Tof(t) => {
+            let frame = TofFrame { distance: t.distance.clone(), amplitude: t.amplitude.clone(), confidence: t.confidence.clone() };
+            Ok((f, frame))
+        }
+        other => Err(EpisodeError::Render(format!("sensor {:?} is a {} sensor, not time of flight", sensor.name, other.kind_name()))),
+    }
+}
+
+/// The world without its spawner: what calibration and training start from.
+fn quiet(world: &WorldSpec) -> WorldSpec {
+    let mut w = world.clone();
+    w.spawner = None;
+    w.parts.clear();
+    w
+}
+
+/// The arm model the controller drives: the right arm from `upper` to the hand's tool point,
+/// the torso held at the start posture, spheres on the links and on the calibration marker.
+pub fn arm_model(model: &RobotModel, home: &[f64]) -> Result<ArmModel, EpisodeError> {
+    let mut points = ct_control::meka_arm_points();
+    points.push(ct_control::ArmPoint::new(MARKER_LINK, [0.0, 0.0, 0.0], MARKER_RADIUS_M + 0.005));
+    Ok(ArmModel::new(model, "upper", TCP_LINK, home, points)?)
+}
+
+impl MekaCell {
+    /// Prepares the cell of `world`, drawing from `seed`.
+    pub fn prepare(world: Arc<WorldSpec>, seed: u64) -> Result<Self, EpisodeError> {
+        let fail = |m: &str| EpisodeError::World { world: world.name.clone(), message: m.to_string() };
+        let robot = world.robots.first().ok_or_else(|| fail("no robot"))?;
+        let sensor = world.sensors.iter().find(|s| matches!(s.model, SensorModel::Tof(_))).cloned().ok_or_else(|| fail("no time-of-flight sensor"))?;
+        let SensorModel::Tof(tof) = &sensor.model else { return Err(fail("no time-of-flight sensor")) };
+        let belt = world.conveyors.first().cloned().ok_or_else(|| fail("no conveyor"))?;
+        let calibration = TofCalibration { intrinsics: tof.intrinsics(), ambiguity_range_m: tof.ambiguity_range_m() };
+        let config = TofPipelineConfig::meka_conveyor();
+        let bare = TofPipeline::new(&calibration, &config, None).map_err(|e| EpisodeError::Vision(e.to_string()))?;
+        let home = robot.initial_positions.clone();
+        let arm = arm_model(&robot.model, &home)?;
+        let mut renderer = Renderer::new();
+        let quiet = Arc::new(quiet(&world));
+        let (fit, views) = calibrate(&quiet, &robot.name, &robot.model, &sensor, &calibration, &mut renderer, seed)?;
+        let (classifier, frames, counts, mse, epochs) = train(&quiet, &robot.name, &sensor, &bare, &mut renderer, seed)?;
+        let pipeline = TofPipeline::new(&calibration, &config, Some(&classifier)).map_err(|e| EpisodeError::Vision(e.to_string()))?;
+        // Scored only: the true camera pose in the base frame at the start posture.
+        let w = SimWorld::build(quiet.clone(), seed)?;
+        let world_from_camera = w.sensor_pose(&sensor).ok_or_else(|| fail("the ToF camera's mount is missing"))?;
+        let true_base_from_camera = robot.world_from_base.inverse() * world_from_camera;
+        let report = MekaPreparation {
+            calibration_rms_m: fit.rms_m,
+            calibration_max_m: fit.max_m,
+            calibration_views: views,
+            calibration_position_error_m: (fit.a_from_b.translation.vector - true_base_from_camera.translation.vector).norm(),
+            calibration_rotation_error_deg: fit.a_from_b.rotation.angle_to(&true_base_from_camera.rotation).to_degrees(),
+            training_frames: frames,
+            training_samples: counts,
+            training_mse: mse,
+            training_epochs: epochs,
+        };
+        Ok(Self {
+            robot: robot.name.clone(),
+            model: robot.model.clone(),
+            sensor,
+            calibration,
+            pipeline,
+            classifier,
+            base_from_camera: fit.a_from_b,
+            world_from_base: robot.world_from_base,
+            arm,
+            belt,
+            home,
+            report,
+            episode: MekaEpisodeConfig::default(),
+            world,
+        })
+    }
+}
+
+/// The arm's joints (URDF order, the torso at its start posture) that put the hand's tool
+/// point at `tcp` (world), the rest of the arm as near the start posture as the redundancy
+/// allows (the hand's orientation follows); `yaw` is unused by the position-only solve;
+/// `None` if out of reach.
+pub fn hand_at(model: &RobotModel, world_from_base: &Iso3, home: &[f64], tcp: &Point3, yaw: f64) -> Option<Vec<f64>> {
+    let chain = ct_control::Chain::new(model, "upper", TCP_LINK).ok()?;
+    let upper = model.link_index("upper")?;
+    let base_from_upper = model.forward_kinematics(home)[upper];
+    let target_in_base = Iso3::from_parts((world_from_base.inverse() * tcp).coords.into(), UnitQuat::from_axis_angle(&Vec3::z_axis(), yaw));
+    let target = base_from_upper.inverse() * target_in_base;
+    let start = chain.from_full(home);
+    let cfg = ct_control::DlsConfig { max_iterations: 400, ..ct_control::DlsConfig::default() };
+    let sol = ct_control::solve_dls(&chain, &target, &start, Some(&start), true, &cfg);
+    if std::env::var("CT_DEBUG_IK").is_ok() && sol.is_err() {
+        eprintln!("hand_at {tcp:?} yaw {yaw}: {sol:?}");
+    }
+    let sol = sol.ok()?;
+    if std::env::var("CT_DEBUG_IK").is_ok() {
+        eprintln!("hand_at {tcp:?} yaw {yaw}: position error {:.4} rotation error {:.3}", sol.position_error_m, sol.rotation_error_rad);
+    }
+    if sol.position_error_m > 0.002 {
+        return None;
+    }
+    let mut q = home.to_vec();
+    chain.into_full(&sol.q, &mut q);
+    Some(q)
+}
+
+/// A random hand pose over the belt in the camera's view (world frame).
+fn random_hand(model: &RobotModel, world_from_base: &Iso3, home: &[f64], belt: &ConveyorSpec, rng: &mut ct_types::SimRng, yaw: std::ops::Range<f64>) -> Option<Vec<f64>> {
+    for _ in 0..20 {
+        let p = belt.world_from_belt * Point3::new(rng.random_range(-0.30..0.10), rng.random_range(-0.10..0.12), rng.random_range(0.13..0.27));
+        if let Some(q) = hand_at(model, world_from_base, home, &p, rng.random_range(yaw.clone())) {
+            return Some(q);
+        }
+    }
+    None
+}
+
+/// ToF-to-robot calibration: the palm's sphere shown at poses around the start posture; the
+/// sphere located in each frame against its position from the measured joints.
+fn calibrate(world: &Arc<WorldSpec>, robot: &str, model: &RobotModel, sensor: &SensorConfig, calibration: &TofCalibration, renderer: &mut Renderer, seed: u64) -> Result<(crate::calibration::RigidFit, usize), EpisodeError> {
+    const VIEWS: usize = 12;
+    let mut w = SimWorld::build(world.clone(), seed)?;
+    let marker = model.link_index(MARKER_LINK).ok_or_else(|| EpisodeError::Calibration(format!("robot {robot:?} has no {MARKER_LINK} link")))?;
+    let home = world.robots[0].initial_positions.clone();
+    let world_from_base = world.robots[0].world_from_base;
+    let belt = world.conveyors.first().cloned().ok_or_else(|| EpisodeError::Calibration("no conveyor".into()))?;
+    let mut rng = stream_rng(seed, "tof-calibration");
+    let (mut in_base, mut in_camera) = (Vec::new(), Vec::new());
+    for view in 0..VIEWS * 4 {
+        if in_base.len() >= VIEWS {
+            break;
+        }
+        // The back of the palm, and its sphere, turned toward the trunk camera.
+        let Some(q) = random_hand(model, &world_from_base, &home, &belt, &mut rng, 2.4..3.9) else { continue };
+        w.set_robot_positions(robot, &q)?;
+        w.command_positions(robot, &q)?;
+        w.step_for(0.05);
+        let (q_measured, _) = w.joint_state(robot)?;
+        let point = model.forward_kinematics(&q_measured)[marker].translation.vector;
+        let (_, frame) = tof_frame(renderer, &w, sensor, seed, 6_000_000 + view as u64)?;
+        let Ok(Some(c)) = locate_marker(&frame, calibration, MARKER_RADIUS_M) else { continue };
+        in_base.push(Point3::from(point));
+        in_camera.push(Point3::new(c[0], c[1], c[2]));
+    }
+    let n = in_base.len();
+    if n < 6 {
+        return Err(EpisodeError::Calibration(format!("the palm's sphere was found in only {n} views (need 6)")));
+    }
+    let (fit, kept) = fit_rigid_robust(&in_base, &in_camera).ok_or_else(|| EpisodeError::Calibration("the sphere positions are degenerate".into()))?;
+    Ok((fit, kept.len()))
+}
+
+/// Labelled frames for the MLP: one to three objects on the still belt at random places, the
+/// hand at a random pose among them (often hiding the lower part of a cylinder); regions
+/// labelled by the instance most of their pixels show.
+fn train(world: &Arc<WorldSpec>, robot: &str, sensor: &SensorConfig, pipeline: &TofPipeline, renderer: &mut Renderer, seed: u64) -> Result<(TargetClassifier, usize, [usize; 2], f64, usize), EpisodeError> {
+    const FRAMES: usize = 48;
+    let belt = world.conveyors.first().cloned().ok_or_else(|| EpisodeError::Vision("no conveyor".into()))?;
+    let model = world.robots[0].model.clone();
+    let home = world.robots[0].initial_positions.clone();
+    let world_from_base = world.robots[0].world_from_base;
+    let mut rng = stream_rng(seed, "tof-training");
+    let mut samples = Vec::new();
+    let kinds = [PartKind::Cylinder, PartKind::Block, PartKind::Bottle, PartKind::Cup];
+    for k in 0..FRAMES {
+        let mut w = SimWorld::build(world.clone(), seed ^ (k as u64 + 1))?;
+        let n = rng.random_range(1..=3usize);
+        for i in 0..n {
+            let kind = if i == 0 && k % 2 == 0 { PartKind::Cylinder } else { kinds[rng.random_range(0..kinds.len())] };
+            let along = rng.random_range(-0.35..0.35) + 0.22 * i as f64 - 0.22;
+            let across = rng.random_range(-0.08..0.08);
+            let yaw = rng.random_range(0.0..std::f64::consts::TAU);
+            let pose = belt.world_from_belt * Iso3::from_parts(na::Translation3::new(along, across, 0.0005), UnitQuat::from_axis_angle(&Vec3::z_axis(), yaw));
+            w.add_part(kind, &pose, &format!("{}_{i}", kind.short_name()))?;
+        }
+        let q = random_hand(&model, &world_from_base, &home, &belt, &mut rng, -3.1..3.1).unwrap_or_else(|| home.clone());
+        w.set_robot_positions(robot, &q)?;
+        w.command_positions(robot, &q)?;
+        w.step_for(0.1);
+        let (f, frame) = tof_frame(renderer, &w, sensor, seed, 7_000_000 + k as u64)?;
+        let labels: Vec<InstanceLabel> = f
+            .ground_truth
+            .instances
+            .iter()
+            .filter_map(|b| match &b.class {
+                BodyClass::Part { kind } => Some(InstanceLabel { instance: b.id.0, label: if *kind == PartKind::Cylinder { RegionLabel::Target } else { RegionLabel::NonTarget } }),
+                BodyClass::RobotLink { .. } => Some(InstanceLabel { instance: b.id.0, label: RegionLabel::NonTarget }),
+                _ => None,
+            })
+            .collect();
+        let labels = TrainingLabels { instance: f.ground_truth.instance.clone(), labels, min_purity: 0.8 };
+        let s = training_samples(pipeline, &frame, &labels).map_err(|e| EpisodeError::Vision(format!("training frame {k}: {e}")))?;
+        samples.extend(s.into_iter().map(|s| s.sample));
+    }
+    let targets = samples.iter().filter(|s| s.target).count();
+    let counts = [targets, samples.len() - targets];
+    let (classifier, report) = TargetClassifier::train(&samples, pipeline.feature_config(), &TrainConfig::paper(seed)).map_err(|e| EpisodeError::Vision(format!("training the MLP: {e}")))?;
+    Ok((classifier, FRAMES, counts, report.mse, report.epochs))
+}
+
+impl crate::cell::Cell for MekaCell {
+    fn kind(&self) -> crate::record::CellKind {
+        crate::record::CellKind::MekaConveyor
+    }
+
+    fn world(&self) -> &WorldSpec {
+        &self.world
+    }
+
+    fn preparation(&self) -> serde_json::Value {
+        serde_json::to_value(&self.report).unwrap_or(serde_json::Value::Null)
+    }
+
+    fn preparation_summary(&self) -> String {
+        let r = &self.report;
+        format!(
+            "ToF-to-robot calibration from {} views of the palm's sphere: RMS {:.2} mm; MLP trained on {} target and {} other regions from {} frames (MSE {:.3} after {} epochs); controller {}",
+            r.calibration_views,
+            r.calibration_rms_m * 1000.0,
+            r.training_samples[0],
+            r.training_samples[1],
+            r.training_frames,
+            r.training_mse,
+            r.training_epochs,
+            self.episode.controller
+        )
+    }
+
+    fn run_episode(&self, index: usize, batch_seed: u64, observer: &mut dyn crate::observer::Observer) -> crate::record::EpisodeRecord {
+        super::episode::run_episode(self, &self.episode, index, batch_seed, observer)
+    }
+}

@@ -1,0 +1,363 @@
+//! One Meka tracking episode: objects arrive on the belt (the world's seeded spawner:
+//! cylinders and look-alikes); the SR4000 frames at `frame_hz` are perceived with a latency of
+//! one frame; the cell tracks the cylinder it recognises (the belt's box, as recognised and
+//! inflated, is the controller's obstacle) at a stand-off above it while it is within reach,
+//! and returns home otherwise. Scored against the ground truth: tracking error, time to
+//! acquire, detections, false targets, clearance between the arm's shapes and the belt, time
+//! with the hand inside the belt's box, contacts.
+
+use std::collections::BTreeMap;
+
+use ct_control::{BoxObstacle, IkTrackerConfig, MpcConfig, Tracker, make_tracker};
+use ct_physics::{BodyFilter, JointCommand, LinkFilter, SimWorld};
+use ct_render::Renderer;
+use ct_types::{BodyClass, InstanceId, Iso3, PartKind, Point3, UnitQuat, Vec3, na};
+use ct_vision_tof::TofScene;
+use serde::{Deserialize, Serialize};
+
+use super::cell::{ARM_ROOT_LINK, MekaCell, TCP_LINK, tof_frame};
+use super::track::Track;
+use crate::clock::Lap;
+use crate::contacts::Collisions;
+use crate::observer::{Boxes3D, ImageLayer, Observer};
+use crate::record::{CellKind, EpisodeDetail, EpisodeRecord, Outcome, TrackingDetail};
+
+/// What an episode does.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MekaEpisodeConfig {
+    /// Simulated duration, seconds.
+    pub duration_s: f64,
+    /// Controller: `mpc` or `ik` (the baseline).
+    pub controller: String,
+    /// SR4000 frame rate, Hz.
+    pub frame_hz: f64,
+    /// Perception latency: a frame's result is used this long after it was taken, seconds.
+    pub latency_s: f64,
+    /// The hand's stand-off above the cylinder's top, metres.
+    pub standoff_m: f64,
+    /// Safety margin the recognised belt box is inflated by, metres.
+    pub margin_m: f64,
+    /// Farthest stand-off point from the shoulder the cell tracks, metres (the arm's reach).
+    pub reach_m: f64,
+}
+
+impl Default for MekaEpisodeConfig {
+    fn default() -> Self {
+        Self { duration_s: 30.0, controller: "mpc".into(), frame_hz: 10.0, latency_s: 0.1, standoff_m: 0.10, margin_m: 0.03, reach_m: 0.70 }
+    }
+}
+
+/// A tracking error below this counts as acquired, metres.
+const ACQUIRED_M: f64 = 0.02;
+/// A detection within this of a true cylinder's centre is a true detection, metres.
+const DETECTED_M: f64 = 0.03;
+/// A true cylinder is visible to the camera with at least this many pixels.
+const VISIBLE_PX: u64 = 60;
+
+/// Runs episode `index` of a batch seeded with `seed`.
+pub fn run_episode(cell: &MekaCell, config: &MekaEpisodeConfig, index: usize, seed: u64, observer: &mut dyn Observer) -> EpisodeRecord {
+    let mut wall = Lap::start();
+    let episode_seed = crate::batch::episode_seed(seed, index);
+    let mut record = EpisodeRecord::new(index, episode_seed, &cell.world.name, CellKind::MekaConveyor, EpisodeDetail::Tracking(TrackingDetail::default()));
+    let mut detail = TrackingDetail { controller: config.controller.clone(), ..Default::default() };
+    if let Err(reason) = run(cell, config, episode_seed, observer, &mut record, &mut detail) {
+        record.finish(Outcome::Error, Some(reason));
+    }
+    record.detail = EpisodeDetail::Tracking(detail);
+    record.wall_time_s = wall.lap();
+    record
+}
+
+/// The true belt box (belt and frame, down to the floor), world frame: centre pose and half
+/// extents.
+fn true_belt_box(cell: &MekaCell) -> (Iso3, [f64; 3]) {
+    let b = &cell.belt;
+    let top = b.world_from_belt.translation.z;
+    let half = [b.length_m / 2.0, b.width_m / 2.0 + 0.02, top / 2.0];
+    (b.world_from_belt * Iso3::translation(0.0, 0.0, -top / 2.0), half)
+}
+
+fn inside(pose: &Iso3, half: &[f64; 3], p: &Point3) -> bool {
+    let l = pose.inverse() * p;
+    l.x.abs() <= half[0] && l.y.abs() <= half[1] && l.z.abs() <= half[2]
+}
+
+/// The recognised belt box in the base frame, inflated.
+fn obstacle(cell: &MekaCell, scene: &TofScene, margin: f64) -> Option<BoxObstacle> {
+    let b = scene.belt.as_ref()?;
+    let c = cell.base_from_camera * Point3::from(b.bbox.centre);
+    let axes: Vec<Vec3> = b.bbox.axes.iter().map(|a| cell.base_from_camera.rotation * Vec3::from(*a)).collect();
+    let m = na::Matrix3::from_columns(&[axes[0], axes[1], axes[2]]);
+    let r = UnitQuat::from_rotation_matrix(&na::Rotation3::from_matrix(&m));
+    let h = b.bbox.half_extents;
+    BoxObstacle::new(c.coords, r, Vec3::new(h[0], h[1], h[2])).ok().map(|o| o.inflated(margin))
+}
+
+/// The episode body; `Err` is a set-up failure (the record says `error`).
+fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dyn Observer, record: &mut EpisodeRecord, detail: &mut TrackingDetail) -> Result<(), String> {
+    let mut clock = Lap::start();
+    let mut world = SimWorld::build(cell.world.clone(), seed).map_err(|e| e.to_string())?;
+    let robot = cell.robot.clone();
+    let model = cell.model.clone();
+    let tcp = model.link_index(TCP_LINK).ok_or("no hand_tcp link")?;
+    let mut tracker: Box<dyn Tracker> = make_tracker(&config.controller, cell.arm.clone(), MpcConfig { margin_m: config.margin_m, ..MpcConfig::default() }, IkTrackerConfig::default()).map_err(|e| e.to_string())?;
+    let chain = cell.arm.chain.clone();
+    let period = tracker.period_s();
+    let dt = world.timestep_s();
+    let steps_per_period = (period / dt).round().max(1.0) as u64;
+    let frame_every = ((1.0 / config.frame_hz) / dt).round().max(1.0) as u64;
+    let latency_steps = (config.latency_s / dt).round() as u64;
+    let (box_pose, box_half) = true_belt_box(cell);
+    let shoulder = model.forward_kinematics(&cell.home)[model.link_index(ARM_ROOT_LINK).ok_or("no shoulder link")?].translation.vector;
+    let home_tcp = cell.arm.tcp(&chain.from_full(&cell.home));
+    record.task = format!("track cylinders on the belt for {:.0} s ({})", config.duration_s, config.controller);
+    detail.obstacles = vec![cell.belt.name.clone()];
+    observer.time(0.0);
+    observer.scene(&world.snapshot());
+    observer.note(&record.task);
+    observer.boxes("truth/belt_box", &Boxes3D { poses: vec![box_pose], half_extents: vec![box_half], labels: vec!["belt box (true)".into()], rgb: [200, 60, 60] });
+    record.wall_profile.setup_s = clock.lap();
+
+    let mut renderer = Renderer::new();
+    let mut collisions = Collisions::new(&robot);
+    let mut pending: Vec<(u64, TofScene)> = Vec::new();
+    let mut track = Track::default();
+    let mut obstacle_box: Option<BoxObstacle> = None;
+    let mut commanded = chain.from_full(&cell.home);
+    let mut velocity = vec![0.0; chain.joints.len()];
+    let mut t_command = 0.0;
+    let accel: Vec<f64> = chain.joints.iter().map(|j| j.acceleration).collect();
+    // Scores.
+    let (mut frames_visible, mut frames_detected, mut false_frames, mut frames_with_target) = (0usize, 0usize, 0usize, 0usize);
+    let mut errors: Vec<f64> = Vec::new();
+    let mut min_clearance = f64::INFINITY;
+    let mut inside_s = 0.0;
+    let mut limit_hits = 0usize;
+    let mut acquire: BTreeMap<InstanceId, (f64, Option<f64>)> = BTreeMap::new();
+    let mut arrivals: Vec<InstanceId> = Vec::new();
+    let mut executed: Vec<Point3> = Vec::new();
+    let mut reference_path: Vec<Point3> = Vec::new();
+    let mut tracking_now: Option<Vec3> = None;
+    let total = (config.duration_s / dt).round() as u64;
+    let mut frame_index = 0u64;
+    for step in 0..total {
+        let t = world.time_s();
+        // A frame: render, perceive (its result is used after the latency).
+        if step % frame_every == 0 {
+            let (f, frame) = tof_frame(&mut renderer, &world, &cell.sensor, seed, frame_index).map_err(|e| e.to_string())?;
+            frame_index += 1;
+            record.wall_profile.render_s += clock.lap();
+            let scene = cell.pipeline.perceive(&frame).map_err(|e| format!("perception: {e}"))?;
+            record.wall_profile.perception_s += clock.lap();
+            // Score the frame against the truth: visible cylinders, what was reported.
+            let camera_from_world = f.ground_truth.world_from_camera.inverse();
+            let visible: Vec<Point3> = f
+                .ground_truth
+                .instances
+                .iter()
+                .filter(|b| matches!(b.class, BodyClass::Part { kind: PartKind::Cylinder }) && b.visible_pixels >= VISIBLE_PX)
+                .map(|b| camera_from_world * (b.world_from_body * Point3::new(0.0, 0.0, 0.06)))
+                .collect();
+            if let Some(target) = &scene.target {
+                frames_with_target += 1;
+                let c = Point3::from(target.centre);
+                if !visible.iter().any(|v| (v - c).norm() < DETECTED_M) {
+                    false_frames += 1;
+                }
+            }
+            if !visible.is_empty() {
+                frames_visible += 1;
+                if scene.target.as_ref().is_some_and(|tg| visible.iter().any(|v| (v - Point3::from(tg.centre)).norm() < DETECTED_M)) {
+                    frames_detected += 1;
+                }
+            }
+            if frame_index % 10 == 1 {
+                let camera = format!("{}/camera", cell.sensor.name);
+                observer.time(t);
+                observer.camera(&camera, &cell.calibration.intrinsics, &f.ground_truth.world_from_camera);
+                observer.image(&camera, "distance", ImageLayer::Depth(&frame.distance));
+                observer.image(&camera, "amplitude", ImageLayer::Scalar(&frame.amplitude));
+            }
+            show_scene(observer, cell, &scene, t);
+            record.wall_profile.observe_s += clock.lap();
+            pending.push((step + latency_steps, scene));
+        }
+        // Perception results that have arrived.
+        while let Some(pos) = pending.iter().position(|(at, _)| *at <= step) {
+            let (_, scene) = pending.remove(pos);
+            if obstacle_box.is_none()
+                && let Some(o) = obstacle(cell, &scene, config.margin_m)
+            {
+                obstacle_box = Some(o);
+            }
+            let seen = scene.target.as_ref().map(|tg| {
+                // The cylinder's top centre in the base frame.
+                let c = cell.base_from_camera * Point3::from(tg.centre);
+                let axis = cell.base_from_camera.rotation * Vec3::from(tg.axis);
+                c.coords + axis * (tg.height_m / 2.0)
+            });
+            // The frame was taken one latency ago.
+            track.update(t - config.latency_s, seen);
+        }
+        // A control period: the reference, one tracker step, the commanded velocity.
+        if step % steps_per_period == 0 {
+            let (q_full, _) = world.joint_state(&robot).map_err(|e| e.to_string())?;
+            let q = chain.from_full(&q_full);
+            let standoff = Vec3::new(0.0, 0.0, config.standoff_m);
+            let reference: Vec<Vec3> = match track.predict(t, period, tracker.horizon()) {
+                Some(points) if points.first().is_some_and(|p| (p + standoff - shoulder).norm() <= config.reach_m) => {
+                    tracking_now = points.first().copied();
+                    points.iter().map(|p| p + standoff).collect()
+                }
+                _ => {
+                    tracking_now = None;
+                    vec![home_tcp; tracker.horizon()]
+                }
+            };
+            reference_path.push(Point3::from(reference[0]));
+            let obstacles: Vec<BoxObstacle> = obstacle_box.iter().cloned().collect();
+            match tracker.step(&q, &reference, &obstacles) {
+                Ok(s) => {
+                    // Integrate from the last commanded positions (servo lag does not add up).
+                    for (c, v) in commanded.iter_mut().zip(&velocity) {
+                        *c += v * (t - t_command);
+                    }
+                    velocity = s.velocity;
+                    t_command = t;
+                }
+                Err(e) => return Err(format!("controller: {e}")),
+            }
+            record.wall_profile.planning_s += clock.lap();
+            // Joint-limit hits: a joint within 1° of a limit.
+            for (j, qj) in chain.joints.iter().zip(&q) {
+                if qj - j.lower < 1f64.to_radians() || j.upper - qj < 1f64.to_radians() {
+                    limit_hits += 1;
+                }
+            }
+        }
+        // Servo setpoints along the commanded ramp, with the lead that keeps the setpoint
+        // generator moving.
+        let since = t - t_command + dt;
+        for (k, j) in chain.joints.iter().enumerate() {
+            let v = velocity[k];
+            let a = accel[k].max(1e-6);
+            let target = commanded[k] + v * since + v * v.abs() / (2.0 * a) + v * dt / 2.0;
+            world.command_joint(&robot, &j.name, JointCommand::Position(target)).map_err(|e| e.to_string())?;
+        }
+        world.step();
+        collisions.update(&world, |_, _| false);
+        record.wall_profile.physics_s += clock.lap();
+        // Scores every control period.
+        if step % steps_per_period == 0 {
+            let poses = world.link_poses(&robot).map_err(|e| e.to_string())?;
+            let hand = Point3::from(poses[tcp].translation.vector);
+            executed.push(hand);
+            if inside(&box_pose, &box_half, &hand) {
+                inside_s += period;
+            }
+            if let Ok(Some(c)) = world.min_distance(&robot, &LinkFilter::Subtree(ARM_ROOT_LINK.into()), &BodyFilter::Named(vec![cell.belt.name.clone()])) {
+                min_clearance = min_clearance.min(c.distance_m);
+                observer.score("clearance_m", c.distance_m);
+            }
+            // The true target: every cylinder whose stand-off point is within reach.
+            for (id, kind, pose, _) in world.parts() {
+                if kind != PartKind::Cylinder {
+                    continue;
+                }
+                if !arrivals.contains(&id) {
+                    arrivals.push(id);
+                    detail.arrivals.push(kind.name().to_string());
+                }
+                let top = pose * Point3::new(0.0, 0.0, kind.model().height_m);
+                let goal = cell.world_from_base * (cell.world_from_base.inverse() * top + Vec3::new(0.0, 0.0, config.standoff_m));
+                let reachable = (cell.world_from_base.inverse() * goal - Point3::from(shoulder)).norm() <= config.reach_m;
+                if !reachable {
+                    continue;
+                }
+                let entry = acquire.entry(id).or_insert((t, None));
+                let error = (hand - goal).norm();
+                let tracked = tracking_now.is_some_and(|p| (cell.world_from_base * Point3::from(p) - top).norm() < 0.05);
+                if entry.1.is_none() && tracked && error < ACQUIRED_M {
+                    entry.1 = Some(t - entry.0);
+                }
+                if entry.1.is_some() && tracked {
+                    errors.push(error);
+                }
+            }
+            record.wall_profile.physics_s += clock.lap();
+            if step % (steps_per_period * 2) == 0 {
+                observer.time(world.time_s());
+                observer.scene(&world.snapshot());
+                observer.tool(&poses[tcp]);
+                record.wall_profile.observe_s += clock.lap();
+            }
+        }
+    }
+    observer.path("plan/reference", &reference_path.iter().map(|p| cell.world_from_base * p).collect::<Vec<_>>(), [80, 160, 255]);
+    // The episode's scores.
+    record.sim_time_s = world.time_s();
+    record.collisions = collisions.events;
+    record.collision_pairs = collisions.pairs();
+    let belt_contacts = record.collision_pairs.iter().filter(|p| p.ends_with(&format!("- {}", cell.belt.name))).count();
+    record.set_metric("min_clearance_m", min_clearance);
+    record.set_metric("time_inside_box_s", inside_s);
+    record.set_metric("belt_contacts", belt_contacts as f64);
+    record.set_metric("joint_limit_hits", limit_hits as f64);
+    record.set_metric("frames_target_visible", frames_visible as f64);
+    record.set_metric("frames_target_detected", frames_detected as f64);
+    record.set_metric("false_target_frames", false_frames as f64);
+    record.set_metric("frames_with_target", frames_with_target as f64);
+    if frames_visible > 0 {
+        record.set_metric("detection_rate", frames_detected as f64 / frames_visible as f64);
+    }
+    if !errors.is_empty() {
+        let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+        record.set_metric("tracking_rms_m", rms);
+        record.set_metric("tracking_max_m", errors.iter().copied().fold(0.0, f64::max));
+    }
+    let acquired: Vec<f64> = acquire.values().filter_map(|a| a.1).collect();
+    record.set_metric("targets_in_reach", acquire.len() as f64);
+    record.set_metric("targets_acquired", acquired.len() as f64);
+    if !acquired.is_empty() {
+        record.set_metric("mean_time_to_acquire_s", acquired.iter().sum::<f64>() / acquired.len() as f64);
+    }
+    let rms = record.metric("tracking_rms_m");
+    let (outcome, reason) = if belt_contacts > 0 || inside_s > 0.0 {
+        (Outcome::Collision, Some(format!("the arm touched the belt {belt_contacts} times and the hand spent {inside_s:.2} s inside its box")))
+    } else if record.collisions > 0 {
+        (Outcome::Collision, Some(format!("{} collisions: {}", record.collisions, record.collision_pairs.join(", "))))
+    } else if acquire.is_empty() {
+        (Outcome::Incomplete, Some(format!("no cylinder came within reach in {:.0} s", config.duration_s)))
+    } else if acquired.len() < acquire.len() {
+        (Outcome::Lost, Some(format!("{} of {} targets in reach were never acquired", acquire.len() - acquired.len(), acquire.len())))
+    } else if rms.is_some_and(|r| r > ACQUIRED_M) {
+        (Outcome::Lost, Some(format!("tracking RMS {:.1} mm", rms.unwrap_or(0.0) * 1000.0)))
+    } else {
+        (Outcome::Success, None)
+    };
+    record.finish(outcome, reason);
+    observer.time(world.time_s());
+    observer.path("executed/hand", &executed, [255, 160, 40]);
+    observer.note(&format!("{outcome:?}: {} targets in reach, {} acquired", acquire.len(), acquired.len()));
+    record.wall_profile.observe_s += clock.lap();
+    Ok(())
+}
+
+/// Shows what perception made of a frame: the recognised belt box and the target.
+fn show_scene(observer: &mut dyn Observer, cell: &MekaCell, scene: &TofScene, t: f64) {
+    let world_from_camera = cell.world_from_base * cell.base_from_camera;
+    observer.time(t);
+    if let Some(b) = &scene.belt {
+        let axes: Vec<Vec3> = b.bbox.axes.iter().map(|a| world_from_camera.rotation * Vec3::from(*a)).collect();
+        let m = na::Matrix3::from_columns(&[axes[0], axes[1], axes[2]]);
+        let r = UnitQuat::from_rotation_matrix(&na::Rotation3::from_matrix(&m));
+        let c = world_from_camera * Point3::from(b.bbox.centre);
+        observer.boxes("perception/belt_box", &Boxes3D { poses: vec![Iso3::from_parts(c.coords.into(), r)], half_extents: vec![b.bbox.half_extents], labels: vec!["belt box (seen)".into()], rgb: [255, 120, 0] });
+    }
+    let points: Vec<Point3> = scene.target.iter().map(|tg| world_from_camera * Point3::from(tg.centre)).collect();
+    let labels: Vec<String> = scene.target.iter().map(|tg| format!("target ({:?})", tg.source)).collect();
+    observer.points("perception/target", &points, &labels, [60, 220, 90]);
+    let regions: Vec<Point3> = scene.regions.iter().map(|r| world_from_camera * Point3::from(r.centroid)).collect();
+    let classes: Vec<String> = scene.regions.iter().map(|r| format!("{:?} {:.2}", r.class, r.score.unwrap_or(f64::NAN))).collect();
+    observer.points("perception/regions", &regions, &classes, [180, 180, 255]);
+}

@@ -181,14 +181,7 @@ pub fn hand_at(model: &RobotModel, world_from_base: &Iso3, home: &[f64], tcp: &P
     let target = base_from_upper.inverse() * target_in_base;
     let start = chain.from_full(home);
     let cfg = ct_control::DlsConfig { max_iterations: 400, ..ct_control::DlsConfig::default() };
-    let sol = ct_control::solve_dls(&chain, &target, &start, Some(&start), true, &cfg);
-    if std::env::var("CT_DEBUG_IK").is_ok() && sol.is_err() {
-        eprintln!("hand_at {tcp:?} yaw {yaw}: {sol:?}");
-    }
-    let sol = sol.ok()?;
-    if std::env::var("CT_DEBUG_IK").is_ok() {
-        eprintln!("hand_at {tcp:?} yaw {yaw}: position error {:.4} rotation error {:.3}", sol.position_error_m, sol.rotation_error_rad);
-    }
+    let sol = ct_control::solve_dls(&chain, &target, &start, Some(&start), true, &cfg).ok()?;
     if sol.position_error_m > 0.002 {
         return None;
     }

@@ -47,6 +47,14 @@ impl Default for MekaEpisodeConfig {
     }
 }
 
+/// Detections closer than this to a point of the arm's own model are the arm, metres.
+const HAND_EXCLUSION_M: f64 = 0.05;
+/// Once tracking, the target is followed until its stand-off point is this much beyond reach.
+const REACH_HYSTERESIS_M: f64 = 0.03;
+
+/// A target in reach this long (while no other is tracked) must have been acquired, seconds.
+const MISS_AFTER_S: f64 = 4.0;
+
 /// A tracking error below this counts as acquired, metres.
 const ACQUIRED_M: f64 = 0.02;
 /// A detection within this of a true cylinder's centre is a true detection, metres.
@@ -130,10 +138,17 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
     // Scores.
     let (mut frames_visible, mut frames_detected, mut false_frames, mut frames_with_target) = (0usize, 0usize, 0usize, 0usize);
     let mut errors: Vec<f64> = Vec::new();
+    // The tracking error split: the reference against the true stand-off point (perception,
+    // calibration, prediction) and the hand against the reference (control).
+    let (mut reference_errors, mut control_errors): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
+    let mut reference_now = home_tcp;
     let mut min_clearance = f64::INFINITY;
     let mut inside_s = 0.0;
     let mut limit_hits = 0usize;
+    // Per true cylinder that came within reach: when it did, when it was acquired (seconds
+    // after), how long it was in reach while the cell was tracking no other cylinder.
     let mut acquire: BTreeMap<InstanceId, (f64, Option<f64>)> = BTreeMap::new();
+    let mut free_in_reach: BTreeMap<InstanceId, f64> = BTreeMap::new();
     let mut arrivals: Vec<InstanceId> = Vec::new();
     let mut executed: Vec<Point3> = Vec::new();
     let mut reference_path: Vec<Point3> = Vec::new();
@@ -190,12 +205,22 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
             {
                 obstacle_box = Some(o);
             }
-            let seen = scene.target.as_ref().map(|tg| {
-                // The cylinder's top centre in the base frame.
-                let c = cell.base_from_camera * Point3::from(tg.centre);
-                let axis = cell.base_from_camera.rotation * Vec3::from(tg.axis);
-                c.coords + axis * (tg.height_m / 2.0)
-            });
+            // The robot knows where its own hand is: a "target" at the hand is the hand.
+            let (q_full, _) = world.joint_state(&robot).map_err(|e| e.to_string())?;
+            let hand_now = cell.arm.kinematics(&chain.from_full(&q_full));
+            let seen = scene
+                .target
+                .as_ref()
+                .filter(|tg| {
+                    let c = (cell.base_from_camera * Point3::from(tg.centre)).coords;
+                    hand_now.points.iter().chain(std::iter::once(&hand_now.tcp)).all(|p| (p - c).norm() > HAND_EXCLUSION_M)
+                })
+                .map(|tg| {
+                    // The cylinder's top centre in the base frame.
+                    let c = cell.base_from_camera * Point3::from(tg.centre);
+                    let axis = cell.base_from_camera.rotation * Vec3::from(tg.axis);
+                    c.coords + axis * (tg.height_m / 2.0)
+                });
             // The frame was taken one latency ago.
             track.update(t - config.latency_s, seen);
         }
@@ -205,7 +230,7 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
             let q = chain.from_full(&q_full);
             let standoff = Vec3::new(0.0, 0.0, config.standoff_m);
             let reference: Vec<Vec3> = match track.predict(t, period, tracker.horizon()) {
-                Some(points) if points.first().is_some_and(|p| (p + standoff - shoulder).norm() <= config.reach_m) => {
+                Some(points) if points.first().is_some_and(|p| (p + standoff - shoulder).norm() <= config.reach_m + if tracking_now.is_some() { REACH_HYSTERESIS_M } else { 0.0 }) => {
                     tracking_now = points.first().copied();
                     points.iter().map(|p| p + standoff).collect()
                 }
@@ -215,6 +240,7 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
                 }
             };
             reference_path.push(Point3::from(reference[0]));
+            reference_now = reference[0];
             let obstacles: Vec<BoxObstacle> = obstacle_box.iter().cloned().collect();
             match tracker.step(&q, &reference, &obstacles) {
                 Ok(s) => {
@@ -260,6 +286,11 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
                 observer.score("clearance_m", c.distance_m);
             }
             // The true target: every cylinder whose stand-off point is within reach.
+            let tracked_other = |id: InstanceId, world: &SimWorld| {
+                tracking_now.is_some_and(|p| {
+                    world.parts().iter().any(|(o, k, pose, _)| *o != id && *k == PartKind::Cylinder && (cell.world_from_base * Point3::from(p) - pose * Point3::new(0.0, 0.0, k.model().height_m)).norm() < 0.05)
+                })
+            };
             for (id, kind, pose, _) in world.parts() {
                 if kind != PartKind::Cylinder {
                     continue;
@@ -274,6 +305,9 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
                 if !reachable {
                     continue;
                 }
+                if !tracked_other(id, &world) {
+                    *free_in_reach.entry(id).or_insert(0.0) += period;
+                }
                 let entry = acquire.entry(id).or_insert((t, None));
                 let error = (hand - goal).norm();
                 let tracked = tracking_now.is_some_and(|p| (cell.world_from_base * Point3::from(p) - top).norm() < 0.05);
@@ -282,6 +316,9 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
                 }
                 if entry.1.is_some() && tracked {
                     errors.push(error);
+                    let reference_world = cell.world_from_base * Point3::from(reference_now);
+                    reference_errors.push((reference_world - goal).norm());
+                    control_errors.push((hand - reference_world).norm());
                 }
             }
             record.wall_profile.physics_s += clock.lap();
@@ -314,8 +351,15 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
         let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
         record.set_metric("tracking_rms_m", rms);
         record.set_metric("tracking_max_m", errors.iter().copied().fold(0.0, f64::max));
+        let rms = |v: &[f64]| (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt();
+        record.set_metric("reference_error_rms_m", rms(&reference_errors));
+        record.set_metric("control_error_rms_m", rms(&control_errors));
     }
     let acquired: Vec<f64> = acquire.values().filter_map(|a| a.1).collect();
+    // Missed: never acquired although in reach for at least MISS_AFTER_S while the cell
+    // tracked no other cylinder (one hand tracks one target at a time).
+    let missed = acquire.iter().filter(|(id, a)| a.1.is_none() && free_in_reach.get(id).copied().unwrap_or(0.0) >= MISS_AFTER_S).count();
+    record.set_metric("targets_missed", missed as f64);
     record.set_metric("targets_in_reach", acquire.len() as f64);
     record.set_metric("targets_acquired", acquired.len() as f64);
     if !acquired.is_empty() {
@@ -328,8 +372,10 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
         (Outcome::Collision, Some(format!("{} collisions: {}", record.collisions, record.collision_pairs.join(", "))))
     } else if acquire.is_empty() {
         (Outcome::Incomplete, Some(format!("no cylinder came within reach in {:.0} s", config.duration_s)))
-    } else if acquired.len() < acquire.len() {
-        (Outcome::Lost, Some(format!("{} of {} targets in reach were never acquired", acquire.len() - acquired.len(), acquire.len())))
+    } else if missed > 0 {
+        (Outcome::Lost, Some(format!("{missed} of {} targets in reach were never acquired", acquire.len())))
+    } else if acquired.is_empty() {
+        (Outcome::Incomplete, Some(format!("no target was in reach long enough to acquire in {:.0} s", config.duration_s)))
     } else if rms.is_some_and(|r| r > ACQUIRED_M) {
         (Outcome::Lost, Some(format!("tracking RMS {:.1} mm", rms.unwrap_or(0.0) * 1000.0)))
     } else {

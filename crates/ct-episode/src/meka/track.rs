@@ -16,22 +16,37 @@ const LOST_S: f64 = 1.5;
 /// Largest speed believed, m/s (a belt moves parts at centimetres per second).
 const MAX_SPEED_MPS: f64 = 0.3;
 
+/// Detections far from the prediction in a row that start a new track.
+const OUTLIERS_TO_SWITCH: usize = 3;
+
 /// A target's track.
 #[derive(Clone, Debug, Default)]
 pub struct Track {
     seen: VecDeque<(f64, Vec3)>,
+    /// Consecutive detections far from the prediction (another object, or a wrong one).
+    outliers: Vec<(f64, Vec3)>,
 }
 
 impl Track {
     /// A frame taken at `t` saw the target at `p` (base frame), or saw none.
     pub fn update(&mut self, t: f64, p: Option<Vec3>) {
         if let Some(p) = p {
-            if let Some(predicted) = self.at(t)
-                && (predicted - p).norm() > JUMP_M
-            {
-                self.seen.clear();
+            match self.at(t) {
+                Some(predicted) if (predicted - p).norm() > JUMP_M => {
+                    // Far from the track: an outlier, unless several agree on another object.
+                    if self.outliers.last().is_some_and(|(_, q)| (q - p).norm() > JUMP_M) {
+                        self.outliers.clear();
+                    }
+                    self.outliers.push((t, p));
+                    if self.outliers.len() >= OUTLIERS_TO_SWITCH {
+                        self.seen = self.outliers.drain(..).collect();
+                    }
+                }
+                _ => {
+                    self.outliers.clear();
+                    self.seen.push_back((t, p));
+                }
             }
-            self.seen.push_back((t, p));
         }
         while self.seen.front().is_some_and(|(t0, _)| t - t0 > WINDOW_S) && self.seen.len() > 1 {
             self.seen.pop_front();
@@ -90,9 +105,14 @@ mod tests {
         assert!(track.predict(1.5, 0.05, 1).is_some());
         track.update(2.6, None);
         assert!(track.predict(2.6, 0.05, 1).is_none());
-        // Another object far away starts a new track.
+        // Another object far away starts a new track; one stray detection does not.
         track.update(3.0, Some(Vec3::new(0.5, 0.2, 1.0)));
-        track.update(3.0, Some(Vec3::new(0.5, -0.2, 1.0)));
-        assert!((track.predict(3.0, 0.05, 1).expect("a track")[0] - Vec3::new(0.5, -0.2, 1.0)).norm() < 1e-9);
+        track.update(3.1, Some(Vec3::new(0.5, 0.2, 1.0)));
+        track.update(3.2, Some(Vec3::new(0.5, -0.2, 1.0)));
+        assert!((track.predict(3.2, 0.05, 1).expect("a track")[0] - Vec3::new(0.5, 0.2, 1.0)).norm() < 1e-9);
+        for k in 0..3 {
+            track.update(3.3 + 0.1 * f64::from(k), Some(Vec3::new(0.5, -0.2, 1.0)));
+        }
+        assert!((track.predict(3.5, 0.05, 1).expect("a track")[0] - Vec3::new(0.5, -0.2, 1.0)).norm() < 1e-9);
     }
 }

@@ -39,7 +39,7 @@ pub struct BinEpisodeConfig {
 
 impl Default for BinEpisodeConfig {
     fn default() -> Self {
-        Self { parts: None, max_failures_in_a_row: 3, attempts_per_part: 2.0 }
+        Self { parts: None, max_failures_in_a_row: 4, attempts_per_part: 2.0 }
     }
 }
 
@@ -48,6 +48,10 @@ impl Default for BinEpisodeConfig {
 /// measures 10.9 mm) and a star's inner pentagon (12 mm) take the 10 mm lip. The seal test in
 /// physics decides the rest.
 const LIP_MARGIN_M: f64 = 0.0005;
+
+/// After a failed pick, surfaces within this of where it failed are not tried again until a
+/// pick succeeds, metres.
+const RETRY_ELSEWHERE_M: f64 = 0.02;
 
 /// Pixels of a capture nearer than the bin floor by this much are something in the bin.
 const ABOVE_FLOOR_M: f64 = 0.012;
@@ -95,6 +99,8 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
     let mut renderer = Renderer::new();
     let max_attempts = ((detail.parts_at_start as f64 * config.attempts_per_part).ceil() as usize).max(1);
     let mut failures_in_a_row = 0;
+    // Where picks failed since the last success (base frame): the cell tries elsewhere first.
+    let mut failed_at: Vec<Vec3> = Vec::new();
     let mut stop_reason: Option<String> = None;
     for attempt in 0..max_attempts {
         // Look (the arm is parked out of the sensor's view).
@@ -103,7 +109,7 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
         let scene = perceive(&images.near, &images.far, &cell.models, &cell.config).map_err(|e| format!("recognition: {e}"))?;
         record.wall_profile.perception_s += drive.lap();
         let occupied = above_floor_pixels(cell, &scene);
-        let plan = if occupied < EMPTY_BELOW_PX { None } else { choose(cell, &scene, &drive) };
+        let plan = if occupied < EMPTY_BELOW_PX { None } else { choose(cell, &scene, &drive, &failed_at) };
         record.wall_profile.planning_s += drive.lap();
         show_capture(drive.observer(), cell, &frame, &images, &scene, plan.as_ref().map(|p| p.part.region_label));
         record.wall_profile.observe_s += drive.lap();
@@ -119,7 +125,7 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
                 failure_reason: Some(if n == 0 {
                     format!("no surface recognised well enough to pick among {} regions", scene.regions.regions.len())
                 } else {
-                    format!("none of the {n} recognised parts has a face the cup can seal on and reach along its normal")
+                    format!("none of the {n} recognised parts has a face the cup can seal on and reach along its normal clear of the bin")
                 }),
                 recognized: None,
                 intended: None,
@@ -133,6 +139,11 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
         };
         let result = execute_pick(cell, &plan, &frame, attempt, &mut drive)?;
         let failed = result.outcome != Outcome::Success;
+        if failed {
+            failed_at.push(plan.grasp.translation.vector);
+        } else {
+            failed_at.clear();
+        }
         detail.attempts.push(result);
         failures_in_a_row = if failed { failures_in_a_row + 1 } else { 0 };
         if failures_in_a_row >= config.max_failures_in_a_row {
@@ -233,17 +244,21 @@ fn above_floor_pixels(cell: &BinCell, scene: &BinScene) -> usize {
 /// could not be told apart from another part's (the 2 × 5 cm sides that square and triangle
 /// prisms share, a side without a pose eigenspace) is picked instead, as an unidentified part:
 /// emptying the bin does not need its identity, and the record says it was not identified.
-fn choose(cell: &BinCell, scene: &BinScene, drive: &Drive<'_>) -> Option<PickPlan> {
+fn choose(cell: &BinCell, scene: &BinScene, drive: &Drive<'_>, failed_at: &[Vec3]) -> Option<PickPlan> {
     let q_now = drive.world.joint_state(&cell.robot).ok()?.0;
+    let tried = |c: &[f64; 3]| {
+        let p = (cell.base_from_camera * ct_types::Point3::from(*c)).coords;
+        failed_at.iter().any(|f| (f - p).norm() < RETRY_ELSEWHERE_M)
+    };
     let fits = |s: &SurfaceResult| s.features.as_ref().is_some_and(|f| f.min_radius_m >= cell.suction.cup_radius_m + LIP_MARGIN_M);
     for part in &scene.parts {
         let key = format!("{}/{}", part.class, part.face);
         let Some(face) = cell.faces.get(&key) else { continue };
         let Some(surface) = scene.surfaces.iter().find(|s| s.region.label == part.region_label) else { continue };
-        if !fits(surface) {
+        if !fits(surface) || tried(&part.centroid_in_camera) {
             continue;
         }
-        if let Some(plan) = plan_pick(cell, part, face, &q_now) {
+        if let Some(plan) = plan_pick(cell, &drive.world, part, face, &q_now) {
             return Some(plan);
         }
     }
@@ -253,6 +268,9 @@ fn choose(cell: &BinCell, scene: &BinScene, drive: &Drive<'_>) -> Option<PickPla
             continue;
         }
         let (Some(surface), Some(m)) = (&s.surface, &s.matched) else { continue };
+        if tried(&surface.centroid_in_camera) {
+            continue;
+        }
         let Some(face) = cell.faces.get(&format!("{}/{}", m.class, m.face)) else { continue };
         let part = RecognisedPart {
             region_label: s.region.label,
@@ -275,7 +293,7 @@ fn choose(cell: &BinCell, scene: &BinScene, drive: &Drive<'_>) -> Option<PickPla
         unidentified.push((surface.centroid_in_camera[2], part, face));
     }
     unidentified.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.region_label.cmp(&b.1.region_label)));
-    unidentified.into_iter().find_map(|(_, part, face)| plan_pick(cell, &part, face, &q_now))
+    unidentified.into_iter().find_map(|(_, part, face)| plan_pick(cell, &drive.world, &part, face, &q_now))
 }
 
 /// Shows a capture: both images, the DFD depth, the edges, the regions, and the recognised

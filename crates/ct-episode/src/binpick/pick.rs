@@ -52,9 +52,35 @@ fn tilted_tool(normal: &Vec3, yaw: f64) -> UnitQuat {
     tilt * down
 }
 
+/// Least clearance between the arm (and its tool) and the bin along the planned descent,
+/// metres: the cup may touch the part it picks, nothing may touch the bin.
+const BIN_CLEARANCE_M: f64 = 0.004;
+
+/// The least distance from the arm and tool to the bin, over the descent from `above` to
+/// `grasp` (base frame), with the joints IK gives at a few points of it; `None` if a point of
+/// it is unreachable. The bin's geometry is the cell's layout, known to the cell.
+fn descent_clearance(cell: &BinCell, world: &ct_physics::SimWorld, above: &Iso3, grasp: &Iso3, q_above: &[f64; 6], q_full: &[f64]) -> Option<f64> {
+    let chain = cell.ik.chain();
+    let mut prev = q_above.to_vec();
+    let mut least = f64::INFINITY;
+    for k in 0..=4 {
+        let s = f64::from(k) / 4.0;
+        let p = above.translation.vector * (1.0 - s) + grasp.translation.vector * s;
+        let pose = Iso3::from_parts(p.into(), grasp.rotation);
+        let q = cell.ik.solve_nearest(&pose, &prev).ok()?;
+        let mut full = q_full.to_vec();
+        chain.into_full(&q, &mut full);
+        let c = world.min_distance_at(&cell.robot, &full, &ct_physics::LinkFilter::Subtree("link_1".into()), &ct_physics::BodyFilter::Named(vec![cell.bin.name.clone()])).ok()??;
+        least = least.min(c.distance_m);
+        prev = q.to_vec();
+    }
+    Some(least)
+}
+
 /// Plans the pick of `part` (camera frame) from the arm's joints `q_full`; `None` if the
-/// surface is too steep or no IK solution reaches it.
-pub(crate) fn plan_pick(cell: &BinCell, part: &RecognisedPart, face: &FaceModel, q_full: &[f64]) -> Option<PickPlan> {
+/// surface is too steep, no IK solution reaches it, or the descent would bring the arm or the
+/// tool within [`BIN_CLEARANCE_M`] of the bin.
+pub(crate) fn plan_pick(cell: &BinCell, world: &ct_physics::SimWorld, part: &RecognisedPart, face: &FaceModel, q_full: &[f64]) -> Option<PickPlan> {
     let chain = cell.ik.chain();
     let p = cell.base_from_camera * Point3::from(part.centroid_in_camera);
     let n = (cell.base_from_camera.rotation * Vec3::from(part.normal_in_camera)).normalize();
@@ -69,6 +95,9 @@ pub(crate) fn plan_pick(cell: &BinCell, part: &RecognisedPart, face: &FaceModel,
         let above = Iso3::from_parts(na::Translation3::from(p.coords + n * APPROACH_M), r);
         let Ok(q_above) = cell.ik.solve_nearest(&above, &start) else { continue };
         if cell.ik.solve_nearest(&grasp, &q_above).is_err() {
+            continue;
+        }
+        if descent_clearance(cell, world, &above, &grasp, &q_above, q_full).is_none_or(|c| c < BIN_CLEARANCE_M) {
             continue;
         }
         let cost: f64 = q_above.iter().zip(&start).map(|(a, b)| (a - b).powi(2)).sum();

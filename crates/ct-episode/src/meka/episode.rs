@@ -149,6 +149,9 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
     // after), how long it was in reach while the cell was tracking no other cylinder.
     let mut acquire: BTreeMap<InstanceId, (f64, Option<f64>)> = BTreeMap::new();
     let mut free_in_reach: BTreeMap<InstanceId, f64> = BTreeMap::new();
+    // Targets the hand is locked on: tracked and once within ACQUIRED_M since it began
+    // tracking them (the error while it travels to a target is the acquisition, not tracking).
+    let mut locked: BTreeMap<InstanceId, bool> = BTreeMap::new();
     let mut arrivals: Vec<InstanceId> = Vec::new();
     let mut executed: Vec<Point3> = Vec::new();
     let mut reference_path: Vec<Point3> = Vec::new();
@@ -314,7 +317,9 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
                 if entry.1.is_none() && tracked && error < ACQUIRED_M {
                     entry.1 = Some(t - entry.0);
                 }
-                if entry.1.is_some() && tracked {
+                let lock = locked.entry(id).or_insert(false);
+                *lock = tracked && (*lock || error < ACQUIRED_M);
+                if *lock {
                     errors.push(error);
                     let reference_world = cell.world_from_base * Point3::from(reference_now);
                     reference_errors.push((reference_world - goal).norm());

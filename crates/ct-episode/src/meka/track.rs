@@ -16,6 +16,8 @@ const LOST_S: f64 = 1.5;
 /// Largest speed believed, m/s (a belt moves parts at centimetres per second).
 const MAX_SPEED_MPS: f64 = 0.3;
 
+/// The tracked target unseen this long, another object's detections may take over, seconds.
+const STALE_S: f64 = 0.7;
 /// Detections far from the prediction in a row that start a new track.
 const OUTLIERS_TO_SWITCH: usize = 3;
 
@@ -38,7 +40,10 @@ impl Track {
                         self.outliers.clear();
                     }
                     self.outliers.push((t, p));
-                    if self.outliers.len() >= OUTLIERS_TO_SWITCH {
+                    // Switch only once the tracked target has not been seen for a while: with
+                    // two cylinders in view perception may report either, frame by frame.
+                    let stale = self.seen.back().is_none_or(|(t0, _)| t - t0 > STALE_S);
+                    if self.outliers.len() >= OUTLIERS_TO_SWITCH && stale {
                         self.seen = self.outliers.drain(..).collect();
                     }
                 }
@@ -110,9 +115,9 @@ mod tests {
         track.update(3.1, Some(Vec3::new(0.5, 0.2, 1.0)));
         track.update(3.2, Some(Vec3::new(0.5, -0.2, 1.0)));
         assert!((track.predict(3.2, 0.05, 1).expect("a track")[0] - Vec3::new(0.5, 0.2, 1.0)).norm() < 1e-9);
-        for k in 0..3 {
+        for k in 0..8 {
             track.update(3.3 + 0.1 * f64::from(k), Some(Vec3::new(0.5, -0.2, 1.0)));
         }
-        assert!((track.predict(3.5, 0.05, 1).expect("a track")[0] - Vec3::new(0.5, -0.2, 1.0)).norm() < 1e-9);
+        assert!((track.predict(4.0, 0.05, 1).expect("a track")[0] - Vec3::new(0.5, -0.2, 1.0)).norm() < 1e-9);
     }
 }

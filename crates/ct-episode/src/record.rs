@@ -98,6 +98,12 @@ pub struct EpisodeRecord {
     pub world: String,
     /// Which cell ran it.
     pub cell: CellKind,
+    /// The pipeline (the cell's tunables) it ran with: the pipeline's name.
+    #[serde(default = "default_pipeline")]
+    pub pipeline: String,
+    /// The named set of perturbed conditions its world was drawn under.
+    #[serde(default = "default_condition_set")]
+    pub condition_set: String,
     /// The task, e.g. `pick rounded_square`.
     pub task: String,
     /// Whether the episode succeeded.
@@ -126,6 +132,14 @@ pub struct EpisodeRecord {
     pub wall_profile: WallProfile,
 }
 
+fn default_pipeline() -> String {
+    "default".to_string()
+}
+
+fn default_condition_set() -> String {
+    "nominal".to_string()
+}
+
 impl EpisodeRecord {
     /// A record of episode `episode` that has not run yet: outcome `error`, no metrics.
     pub fn new(episode: usize, seed: u64, world: &str, cell: CellKind, detail: EpisodeDetail) -> Self {
@@ -134,6 +148,8 @@ impl EpisodeRecord {
             seed,
             world: world.to_string(),
             cell,
+            pipeline: default_pipeline(),
+            condition_set: default_condition_set(),
             task: String::new(),
             success: false,
             outcome: Outcome::Error,

@@ -6,6 +6,7 @@
 
 mod cmd;
 mod input;
+mod output;
 
 use std::process::ExitCode;
 
@@ -31,6 +32,8 @@ enum Command {
     World(cmd::world::WorldArgs),
     /// Run one of the papers' experiments on the twin and compare with the paper.
     Experiment(cmd::experiment::ExperimentArgs),
+    /// Show or check a pipeline file: every tunable of a cell's stack.
+    Pipeline(cmd::pipeline::PipelineArgs),
     /// Recognition on image files: describe, train, classify, light calibration, export from the twin.
     Vision(cmd::vision::VisionArgs),
 }
@@ -44,6 +47,7 @@ fn main() -> ExitCode {
         Command::World(args) => cmd::world::run(&args),
         Command::Experiment(args) => cmd::experiment::run(&args),
         Command::Vision(args) => cmd::vision::run(&args),
+        Command::Pipeline(args) => cmd::pipeline::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

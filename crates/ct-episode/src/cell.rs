@@ -11,6 +11,7 @@ use ct_types::sensor::SensorModel;
 
 use crate::error::EpisodeError;
 use crate::observer::Observer;
+use crate::pipeline::Pipeline;
 use crate::placement::PartSet;
 use crate::record::{CellKind, EpisodeRecord};
 
@@ -63,9 +64,13 @@ pub fn cell_kind(world: &WorldSpec) -> Result<CellKind, EpisodeError> {
     }
 }
 
-/// Prepares the cell `world` describes, drawing from `seed`.
-pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions) -> Result<Box<dyn Cell>, EpisodeError> {
+/// Prepares the cell `world` describes with `pipeline` (the cell's default when `None`),
+/// drawing from `seed`.
+pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions, pipeline: Option<&Pipeline>) -> Result<Box<dyn Cell>, EpisodeError> {
     let kind = cell_kind(&world)?;
+    let default = crate::pipeline::default_for(kind);
+    let pipeline = pipeline.unwrap_or(&default);
+    let wrong = |e: crate::pipeline::PipelineError| EpisodeError::Options(e.to_string());
     if (options.controller.is_some() || options.duration_s.is_some()) && kind != CellKind::MekaConveyor {
         return Err(EpisodeError::Options(format!("--controller and --duration apply to the Meka cell only, not to the {kind} cell of world {:?}", world.name)));
     }
@@ -75,7 +80,7 @@ pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions) -> Resul
     let refuse = |what: &str| EpisodeError::Options(format!("{what} applies to the KR16 cell only, not to the {kind} cell of world {:?}", world.name));
     match kind {
         CellKind::Kr16Stereo => {
-            let mut cell = crate::kr16::Kr16Cell::prepare(world, seed)?;
+            let mut cell = crate::kr16::Kr16Cell::prepare_with(world, seed, pipeline.kr16().map_err(wrong)?, &pipeline.name)?;
             if let Some(parts) = options.parts {
                 cell.episode.parts = parts;
             }
@@ -94,7 +99,7 @@ pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions) -> Resul
             if options.target.is_some() {
                 return Err(refuse("--target"));
             }
-            let mut cell = crate::binpick::BinCell::prepare(world, seed)?;
+            let mut cell = crate::binpick::BinCell::prepare_with(world, seed, pipeline.bin().map_err(wrong)?, &pipeline.name)?;
             if let Some(n) = options.heap_parts {
                 if n == 0 || n > 200 {
                     return Err(EpisodeError::Options(format!("a heap of {n} parts: between 1 and 200")));
@@ -110,7 +115,7 @@ pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions) -> Resul
             if options.target.is_some() {
                 return Err(refuse("--target"));
             }
-            let mut cell = crate::meka::MekaCell::prepare(world, seed)?;
+            let mut cell = crate::meka::MekaCell::prepare_with(world, seed, pipeline.meka().map_err(wrong)?, &pipeline.name)?;
             if let Some(c) = &options.controller {
                 c.parse::<ct_control::TrackerKind>().map_err(|e| EpisodeError::Options(format!("--controller: {e}")))?;
                 cell.episode.controller = c.clone();

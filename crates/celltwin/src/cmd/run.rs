@@ -29,6 +29,10 @@ pub struct RunArgs {
     /// Number of episodes.
     #[arg(long, default_value_t = 10)]
     pub episodes: usize,
+    /// Pipeline file: the cell's tunables (default: the embedded pipelines/<cell>.toml; see
+    /// `celltwin pipeline show CELL`).
+    #[arg(long)]
+    pub pipeline: Option<PathBuf>,
     /// Batch seed (default: the world's own seed).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -90,8 +94,18 @@ pub fn run(args: &RunArgs) -> Result<()> {
         duration_s: args.duration,
     };
     let kind = ct_episode::cell_kind(&spec).with_context(|| origin.clone())?;
-    eprintln!("celltwin: {origin}: preparing the {kind} cell (calibrations, training)");
-    let cell = ct_episode::prepare(spec.clone(), seed, &options).with_context(|| format!("{origin}: cannot prepare the cell"))?;
+    let pipeline = match &args.pipeline {
+        Some(path) => {
+            let p = ct_episode::load_pipeline(path)?;
+            if p.cell() != kind {
+                bail!("{}: a pipeline of the {} cell; {origin} is the {kind} cell", path.display(), p.cell());
+            }
+            p
+        }
+        None => ct_episode::default_pipeline(kind),
+    };
+    eprintln!("celltwin: {origin}: preparing the {kind} cell with pipeline {:?} ({}; calibrations, training)", pipeline.name, pipeline.digest());
+    let cell = ct_episode::prepare(spec.clone(), seed, &options, Some(&pipeline)).with_context(|| format!("{origin}: cannot prepare the cell"))?;
     eprintln!("celltwin: {}", cell.preparation_summary());
     let cell = cell.as_ref();
 

@@ -18,6 +18,7 @@ use serde::{Deserialize, Serialize};
 use super::episode::BinEpisodeConfig;
 use super::training::{FaceModel, calibrate_dfd, train_models};
 use crate::error::EpisodeError;
+use crate::pipeline::{BinPick, BinPipeline};
 
 /// Robot links the cell needs.
 pub const BASE_LINK: &str = "base_link";
@@ -80,11 +81,21 @@ pub struct BinCell {
     pub report: BinPreparation,
     /// What the batch's episodes do.
     pub episode: BinEpisodeConfig,
+    /// The pipeline's pick settings.
+    pub pick: BinPick,
+    /// The pipeline's name, written in every record.
+    pub pipeline_name: String,
 }
 
 impl BinCell {
-    /// Prepares the cell of `world` (calibrations and training), drawing from `seed`.
+    /// Prepares the cell of `world` (calibrations and training) with the default pipeline,
+    /// drawing from `seed`.
     pub fn prepare(world: Arc<WorldSpec>, seed: u64) -> Result<Self, EpisodeError> {
+        Self::prepare_with(world, seed, &BinPipeline::default(), "default")
+    }
+
+    /// Prepares the cell of `world` with `pipeline` (named `name`), drawing from `seed`.
+    pub fn prepare_with(world: Arc<WorldSpec>, seed: u64, pipeline: &BinPipeline, name: &str) -> Result<Self, EpisodeError> {
         let fail = |m: &str| EpisodeError::World { world: world.name.clone(), message: m.to_string() };
         let robot = world.robots.first().ok_or_else(|| fail("no robot"))?;
         let suction = robot.suction.clone().ok_or_else(|| fail("the robot has no [robots.suction] cup: the bin cell picks by vacuum"))?;
@@ -99,7 +110,7 @@ impl BinCell {
         let intrinsics = dfd.intrinsics();
         let chain = Chain::new(&robot.model, BASE_LINK, TCP_LINK)?;
         let ik = Kr16Ik::new(&chain)?;
-        let config = BinPipelineConfig::default();
+        let config = pipeline.perception.clone();
         let mut renderer = Renderer::new();
         let calibration = calibrate_dfd(&world, &sensor, &config, &mut renderer, seed)?;
         let (fit, views) = super::handeye::calibrate(&world, &robot.name, &ik, &sensor, &intrinsics, &calibration, &config, &mut renderer, seed)?;
@@ -134,6 +145,8 @@ impl BinCell {
             home: robot.initial_positions.clone(),
             report,
             episode: BinEpisodeConfig::default(),
+            pick: pipeline.pick.clone(),
+            pipeline_name: name.to_string(),
             sensor,
             world,
         })
@@ -167,7 +180,8 @@ impl crate::cell::Cell for BinCell {
     fn preparation_summary(&self) -> String {
         let r = &self.report;
         format!(
-            "DFD calibrated on {} plate distances; hand-eye from {} marker views: RMS {:.2} mm; {} faces trained ({} database entries)",
+            "pipeline {}; DFD calibrated on {} plate distances; hand-eye from {} marker views: RMS {:.2} mm; {} faces trained ({} database entries)",
+            self.pipeline_name,
             r.dfd_plate_distances_m.len(),
             r.hand_eye_views,
             r.hand_eye_rms_m * 1000.0,
@@ -177,6 +191,8 @@ impl crate::cell::Cell for BinCell {
     }
 
     fn run_episode(&self, index: usize, batch_seed: u64, observer: &mut dyn crate::observer::Observer) -> crate::record::EpisodeRecord {
-        super::episode::run_episode(self, &self.episode, index, batch_seed, observer)
+        let mut record = super::episode::run_episode(self, &self.episode, index, batch_seed, observer);
+        record.pipeline = self.pipeline_name.clone();
+        record
     }
 }

@@ -31,27 +31,13 @@ use crate::record::{Attempt, BinDetail, CellKind, EpisodeDetail, EpisodeRecord, 
 pub struct BinEpisodeConfig {
     /// Parts in the heap (default: the world's `[heap] count`).
     pub parts: Option<usize>,
-    /// Failed attempts in a row after which the cell gives up.
-    pub max_failures_in_a_row: usize,
-    /// Attempts allowed per part in the heap.
-    pub attempts_per_part: f64,
 }
 
 impl Default for BinEpisodeConfig {
     fn default() -> Self {
-        Self { parts: None, max_failures_in_a_row: 4, attempts_per_part: 2.0 }
+        Self { parts: None }
     }
 }
-
-/// The cup's lip must fit inside the face, centred on its centroid, with this much to spare:
-/// a cross's centre square (11.3 mm from its centroid to the notches; the aligned mask
-/// measures 10.9 mm) and a star's inner pentagon (12 mm) take the 10 mm lip. The seal test in
-/// physics decides the rest.
-const LIP_MARGIN_M: f64 = 0.0005;
-
-/// After a failed pick, surfaces within this of where it failed are not tried again until a
-/// pick succeeds, metres.
-const RETRY_ELSEWHERE_M: f64 = 0.02;
 
 /// Pixels of a capture nearer than the bin floor by this much are something in the bin.
 const ABOVE_FLOOR_M: f64 = 0.012;
@@ -97,7 +83,7 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
     record.wall_profile.setup_s = clock.lap();
     let mut drive = Drive::new(world, &cell.robot, cell.ik.chain().clone(), tcp, &["suction_cup"], clock, observer);
     let mut renderer = Renderer::new();
-    let max_attempts = ((detail.parts_at_start as f64 * config.attempts_per_part).ceil() as usize).max(1);
+    let max_attempts = ((detail.parts_at_start as f64 * cell.pick.attempts_per_part).ceil() as usize).max(1);
     let mut failures_in_a_row = 0;
     // Where picks failed since the last success (base frame): the cell tries elsewhere first.
     let mut failed_at: Vec<Vec3> = Vec::new();
@@ -146,7 +132,7 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
         }
         detail.attempts.push(result);
         failures_in_a_row = if failed { failures_in_a_row + 1 } else { 0 };
-        if failures_in_a_row >= config.max_failures_in_a_row {
+        if failures_in_a_row >= cell.pick.max_failures_in_a_row {
             stop_reason = Some(format!("{failures_in_a_row} picks failed in a row"));
             break;
         }
@@ -248,9 +234,9 @@ fn choose(cell: &BinCell, scene: &BinScene, drive: &Drive<'_>, failed_at: &[Vec3
     let q_now = drive.world.joint_state(&cell.robot).ok()?.0;
     let tried = |c: &[f64; 3]| {
         let p = (cell.base_from_camera * ct_types::Point3::from(*c)).coords;
-        failed_at.iter().any(|f| (f - p).norm() < RETRY_ELSEWHERE_M)
+        failed_at.iter().any(|f| (f - p).norm() < cell.pick.retry_elsewhere_m)
     };
-    let fits = |s: &SurfaceResult| s.features.as_ref().is_some_and(|f| f.min_radius_m >= cell.suction.cup_radius_m + LIP_MARGIN_M);
+    let fits = |s: &SurfaceResult| s.features.as_ref().is_some_and(|f| f.min_radius_m >= cell.suction.cup_radius_m + cell.pick.lip_margin_m);
     for part in &scene.parts {
         let key = format!("{}/{}", part.class, part.face);
         let Some(face) = cell.faces.get(&key) else { continue };

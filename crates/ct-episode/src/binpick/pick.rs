@@ -16,20 +16,14 @@ use crate::drive::Drive;
 use crate::kr16::grasp::top_down_grasp;
 use crate::record::{Attempt, Outcome};
 
-/// Approach distance along the surface normal, metres.
-const APPROACH_M: f64 = 0.10;
 /// The cup stops this far short of the surface and the vacuum pulls the part in, metres.
 const STANDOFF_M: f64 = 0.002;
-/// If it has not sealed, it presses this far past the surface, metres.
-const PRESS_M: f64 = 0.004;
 /// Height above the bin's rim and the tray's rim at which the arm travels, metres.
 const CLEAR_M: f64 = 0.12;
 /// Straight moves: fast and slow (the last centimetres to the surface) speeds, acceleration.
 pub(crate) const FAST_MPS: f64 = 0.25;
 pub(crate) const SLOW_MPS: f64 = 0.06;
 const ACCEL_MPS2: f64 = 1.0;
-/// Largest tilt of a surface the cup approaches, degrees.
-const MAX_TILT_DEG: f64 = 35.0;
 
 /// A planned pick.
 #[derive(Clone, Debug)]
@@ -52,9 +46,6 @@ fn tilted_tool(normal: &Vec3, yaw: f64) -> UnitQuat {
     tilt * down
 }
 
-/// Least clearance between the arm (and its tool) and the bin along the planned descent,
-/// metres: the cup may touch the part it picks, nothing may touch the bin.
-const BIN_CLEARANCE_M: f64 = 0.004;
 
 /// The least distance from the arm and tool to the bin, over the descent from `above` to
 /// `grasp` (base frame), with the joints IK gives at a few points of it; `None` if a point of
@@ -79,12 +70,12 @@ fn descent_clearance(cell: &BinCell, world: &ct_physics::SimWorld, above: &Iso3,
 
 /// Plans the pick of `part` (camera frame) from the arm's joints `q_full`; `None` if the
 /// surface is too steep, no IK solution reaches it, or the descent would bring the arm or the
-/// tool within [`BIN_CLEARANCE_M`] of the bin.
+/// tool within the pipeline's `pick.bin_clearance_m` of the bin.
 pub(crate) fn plan_pick(cell: &BinCell, world: &ct_physics::SimWorld, part: &RecognisedPart, face: &FaceModel, q_full: &[f64]) -> Option<PickPlan> {
     let chain = cell.ik.chain();
     let p = cell.base_from_camera * Point3::from(part.centroid_in_camera);
     let n = (cell.base_from_camera.rotation * Vec3::from(part.normal_in_camera)).normalize();
-    if n.z.acos().to_degrees() > MAX_TILT_DEG {
+    if n.z.acos().to_degrees() > cell.pick.max_tilt_deg {
         return None;
     }
     let start = chain.from_full(q_full);
@@ -92,12 +83,12 @@ pub(crate) fn plan_pick(cell: &BinCell, world: &ct_physics::SimWorld, part: &Rec
     for k in 0..12 {
         let r = tilted_tool(&n, std::f64::consts::TAU * f64::from(k) / 12.0);
         let grasp = Iso3::from_parts(na::Translation3::from(p.coords), r);
-        let above = Iso3::from_parts(na::Translation3::from(p.coords + n * APPROACH_M), r);
+        let above = Iso3::from_parts(na::Translation3::from(p.coords + n * cell.pick.approach_m), r);
         let Ok(q_above) = cell.ik.solve_nearest(&above, &start) else { continue };
         if cell.ik.solve_nearest(&grasp, &q_above).is_err() {
             continue;
         }
-        if descent_clearance(cell, world, &above, &grasp, &q_above, q_full).is_none_or(|c| c < BIN_CLEARANCE_M) {
+        if descent_clearance(cell, world, &above, &grasp, &q_above, q_full).is_none_or(|c| c < cell.pick.bin_clearance_m) {
             continue;
         }
         let cost: f64 = q_above.iter().zip(&start).map(|(a, b)| (a - b).powi(2)).sum();
@@ -186,7 +177,7 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
     let n = plan.grasp.rotation * -Vec3::z();
     let p = plan.grasp.translation.vector;
     let rim = (cell.world_from_base.inverse() * cell.bin.world_from_floor * Point3::new(0.0, 0.0, cell.bin.inner_size_m[2])).z;
-    let above = Iso3::from_parts((p + n * APPROACH_M).into(), plan.grasp.rotation);
+    let above = Iso3::from_parts((p + n * cell.pick.approach_m).into(), plan.grasp.rotation);
     let high = Iso3::from_parts(na::Translation3::new(above.translation.x, above.translation.y, above.translation.z.max(rim + CLEAR_M)), plan.grasp.rotation);
     let end = |outcome: Outcome, reason: Option<String>, picked: Option<String>, metrics: BTreeMap<String, f64>, drive: &Drive<'_>| Attempt {
         attempt,
@@ -218,7 +209,7 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
     if let Some(b) = sealed_on(drive) {
         held = Some(b);
     } else {
-        let press = Iso3::from_parts((p - n * PRESS_M).into(), plan.grasp.rotation);
+        let press = Iso3::from_parts((p - n * cell.pick.press_m).into(), plan.grasp.rotation);
         line(&cell.ik, drive, &press, SLOW_MPS)?;
         drive.wait(0.4, |w| w.suction_state(&robot).is_ok_and(|s| s.sealed))?;
         held = held.or(sealed_on(drive));

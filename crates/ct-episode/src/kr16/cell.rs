@@ -17,6 +17,7 @@ use ct_vision::artmap::FuzzyArtmapConfig;
 use ct_vision::depth::DepthBinning;
 use ct_vision::descriptor::{FeatureSet, Kr16Descriptor, PairConfig, describe_pair};
 use ct_vision::factored::FactoredClassifier;
+use ct_vision::voting::VotingArtmap;
 use ct_vision::sfs::LightCalibration;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
@@ -24,6 +25,7 @@ use serde::{Deserialize, Serialize};
 use super::episode::Kr16EpisodeConfig;
 use crate::calibration::{RigidFit, fit_rigid_robust};
 use crate::error::EpisodeError;
+use crate::pipeline::{Kr16Classifier, Kr16Pipeline, Kr16Recognition};
 use crate::placement::{PartSet, place};
 
 /// Robot links the episode needs.
@@ -76,9 +78,8 @@ pub struct Kr16Cell {
     pub world_from_base: Iso3,
     /// Light calibration for shape from shading.
     pub light: LightCalibration,
-    /// The trained classifier: the section from the BOF, the top from the depth histogram,
-    /// each a voting Fuzzy ARTMAP ([`FactoredClassifier`]).
-    pub classifier: FactoredClassifier,
+    /// The trained classifier: the pipeline's choice ([`Kr16Model`]).
+    pub classifier: Kr16Model,
     /// Class index → part kind.
     pub classes: Vec<PartKind>,
     /// Recognition settings.
@@ -89,6 +90,42 @@ pub struct Kr16Cell {
     pub report: PreparationReport,
     /// What the batch's episodes do (parts laid out, part asked for).
     pub episode: Kr16EpisodeConfig,
+    /// The pipeline's settings.
+    pub pipeline: Kr16Pipeline,
+    /// The pipeline's name, written in every record.
+    pub pipeline_name: String,
+}
+
+/// The classifier a KR16 pipeline trains.
+#[derive(Clone, Debug)]
+pub enum Kr16Model {
+    /// Ours: the section from the BOF, the top from the depth histogram.
+    Factored(FactoredClassifier),
+    /// The paper's: one voting Fuzzy ARTMAP on a feature vector.
+    Single {
+        /// The voting networks.
+        net: VotingArtmap,
+        /// The features of its input vector.
+        features: FeatureSet,
+    },
+}
+
+impl Kr16Model {
+    /// The class of `d` and its confidence, or `None` when no class matches.
+    pub fn predict(&self, d: &Kr16Descriptor) -> Result<Option<(usize, f32)>, ct_vision::VisionError> {
+        match self {
+            Kr16Model::Factored(f) => f.predict(d),
+            Kr16Model::Single { net, features } => Ok(net.predict(&d.vector(*features))?.map(|v| (v.class, v.confidence))),
+        }
+    }
+
+    /// Categories of the first voter of each network.
+    pub fn categories(&self) -> Vec<usize> {
+        match self {
+            Kr16Model::Factored(f) => f.categories(),
+            Kr16Model::Single { net, .. } => net.categories(),
+        }
+    }
 }
 
 /// The world with no parts: what calibration and training start from.
@@ -114,8 +151,14 @@ pub(crate) fn render_pair(renderer: &mut Renderer, world: &SimWorld, sensor: &Se
 }
 
 impl Kr16Cell {
-    /// Prepares the cell of `world` (calibrations and training), drawing from `seed`.
+    /// Prepares the cell of `world` (calibrations and training) with the default pipeline,
+    /// drawing from `seed`.
     pub fn prepare(world: Arc<WorldSpec>, seed: u64) -> Result<Self, EpisodeError> {
+        Self::prepare_with(world, seed, &Kr16Pipeline::default(), "default")
+    }
+
+    /// Prepares the cell of `world` with `pipeline` (named `name`), drawing from `seed`.
+    pub fn prepare_with(world: Arc<WorldSpec>, seed: u64, pipeline: &Kr16Pipeline, name: &str) -> Result<Self, EpisodeError> {
         let fail = |m: &str| EpisodeError::World { world: world.name.clone(), message: m.to_string() };
         let robot = world.robots.first().ok_or_else(|| fail("no robot"))?;
         let sensor = world.sensors.iter().find(|s| matches!(s.model, SensorModel::Stereo(_))).cloned().ok_or_else(|| fail("no stereo sensor"))?;
@@ -129,8 +172,8 @@ impl Kr16Cell {
         let light = calibrate_light(&empty, &sensor, &mut renderer, seed)?;
         let (fit, views) = calibrate_hand_eye(&empty, &robot.name, &chain, &ik, &sensor, &mut renderer, seed)?;
         let classes: Vec<PartKind> = PartKind::WORKPIECES.to_vec();
-        let pair_config = pair_config(&sensor);
-        let (classifier, samples) = train(&empty, &sensor, &mut renderer, &light, &pair_config, &classes, seed)?;
+        let pair_config = pair_config(&sensor, &pipeline.recognition);
+        let (classifier, samples) = train(&empty, &sensor, &mut renderer, &light, &pair_config, &pipeline.recognition, &classes, seed)?;
         // Scored only: how far the estimate is from the truth.
         let world_from_camera = match &sensor.mount {
             ct_types::sensor::Mount::World => sensor.mount_from_sensor,
@@ -162,6 +205,8 @@ impl Kr16Cell {
             sensor,
             world,
             episode: Kr16EpisodeConfig::default(),
+            pipeline: pipeline.clone(),
+            pipeline_name: name.to_string(),
         })
     }
 
@@ -187,16 +232,23 @@ impl crate::cell::Cell for Kr16Cell {
     fn preparation_summary(&self) -> String {
         let r = &self.report;
         format!(
-            "hand-eye from {} marker views: RMS {:.2} mm; classifier (section by BOF, top by depth): {:?} categories from {} views",
+            "pipeline {}; hand-eye from {} marker views: RMS {:.2} mm; classifier ({}): {:?} categories from {} views",
+            self.pipeline_name,
             r.hand_eye_views,
             r.hand_eye_rms_m * 1000.0,
+            match &self.classifier {
+                Kr16Model::Factored(_) => "section by BOF, top by depth".to_string(),
+                Kr16Model::Single { .. } => format!("one network on {}", self.pipeline.recognition.features),
+            },
             r.categories,
             r.training_samples
         )
     }
 
     fn run_episode(&self, index: usize, batch_seed: u64, observer: &mut dyn crate::observer::Observer) -> crate::record::EpisodeRecord {
-        super::episode::run_episode(self, &self.episode, index, batch_seed, observer)
+        let mut record = super::episode::run_episode(self, &self.episode, index, batch_seed, observer);
+        record.pipeline = self.pipeline_name.clone();
+        record
     }
 }
 
@@ -208,11 +260,12 @@ pub const DEPTH_BINNING: DepthBinning = DepthBinning::HeightAboveLocalPlane { ma
 /// Recognition settings for this camera: block matching over the depth range of the table,
 /// segmentation joined by what rises above the table ([`ct_vision::support`]), and depth
 /// histograms binned by [`DEPTH_BINNING`] (as the recognition experiment).
-pub fn pair_config(sensor: &SensorConfig) -> PairConfig {
-    let mut config = PairConfig { support: Some(ct_vision::support::SupportConfig::default()), ..PairConfig::default() };
+pub fn pair_config(sensor: &SensorConfig, recognition: &Kr16Recognition) -> PairConfig {
+    let mut config = PairConfig { support: recognition.support.then(ct_vision::support::SupportConfig::default), ..PairConfig::default() };
+    config.segment.min_area_px = recognition.min_area_px;
     config.descriptor.depth.binning = DEPTH_BINNING;
     if let SensorModel::Stereo(s) = &sensor.model {
-        config.stereo = ct_vision::stereo::StereoMatchConfig::for_depth_range(&s.calibration(), 0.45, 1.2);
+        config.stereo = ct_vision::stereo::StereoMatchConfig::for_depth_range(&s.calibration(), recognition.near_m, recognition.far_m);
     }
     config
 }
@@ -293,20 +346,28 @@ fn train(
     renderer: &mut Renderer,
     light: &LightCalibration,
     config: &PairConfig,
+    recognition: &Kr16Recognition,
     classes: &[PartKind],
     seed: u64,
-) -> Result<(FactoredClassifier, usize), EpisodeError> {
+) -> Result<(Kr16Model, usize), EpisodeError> {
     let views = training_views(empty, sensor, renderer, light, config, classes, seed)?;
     if views.len() < classes.len() {
         return Err(EpisodeError::Vision(format!("only {} training views gave a descriptor", views.len())));
     }
     let samples: Vec<(&Kr16Descriptor, usize)> = views.iter().map(|v| (&v.descriptor, v.class)).collect();
-    let classifier = train_factored(FuzzyArtmapConfig::paper(), VOTERS, classes, &samples, seed)?;
+    let classifier = match recognition.classifier {
+        Kr16Classifier::Factored => Kr16Model::Factored(train_factored(recognition.artmap, recognition.voters, classes, &samples, seed)?),
+        Kr16Classifier::Single => {
+            let features = recognition.feature_set().map_err(EpisodeError::Options)?;
+            let vectors: Vec<(Vec<f32>, usize)> = samples.iter().map(|(d, c)| (d.vector(features), *c)).collect();
+            let len = vectors.first().map(|v| v.0.len()).unwrap_or(0);
+            let net = VotingArtmap::train(recognition.artmap, len, &vectors, recognition.voters, seed).map_err(|e| EpisodeError::Vision(e.to_string()))?;
+            Kr16Model::Single { net, features }
+        }
+    };
     Ok((classifier, samples.len()))
 }
 
-/// Networks per attribute of the cell's classifier, voting over shuffled training orders.
-pub const VOTERS: usize = 5;
 
 /// A factored classifier of `classes` (KR16 workpieces): the section from the BOF, the top
 /// from the depth histogram, with each workpiece's section and top from the part catalog.

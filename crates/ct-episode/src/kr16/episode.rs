@@ -36,21 +36,10 @@ impl Default for Kr16EpisodeConfig {
     }
 }
 
-/// Height above the grasp of the approach point, metres.
-const APPROACH_M: f64 = 0.12;
-/// Lift after the grasp, metres.
-const LIFT_M: f64 = 0.15;
-/// A part counts as lifted this high above where it lay, metres.
+/// A part counts as lifted this high above where it lay, metres (scoring, not the pipeline).
 const LIFTED_M: f64 = 0.10;
 /// Holding time, seconds.
 const HOLD_S: f64 = 2.0;
-/// Gripper closing speed and force per finger (the URDF's effort limit is 80 N; at 40 N the
-/// pads let crosses and triangles slip during the lift).
-const CLOSE_SPEED_MPS: f64 = 0.05;
-const GRIP_FORCE_N: f64 = 70.0;
-/// Tool speed and acceleration of straight moves.
-const LINE_SPEED_MPS: f64 = 0.15;
-const LINE_ACCEL_MPS2: f64 = 0.6;
 
 /// Runs episode `index` of a batch seeded with `seed`.
 pub fn run_episode(cell: &Kr16Cell, config: &Kr16EpisodeConfig, index: usize, seed: u64, observer: &mut dyn Observer) -> EpisodeRecord {
@@ -188,7 +177,7 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     let mut best: Option<(Iso3, [f64; 6], f64)> = None;
     for sign in [1.0, -1.0] {
         let grasp = top_down_grasp(&grasp_point, &(closing * sign));
-        let above = Iso3::translation(0.0, 0.0, APPROACH_M) * grasp;
+        let above = Iso3::translation(0.0, 0.0, cell.pipeline.grasp.approach_m) * grasp;
         if let Ok(q) = cell.ik.solve_nearest(&above, &start) {
             let cost: f64 = q.iter().zip(&start).map(|(a, b)| (a - b).powi(2)).sum();
             if best.as_ref().is_none_or(|b| cost < b.2) {
@@ -199,17 +188,17 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     let Some((grasp, q_above, _)) = best else {
         return stop(record, &world, Outcome::Unreachable, "no IK solution above the part".into());
     };
-    let above = Iso3::translation(0.0, 0.0, APPROACH_M) * grasp;
-    let lifted = Iso3::translation(0.0, 0.0, LIFT_M) * grasp;
+    let above = Iso3::translation(0.0, 0.0, cell.pipeline.grasp.approach_m) * grasp;
+    let lifted = Iso3::translation(0.0, 0.0, cell.pipeline.grasp.lift_m) * grasp;
     let vmax: Vec<f64> = chain.joints.iter().map(|j| 0.8 * j.velocity).collect();
     let amax: Vec<f64> = chain.joints.iter().map(|j| 0.8 * j.acceleration).collect();
     let approach = JointTrajectory::plan(&start, &q_above, &vmax, &amax);
     let solve = |pose: &Iso3, prev: &[f64]| cell.ik.solve_nearest(pose, prev).map(|q| q.to_vec());
-    let Ok(descend) = cartesian_line(&chain, &above, &grasp, &q_above, 0.005, LINE_SPEED_MPS, LINE_ACCEL_MPS2, solve) else {
+    let Ok(descend) = cartesian_line(&chain, &above, &grasp, &q_above, 0.005, cell.pipeline.grasp.line_speed_mps, cell.pipeline.grasp.line_accel_mps2, solve) else {
         return stop(record, &world, Outcome::Unreachable, "the straight descent onto the part is not reachable".into());
     };
     let q_grasp: Vec<f64> = descend.trajectory.end().map(<[f64]>::to_vec).unwrap_or_default();
-    let Ok(lift) = cartesian_line(&chain, &grasp, &lifted, &q_grasp, 0.005, LINE_SPEED_MPS, LINE_ACCEL_MPS2, solve) else {
+    let Ok(lift) = cartesian_line(&chain, &grasp, &lifted, &q_grasp, 0.005, cell.pipeline.grasp.line_speed_mps, cell.pipeline.grasp.line_accel_mps2, solve) else {
         return stop(record, &world, Outcome::Unreachable, "the straight lift is not reachable".into());
     };
     let world_path: Vec<Point3> = std::iter::once(cell.world_from_base * Point3::from(chain.forward(&start).translation.vector))
@@ -230,7 +219,7 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     let traj = &descend.trajectory;
     drive.follow(traj.duration_s(), &|t| traj.sample(t).0)?;
     // Close on the part with the force limit; wait until the fingers stop.
-    drive.world.command_joint(&robot, FINGER_JOINT, JointCommand::Push { velocity: -CLOSE_SPEED_MPS, effort: GRIP_FORCE_N }).map_err(|e| e.to_string())?;
+    drive.world.command_joint(&robot, FINGER_JOINT, JointCommand::Push { velocity: -cell.pipeline.grasp.close_speed_mps, effort: cell.pipeline.grasp.grip_force_n }).map_err(|e| e.to_string())?;
     let t_close = drive.world.time_s();
     let dt = drive.world.timestep_s();
     let mut still = 0.0;

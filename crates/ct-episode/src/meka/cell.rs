@@ -16,7 +16,9 @@ use ct_vision_tof::classifier::TargetClassifier;
 use ct_vision_tof::mlp::TrainConfig;
 use ct_vision_tof::training::{InstanceLabel, RegionLabel, TrainingLabels, training_samples};
 use ct_vision_tof::marker::locate_marker;
-use ct_vision_tof::{TofCalibration, TofFrame, TofPipeline, TofPipelineConfig};
+use ct_vision_tof::{TofCalibration, TofFrame, TofPipeline};
+
+use crate::pipeline::MekaPipeline;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
@@ -87,6 +89,8 @@ pub struct MekaCell {
     pub report: MekaPreparation,
     /// What the batch's episodes do.
     pub episode: MekaEpisodeConfig,
+    /// The pipeline's name, written in every record.
+    pub pipeline_name: String,
 }
 
 /// A ToF frame of `sensor` in `world` now, and its ground truth.
@@ -118,15 +122,20 @@ pub fn arm_model(model: &RobotModel, home: &[f64]) -> Result<ArmModel, EpisodeEr
 }
 
 impl MekaCell {
-    /// Prepares the cell of `world`, drawing from `seed`.
+    /// Prepares the cell of `world` with the default pipeline, drawing from `seed`.
     pub fn prepare(world: Arc<WorldSpec>, seed: u64) -> Result<Self, EpisodeError> {
+        Self::prepare_with(world, seed, &MekaPipeline::default(), "default")
+    }
+
+    /// Prepares the cell of `world` with `pipeline` (named `name`), drawing from `seed`.
+    pub fn prepare_with(world: Arc<WorldSpec>, seed: u64, settings: &MekaPipeline, name: &str) -> Result<Self, EpisodeError> {
         let fail = |m: &str| EpisodeError::World { world: world.name.clone(), message: m.to_string() };
         let robot = world.robots.first().ok_or_else(|| fail("no robot"))?;
         let sensor = world.sensors.iter().find(|s| matches!(s.model, SensorModel::Tof(_))).cloned().ok_or_else(|| fail("no time-of-flight sensor"))?;
         let SensorModel::Tof(tof) = &sensor.model else { return Err(fail("no time-of-flight sensor")) };
         let belt = world.conveyors.first().cloned().ok_or_else(|| fail("no conveyor"))?;
         let calibration = TofCalibration { intrinsics: tof.intrinsics(), ambiguity_range_m: tof.ambiguity_range_m() };
-        let config = TofPipelineConfig::meka_conveyor();
+        let config = settings.perception;
         let bare = TofPipeline::new(&calibration, &config, None).map_err(|e| EpisodeError::Vision(e.to_string()))?;
         let home = robot.initial_positions.clone();
         let arm = arm_model(&robot.model, &home)?;
@@ -163,7 +172,8 @@ impl MekaCell {
             belt,
             home,
             report,
-            episode: MekaEpisodeConfig::default(),
+            episode: MekaEpisodeConfig::from_pipeline(settings),
+            pipeline_name: name.to_string(),
             world,
         })
     }
@@ -300,7 +310,8 @@ impl crate::cell::Cell for MekaCell {
     fn preparation_summary(&self) -> String {
         let r = &self.report;
         format!(
-            "ToF-to-robot calibration from {} views of the palm's sphere: RMS {:.2} mm; MLP trained on {} target and {} other regions from {} frames (MSE {:.3} after {} epochs); controller {}",
+            "pipeline {}; ToF-to-robot calibration from {} views of the palm's sphere: RMS {:.2} mm; MLP trained on {} target and {} other regions from {} frames (MSE {:.3} after {} epochs); controller {}",
+            self.pipeline_name,
             r.calibration_views,
             r.calibration_rms_m * 1000.0,
             r.training_samples[0],
@@ -313,6 +324,8 @@ impl crate::cell::Cell for MekaCell {
     }
 
     fn run_episode(&self, index: usize, batch_seed: u64, observer: &mut dyn crate::observer::Observer) -> crate::record::EpisodeRecord {
-        super::episode::run_episode(self, &self.episode, index, batch_seed, observer)
+        let mut record = super::episode::run_episode(self, &self.episode, index, batch_seed, observer);
+        record.pipeline = self.pipeline_name.clone();
+        record
     }
 }

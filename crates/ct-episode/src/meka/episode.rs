@@ -8,7 +8,7 @@
 
 use std::collections::BTreeMap;
 
-use ct_control::{BoxObstacle, IkTrackerConfig, MpcConfig, Tracker, make_tracker};
+use ct_control::{BoxObstacle, IkTrackerConfig, Tracker, make_tracker};
 use ct_physics::{BodyFilter, JointCommand, LinkFilter, SimWorld};
 use ct_render::Renderer;
 use ct_types::{BodyClass, InstanceId, Iso3, PartKind, Point3, UnitQuat, Vec3, na};
@@ -18,6 +18,7 @@ use serde::{Deserialize, Serialize};
 use super::cell::{ARM_ROOT_LINK, MekaCell, TCP_LINK, tof_frame};
 use super::track::Track;
 use crate::clock::Lap;
+use crate::pipeline::{MekaPipeline, MpcTuning};
 use crate::contacts::Collisions;
 use crate::observer::{Boxes3D, ImageLayer, Observer};
 use crate::record::{CellKind, EpisodeDetail, EpisodeRecord, Outcome, TrackingDetail};
@@ -39,11 +40,30 @@ pub struct MekaEpisodeConfig {
     pub margin_m: f64,
     /// Farthest stand-off point from the shoulder the cell tracks, metres (the arm's reach).
     pub reach_m: f64,
+    /// The MPC's horizon and weights.
+    pub mpc: MpcTuning,
 }
 
 impl Default for MekaEpisodeConfig {
     fn default() -> Self {
-        Self { duration_s: 30.0, controller: "mpc".into(), frame_hz: 10.0, latency_s: 0.1, standoff_m: 0.10, margin_m: 0.03, reach_m: 0.70 }
+        Self::from_pipeline(&MekaPipeline::default())
+    }
+}
+
+impl MekaEpisodeConfig {
+    /// Episodes of 30 s run as `pipeline` says.
+    pub fn from_pipeline(pipeline: &MekaPipeline) -> Self {
+        let t = &pipeline.tracking;
+        Self {
+            duration_s: 30.0,
+            controller: t.controller.clone(),
+            frame_hz: t.frame_hz,
+            latency_s: t.latency_s,
+            standoff_m: t.standoff_m,
+            margin_m: t.margin_m,
+            reach_m: t.reach_m,
+            mpc: pipeline.mpc.clone(),
+        }
     }
 }
 
@@ -108,7 +128,7 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
     let robot = cell.robot.clone();
     let model = cell.model.clone();
     let tcp = model.link_index(TCP_LINK).ok_or("no hand_tcp link")?;
-    let mut tracker: Box<dyn Tracker> = make_tracker(&config.controller, cell.arm.clone(), MpcConfig { margin_m: config.margin_m, ..MpcConfig::default() }, IkTrackerConfig::default()).map_err(|e| e.to_string())?;
+    let mut tracker: Box<dyn Tracker> = make_tracker(&config.controller, cell.arm.clone(), config.mpc.config(config.margin_m), IkTrackerConfig::default()).map_err(|e| e.to_string())?;
     let chain = cell.arm.chain.clone();
     let period = tracker.period_s();
     let dt = world.timestep_s();

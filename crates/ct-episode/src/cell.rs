@@ -43,6 +43,8 @@ pub struct CellOptions {
     pub controller: Option<String>,
     /// Meka: the episode's simulated duration, seconds (default 30).
     pub duration_s: Option<f64>,
+    /// Every cell: the conditions episodes are drawn under (default nominal).
+    pub conditions: Option<crate::conditions::ConditionSet>,
 }
 
 /// The cell a world describes, from its sensor: a stereo pair is the KR16 cell, a
@@ -90,6 +92,9 @@ pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions, pipeline
                 }
                 cell.episode.target = Some(target);
             }
+            if let Some(c) = &options.conditions {
+                cell.conditions = c.clone();
+            }
             Ok(Box::new(cell))
         }
         CellKind::BinPicking => {
@@ -105,6 +110,9 @@ pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions, pipeline
                     return Err(EpisodeError::Options(format!("a heap of {n} parts: between 1 and 200")));
                 }
                 cell.episode.parts = Some(n);
+            }
+            if let Some(c) = &options.conditions {
+                cell.conditions = c.clone();
             }
             Ok(Box::new(cell))
         }
@@ -125,6 +133,9 @@ pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions, pipeline
                     return Err(EpisodeError::Options(format!("--duration {d}: seconds in (0, 3600]")));
                 }
                 cell.episode.duration_s = d;
+            }
+            if let Some(c) = &options.conditions {
+                cell.conditions = c.clone();
             }
             Ok(Box::new(cell))
         }

@@ -104,6 +104,9 @@ pub struct EpisodeRecord {
     /// The named set of perturbed conditions its world was drawn under.
     #[serde(default = "default_condition_set")]
     pub condition_set: String,
+    /// The values its conditions drew, by name (empty under `nominal`).
+    #[serde(default)]
+    pub conditions: BTreeMap<String, f64>,
     /// The task, e.g. `pick rounded_square`.
     pub task: String,
     /// Whether the episode succeeded.
@@ -150,6 +153,7 @@ impl EpisodeRecord {
             cell,
             pipeline: default_pipeline(),
             condition_set: default_condition_set(),
+            conditions: BTreeMap::new(),
             task: String::new(),
             success: false,
             outcome: Outcome::Error,

@@ -33,6 +33,10 @@ pub struct RunArgs {
     /// `celltwin pipeline show CELL`).
     #[arg(long)]
     pub pipeline: Option<PathBuf>,
+    /// Conditions episodes are drawn under: nominal (default), paper-table-3, shop-floor, or
+    /// a TOML file defining a set (see ct_episode::conditions::ConditionSet).
+    #[arg(long)]
+    pub conditions: Option<String>,
     /// Batch seed (default: the world's own seed).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -92,6 +96,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         heap_parts: args.heap_parts,
         controller: args.controller.clone(),
         duration_s: args.duration,
+        conditions: args.conditions.as_deref().map(ct_episode::ConditionSet::resolve).transpose().map_err(|e| anyhow::anyhow!("--conditions {e}"))?,
     };
     let kind = ct_episode::cell_kind(&spec).with_context(|| origin.clone())?;
     let pipeline = match &args.pipeline {
@@ -104,7 +109,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         }
         None => ct_episode::default_pipeline(kind),
     };
-    eprintln!("celltwin: {origin}: preparing the {kind} cell with pipeline {:?} ({}; calibrations, training)", pipeline.name, pipeline.digest());
+    let condition_set = options.conditions.as_ref().map(|c| c.name.as_str()).unwrap_or("nominal");
+    eprintln!("celltwin: {origin}: preparing the {kind} cell with pipeline {:?} ({}; calibrations, training), episodes under conditions {condition_set:?}", pipeline.name, pipeline.digest());
     let cell = ct_episode::prepare(spec.clone(), seed, &options, Some(&pipeline)).with_context(|| format!("{origin}: cannot prepare the cell"))?;
     eprintln!("celltwin: {}", cell.preparation_summary());
     let cell = cell.as_ref();

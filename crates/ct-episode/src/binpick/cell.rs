@@ -85,6 +85,8 @@ pub struct BinCell {
     pub pick: BinPick,
     /// The pipeline's name, written in every record.
     pub pipeline_name: String,
+    /// The conditions episodes are drawn under (nominal unless a batch says otherwise).
+    pub conditions: crate::conditions::ConditionSet,
 }
 
 impl BinCell {
@@ -147,6 +149,7 @@ impl BinCell {
             episode: BinEpisodeConfig::default(),
             pick: pipeline.pick.clone(),
             pipeline_name: name.to_string(),
+            conditions: crate::conditions::ConditionSet::default(),
             sensor,
             world,
         })
@@ -191,8 +194,18 @@ impl crate::cell::Cell for BinCell {
     }
 
     fn run_episode(&self, index: usize, batch_seed: u64, observer: &mut dyn crate::observer::Observer) -> crate::record::EpisodeRecord {
-        let mut record = super::episode::run_episode(self, &self.episode, index, batch_seed, observer);
+        let mut record = crate::conditions::run_under(self, &self.conditions, index, batch_seed, |cell| super::episode::run_episode(cell, &cell.episode, index, batch_seed, observer));
         record.pipeline = self.pipeline_name.clone();
         record
+    }
+}
+
+impl crate::conditions::UnderConditions for BinCell {
+    fn cell_kind(&self) -> crate::record::CellKind {
+        crate::record::CellKind::BinPicking
+    }
+
+    fn parts_mut(&mut self) -> (&mut Arc<WorldSpec>, &mut SensorConfig, &mut Iso3) {
+        (&mut self.world, &mut self.sensor, &mut self.base_from_camera)
     }
 }

@@ -94,6 +94,8 @@ pub struct Kr16Cell {
     pub pipeline: Kr16Pipeline,
     /// The pipeline's name, written in every record.
     pub pipeline_name: String,
+    /// The conditions episodes are drawn under (nominal unless a batch says otherwise).
+    pub conditions: crate::conditions::ConditionSet,
 }
 
 /// The classifier a KR16 pipeline trains.
@@ -207,6 +209,7 @@ impl Kr16Cell {
             episode: Kr16EpisodeConfig::default(),
             pipeline: pipeline.clone(),
             pipeline_name: name.to_string(),
+            conditions: crate::conditions::ConditionSet::default(),
         })
     }
 
@@ -246,7 +249,7 @@ impl crate::cell::Cell for Kr16Cell {
     }
 
     fn run_episode(&self, index: usize, batch_seed: u64, observer: &mut dyn crate::observer::Observer) -> crate::record::EpisodeRecord {
-        let mut record = super::episode::run_episode(self, &self.episode, index, batch_seed, observer);
+        let mut record = crate::conditions::run_under(self, &self.conditions, index, batch_seed, |cell| super::episode::run_episode(cell, &cell.episode, index, batch_seed, observer));
         record.pipeline = self.pipeline_name.clone();
         record
     }
@@ -445,4 +448,14 @@ pub(crate) fn training_pairs(empty: &Arc<WorldSpec>, sensor: &SensorConfig, rend
         }
     }
     Ok(pairs)
+}
+
+impl crate::conditions::UnderConditions for Kr16Cell {
+    fn cell_kind(&self) -> crate::record::CellKind {
+        crate::record::CellKind::Kr16Stereo
+    }
+
+    fn parts_mut(&mut self) -> (&mut Arc<WorldSpec>, &mut SensorConfig, &mut Iso3) {
+        (&mut self.world, &mut self.sensor, &mut self.base_from_camera)
+    }
 }

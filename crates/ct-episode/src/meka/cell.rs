@@ -91,6 +91,8 @@ pub struct MekaCell {
     pub episode: MekaEpisodeConfig,
     /// The pipeline's name, written in every record.
     pub pipeline_name: String,
+    /// The conditions episodes are drawn under (nominal unless a batch says otherwise).
+    pub conditions: crate::conditions::ConditionSet,
 }
 
 /// A ToF frame of `sensor` in `world` now, and its ground truth.
@@ -174,6 +176,7 @@ impl MekaCell {
             report,
             episode: MekaEpisodeConfig::from_pipeline(settings),
             pipeline_name: name.to_string(),
+            conditions: crate::conditions::ConditionSet::default(),
             world,
         })
     }
@@ -324,8 +327,18 @@ impl crate::cell::Cell for MekaCell {
     }
 
     fn run_episode(&self, index: usize, batch_seed: u64, observer: &mut dyn crate::observer::Observer) -> crate::record::EpisodeRecord {
-        let mut record = super::episode::run_episode(self, &self.episode, index, batch_seed, observer);
+        let mut record = crate::conditions::run_under(self, &self.conditions, index, batch_seed, |cell| super::episode::run_episode(cell, &cell.episode, index, batch_seed, observer));
         record.pipeline = self.pipeline_name.clone();
         record
+    }
+}
+
+impl crate::conditions::UnderConditions for MekaCell {
+    fn cell_kind(&self) -> crate::record::CellKind {
+        crate::record::CellKind::MekaConveyor
+    }
+
+    fn parts_mut(&mut self) -> (&mut Arc<WorldSpec>, &mut SensorConfig, &mut Iso3) {
+        (&mut self.world, &mut self.sensor, &mut self.base_from_camera)
     }
 }

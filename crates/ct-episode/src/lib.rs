@@ -43,6 +43,7 @@ pub mod observer;
 pub mod pipeline;
 pub mod placement;
 pub mod record;
+pub mod seeds;
 pub mod stats;
 pub mod summary;
 
@@ -55,4 +56,5 @@ pub use observer::{Boxes3D, ImageLayer, NoObserver, Observer, Overlay2D};
 pub use pipeline::{Pipeline, PipelineError, default_for as default_pipeline, load_pipeline};
 pub use placement::PartSet;
 pub use record::{Attempt, BinDetail, CellKind, EpisodeDetail, EpisodeRecord, Outcome, PickDetail, TrackingDetail, WallProfile};
+pub use seeds::{SeedRole, seed_role};
 pub use summary::{MetricSummary, Summary};

@@ -6,7 +6,12 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::record::{EpisodeRecord, WallProfile};
+use crate::seeds::{SeedRole, seed_role};
 use crate::stats::wilson_95;
+
+fn development() -> SeedRole {
+    SeedRole::Development
+}
 
 /// How one named metric spread over a batch.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -30,6 +35,15 @@ pub struct Summary {
     pub world: String,
     /// Batch seed.
     pub seed: u64,
+    /// Whether the seed is a development or an evaluation seed ([`crate::seeds`]).
+    #[serde(default = "development")]
+    pub seed_role: SeedRole,
+    /// The pipelines the episodes ran with (one, unless records of several were summarised).
+    #[serde(default)]
+    pub pipelines: Vec<String>,
+    /// The condition sets the episodes were drawn under.
+    #[serde(default)]
+    pub condition_sets: Vec<String>,
     /// Episodes run.
     pub episodes: usize,
     /// Successful episodes.
@@ -85,9 +99,16 @@ impl Summary {
         for m in metrics.values_mut() {
             m.mean = m.sum / m.count as f64;
         }
+        let set = |f: fn(&EpisodeRecord) -> &String| -> Vec<String> {
+            let s: std::collections::BTreeSet<String> = ordered.iter().map(|r| f(r).clone()).collect();
+            s.into_iter().collect()
+        };
         Summary {
             world: world.to_string(),
             seed,
+            seed_role: seed_role(seed),
+            pipelines: set(|r| &r.pipeline),
+            condition_sets: set(|r| &r.condition_set),
             episodes: n,
             successes,
             success_rate: if n > 0 { successes as f64 / n as f64 } else { 0.0 },
@@ -113,7 +134,8 @@ impl Summary {
         let mut s = String::new();
         use std::fmt::Write as _;
         let _ = writeln!(s, "world        {}", self.world);
-        let _ = writeln!(s, "episodes     {} (seed {})", self.episodes, self.seed);
+        let _ = writeln!(s, "episodes     {} (seed {}, a {} seed)", self.episodes, self.seed, self.seed_role);
+        let _ = writeln!(s, "pipeline     {}; conditions {}", self.pipelines.join(", "), self.condition_sets.join(", "));
         let _ = writeln!(
             s,
             "success      {}/{} = {:.1} % (95 % CI {:.1}–{:.1} %)",

@@ -37,9 +37,13 @@ pub struct RunArgs {
     /// a TOML file defining a set (see ct_episode::conditions::ConditionSet).
     #[arg(long)]
     pub conditions: Option<String>,
-    /// Batch seed (default: the world's own seed).
+    /// Batch seed (default: the world's own seed, a development seed).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Refuse a development seed: this batch is for a report or a gate (evaluation seeds are
+    /// 50000-999999; see ct_episode::seeds).
+    #[arg(long)]
+    pub evaluation: bool,
     /// Output directory for episodes.jsonl, summary.json and the recording.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
@@ -80,6 +84,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
     }
     let target = args.target.as_deref().map(str::parse::<PartKind>).transpose().context("--target")?;
     let seed = args.seed.unwrap_or(spec.seed);
+    if args.evaluation && ct_episode::seed_role(seed) != ct_episode::SeedRole::Evaluation {
+        bail!("--evaluation: seed {seed} is a development seed (evaluation seeds are {}-{}, not among those looked at while tuning)", ct_episode::seeds::EVALUATION_MIN, ct_episode::seeds::EVALUATION_MAX);
+    }
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     if threads == 0 {
         bail!("--threads must be at least 1");

@@ -26,6 +26,7 @@
 //!   training — once per batch.
 //! - [`kr16::run_episode`]: one episode → [`EpisodeRecord`].
 //! - [`run_batch`]: many episodes on a thread pool, results independent of the threads.
+//! - [`Shard`]: the slice of a batch one job of a job array runs (`k % N == I`).
 //! - [`Summary`]: success rate with its 95 % interval, outcomes, failure reasons.
 
 pub mod batch;
@@ -41,6 +42,7 @@ pub mod meka;
 pub mod observer;
 pub mod placement;
 pub mod record;
+pub mod shard;
 pub mod stats;
 pub mod summary;
 
@@ -51,4 +53,5 @@ pub use error::EpisodeError;
 pub use observer::{Boxes3D, ImageLayer, NoObserver, Observer, Overlay2D};
 pub use placement::PartSet;
 pub use record::{Attempt, BinDetail, CellKind, EpisodeDetail, EpisodeRecord, Outcome, PickDetail, TrackingDetail, WallProfile};
+pub use shard::{Shard, ShardError};
 pub use summary::{MetricSummary, Summary};

@@ -13,6 +13,7 @@
 //!   [`Recorder::log_scalar`], [`Recorder::log_text`] for the rest.
 //! - [`write_rrd`]: several in-memory recordings into one `.rrd` file, in the given order.
 //! - [`read_rrd`]: a file's recordings, entities, chunk counts and sim-time span.
+//! - [`merge_rrd`]: the recordings of several files (a batch's shards) as one, in episode order.
 //!
 //! # Entity layout
 //! `world/bodies/<body name>` (robot links are `world/bodies/<robot>/<link>`) carry a
@@ -22,11 +23,13 @@
 
 mod episode_observer;
 pub mod inspect;
+mod merge;
 
 use std::collections::BTreeSet;
 
 pub use episode_observer::EpisodeRecorder;
 pub use inspect::{RrdContents, read_rrd};
+pub use merge::merge_rrd;
 
 use ct_types::{CameraIntrinsics, DepthImage, GrayImage, Iso3, Point3, SceneSnapshot, Shape};
 use rerun::RecordingStream;
@@ -269,9 +272,15 @@ impl Recorder {
 
 /// Writes in-memory recordings to `path` as one `.rrd` file, in the order given.
 pub fn write_rrd(path: &std::path::Path, recordings: &[rerun::sink::MemorySinkStorage]) -> Result<(), RecorderError> {
-    let refs: Vec<&rerun::sink::MemorySinkStorage> = recordings.iter().collect();
-    let bytes = rerun::sink::MemorySinkStorage::concat_memory_sinks_as_bytes(&refs).map_err(rr_err)?;
+    let bytes = rrd_bytes(recordings)?;
     std::fs::write(path, bytes).map_err(|e| RecorderError::Write { path: path.display().to_string(), message: e.to_string() })
+}
+
+/// In-memory recordings as the bytes of one `.rrd` file, in the order given (for callers
+/// that write the file themselves, e.g. atomically).
+pub fn rrd_bytes(recordings: &[rerun::sink::MemorySinkStorage]) -> Result<Vec<u8>, RecorderError> {
+    let refs: Vec<&rerun::sink::MemorySinkStorage> = recordings.iter().collect();
+    rerun::sink::MemorySinkStorage::concat_memory_sinks_as_bytes(&refs).map_err(rr_err)
 }
 
 /// Re-export of the storage type, so callers need not depend on `rerun`.

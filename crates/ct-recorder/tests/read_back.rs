@@ -78,3 +78,39 @@ fn recordings_read_back_with_their_entities() {
     assert_ne!(contents.recordings[0].recording_id, contents.recordings[1].recording_id);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn merged_files_hold_every_recording_in_the_given_order() {
+    let dir = std::env::temp_dir().join(format!("ct-recorder-merge-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    // Two "shards" of four episodes, strided as a batch's shards are: 0 and 2, then 1 and 3.
+    let shard = |episodes: &[usize], name: &str| {
+        let storages: Vec<_> = episodes
+            .iter()
+            .map(|k| {
+                let rec = Recorder::in_memory("celltwin-test", &format!("w-seed1-episode{k:03}")).expect("recorder");
+                rec.set_time(0.1 * *k as f64);
+                rec.log_scalar("scores/episode", *k as f64).expect("scalar");
+                rec.finish().expect("flush").expect("in memory")
+            })
+            .collect();
+        let path = dir.join(name);
+        write_rrd(&path, &storages).expect("written");
+        path
+    };
+    let a = shard(&[0, 2], "a.rrd");
+    let b = shard(&[1, 3], "b.rrd");
+    let episode = |id: &str| id.rsplit("episode").next().and_then(|k| k.parse().ok()).unwrap_or(usize::MAX);
+    let merged = dir.join("merged.rrd");
+    std::fs::write(&merged, ct_recorder::merge_rrd(&[a.as_path(), b.as_path()], episode).expect("merges")).expect("written");
+    let contents = read_rrd(&merged).expect("reads back");
+    let ids: Vec<&str> = contents.recordings.iter().map(|r| r.recording_id.as_str()).collect();
+    assert_eq!(ids, ["w-seed1-episode000", "w-seed1-episode001", "w-seed1-episode002", "w-seed1-episode003"]);
+    for (k, r) in contents.recordings.iter().enumerate() {
+        assert_eq!(r.sim_time_s, Some((0.1 * k as f64, 0.1 * k as f64)), "{}", r.recording_id);
+        assert!(r.entities.contains_key("scores/episode"), "{:?}", r.entities.keys().collect::<Vec<_>>());
+    }
+    let missing = ct_recorder::merge_rrd(&[a.as_path(), std::path::Path::new("/nonexistent/s.rrd")], episode).expect_err("missing input");
+    assert!(missing.to_string().contains("/nonexistent/s.rrd"), "{missing}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

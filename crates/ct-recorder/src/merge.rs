@@ -1,0 +1,40 @@
+//! Joining `.rrd` files: the recordings of several files (the shards of a batch) into one
+//! file, recording by recording in a caller-given order (episode order), each recording's
+//! messages in the order they were written. What `celltwin merge` writes as the batch's
+//! recording.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use re_log_types::{LogMsg, StoreId, StoreKind};
+
+use crate::RecorderError;
+
+/// Reads every file of `inputs` and encodes their recordings as one `.rrd` stream, sorted by
+/// `order(recording_id)` (recordings with equal keys, and stores that are not recordings,
+/// keep the order they were first seen in). Returns the bytes, for the caller to write.
+pub fn merge_rrd(inputs: &[&Path], order: impl Fn(&str) -> usize) -> Result<Vec<u8>, RecorderError> {
+    // Stores by first appearance, each with its messages in file order.
+    let mut stores: Vec<(StoreId, Vec<LogMsg>)> = Vec::new();
+    let mut index: BTreeMap<String, usize> = BTreeMap::new();
+    for path in inputs {
+        let bad = |message: String| RecorderError::Read { path: path.display().to_string(), message };
+        let file = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
+        let decoder = re_log_encoding::DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| bad(format!("not an rrd file: {e}")))?;
+        for msg in decoder {
+            let msg = msg.map_err(|e| bad(format!("corrupt message: {e}")))?;
+            let store = msg.store_id().clone();
+            let key = format!("{store:?}");
+            let slot = *index.entry(key).or_insert_with(|| {
+                stores.push((store.clone(), Vec::new()));
+                stores.len() - 1
+            });
+            stores[slot].1.push(msg);
+        }
+    }
+    let key = |store: &StoreId| if store.kind() == StoreKind::Recording { order(&store.recording_id().to_string()) } else { usize::MAX };
+    // A stable sort: equal keys keep their first-seen order.
+    stores.sort_by_key(|(store, _)| key(store));
+    let messages = stores.iter().flat_map(|(_, msgs)| msgs.iter()).map(Ok::<_, re_chunk::ChunkError>);
+    re_log_encoding::Encoder::encode(messages).map_err(|e| RecorderError::Rerun(format!("cannot encode the merged recording: {e}")))
+}

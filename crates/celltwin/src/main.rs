@@ -4,8 +4,11 @@
 //! binary), calls the library crates and prints or writes their results. Errors are reported
 //! once, as `celltwin: <what went wrong>` with their causes, and exit with status 2.
 
+mod batch_files;
+mod build_id;
 mod cmd;
 mod input;
+mod shard;
 
 use std::process::ExitCode;
 
@@ -25,8 +28,10 @@ enum Command {
     Inspect(cmd::inspect::InspectArgs),
     /// Render what a world's sensors see, with ground truth, to PNG and JSON files.
     Render(cmd::render::RenderArgs),
-    /// Run a batch of closed-loop episodes, score them, and record them for Rerun.
+    /// Run a batch of closed-loop episodes (or one shard of it), score them, and record them for Rerun.
     Run(cmd::run::RunArgs),
+    /// Join the shards of a batch into the files of the unsharded run.
+    Merge(cmd::merge::MergeArgs),
     /// Build a world, let it settle, and print what it holds.
     World(cmd::world::WorldArgs),
     /// Run one of the papers' experiments on the twin and compare with the paper.
@@ -41,6 +46,7 @@ fn main() -> ExitCode {
         Command::Inspect(args) => cmd::inspect::run(&args),
         Command::Render(args) => cmd::render::run(&args),
         Command::Run(args) => cmd::run::run(&args),
+        Command::Merge(args) => cmd::merge::run(&args),
         Command::World(args) => cmd::world::run(&args),
         Command::Experiment(args) => cmd::experiment::run(&args),
         Command::Vision(args) => cmd::vision::run(&args),

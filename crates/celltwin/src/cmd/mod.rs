@@ -2,6 +2,7 @@
 
 pub mod experiment;
 pub mod inspect;
+pub mod merge;
 pub mod render;
 pub mod run;
 pub mod vision;

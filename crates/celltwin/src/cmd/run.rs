@@ -1,18 +1,24 @@
 //! `celltwin run [WORLD]`: a batch of closed-loop episodes, scored, logged to
-//! `DIR/episodes.jsonl` as each ends, summarised, and recorded for Rerun.
+//! `DIR/episodes.jsonl` as each ends, summarised, and recorded for Rerun; or one shard of
+//! such a batch (`--shard I/N`, or a job array's environment) into `DIR/shard-IIII-of-NNNN/`
+//! (see `crate::shard`), which `celltwin merge` joins into the unsharded batch's files.
 
-use std::io::Write as _;
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
-use ct_episode::{CellOptions, EpisodeRecord, NoObserver, PartSet, Summary, run_batch};
-use ct_recorder::{EpisodeRecorder, Recorder};
+use ct_episode::{Cell, CellOptions, EpisodeRecord, NoObserver, PartSet, Summary, run_batch};
+use ct_recorder::{EpisodeRecorder, MemorySinkStorage, Recorder};
+use ct_scene::WorldSpec;
 use ct_types::PartKind;
 
+use crate::batch_files::{self, EpisodeLog};
+use crate::build_id::BuildId;
+use crate::shard::{BatchIdentity, RunOptions, ShardArgs, ShardChoice, ShardManifest};
+
 /// Which parts a KR16 episode lays out.
-#[derive(Clone, Copy, Debug, ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Parts {
     /// The paper's §8.2 test: a rounded and a pyramidal square.
     SquarePair,
@@ -62,115 +68,228 @@ pub struct RunArgs {
     /// Meka cell: simulated seconds per episode (default 30).
     #[arg(long)]
     pub duration: Option<f64>,
+    /// Sharding: run one slice of the batch.
+    #[command(flatten)]
+    pub sharding: ShardArgs,
+}
+
+/// The pipeline episodes run with, as shards record it: its name and the BLAKE3 of its file.
+/// Every batch runs the cell's built-in tunables, `default` (digest of the empty file), until
+/// pipelines are files; then this is where the file's name and bytes go.
+fn pipeline_identity() -> (String, String) {
+    ("default".to_string(), blake3::hash(b"").to_hex().to_string())
+}
+
+/// The id of episode `k`'s recording (what `celltwin merge` orders recordings by).
+pub fn recording_id(world: &str, seed: u64, k: usize) -> String {
+    format!("{world}-seed{seed}-episode{k:03}")
+}
+
+/// Where episodes are recorded.
+#[derive(Clone, Debug, PartialEq)]
+enum Recording {
+    Off,
+    File(PathBuf),
+    Live(String),
+}
+
+/// A batch, or one shard of it, checked and ready to prepare and run.
+pub struct BatchPlan {
+    spec: Arc<WorldSpec>,
+    origin: String,
+    seed: u64,
+    options: CellOptions,
+    /// Episodes of the whole batch.
+    episodes: usize,
+    /// The episodes this process runs, in order.
+    indices: Vec<usize>,
+    threads: usize,
+    /// The batch's directory, or the shard's.
+    out: PathBuf,
+    recording: Recording,
+    shard: Option<(ShardChoice, BatchIdentity)>,
 }
 
 /// Runs `celltwin run`.
 pub fn run(args: &RunArgs) -> Result<()> {
-    let (spec, origin) = crate::input::load_world(args.world.as_deref())?;
-    if args.episodes == 0 {
-        bail!("--episodes must be at least 1");
-    }
-    let target = args.target.as_deref().map(str::parse::<PartKind>).transpose().context("--target")?;
-    let seed = args.seed.unwrap_or(spec.seed);
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    if threads == 0 {
-        bail!("--threads must be at least 1");
-    }
-    let out = crate::input::output_dir(&args.out)?;
-    let world_name = spec.name.clone();
-    let spec = Arc::new(spec);
-    let options = CellOptions {
-        parts: args.parts.map(|p| match p {
-            Parts::SquarePair => PartSet::SquarePair,
-            Parts::AllEight => PartSet::AllEight,
-        }),
-        target,
-        heap_parts: args.heap_parts,
-        controller: args.controller.clone(),
-        duration_s: args.duration,
-    };
-    let kind = ct_episode::cell_kind(&spec).with_context(|| origin.clone())?;
-    eprintln!("celltwin: {origin}: preparing the {kind} cell (calibrations, training)");
-    let cell = ct_episode::prepare(spec.clone(), seed, &options).with_context(|| format!("{origin}: cannot prepare the cell"))?;
-    eprintln!("celltwin: {}", cell.preparation_summary());
-    let cell = cell.as_ref();
+    let plan = BatchPlan::new(args, &|name| std::env::var(name).ok())?;
+    let cell = plan.prepare()?;
+    plan.execute(cell.as_deref())
+}
 
-    let jsonl_path = out.join("episodes.jsonl");
-    let jsonl = Mutex::new(std::fs::File::create(&jsonl_path).with_context(|| format!("{}: cannot create", jsonl_path.display()))?);
-    let progress = indicatif::ProgressBar::new(args.episodes as u64);
-    progress.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} episodes, {elapsed} elapsed, eta {eta} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
-    let record = !args.no_record;
-    let rrd_path = args.rrd.clone().unwrap_or_else(|| out.join(format!("{world_name}.rrd")));
-    let connect = args.connect.clone();
-    let mut write_error: Option<anyhow::Error> = None;
-    let mut successes = 0;
-    let results = run_batch(
-        args.episodes,
-        threads,
-        |k| {
-            if !record {
-                return (cell.run_episode(k, seed, &mut NoObserver), None);
-            }
-            let id = format!("{world_name}-seed{seed}-episode{k:03}");
-            let recorder = match &connect {
-                Some(url) => Recorder::connect("celltwin", &id, url),
-                None => Recorder::in_memory("celltwin", &id),
-            };
-            match recorder {
-                Ok(rec) => {
-                    let mut obs = EpisodeRecorder::new(rec);
-                    let rec_out = cell.run_episode(k, seed, &mut obs);
-                    (rec_out, obs.finish().ok().and_then(|(m, _)| m))
+impl BatchPlan {
+    /// Checks `args` (and, for the shard, the job-array variables `env` gives) and creates the
+    /// output directory.
+    pub fn new(args: &RunArgs, env: &dyn Fn(&str) -> Option<String>) -> Result<Self> {
+        let shard = crate::shard::resolve(&args.sharding, env)?;
+        let (spec, origin, world_blake3) = crate::input::load_world_with_digest(args.world.as_deref())?;
+        if args.episodes == 0 {
+            bail!("--episodes must be at least 1");
+        }
+        let target = args.target.as_deref().map(str::parse::<PartKind>).transpose().context("--target")?;
+        let seed = args.seed.unwrap_or(spec.seed);
+        let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+        if threads == 0 {
+            bail!("--threads must be at least 1");
+        }
+        let options = CellOptions {
+            parts: args.parts.map(|p| match p {
+                Parts::SquarePair => PartSet::SquarePair,
+                Parts::AllEight => PartSet::AllEight,
+            }),
+            target,
+            heap_parts: args.heap_parts,
+            controller: args.controller.clone(),
+            duration_s: args.duration,
+        };
+        let (out, indices, shard) = match shard {
+            None => (crate::input::output_dir(&args.out)?, (0..args.episodes).collect(), None),
+            Some(choice) => {
+                let dir = args.out.join(choice.shard.dir_name());
+                if args.rrd.is_some() {
+                    bail!("--rrd: a shard writes its recording into its shard directory ({}); leave --rrd out", dir.display());
                 }
-                Err(_) => (cell.run_episode(k, seed, &mut NoObserver), None),
+                let (pipeline, pipeline_blake3) = pipeline_identity();
+                let identity = BatchIdentity {
+                    world: spec.name.clone(),
+                    world_blake3,
+                    pipeline,
+                    pipeline_blake3,
+                    seed,
+                    episodes: args.episodes,
+                    shards: choice.shard.count,
+                    options: RunOptions {
+                        parts: args.parts.and_then(|p| p.to_possible_value()).map(|v| v.get_name().to_string()),
+                        target: target.map(|t| t.to_string()),
+                        heap_parts: args.heap_parts,
+                        controller: args.controller.clone(),
+                        duration_s: args.duration,
+                    },
+                    build: BuildId::current()?,
+                };
+                let indices = choice.shard.episodes(args.episodes);
+                (crate::input::output_dir(&dir)?, indices, Some((choice, identity)))
             }
-        },
-        |_, (rec, _): &(EpisodeRecord, Option<ct_recorder::MemorySinkStorage>)| {
-            if rec.success {
-                successes += 1;
+        };
+        let recording = match (&args.connect, args.no_record) {
+            (_, true) => Recording::Off,
+            (Some(url), false) => Recording::Live(url.clone()),
+            (None, false) => Recording::File(args.rrd.clone().unwrap_or_else(|| out.join(format!("{}.rrd", spec.name)))),
+        };
+        Ok(Self { spec: Arc::new(spec), origin, seed, options, episodes: args.episodes, indices, threads, out, recording, shard })
+    }
+
+    /// Prepares the cell (calibrations, training); `None` for a shard that holds no episode.
+    pub fn prepare(&self) -> Result<Option<Box<dyn Cell>>> {
+        if self.indices.is_empty() {
+            return Ok(None);
+        }
+        let kind = ct_episode::cell_kind(&self.spec).with_context(|| self.origin.clone())?;
+        eprintln!("celltwin: {}: preparing the {kind} cell (calibrations, training)", self.origin);
+        let cell = ct_episode::prepare(self.spec.clone(), self.seed, &self.options).with_context(|| format!("{}: cannot prepare the cell", self.origin))?;
+        eprintln!("celltwin: {}", cell.preparation_summary());
+        Ok(Some(cell))
+    }
+
+    /// Runs the episodes on `cell` (prepared by [`Self::prepare`]) and writes the batch's
+    /// files, or the shard's.
+    pub fn execute(&self, cell: Option<&dyn Cell>) -> Result<()> {
+        if let Some((choice, _)) = &self.shard {
+            crate::shard::begin(&self.out)?;
+            eprintln!("celltwin: shard {} ({}): {} of the {} episodes (k % {} == {}) into {}", choice.shard, choice.from, self.indices.len(), self.episodes, choice.shard.count, choice.shard.index, self.out.display());
+        }
+        let (records, recordings) = self.run_episodes(cell)?;
+        let world = &self.spec.name;
+        let recording = match &self.recording {
+            Recording::File(path) => {
+                batch_files::write_atomic(path, &ct_recorder::rrd_bytes(&recordings)?)?;
+                Some(path.clone())
             }
-            progress.set_message(format!("{successes} succeeded"));
-            progress.inc(1);
-            let line = serde_json::to_string(rec).map(|s| s + "\n");
-            let written = line.map_err(anyhow::Error::from).and_then(|l| {
-                let mut f = jsonl.lock().map_err(|_| anyhow::anyhow!("episodes.jsonl lock poisoned"))?;
-                f.write_all(l.as_bytes())?;
-                f.flush()?;
-                Ok(())
-            });
-            if let Err(e) = written
-                && write_error.is_none()
-            {
-                write_error = Some(e.context(format!("{}: cannot append", jsonl_path.display())));
+            Recording::Off | Recording::Live(_) => None,
+        };
+        match &self.shard {
+            None => {
+                let files = batch_files::write_batch(&self.out, world, self.seed, &records)?;
+                print!("{}", files.summary.table());
+                println!("episodes     {}", files.episodes.display());
+                println!("summary      {}", files.summary_path.display());
             }
-        },
-    )
-    .map_err(anyhow::Error::msg)?;
-    progress.finish_and_clear();
-    if let Some(e) = write_error {
-        return Err(e);
+            Some((choice, identity)) => {
+                let episodes = batch_files::write_episodes(&self.out, &records)?;
+                let manifest = ShardManifest {
+                    format: crate::shard::FORMAT.to_string(),
+                    index: choice.shard.index,
+                    batch: identity.clone(),
+                    episode_indices: self.indices.clone(),
+                    episodes_blake3: crate::build_id::file_blake3(&episodes).with_context(|| format!("{}: cannot read back", episodes.display()))?,
+                    recording: recording.as_ref().and_then(|p| p.file_name()).map(|n| n.to_string_lossy().into_owned()),
+                };
+                crate::shard::write_manifest(&self.out, &manifest)?;
+                println!("shard        {} of the batch ({})", choice.shard, choice.from);
+                print!("{}", Summary::of(world, self.seed, &records).table());
+                println!("episodes     {}", episodes.display());
+                println!("manifest     {}", self.out.join(crate::shard::MANIFEST_FILE).display());
+            }
+        }
+        if let Some(path) = recording {
+            println!("recording    {} (open with: rerun {})", path.display(), path.display());
+        }
+        Ok(())
     }
-    let (records, recordings): (Vec<EpisodeRecord>, Vec<Option<ct_recorder::MemorySinkStorage>>) = results.into_iter().unzip();
-    // The batch is complete: rewrite the rows in episode order, so a complete run's file is a
-    // function of its seed whatever the thread count.
-    let mut sorted = String::new();
-    for r in &records {
-        sorted.push_str(&serde_json::to_string(r)?);
-        sorted.push('\n');
+
+    /// Runs the planned episodes, appending each row to `episodes.jsonl` as it ends; returns
+    /// the records in episode order and the in-memory recordings.
+    fn run_episodes(&self, cell: Option<&dyn Cell>) -> Result<(Vec<EpisodeRecord>, Vec<MemorySinkStorage>)> {
+        let mut log = EpisodeLog::create(&self.out)?;
+        let Some(cell) = cell else {
+            if !self.indices.is_empty() {
+                bail!("no prepared cell for {} episodes", self.indices.len());
+            }
+            return Ok((Vec::new(), Vec::new()));
+        };
+        let progress = indicatif::ProgressBar::new(self.indices.len() as u64);
+        progress.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} episodes, {elapsed} elapsed, eta {eta} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+        let (world, seed, recording) = (&self.spec.name, self.seed, &self.recording);
+        let mut write_error: Option<anyhow::Error> = None;
+        let mut successes = 0;
+        let results = run_batch(
+            self.indices.len(),
+            self.threads,
+            |j| {
+                let k = self.indices[j];
+                let recorder = match recording {
+                    Recording::Off => return (cell.run_episode(k, seed, &mut NoObserver), None),
+                    Recording::Live(url) => Recorder::connect("celltwin", &recording_id(world, seed, k), url),
+                    Recording::File(_) => Recorder::in_memory("celltwin", &recording_id(world, seed, k)),
+                };
+                match recorder {
+                    Ok(rec) => {
+                        let mut obs = EpisodeRecorder::new(rec);
+                        let rec_out = cell.run_episode(k, seed, &mut obs);
+                        (rec_out, obs.finish().ok().and_then(|(m, _)| m))
+                    }
+                    Err(_) => (cell.run_episode(k, seed, &mut NoObserver), None),
+                }
+            },
+            |_, (rec, _): &(EpisodeRecord, Option<MemorySinkStorage>)| {
+                if rec.success {
+                    successes += 1;
+                }
+                progress.set_message(format!("{successes} succeeded"));
+                progress.inc(1);
+                if let Err(e) = log.append(rec)
+                    && write_error.is_none()
+                {
+                    write_error = Some(e);
+                }
+            },
+        )
+        .map_err(anyhow::Error::msg)?;
+        progress.finish_and_clear();
+        if let Some(e) = write_error {
+            return Err(e);
+        }
+        let (records, recordings): (Vec<EpisodeRecord>, Vec<Option<MemorySinkStorage>>) = results.into_iter().unzip();
+        Ok((records, recordings.into_iter().flatten().collect()))
     }
-    let tmp = out.join("episodes.jsonl.tmp");
-    std::fs::write(&tmp, sorted).with_context(|| format!("{}: cannot write", tmp.display()))?;
-    std::fs::rename(&tmp, &jsonl_path).with_context(|| format!("{}: cannot replace", jsonl_path.display()))?;
-    let summary = Summary::of(&world_name, seed, &records);
-    let summary_path = out.join("summary.json");
-    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)? + "\n").with_context(|| format!("{}: cannot write", summary_path.display()))?;
-    print!("{}", summary.table());
-    println!("episodes     {}", jsonl_path.display());
-    println!("summary      {}", summary_path.display());
-    if record && connect.is_none() {
-        let storages: Vec<ct_recorder::MemorySinkStorage> = recordings.into_iter().flatten().collect();
-        ct_recorder::write_rrd(&rrd_path, &storages)?;
-        println!("recording    {} (open with: rerun {})", rrd_path.display(), rrd_path.display());
-    }
-    Ok(())
 }

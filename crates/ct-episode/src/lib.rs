@@ -26,6 +26,7 @@
 //!   training — once per batch.
 //! - [`kr16::run_episode`]: one episode → [`EpisodeRecord`].
 //! - [`run_batch`]: many episodes on a thread pool, results independent of the threads.
+//! - [`Shard`]: the slice of a batch one job of a job array runs (`k % N == I`).
 //! - [`Summary`]: success rate with its 95 % interval, outcomes, failure reasons.
 
 pub mod batch;
@@ -44,6 +45,7 @@ pub mod pipeline;
 pub mod placement;
 pub mod record;
 pub mod seeds;
+pub mod shard;
 pub mod stats;
 pub mod summary;
 
@@ -57,4 +59,5 @@ pub use pipeline::{Pipeline, PipelineError, default_for as default_pipeline, loa
 pub use placement::PartSet;
 pub use record::{Attempt, BinDetail, CellKind, EpisodeDetail, EpisodeRecord, Outcome, PickDetail, TrackingDetail, WallProfile};
 pub use seeds::{SeedRole, seed_role};
+pub use shard::{Shard, ShardError};
 pub use summary::{MetricSummary, Summary};

@@ -3,6 +3,7 @@
 pub mod experiment;
 pub mod inspect;
 pub mod pipeline;
+pub mod merge;
 pub mod render;
 pub mod run;
 pub mod vision;

@@ -6,14 +6,18 @@
 //! [`crate::TofPipeline::perceive`] does (on every frame, whether or not RANSAC finds the
 //! cylinder), gives each region the label of the instance most of its pixels belong to (if at
 //! least `min_purity` of them do and the instance is labelled), and returns its features.
-//! Labels are used here only, never inside perception.
+//! [`train_classifier`] is the one path from labelled frames to a trained
+//! [`TargetClassifier`]: the Meka cell's preparation calls it on frames in memory, `celltwin
+//! vision train-tof` on frames read from files. Labels are used here only, never inside
+//! perception.
 
 use ct_types::Image;
 use serde::{Deserialize, Serialize};
 
-use crate::classifier::LabelledFeatures;
+use crate::classifier::{LabelledFeatures, TargetClassifier};
 use crate::error::{Result, TofVisionError};
 use crate::frame::TofFrame;
+use crate::mlp::{TrainConfig, TrainReport};
 use crate::pipeline::TofPipeline;
 
 /// What a labelled instance is.
@@ -119,4 +123,49 @@ pub fn training_samples(
         });
     }
     Ok(out)
+}
+
+/// One labelled frame: what the camera measured and what its pixels show.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LabelledFrame {
+    /// The frame.
+    pub frame: TofFrame,
+    /// Its labels.
+    pub labels: TrainingLabels,
+}
+
+/// A classifier trained from labelled frames, and how the training went.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClassifierTraining {
+    /// The classifier.
+    pub classifier: TargetClassifier,
+    /// Epochs and final error.
+    pub report: TrainReport,
+    /// Region samples learned from: `[targets, non-targets]`.
+    pub samples: [usize; 2],
+}
+
+/// Trains the target classifier on the labelled regions of `frames` ([`training_samples`],
+/// frame by frame in the order given), with the features `pipeline` computes. Errors name the
+/// frame by its index.
+pub fn train_classifier(
+    pipeline: &TofPipeline,
+    frames: &[LabelledFrame],
+    cfg: &TrainConfig,
+) -> Result<ClassifierTraining> {
+    let mut samples = Vec::new();
+    for (k, f) in frames.iter().enumerate() {
+        let s = training_samples(pipeline, &f.frame, &f.labels).map_err(|e| {
+            TofVisionError::Training(format!("frame {k}: {e}"))
+        })?;
+        samples.extend(s.into_iter().map(|s| s.sample));
+    }
+    let targets = samples.iter().filter(|s| s.target).count();
+    let (classifier, report) =
+        TargetClassifier::train(&samples, pipeline.feature_config(), cfg)?;
+    Ok(ClassifierTraining {
+        classifier,
+        report,
+        samples: [targets, samples.len() - targets],
+    })
 }

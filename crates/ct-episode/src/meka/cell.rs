@@ -14,7 +14,7 @@ use ct_types::sensor::{SensorConfig, SensorModel};
 use ct_types::{BodyClass, Iso3, PartKind, Point3, UnitQuat, Vec3, na, stream_rng};
 use ct_vision_tof::classifier::TargetClassifier;
 use ct_vision_tof::mlp::TrainConfig;
-use ct_vision_tof::training::{InstanceLabel, RegionLabel, TrainingLabels, training_samples};
+use ct_vision_tof::training::{InstanceLabel, LabelledFrame, RegionLabel, TrainingLabels, train_classifier};
 use ct_vision_tof::marker::locate_marker;
 use ct_vision_tof::{TofCalibration, TofFrame, TofPipeline, TofPipelineConfig};
 use rand::RngExt;
@@ -133,7 +133,7 @@ impl MekaCell {
         let mut renderer = Renderer::new();
         let quiet = Arc::new(quiet(&world));
         let (fit, views) = calibrate(&quiet, &robot.name, &robot.model, &sensor, &calibration, &mut renderer, seed)?;
-        let (classifier, frames, counts, mse, epochs) = train(&quiet, &robot.name, &sensor, &bare, &mut renderer, seed)?;
+        let (classifier, frames, counts, mse, epochs) = train(&quiet, &sensor, &bare, &mut renderer, seed)?;
         let pipeline = TofPipeline::new(&calibration, &config, Some(&classifier)).map_err(|e| EpisodeError::Vision(e.to_string()))?;
         // Scored only: the true camera pose in the base frame at the start posture.
         let w = SimWorld::build(quiet.clone(), seed)?;
@@ -201,6 +201,17 @@ fn random_hand(model: &RobotModel, world_from_base: &Iso3, home: &[f64], belt: &
     None
 }
 
+/// The ToF-to-robot calibration of [`MekaCell::prepare`] on its own, for exports: the palm's
+/// sphere shown to `sensor` at a dozen poses in `world` (its spawner and parts left out);
+/// returns the fit (`a_from_b` is the camera's pose in the robot base frame) and the views
+/// kept.
+pub fn calibrate_to_robot(world: &WorldSpec, sensor: &SensorConfig, renderer: &mut Renderer, seed: u64) -> Result<(crate::calibration::RigidFit, usize), EpisodeError> {
+    let robot = world.robots.first().ok_or_else(|| EpisodeError::Calibration("no robot".into()))?;
+    let SensorModel::Tof(tof) = &sensor.model else { return Err(EpisodeError::Calibration(format!("sensor {:?} is not a time-of-flight camera", sensor.name))) };
+    let calibration = TofCalibration { intrinsics: tof.intrinsics(), ambiguity_range_m: tof.ambiguity_range_m() };
+    calibrate(&Arc::new(quiet(world)), &robot.name, &robot.model, sensor, &calibration, renderer, seed)
+}
+
 /// ToF-to-robot calibration: the palm's sphere shown at poses around the start posture; the
 /// sphere located in each frame against its position from the measured joints.
 fn calibrate(world: &Arc<WorldSpec>, robot: &str, model: &RobotModel, sensor: &SensorConfig, calibration: &TofCalibration, renderer: &mut Renderer, seed: u64) -> Result<(crate::calibration::RigidFit, usize), EpisodeError> {
@@ -236,19 +247,29 @@ fn calibrate(world: &Arc<WorldSpec>, robot: &str, model: &RobotModel, sensor: &S
     Ok((fit, kept.len()))
 }
 
-/// Labelled frames for the MLP: one to three objects on the still belt at random places, the
-/// hand at a random pose among them (often hiding the lower part of a cylinder); regions
-/// labelled by the instance most of their pixels show.
-fn train(world: &Arc<WorldSpec>, robot: &str, sensor: &SensorConfig, pipeline: &TofPipeline, renderer: &mut Renderer, seed: u64) -> Result<(TargetClassifier, usize, [usize; 2], f64, usize), EpisodeError> {
-    const FRAMES: usize = 48;
+/// Labelled frames the cell's MLP is trained on.
+pub const TRAINING_FRAMES: usize = 48;
+
+/// Least share of a region's pixels its majority instance must have for the region to be a
+/// training sample.
+pub const LABEL_MIN_PURITY: f64 = 0.8;
+
+/// Labelled frames for the MLP, as an engineer would make them: one to three objects on the
+/// still belt of `world` (its spawner and parts left out) at random places, the hand at a
+/// random pose among them (often hiding the lower part of a cylinder); each frame with its
+/// ground truth (instances, poses) and its labels — cylinders are targets, the other objects
+/// and the robot's links are not. Frame `k` is the same whatever `frames` is.
+pub fn labelled_frames(world: &WorldSpec, sensor: &SensorConfig, renderer: &mut Renderer, seed: u64, frames: usize) -> Result<Vec<(ct_render::SensorFrame, LabelledFrame)>, EpisodeError> {
+    let world = Arc::new(quiet(world));
+    let robot = world.robots.first().ok_or_else(|| EpisodeError::Vision("no robot".into()))?.name.clone();
     let belt = world.conveyors.first().cloned().ok_or_else(|| EpisodeError::Vision("no conveyor".into()))?;
     let model = world.robots[0].model.clone();
     let home = world.robots[0].initial_positions.clone();
     let world_from_base = world.robots[0].world_from_base;
     let mut rng = stream_rng(seed, "tof-training");
-    let mut samples = Vec::new();
+    let mut out = Vec::with_capacity(frames);
     let kinds = [PartKind::Cylinder, PartKind::Block, PartKind::Bottle, PartKind::Cup];
-    for k in 0..FRAMES {
+    for k in 0..frames {
         let mut w = SimWorld::build(world.clone(), seed ^ (k as u64 + 1))?;
         let n = rng.random_range(1..=3usize);
         for i in 0..n {
@@ -260,8 +281,8 @@ fn train(world: &Arc<WorldSpec>, robot: &str, sensor: &SensorConfig, pipeline: &
             w.add_part(kind, &pose, &format!("{}_{i}", kind.short_name()))?;
         }
         let q = random_hand(&model, &world_from_base, &home, &belt, &mut rng, -3.1..3.1).unwrap_or_else(|| home.clone());
-        w.set_robot_positions(robot, &q)?;
-        w.command_positions(robot, &q)?;
+        w.set_robot_positions(&robot, &q)?;
+        w.command_positions(&robot, &q)?;
         w.step_for(0.1);
         let (f, frame) = tof_frame(renderer, &w, sensor, seed, 7_000_000 + k as u64)?;
         let labels: Vec<InstanceLabel> = f
@@ -274,14 +295,19 @@ fn train(world: &Arc<WorldSpec>, robot: &str, sensor: &SensorConfig, pipeline: &
                 _ => None,
             })
             .collect();
-        let labels = TrainingLabels { instance: f.ground_truth.instance.clone(), labels, min_purity: 0.8 };
-        let s = training_samples(pipeline, &frame, &labels).map_err(|e| EpisodeError::Vision(format!("training frame {k}: {e}")))?;
-        samples.extend(s.into_iter().map(|s| s.sample));
+        let labels = TrainingLabels { instance: f.ground_truth.instance.clone(), labels, min_purity: LABEL_MIN_PURITY };
+        out.push((f, LabelledFrame { frame, labels }));
     }
-    let targets = samples.iter().filter(|s| s.target).count();
-    let counts = [targets, samples.len() - targets];
-    let (classifier, report) = TargetClassifier::train(&samples, pipeline.feature_config(), &TrainConfig::paper(seed)).map_err(|e| EpisodeError::Vision(format!("training the MLP: {e}")))?;
-    Ok((classifier, FRAMES, counts, report.mse, report.epochs))
+    Ok(out)
+}
+
+/// The MLP trained on [`TRAINING_FRAMES`] labelled frames ([`labelled_frames`], then
+/// `ct_vision_tof::training::train_classifier`, the path `celltwin vision train-tof` takes
+/// with frames read from files).
+fn train(world: &WorldSpec, sensor: &SensorConfig, pipeline: &TofPipeline, renderer: &mut Renderer, seed: u64) -> Result<(TargetClassifier, usize, [usize; 2], f64, usize), EpisodeError> {
+    let frames: Vec<LabelledFrame> = labelled_frames(world, sensor, renderer, seed, TRAINING_FRAMES)?.into_iter().map(|(_, f)| f).collect();
+    let t = train_classifier(pipeline, &frames, &TrainConfig::paper(seed)).map_err(|e| EpisodeError::Vision(format!("training the MLP: {e}")))?;
+    Ok((t.classifier, frames.len(), t.samples, t.report.mse, t.report.epochs))
 }
 
 impl crate::cell::Cell for MekaCell {

@@ -31,7 +31,7 @@ enum Command {
     World(cmd::world::WorldArgs),
     /// Run one of the papers' experiments on the twin and compare with the paper.
     Experiment(cmd::experiment::ExperimentArgs),
-    /// Recognition on image files: describe, train, classify, light calibration, export from the twin.
+    /// Perception on image files, real or exported from the twin: KR16 stereo pairs, bin-picking DFD pairs, Meka SR4000 frames.
     Vision(cmd::vision::VisionArgs),
 }
 

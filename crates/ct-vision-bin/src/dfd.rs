@@ -275,8 +275,9 @@ pub struct PlateKnot {
     pub valid_fraction: f64,
 }
 
-/// The map from the normalised focus ratio to depth, made from plate views (what
-/// `celltwin vision dfd --calib` reads, as JSON: [`DfdCalibration::to_json`]).
+/// The map from the normalised focus ratio to depth, made from plate views (as JSON,
+/// [`DfdCalibration::to_json`], the `dfd` field of the `dfd.json` that `celltwin vision dfd
+/// --calib` reads).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DfdCalibration {

@@ -47,7 +47,9 @@
 //!   rejection distance, `margin` to the nearest other class, `pose_distance` (PCA), the
 //!   occlusion estimate (`occluded_fraction`: share of the ring around the face above its plane;
 //!   `area_ratio`: measured over model area, below 1 when part of it is hidden), and
-//!   `camera_from_part` with `faces.json`. `refused`: every other region of at least
+//!   `camera_from_part` with `faces.json` (defined up to the part's symmetries: a prism's top
+//!   and bottom are one face of the models, so either pose may be given). `refused`: every
+//!   other region of at least
 //!   `min_region_px` pixels with the `reason` it was not taken for a part (`touches_border`,
 //!   `unaligned`, `too_large`, `no_features`, `occluded`, `rejected`, `ambiguous`,
 //!   `no_eigenspace`, `no_angle`), a `detail` sentence and the nearest model face when one was
@@ -57,8 +59,8 @@
 //! Unreadable or colour images; images of different sizes or of another size than the
 //! calibration's; an empty image (every pixel the same value) or a pair without stripes; a
 //! calibration or models file that does not parse or is inconsistent; a calibration that does
-//! not cover the measured focus ratios (more than half of the pixels with stripes outside the
-//! plates' ratio range; more than a tenth gives a warning).
+//! not cover the measured focus ratios (more than a quarter of the pixels with stripes outside
+//! the plates' ratio range; more than 5 % gives a warning, and those pixels no depth).
 
 use std::path::{Path, PathBuf};
 
@@ -81,10 +83,11 @@ pub const FACES_FORMAT: &str = "celltwin-bin-faces/1";
 pub const PARTS_FORMAT: &str = "celltwin-dfd-parts/1";
 
 /// Above this share of the pixels with stripes outside the calibrated ratios, the calibration
-/// does not cover the scene.
-const MAX_OUTSIDE: f64 = 0.5;
+/// does not cover the scene (in the bin cell's captures the share is 0: its plates span the bin
+/// from rim to floor; a near image paired with another scene's far image gives about 0.3).
+const MAX_OUTSIDE: f64 = 0.25;
 /// Above this share, a warning.
-const WARN_OUTSIDE: f64 = 0.1;
+const WARN_OUTSIDE: f64 = 0.05;
 /// Fewer pixels with stripes than this share of the image: no stripes.
 const MIN_STRIPED: f64 = 0.01;
 

@@ -42,8 +42,7 @@
 //! 0.40–1.2 m, and the left image binarised per image at the table's median grey plus twice
 //! its spread (`--otsu` for Otsu's level).
 
-
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
@@ -53,7 +52,6 @@ use ct_types::StereoCalibration;
 use ct_vision::descriptor::{Kr16Descriptor, Observation, PairConfig, describe_pair};
 use ct_vision::sfs::LightCalibration;
 use serde::{Deserialize, Serialize};
-use std::path::PathBuf;
 
 use super::load;
 

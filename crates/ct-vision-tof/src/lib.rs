@@ -32,7 +32,9 @@
 //! - [`pipeline`]: the whole frame, [`perceive`] → [`TofScene`] (belt box, target from
 //!   RANSAC or fusion, regions with features and classes), and [`TofPipeline`] to reuse a
 //!   calibration's rays.
-//! - [`training`]: labelled regions of exported frames → feature vectors.
+//! - [`training`]: labelled regions of exported frames → feature vectors, and
+//!   [`training::train_classifier`]: labelled frames → a trained classifier (the Meka cell's
+//!   preparation and `celltwin vision train-tof` both train through it).
 //! - [`marker`]: the bright calibration sphere held by the hand, for the ToF-to-robot
 //!   calibration.
 //!

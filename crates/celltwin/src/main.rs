@@ -39,7 +39,7 @@ enum Command {
     Experiment(cmd::experiment::ExperimentArgs),
     /// Show or check a pipeline file: every tunable of a cell's stack.
     Pipeline(cmd::pipeline::PipelineArgs),
-    /// Recognition on image files: describe, train, classify, light calibration, export from the twin.
+    /// Perception on image files, real or exported from the twin: KR16 stereo pairs, bin-picking DFD pairs, Meka SR4000 frames.
     Vision(cmd::vision::VisionArgs),
 }
 

@@ -22,6 +22,8 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
     ("ct-physics", &["ct-render", "ct-vision", "rerun"]),
     // Control plans from models and measurements, never from the simulator's bodies.
     ("ct-control", &["ct-physics", "ct-render", "ct-vision", "rapier3d", "parry3d", "rerun"]),
+    // Validation reads records; it neither records nor draws with system libraries.
+    ("ct-validate", &["ct-recorder", "rerun", "font-kit", "freetype-sys", "yeslogic-fontconfig-sys"]),
 ];
 
 /// Normal (non-dev) dependency edges of every package in the workspace's resolve graph.

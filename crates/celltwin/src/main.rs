@@ -2,7 +2,8 @@
 //!
 //! Glue only: it parses arguments, finds world files (on disk, or the copies embedded in the
 //! binary), calls the library crates and prints or writes their results. Errors are reported
-//! once, as `celltwin: <what went wrong>` with their causes, and exit with status 2.
+//! once, as `celltwin: <what went wrong>` with their causes, and exit with status 2. A command
+//! may choose another status for a result (`compare` exits 1 when the candidate regressed).
 
 mod cmd;
 mod input;
@@ -33,6 +34,8 @@ enum Command {
     Experiment(cmd::experiment::ExperimentArgs),
     /// Recognition on image files: describe, train, classify, light calibration, export from the twin.
     Vision(cmd::vision::VisionArgs),
+    /// Compare a candidate batch with its baseline on the same seeds; exit 1 if it regressed.
+    Compare(cmd::compare::CompareArgs),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +47,11 @@ fn main() -> ExitCode {
         Command::World(args) => cmd::world::run(&args),
         Command::Experiment(args) => cmd::experiment::run(&args),
         Command::Vision(args) => cmd::vision::run(&args),
+        // The one command whose success has two statuses: 0 (no regression) and 1.
+        Command::Compare(args) => match cmd::compare::run(&args) {
+            Ok(status) => return status,
+            Err(err) => Err(err),
+        },
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -251,7 +251,7 @@ fn method(d: &mut Vec<Block>, r: &CompareReport) {
             Some(m) => format!("Success gate with a non-inferiority margin of {:.1} pts: regresses when the Newcombe interval lies entirely below −{:.1} pts; its p-value is the level at which the upper bound reaches −margin.", 100.0 * m, 100.0 * m),
         })],
         vec![text(format!(
-            "Metrics (and the collision count): paired differences candidate − baseline over the pairs where both sides measured the metric; paired bootstrap of the mean ({} resamples, seeded, percentile interval at {conf}); gate p = 2·(1 + resamples not worse than the margin)/(B + 1), below α exactly when the interval lies on the worse side of the margin. Metrics on fewer than {} pairs are not gated. The exact sign test is shown beside it.",
+            "Metrics (and the collision count): paired differences candidate − baseline over the pairs where both sides measured the metric; paired bootstrap of the mean ({} resamples, seeded, percentile interval at {conf}); gate p = 2·(1 + resamples not worse than the margin)/(B + 1), below α when the 1 − α percentile interval lies on the worse side of the margin (up to the resampling's granularity). Metrics on fewer than {} pairs are not gated. The exact sign test is shown beside it.",
             o.bootstrap_resamples, o.min_metric_pairs
         ))],
         vec![text(format!(

@@ -64,6 +64,8 @@ fn draw(report: &CompareReport, buffer: &mut [u8], size: (u32, u32)) -> DrawResu
     chart
         .configure_mesh()
         .disable_x_mesh()
+        .light_line_style(WHITE)
+        .bold_line_style(RGBColor(225, 225, 225))
         .x_labels(0)
         .y_labels(11)
         .y_label_formatter(&|y| format!("{:.0} %", 100.0 * y))

@@ -20,12 +20,12 @@ pub fn render(r: &CompareReport) -> String {
         let _ = writeln!(s, "{name:<10} {} ({} records{seed}, pipeline {})", side.label, side.records, side.pipelines.join(", "));
     }
     let _ = writeln!(s);
-    let _ = writeln!(s, "{:<28} {:>5}  {:<22} {:<22} {:<26} {:>9}  verdict", "group / metric", "pairs", "baseline", "candidate", "difference", "p (adj.)");
+    let _ = writeln!(s, "{:<36} {:>5}  {:<22} {:<22} {:<26} {:>9}  verdict", "group / metric", "pairs", "baseline", "candidate", "difference", "p (adj.)");
     for g in &r.groups {
         let su = &g.success;
         let diff = format!("{} [{:+.1}, {:+.1}]", format_points(su.difference), 100.0 * su.difference_interval[0], 100.0 * su.difference_interval[1]);
         let p = su.test.adjusted_p.map_or("-".to_string(), format_p);
-        let _ = writeln!(s, "{:<28} {:>5}  {:<22} {:<22} {:<26} {:>9}  {}", g.group, g.pairs, rate(&su.baseline), rate(&su.candidate), diff, p, su.test.verdict.name());
+        let _ = writeln!(s, "{:<36} {:>5}  {:<22} {:<22} {:<26} {:>9}  {}", g.group, g.pairs, rate(&su.baseline), rate(&su.candidate), diff, p, su.test.verdict.name());
         let mut informational = 0;
         for m in &g.metrics {
             if m.direction == Direction::Informational {
@@ -37,7 +37,7 @@ pub fn render(r: &CompareReport) -> String {
             let diff = format!("{sign}{} [{}, {}]", f(m.mean_difference), f(m.interval[0]), f(m.interval[1]));
             let p = m.test.adjusted_p.map_or("-".to_string(), format_p);
             let name = format!("  {} ({})", m.name, m.direction.label());
-            let _ = writeln!(s, "{name:<28} {:>5}  {:<22} {:<22} {:<26} {p:>9}  {}", m.pairs, f(m.baseline_mean), f(m.candidate_mean), diff, m.test.verdict.name());
+            let _ = writeln!(s, "{name:<36} {:>5}  {:<22} {:<22} {:<26} {p:>9}  {}", m.pairs, f(m.baseline_mean), f(m.candidate_mean), diff, m.test.verdict.name());
         }
         if informational > 0 {
             let _ = writeln!(s, "  (+{informational} informational metrics in the report)");
@@ -54,7 +54,7 @@ pub fn render(r: &CompareReport) -> String {
         }
     }
     for u in &r.unpaired_groups {
-        let _ = writeln!(s, "{:<28} {:>5}  (only one side ran it: {} baseline, {} candidate seeds)", u.group, 0, u.baseline_seeds, u.candidate_seeds);
+        let _ = writeln!(s, "{:<36} {:>5}  (only one side ran it: {} baseline, {} candidate seeds)", u.group, 0, u.baseline_seeds, u.candidate_seeds);
     }
     let gate = &r.gate;
     let correction = match gate.correction {

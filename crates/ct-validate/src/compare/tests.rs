@@ -112,7 +112,7 @@ fn sprt_reports_where_it_would_stop() {
     let s = r.groups[0].sprt.expect("asked for");
     // Losses at episodes 0, 3, 6...: the eighth (episode 21) crosses ln(0.9/0.05).
     assert_eq!((s.decision, s.stopped_at_pair, s.discordant_seen), (SprtDecision::CandidateWorse, Some(22), 8));
-    assert!(r.markdown().contains("stops: candidate worse at pair 22 of 40"));
+    assert!(r.markdown().contains("would stop at pair 22 of 40 deciding candidate worse"));
 }
 
 #[test]

@@ -160,9 +160,9 @@ fn group(d: &mut Vec<Block>, r: &CompareReport, g: &GroupReport) {
         let what = match (sp.decision, sp.stopped_at_pair) {
             (SprtDecision::Undecided, _) | (_, None) => format!("undecided after all {} pairs ({} discordant, candidate won {})", g.pairs, sp.discordant_seen, sp.candidate_wins),
             (dec, Some(k)) => format!(
-                "{} at pair {k} of {} ({} discordant, candidate won {})",
-                if dec == SprtDecision::CandidateWorse { "stops: candidate worse" } else { "stops: no regression" },
+                "would stop at pair {k} of {} deciding {} ({} discordant, candidate won {})",
                 g.pairs,
+                if dec == SprtDecision::CandidateWorse { "candidate worse" } else { "no regression" },
                 sp.discordant_seen,
                 sp.candidate_wins
             ),

@@ -4,6 +4,7 @@
 ///
 /// Wichura's algorithm AS 241 (`PPND16`), accurate to about 1e-16 relative; `p` outside
 /// (0, 1) gives ±∞ (and NaN for NaN).
+#[expect(clippy::inconsistent_digit_grouping, reason = "AS 241's coefficients, integer parts as published, decimals grouped by three")]
 pub fn z_quantile(p: f64) -> f64 {
     if p.is_nan() {
         return f64::NAN;

@@ -164,7 +164,7 @@ fn metric_comparison(g: &PairedGroup<'_>, name: &str, options: &CompareOptions) 
         Verdict::Unchanged
     } else if worse_mean > 0.0 {
         Verdict::Worse
-    } else if p_better < options.alpha {
+    } else if p_better < options.alpha && n >= options.min_metric_pairs {
         Verdict::Improved
     } else {
         Verdict::Better

@@ -157,3 +157,17 @@ fn bad_options_are_refused() {
         assert!(matches!(compare(&b, &b, &opts), Err(CompareError::Options(_))), "{opts:?}");
     }
 }
+
+#[test]
+fn metrics_on_too_few_pairs_are_reported_not_gated() {
+    let b = batch("b", episodes(4, &[]));
+    let worse = batch("c", weakened(4, &[], 0.01));
+    let r = compare(&b, &worse, &CompareOptions::default()).expect("compares");
+    let m = r.groups[0].metrics.iter().find(|m| m.name == "grasp_position_error_m").expect("measured");
+    assert!(!m.test.gated && m.test.verdict == Verdict::Worse && !r.regressed(), "{m:?}");
+    assert_eq!(r.gate.too_few_pairs, 1);
+    assert!(r.table().contains("not gated: 4 pairs"), "{}", r.table());
+    let better = batch("c", weakened(4, &[], -0.001));
+    let r = compare(&b, &better, &CompareOptions::default()).expect("compares");
+    assert!(r.groups[0].metrics.iter().any(|m| m.name == "grasp_position_error_m" && m.test.verdict == Verdict::Better), "no 'improved' on 4 pairs");
+}

@@ -218,7 +218,8 @@ pub enum Verdict {
     Unchanged,
     /// Better on average, not significantly.
     Better,
-    /// Significantly better (uncorrected; information only).
+    /// Significantly better (uncorrected, on at least the gated number of pairs; information
+    /// only).
     Improved,
     /// A metric without a better direction.
     Informational,

@@ -37,7 +37,11 @@ pub fn render(r: &CompareReport) -> String {
             let diff = format!("{sign}{} [{}, {}]", f(m.mean_difference), f(m.interval[0]), f(m.interval[1]));
             let p = m.test.adjusted_p.map_or("-".to_string(), format_p);
             let name = format!("  {} ({})", m.name, m.direction.label());
-            let _ = writeln!(s, "{name:<36} {:>5}  {:<22} {:<22} {:<26} {p:>9}  {}", m.pairs, f(m.baseline_mean), f(m.candidate_mean), diff, m.test.verdict.name());
+            let verdict = match (&m.test.not_gated_because, m.test.verdict) {
+                (Some(_), Verdict::Worse | Verdict::Better) => format!("{}, not gated: {} pairs", m.test.verdict.name(), m.pairs),
+                (_, v) => v.name().to_string(),
+            };
+            let _ = writeln!(s, "{name:<36} {:>5}  {:<22} {:<22} {:<26} {p:>9}  {verdict}", m.pairs, f(m.baseline_mean), f(m.candidate_mean), diff);
         }
         if informational > 0 {
             let _ = writeln!(s, "  (+{informational} informational metrics in the report)");

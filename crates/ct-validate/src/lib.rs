@@ -25,7 +25,8 @@
 //!   [`CompareReport::table`], [`plot_png`] / [`render_png`]: the renderings.
 //! - [`direction`]: the one table of which way is better for each metric.
 //! - [`stats`]: Wilson, exact binomial tails, McNemar and sign tests, Newcombe's paired
-//!   interval, the paired bootstrap, Holm, SPRT — each usable alone.
+//!   interval, the paired bootstrap, Holm, SPRT — each usable alone; [`Sprt`] takes one
+//!   pair at a time, for a run of both sides that stops when the test decides.
 //!
 //! # Example
 //! ```
@@ -85,7 +86,7 @@ pub use direction::{Direction, direction};
 pub use error::CompareError;
 pub use options::{CompareOptions, Correction};
 pub use report::{CompareReport, Verdict, plot_png, render_png};
-pub use stats::SprtOptions;
+pub use stats::{Sprt, SprtDecision, SprtOptions};
 
 #[doc(no_inline)]
 pub use ct_episode::EpisodeRecord;

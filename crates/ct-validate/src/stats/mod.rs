@@ -17,5 +17,5 @@ pub use holm::holm_adjusted;
 pub use mcnemar::{mcnemar_exact, sign_test};
 pub use newcombe::{PairedTable, newcombe_paired_difference, newcombe_p_upper_below};
 pub use normal::{two_sided_z, z_quantile};
-pub use sprt::{SprtDecision, SprtOptions, SprtResult, sprt};
+pub use sprt::{Sprt, SprtDecision, SprtOptions, SprtResult, sprt};
 pub use wilson::wilson;

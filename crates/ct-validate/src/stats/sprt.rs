@@ -72,35 +72,72 @@ pub struct SprtResult {
     pub lower_bound: f64,
 }
 
+/// The test run one pair at a time, for a caller that runs both sides and stops when it
+/// decides.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sprt {
+    win: f64,
+    loss: f64,
+    pairs: usize,
+    result: SprtResult,
+}
+
+impl Sprt {
+    /// A test that has seen no pair.
+    pub fn new(options: &SprtOptions) -> Self {
+        let upper_bound = ((1.0 - options.beta) / options.alpha).ln();
+        let lower_bound = (options.beta / (1.0 - options.alpha)).ln();
+        Self {
+            win: (options.p1 / 0.5).ln(),
+            loss: ((1.0 - options.p1) / 0.5).ln(),
+            pairs: 0,
+            result: SprtResult { decision: SprtDecision::Undecided, stopped_at_pair: None, discordant_seen: 0, candidate_wins: 0, llr: 0.0, upper_bound, lower_bound },
+        }
+    }
+
+    /// Adds the next pair (`None` concordant, `Some(candidate_won)` discordant) and returns
+    /// the decision so far. Once decided, later pairs change nothing.
+    pub fn push(&mut self, pair: Option<bool>) -> SprtDecision {
+        if self.result.decision != SprtDecision::Undecided {
+            return self.result.decision;
+        }
+        self.pairs += 1;
+        let Some(candidate_won) = pair else { return SprtDecision::Undecided };
+        let r = &mut self.result;
+        r.discordant_seen += 1;
+        if candidate_won {
+            r.candidate_wins += 1;
+            r.llr += self.win;
+        } else {
+            r.llr += self.loss;
+        }
+        if r.llr >= r.upper_bound {
+            r.decision = SprtDecision::CandidateWorse;
+        } else if r.llr <= r.lower_bound {
+            r.decision = SprtDecision::NoRegression;
+        }
+        if r.decision != SprtDecision::Undecided {
+            r.stopped_at_pair = Some(self.pairs);
+        }
+        r.decision
+    }
+
+    /// Where the test stands.
+    pub fn result(&self) -> SprtResult {
+        self.result
+    }
+}
+
 /// Runs the test over `pairs` in order; each item is `None` for a concordant pair and
 /// `Some(candidate_won)` for a discordant one.
 pub fn sprt(pairs: impl IntoIterator<Item = Option<bool>>, options: &SprtOptions) -> SprtResult {
-    let upper_bound = ((1.0 - options.beta) / options.alpha).ln();
-    let lower_bound = (options.beta / (1.0 - options.alpha)).ln();
-    let win = (options.p1 / 0.5).ln();
-    let loss = ((1.0 - options.p1) / 0.5).ln();
-    let mut result = SprtResult { decision: SprtDecision::Undecided, stopped_at_pair: None, discordant_seen: 0, candidate_wins: 0, llr: 0.0, upper_bound, lower_bound };
-    for (i, pair) in pairs.into_iter().enumerate() {
-        let Some(candidate_won) = pair else { continue };
-        result.discordant_seen += 1;
-        if candidate_won {
-            result.candidate_wins += 1;
-            result.llr += win;
-        } else {
-            result.llr += loss;
+    let mut test = Sprt::new(options);
+    for pair in pairs {
+        if test.push(pair) != SprtDecision::Undecided {
+            break;
         }
-        let decision = if result.llr >= upper_bound {
-            SprtDecision::CandidateWorse
-        } else if result.llr <= lower_bound {
-            SprtDecision::NoRegression
-        } else {
-            continue;
-        };
-        result.decision = decision;
-        result.stopped_at_pair = Some(i + 1);
-        break;
     }
-    result
+    test.result()
 }
 
 #[cfg(test)]
@@ -125,6 +162,8 @@ mod tests {
 
     #[test]
     fn no_discordant_pair_decides_nothing() {
+        let mut one_by_one = Sprt::new(&SprtOptions::default());
+        assert_eq!(one_by_one.push(Some(true)), SprtDecision::Undecided);
         let r = sprt([None; 50], &SprtOptions::default());
         assert_eq!((r.decision, r.stopped_at_pair, r.llr), (SprtDecision::Undecided, None, 0.0));
         assert!(SprtOptions { p1: 0.6, ..Default::default() }.check().is_err());

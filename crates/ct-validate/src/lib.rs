@@ -2,7 +2,7 @@
 //! worse than its baseline on the same seeds? The statistics behind `celltwin compare`.
 //!
 //! Both sides run the same episodes: the same derived seeds, so the same parts, heaps, belts
-//! and sensor noise. [`compare`] pairs their [`EpisodeRecord`]s seed by seed within each
+//! and sensor noise. [`compare()`] pairs their [`EpisodeRecord`]s seed by seed within each
 //! cell, world and condition set and reports, per group:
 //!
 //! - each side's success rate with its Wilson interval, the paired difference with
@@ -19,11 +19,12 @@
 //! # Brief overview
 //! - [`Batch`]: one side's records, label and batch seed; [`Batch::from_jsonl`] parses an
 //!   `episodes.jsonl`, naming file and line on error.
-//! - [`compare`]`(&baseline, &candidate, &`[`CompareOptions`]`)` → [`CompareReport`] or a
-//!   [`CompareError`] (different cells or worlds, duplicate seeds, no shared seed...).
+//! - [`compare()`]: `compare(&baseline, &candidate, &options)` with [`CompareOptions`] →
+//!   [`CompareReport`], or a [`CompareError`] (different cells or worlds, duplicate seeds,
+//!   no shared seed...).
 //! - [`CompareReport::to_json`], [`CompareReport::markdown`], [`CompareReport::html`],
 //!   [`CompareReport::table`], [`plot_png`] / [`render_png`]: the renderings.
-//! - [`direction`]: the one table of which way is better for each metric.
+//! - [`mod@direction`]: the one table of which way is better for each metric.
 //! - [`stats`]: Wilson, exact binomial tails, McNemar and sign tests, Newcombe's paired
 //!   interval, the paired bootstrap, Holm, SPRT — each usable alone; [`Sprt`] takes one
 //!   pair at a time, for a run of both sides that stops when the test decides.
@@ -62,7 +63,7 @@
 //!
 //! # Limitations
 //! - Only recorded batches are compared; running both pipelines (and stopping early on the
-//!   SPRT) is for the caller, which hands [`compare`] the two record sets.
+//!   SPRT) is for the caller, which hands [`compare()`] the two record sets.
 //! - A metric measured only on some episodes (grasp error when the part was reached) is
 //!   compared on the pairs where both sides measured it, which favours a side that fails
 //!   more; the report says so.

@@ -28,7 +28,7 @@ pub struct CompareOptions {
     pub alpha: f64,
     /// Non-inferiority margin for the success rate, in rate points (0.05 = 5 points):
     /// with it, the success rate regresses only when the upper bound of the paired
-    /// difference is below `−margin` (see [`crate::compare`]).
+    /// difference is below `−margin` (see [`crate::compare()`]).
     pub success_margin: Option<f64>,
     /// Margins for metrics, by name, in the metric's own unit (metres for `_m`): a metric
     /// regresses only when it is worse by more than its margin.

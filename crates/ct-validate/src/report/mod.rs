@@ -22,7 +22,7 @@ use crate::stats::{PairedTable, SprtResult};
 /// The format tag written at the top of `compare.json`.
 pub const FORMAT: &str = "celltwin-compare/1";
 
-/// The result of [`crate::compare`]: every group's statistics and the gate's verdict.
+/// The result of [`crate::compare()`]: every group's statistics and the gate's verdict.
 ///
 /// Contains no wall-clock time: two comparisons of the same files give the same report,
 /// byte for byte, in every rendering.

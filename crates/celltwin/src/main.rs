@@ -2,7 +2,8 @@
 //!
 //! Glue only: it parses arguments, finds world files (on disk, or the copies embedded in the
 //! binary), calls the library crates and prints or writes their results. Errors are reported
-//! once, as `celltwin: <what went wrong>` with their causes, and exit with status 2.
+//! once, as `celltwin: <what went wrong>` with their causes, and exit with status 2. A command
+//! may choose another status for a result (`compare` exits 1 when the candidate regressed).
 
 mod batch_files;
 mod build_id;
@@ -41,6 +42,8 @@ enum Command {
     Pipeline(cmd::pipeline::PipelineArgs),
     /// Perception on image files, real or exported from the twin: KR16 stereo pairs, bin-picking DFD pairs, Meka SR4000 frames.
     Vision(cmd::vision::VisionArgs),
+    /// Compare a candidate batch with its baseline on the same seeds; exit 1 if it regressed.
+    Compare(cmd::compare::CompareArgs),
 }
 
 fn main() -> ExitCode {
@@ -54,6 +57,11 @@ fn main() -> ExitCode {
         Command::Experiment(args) => cmd::experiment::run(&args),
         Command::Vision(args) => cmd::vision::run(&args),
         Command::Pipeline(args) => cmd::pipeline::run(&args),
+        // The one command whose success has two statuses: 0 (no regression) and 1.
+        Command::Compare(args) => match cmd::compare::run(&args) {
+            Ok(status) => return status,
+            Err(err) => Err(err),
+        },
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

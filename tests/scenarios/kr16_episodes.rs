@@ -1,12 +1,12 @@
-//! The gate an algorithm change must pass: seeded KR16 episodes in closed loop — stereo frames,
-//! recognition, grasp, motion and the lift in physics — must pick the right part at least 90 %
-//! of the time, with no collision.
+//! KR16 episodes in closed loop — stereo frames, recognition, grasp, motion and the lift in
+//! physics: the cell's calibration, and episodes that are a function of their seed. The gate an
+//! algorithm change must pass (success against the committed baseline) is in `baselines.rs`.
 
 use std::sync::{Arc, OnceLock};
 
 use celltwin_scenarios::world;
 use ct_episode::kr16::{Kr16Cell, Kr16EpisodeConfig, run_episode};
-use ct_episode::{EpisodeDetail, NoObserver, Outcome, PartSet, run_batch};
+use ct_episode::{NoObserver, PartSet, run_batch};
 
 /// The cell, prepared once for every test of this module (calibrations and training).
 fn cell() -> &'static Kr16Cell {
@@ -20,26 +20,6 @@ fn the_cell_calibrates_the_camera_to_the_robot_within_millimetres() {
     assert!(r.hand_eye_views >= 8, "{r:?}");
     assert!(r.hand_eye_rms_m < 0.003, "marker residual RMS {} m", r.hand_eye_rms_m);
     assert!(r.hand_eye_position_error_m < 0.005 && r.hand_eye_rotation_error_deg < 0.5, "{r:?}");
-}
-
-#[test]
-fn ten_square_pair_episodes_pick_the_right_part_without_collisions() {
-    let cell = cell();
-    let config = Kr16EpisodeConfig { parts: PartSet::SquarePair, target: None };
-    let records = run_batch(10, 2, |k| run_episode(cell, &config, k, 2024, &mut NoObserver), |_, _| {}).expect("batch");
-    let successes = records.iter().filter(|r| r.outcome == Outcome::Success).count();
-    let report: Vec<String> = records.iter().map(|r| format!("#{} {} {:?} {:?} collisions {:?}", r.episode, r.task, r.outcome, r.failure_reason, r.collision_pairs)).collect();
-    assert!(successes >= 9, "{successes}/10 succeeded:\n{}", report.join("\n"));
-    assert!(records.iter().all(|r| r.collisions == 0), "collisions:\n{}", report.join("\n"));
-    // Both look-alikes were asked for: the test exercises recognition, not luck.
-    let targets: std::collections::BTreeSet<&str> = records
-        .iter()
-        .map(|r| match &r.detail {
-            EpisodeDetail::Pick(p) => p.target.as_str(),
-            other => panic!("a KR16 episode reports a pick, not {other:?}"),
-        })
-        .collect();
-    assert_eq!(targets.len(), 2, "{targets:?}");
 }
 
 #[test]

@@ -1,6 +1,10 @@
 //! `celltwin compare BASELINE CANDIDATE`: a candidate batch against its baseline, seed by
 //! seed, with the report written to `--out` and the gate's answer as the exit status
 //! (0: nothing regressed significantly, 1: something did, 2: bad input).
+//!
+//! `celltwin compare --world WORLD --baseline-pipeline A --candidate-pipeline B`: runs both
+//! first, on the same seeds and conditions (`OUT/baseline/`, `OUT/candidate/`, each exactly
+//! what `celltwin run` writes), then compares them.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -23,10 +27,25 @@ pub enum CorrectionArg {
 #[derive(Debug, Args)]
 pub struct CompareArgs {
     /// The baseline batch: a directory holding episodes.jsonl (and summary.json, for the
-    /// batch seed), or the episodes.jsonl file itself.
-    pub baseline: PathBuf,
+    /// batch seed), or the episodes.jsonl file itself. Leave both out with --world.
+    #[arg(required_unless_present = "world")]
+    pub baseline: Option<PathBuf>,
     /// The candidate batch, run on the same seeds (the same --seed).
-    pub candidate: PathBuf,
+    #[arg(required_unless_present = "world")]
+    pub candidate: Option<PathBuf>,
+    /// Run both batches first: this world (a file, or an embedded world's path).
+    #[arg(long, conflicts_with_all = ["baseline", "candidate"])]
+    pub world: Option<PathBuf>,
+    /// With --world: the baseline's pipeline file (default: the cell's default pipeline).
+    #[arg(long, requires = "world")]
+    pub baseline_pipeline: Option<PathBuf>,
+    /// With --world: the candidate's pipeline file.
+    #[arg(long, requires = "world")]
+    pub candidate_pipeline: Option<PathBuf>,
+    /// With --world: `celltwin run` options for both batches, after `--` (e.g. `-- --episodes
+    /// 40 --seed 61001 --conditions shop-floor --parts all-eight --evaluation`).
+    #[arg(last = true, requires = "world")]
+    pub run_args: Vec<String>,
     /// Output directory for compare.md, compare.html, compare.json and compare.png.
     #[arg(long, default_value = "out/compare")]
     pub out: PathBuf,
@@ -91,10 +110,19 @@ pub fn run(args: &CompareArgs) -> Result<ExitCode> {
         ..CompareOptions::default()
     };
     options.check()?;
-    let baseline = load_batch(&args.baseline)?;
-    let candidate = load_batch(&args.candidate)?;
-    let report = ct_validate::compare(&baseline, &candidate, &options)?;
     let out = crate::input::output_dir(&args.out)?;
+    let (baseline, candidate) = match (&args.world, &args.baseline, &args.candidate) {
+        (Some(world), _, _) => {
+            let base_dir = run_side(world, args.baseline_pipeline.as_deref(), &args.run_args, &out.join("baseline"))?;
+            let cand_dir = run_side(world, args.candidate_pipeline.as_deref(), &args.run_args, &out.join("candidate"))?;
+            (base_dir, cand_dir)
+        }
+        (None, Some(b), Some(c)) => (b.clone(), c.clone()),
+        _ => bail!("give BASELINE and CANDIDATE batches, or --world to run both"),
+    };
+    let baseline = load_batch(&baseline)?;
+    let candidate = load_batch(&candidate)?;
+    let report = ct_validate::compare(&baseline, &candidate, &options)?;
     let write = |name: &str, text: String| -> Result<PathBuf> {
         let path = out.join(name);
         std::fs::write(&path, text).with_context(|| format!("{}: cannot write", path.display()))?;
@@ -109,6 +137,36 @@ pub fn run(args: &CompareArgs) -> Result<ExitCode> {
     print!("{}", report.table());
     println!("report       {} ({}, {}, {})", md.display(), html.display(), json.display(), png_path.display());
     Ok(if report.regressed() { ExitCode::from(1) } else { ExitCode::SUCCESS })
+}
+
+/// Runs one side of a comparison as `celltwin run WORLD [--pipeline P] RUN_ARGS --out DIR
+/// --no-shard --no-record` would, and returns its directory.
+fn run_side(world: &Path, pipeline: Option<&Path>, run_args: &[String], dir: &Path) -> Result<PathBuf> {
+    #[derive(clap::Parser)]
+    #[command(name = "celltwin compare -- ")]
+    struct RunOnly {
+        #[command(flatten)]
+        run: super::run::RunArgs,
+    }
+    for forbidden in ["--out", "--pipeline", "--shard", "--shards", "--rrd", "--connect"] {
+        if run_args.iter().any(|a| a == forbidden || a.starts_with(&format!("{forbidden}="))) {
+            bail!("compare --world: {forbidden} is set by compare itself (use --out, --baseline-pipeline, --candidate-pipeline)");
+        }
+    }
+    let mut argv: Vec<std::ffi::OsString> = vec!["celltwin-run".into(), world.as_os_str().to_owned()];
+    if let Some(p) = pipeline {
+        argv.push("--pipeline".into());
+        argv.push(p.as_os_str().to_owned());
+    }
+    argv.extend(run_args.iter().map(std::ffi::OsString::from));
+    if !run_args.iter().any(|a| a == "--no-record") {
+        argv.push("--no-record".into());
+    }
+    argv.extend(["--no-shard".into(), "--out".into(), dir.as_os_str().to_owned()]);
+    let parsed = <RunOnly as clap::Parser>::try_parse_from(argv).map_err(|e| anyhow::anyhow!("compare --world: the run options: {e}"))?;
+    eprintln!("celltwin: compare: running the {} ({})", dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(), pipeline.map(|p| p.display().to_string()).unwrap_or_else(|| "the default pipeline".into()));
+    super::run::run(&parsed.run)?;
+    Ok(dir.to_path_buf())
 }
 
 /// A batch from a directory (its episodes.jsonl, and the batch seed from its summary.json)

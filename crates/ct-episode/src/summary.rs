@@ -167,8 +167,16 @@ impl Summary {
 
 /// A metric value in the unit its name ends with, scaled for reading (metres as mm).
 fn human(name: &str, v: f64) -> String {
+    format_metric(name, v, 1)
+}
+
+/// A metric value in the unit its name ends with, scaled for reading: metres as mm with
+/// `mm_decimals` decimals, `_deg` in degrees, `_s` in seconds, counts without decimals, never
+/// "-0".
+pub fn format_metric(name: &str, v: f64, mm_decimals: usize) -> String {
+    let v = if v == 0.0 { 0.0 } else { v };
     if name.ends_with("_m") {
-        format!("{:.1} mm", v * 1000.0)
+        format!("{:.*} mm", mm_decimals, v * 1000.0)
     } else if name.ends_with("_deg") {
         format!("{v:.2}°")
     } else if name.ends_with("_s") {

@@ -1,20 +1,10 @@
 //! Numbers as the reports write them.
 
 /// A metric value in the unit its name ends with, scaled for reading: metres as mm, `_deg`
-/// in degrees, `_s` in seconds, counts without decimals.
+/// in degrees, `_s` in seconds, counts without decimals (the batch summary's format, with
+/// two decimals of a millimetre).
 pub fn format_value(name: &str, v: f64) -> String {
-    let v = if v == 0.0 { 0.0 } else { v }; // no "-0"
-    if name.ends_with("_m") {
-        format!("{:.2} mm", v * 1000.0)
-    } else if name.ends_with("_deg") {
-        format!("{v:.2}°")
-    } else if name.ends_with("_s") {
-        format!("{v:.2} s")
-    } else if v.fract() == 0.0 && v.abs() < 1e9 {
-        format!("{v:.0}")
-    } else {
-        format!("{v:.3}")
-    }
+    ct_episode::summary::format_metric(name, v, 2)
 }
 
 /// A p-value: three decimals, or two significant digits below 0.001.

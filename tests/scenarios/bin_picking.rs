@@ -121,6 +121,7 @@ fn small_heaps_are_picked_into_the_tray_without_collisions() {
             assert!(tilt > 45.0, "episode {}: {left} was left lying flat: {:?}", r.episode, d.attempts);
         }
     }
-    assert!(attempts > 0 && succeeded * 10 >= attempts * 8, "{succeeded} of {attempts} attempts succeeded");
+    eprintln!("small heaps: {succeeded} of {attempts} attempts succeeded, {cleared} of {at_start} parts cleared");
+    assert!(attempts > 0 && succeeded * 10 >= attempts * 9, "{succeeded} of {attempts} attempts succeeded");
     assert!(cleared * 10 >= at_start * 6, "{cleared} of {at_start} parts cleared");
 }

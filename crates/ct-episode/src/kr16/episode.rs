@@ -261,8 +261,12 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     record.collisions = drive.collisions.events;
     record.collision_pairs = drive.collisions.pairs();
     record.sim_time_s = world.time_s();
-    let (outcome, reason) = if final_lift >= LIFTED_M && held >= HOLD_S - 2.0 * dt {
+    let held_it = final_lift >= LIFTED_M && held >= HOLD_S - 2.0 * dt;
+    let (outcome, reason) = if held_it && record.collisions == 0 {
         (Outcome::Success, None)
+    } else if held_it {
+        // The part is held, but a pick that struck something is not a success.
+        (Outcome::Collision, Some(format!("held {target_kind}, but the robot struck {}", record.collision_pairs.join(", "))))
     } else if raised.iter().any(|k| *k != target_kind) {
         (Outcome::WrongPart, Some(format!("picked {} instead of {target_kind}", raised.iter().find(|k| **k != target_kind).map(|k| k.name()).unwrap_or("?"))))
     } else if max_lift >= LIFTED_M {

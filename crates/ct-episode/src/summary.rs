@@ -134,7 +134,7 @@ impl Summary {
         let mut s = String::new();
         use std::fmt::Write as _;
         let _ = writeln!(s, "world        {}", self.world);
-        let _ = writeln!(s, "episodes     {} (seed {}, a {} seed)", self.episodes, self.seed, self.seed_role);
+        let _ = writeln!(s, "episodes     {} (seed {}: {})", self.episodes, self.seed, self.seed_role);
         let _ = writeln!(s, "pipeline     {}; conditions {}", self.pipelines.join(", "), self.condition_sets.join(", "));
         let _ = writeln!(
             s,
@@ -174,7 +174,15 @@ fn human(name: &str, v: f64) -> String {
 /// `mm_decimals` decimals, `_deg` in degrees, `_s` in seconds, counts without decimals, never
 /// "-0".
 pub fn format_metric(name: &str, v: f64, mm_decimals: usize) -> String {
-    let v = if v == 0.0 { 0.0 } else { v };
+    let text = format_signed(name, v, mm_decimals);
+    // A value that rounds to zero is printed without its sign.
+    match text.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| !c.is_ascii_digit() || c == '0') => rest.to_string(),
+        _ => text,
+    }
+}
+
+fn format_signed(name: &str, v: f64, mm_decimals: usize) -> String {
     if name.ends_with("_m") {
         format!("{:.*} mm", mm_decimals, v * 1000.0)
     } else if name.ends_with("_deg") {
@@ -191,6 +199,14 @@ pub fn format_metric(name: &str, v: f64, mm_decimals: usize) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn figures_that_round_to_zero_have_no_sign() {
+        assert_eq!(format_metric("grasp_error_z_m", -0.00001, 1), "0.0 mm");
+        assert_eq!(format_metric("grasp_error_z_m", -0.0021, 1), "-2.1 mm");
+        assert_eq!(format_metric("tilt_deg", -0.001, 1), "0.00°");
+        assert_eq!(format_metric("count", -0.0, 1), "0");
+    }
     use crate::record::{CellKind, EpisodeDetail, Outcome, PickDetail};
 
     fn record(k: usize, success: bool, error_m: Option<f64>) -> EpisodeRecord {

@@ -1,6 +1,11 @@
-//! `celltwin experiment kr16-recognition [WORLD]`: the KR16 paper's recognition experiment
-//! (§8.1: Fig. 14, Tables 4 and 5) on the twin, printed beside the paper's figures and
-//! written to `DIR/kr16_recognition.json` and CSV files.
+//! `celltwin experiment ...`: the papers' experiments on the twin, printed beside the papers'
+//! figures and written to JSON and CSV files in `--out`:
+//! - `kr16-recognition [WORLD]`: the KR16 paper's recognition experiment (§8.1: Fig. 14,
+//!   Tables 4 and 5), `DIR/kr16_recognition.json`;
+//! - `bin-picking [WORLD]`: the bin-picking paper's §8 (DFD accuracy, identification by
+//!   occlusion, z rotation by tilt, `A_x`) and the cell's picking, `DIR/bin_picking.json`;
+//! - `meka-recognition [WORLD]`: the Meka paper's Fig. 3 (depth stage alone and with fusion,
+//!   per object, with and without the hand in view), `DIR/meka_recognition.json`.
 
 use std::path::PathBuf;
 
@@ -22,6 +27,44 @@ pub enum Experiment {
     /// The KR16 paper's recognition experiment: train on 3 views per workpiece, test under
     /// 3 days x 3 times of day, 6 locations, 4 scales and 5 slopes, for the six feature sets.
     Kr16Recognition(Kr16RecognitionArgs),
+    /// The bin-picking paper's experiments: DFD relative accuracy at 86 cm, identification by
+    /// occlusion, z-rotation error by tilt, A_x (Fig. 6), and pick success over seeded
+    /// episodes, on evaluation seeds.
+    BinPicking(BinPickingArgs),
+}
+
+/// Arguments of `celltwin experiment bin-picking`.
+#[derive(Debug, Args)]
+pub struct BinPickingArgs {
+    /// World file (default: the embedded worlds/bin_picking.toml).
+    pub world: Option<PathBuf>,
+    /// Output directory for bin_picking.json and the CSV files.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Evaluation seeds, comma-separated (default 54001,54002,54003; the first with --quick).
+    #[arg(long, value_delimiter = ',')]
+    pub seed: Option<Vec<u64>>,
+    /// Worker threads (default: all cores; results do not depend on it).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// A small run (one seed, two plate captures, one heap of 5, one episode of 3 parts).
+    #[arg(long)]
+    pub quick: bool,
+    /// Picking episodes per heap size per seed (default 10 of 8 parts and 7 of 30).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Heap sizes of the picking episodes, comma-separated (default 8,30).
+    #[arg(long, value_delimiter = ',')]
+    pub heap_parts: Option<Vec<usize>>,
+    /// Recognition heaps per seed (default 12).
+    #[arg(long)]
+    pub heaps: Option<usize>,
+    /// Sizes of the recognition heaps, cycled, comma-separated (default 8,15,30).
+    #[arg(long, value_delimiter = ',')]
+    pub heap_sizes: Option<Vec<usize>>,
+    /// Plate captures per distance and albedo (default 10).
+    #[arg(long)]
+    pub captures: Option<usize>,
 }
 
 /// Arguments of `celltwin experiment kr16-recognition`.
@@ -89,13 +132,13 @@ pub struct Kr16RecognitionArgs {
 pub fn run(args: &ExperimentArgs) -> Result<()> {
     match &args.which {
         Experiment::Kr16Recognition(a) => kr16_recognition(a),
+        Experiment::BinPicking(a) => bin_picking(a),
     }
 }
 
-fn kr16_recognition(args: &Kr16RecognitionArgs) -> Result<()> {
-    let (spec, origin) = crate::input::load_world(args.world.as_deref())?;
-    let seed = args.seed.unwrap_or(spec.seed);
-    let threads = args.threads.unwrap_or_else(|| {
+/// `--threads`, or every core.
+fn threads_of(threads: Option<usize>) -> Result<usize> {
+    let threads = threads.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
             .unwrap_or(1)
@@ -103,6 +146,71 @@ fn kr16_recognition(args: &Kr16RecognitionArgs) -> Result<()> {
     if threads == 0 {
         bail!("--threads must be at least 1");
     }
+    Ok(threads)
+}
+
+/// Writes `files` (name, what, text) into `out`; prints and returns what was written.
+fn write_all(out: &std::path::Path, files: Vec<(&str, &'static str, String)>) -> Result<()> {
+    for (name, what, text) in files {
+        let path = out.join(name);
+        std::fs::write(&path, text).with_context(|| format!("{}: cannot write", path.display()))?;
+        println!("{:<12} {}", what, path.display());
+    }
+    Ok(())
+}
+
+fn bin_picking(args: &BinPickingArgs) -> Result<()> {
+    use ct_episode::binpick::experiment::{BinExperimentConfig, EpisodeSet, run_experiment};
+    let path = args.world.clone().unwrap_or_else(|| PathBuf::from("worlds/bin_picking.toml"));
+    let (spec, origin) = crate::input::load_world(Some(&path))?;
+    let threads = threads_of(args.threads)?;
+    let mut config = if args.quick { BinExperimentConfig::quick() } else { BinExperimentConfig::paper() };
+    if let Some(s) = &args.seed {
+        config.seeds = s.clone();
+    }
+    if args.episodes.is_some() || args.heap_parts.is_some() {
+        let sizes = args.heap_parts.clone().unwrap_or_else(|| config.episodes.iter().map(|e| e.parts).collect());
+        config.episodes = sizes
+            .iter()
+            .enumerate()
+            .map(|(i, &parts)| EpisodeSet { parts, episodes: args.episodes.unwrap_or_else(|| config.episodes.get(i).map_or(1, |e| e.episodes)) })
+            .collect();
+    }
+    if let Some(h) = args.heaps {
+        config.heaps = h;
+    }
+    if let Some(h) = &args.heap_sizes {
+        config.heap_sizes = h.clone();
+    }
+    if let Some(c) = args.captures {
+        config.dfd.captures = c;
+    }
+    let out = crate::input::output_dir(&args.out)?;
+    let started = std::time::Instant::now();
+    let report = run_experiment(&std::sync::Arc::new(spec), &config, threads, |what| {
+        eprintln!("celltwin: [{:>5.0} s] {what}", started.elapsed().as_secs_f64());
+    })
+    .with_context(|| format!("{origin}: the bin-picking experiment failed"))?;
+    print!("{}", report.tables());
+    println!();
+    write_all(
+        &out,
+        vec![
+            ("bin_picking.json", "report", serde_json::to_string_pretty(&report)? + "\n"),
+            ("bin_picking_dfd.csv", "DFD", report.dfd_csv()),
+            ("bin_picking_parts.csv", "parts", report.parts_csv()),
+            ("bin_picking_ax.csv", "fig. 6", report.ax_csv()),
+            ("bin_picking_episodes.csv", "episodes", report.episodes_csv()),
+        ],
+    )?;
+    eprintln!("celltwin: bin-picking experiment in {:.0} s on {threads} threads", started.elapsed().as_secs_f64());
+    Ok(())
+}
+
+fn kr16_recognition(args: &Kr16RecognitionArgs) -> Result<()> {
+    let (spec, origin) = crate::input::load_world(args.world.as_deref())?;
+    let seed = args.seed.unwrap_or(spec.seed);
+    let threads = threads_of(args.threads)?;
     let config = config_of(args, seed);
     let out = crate::input::output_dir(&args.out)?;
     eprintln!(

@@ -22,6 +22,8 @@ pub struct Face {
     pub area_m2: f64,
     /// How many faces of the part have this shape.
     pub multiplicity: usize,
+    /// The outward unit normals of all of them (part frame), [`Self::normal`] first.
+    pub normals: Vec<Vec3>,
 }
 
 /// A face found among the triangles: normal, plane offset, area, area-weighted centroid, and
@@ -120,7 +122,8 @@ pub fn distinct_faces(kind: PartKind, min_area_m2: f64) -> Vec<Face> {
                 sides += 1;
                 format!("side{sides}")
             };
-            Face { name, normal: p.normal, centroid: Point3::from(p.centroid), area_m2: p.area, multiplicity: members.len() }
+            let normals = members.iter().map(|&m| patches[m].normal).collect();
+            Face { name, normal: p.normal, centroid: Point3::from(p.centroid), area_m2: p.area, multiplicity: members.len(), normals }
         })
         .collect()
 }
@@ -138,6 +141,58 @@ pub fn face_up_pose(kind: PartKind, face: &Face, world_from_top: &Iso3, xy: [f64
     let c = rotation * face.centroid.coords;
     let top_from_part = Iso3::from_parts(na::Translation3::new(xy[0] - c.x, xy[1] - c.y, -lowest + 0.0005), rotation);
     world_from_top * top_from_part
+}
+
+/// The rotations that map `kind`'s model onto itself (about the centroid of its vertices),
+/// the identity first: its proper symmetry group (24 for a cube, 2n for a prism on a regular
+/// n-gon or n-pointed section). A pose estimate is right up to one of them; scoring compares
+/// an estimate with the truth through the nearest.
+pub fn symmetry_rotations(kind: PartKind) -> Vec<UnitQuat> {
+    let mesh = kind.model().mesh;
+    let mut vertices: Vec<Vec3> = Vec::new();
+    for i in 0..mesh.positions.len() {
+        let p = mesh.point(i as u32).coords;
+        if !vertices.iter().any(|v| (v - p).norm() < 1e-7) {
+            vertices.push(p);
+        }
+    }
+    if vertices.is_empty() {
+        return vec![UnitQuat::identity()];
+    }
+    let centre = vertices.iter().sum::<Vec3>() / vertices.len() as f64;
+    let relative: Vec<Vec3> = vertices.iter().map(|v| v - centre).collect();
+    let mut normals: Vec<Vec3> = Vec::new();
+    for n in distinct_faces(kind, 1e-6).into_iter().flat_map(|f| f.normals) {
+        if !normals.iter().any(|m| m.dot(&n) > 1.0 - 1e-9) {
+            normals.push(n);
+        }
+    }
+    let Some(&n1) = normals.first() else { return vec![UnitQuat::identity()] };
+    let Some(&n2) = normals.iter().find(|n| n1.dot(n).abs() < 0.99) else { return vec![UnitQuat::identity()] };
+    let frame = |a: &Vec3, b: &Vec3| {
+        let y = (b - a * a.dot(b)).normalize();
+        na::Matrix3::from_columns(&[*a, y, a.cross(&y)])
+    };
+    let from = frame(&n1, &n2).transpose();
+    let cos = n1.dot(&n2);
+    let mut out = vec![UnitQuat::identity()];
+    for m1 in &normals {
+        for m2 in &normals {
+            if (m1.dot(m2) - cos).abs() > 1e-6 {
+                continue;
+            }
+            let r = frame(m1, m2) * from;
+            let maps = relative.iter().all(|v| {
+                let w = r * v;
+                relative.iter().any(|u| (u - w).norm() < 1e-5)
+            });
+            let q = UnitQuat::from_matrix(&r);
+            if maps && !out.iter().any(|o| o.angle_to(&q) < 1e-6) {
+                out.push(q);
+            }
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -175,6 +230,15 @@ mod tests {
                 let c = pose * face.centroid;
                 assert!((c.x - 1.05).abs() < 1e-9 && (c.y + 0.02).abs() < 1e-9, "{c:?}");
             }
+        }
+    }
+
+    #[test]
+    fn symmetry_groups_have_their_orders() {
+        for (kind, order) in [(PartKind::Cube, 24), (PartKind::SquarePrism, 8), (PartKind::TrianglePrism, 6), (PartKind::CrossPrism, 8), (PartKind::StarPrism, 10)] {
+            let g = symmetry_rotations(kind);
+            assert_eq!(g.len(), order, "{kind}");
+            assert!(g[0].angle() < 1e-12);
         }
     }
 }

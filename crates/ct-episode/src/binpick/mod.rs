@@ -6,6 +6,7 @@
 
 pub mod cell;
 pub mod episode;
+pub mod experiment;
 pub mod faces;
 mod handeye;
 mod pick;

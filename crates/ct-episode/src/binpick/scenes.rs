@@ -33,6 +33,11 @@ fn bare(world: &WorldSpec) -> WorldSpec {
 /// A flat plate perpendicular to the optical axis of `sensor` (mounted on the world),
 /// `distance_m` in front of it, large enough to fill its view.
 pub fn plate_world(world: &WorldSpec, sensor: &SensorConfig, distance_m: f64) -> WorldSpec {
+    plate_world_of_albedo(world, sensor, distance_m, PLATE_ALBEDO)
+}
+
+/// [`plate_world`] with a plate of another albedo (a test target: bright parts are 0.78).
+pub fn plate_world_of_albedo(world: &WorldSpec, sensor: &SensorConfig, distance_m: f64, albedo: f64) -> WorldSpec {
     let mut w = bare(world);
     // The plate's top faces the camera: its +z is the camera's −z.
     let world_from_top = sensor.mount_from_sensor * Iso3::from_parts(ct_types::na::Translation3::new(0.0, 0.0, distance_m), UnitQuat::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI));
@@ -43,7 +48,7 @@ pub fn plate_world(world: &WorldSpec, sensor: &SensorConfig, distance_m: f64) ->
         size_m: [1.2, 1.2],
         thickness_m: 0.01,
         slope_deg: 0.0,
-        albedo: PLATE_ALBEDO,
+        albedo,
         friction: 0.5,
     });
     w

@@ -1,4 +1,6 @@
-//! Batch statistics.
+//! Batch statistics, and the seeds an experiment reports on.
+
+use serde::{Deserialize, Serialize};
 
 /// Wilson score interval for `successes` out of `n` at 95 % confidence: `(low, high)`.
 pub fn wilson_95(successes: usize, n: usize) -> (f64, f64) {
@@ -52,6 +54,64 @@ pub fn rms_bootstrap_95(values: &[f64], resamples: usize, rng: &mut ct_types::Si
     boots.sort_by(f64::total_cmp);
     let at = |p: f64| boots[((p * (boots.len() - 1) as f64).round() as usize).min(boots.len() - 1)];
     (value, at(0.025), at(0.975))
+}
+
+/// A rate with its 95 % Wilson interval.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RateCi {
+    /// Successes.
+    pub k: usize,
+    /// Trials.
+    pub n: usize,
+    /// `100 k / n` (0 when nothing was tried).
+    pub percent: f64,
+    /// 95 % Wilson interval, percent.
+    pub ci95_percent: [f64; 2],
+}
+
+impl RateCi {
+    /// `k` of `n`.
+    pub fn of(k: usize, n: usize) -> Self {
+        let (lo, hi) = wilson_95(k, n);
+        Self { k, n, percent: if n == 0 { 0.0 } else { 100.0 * k as f64 / n as f64 }, ci95_percent: [100.0 * lo, 100.0 * hi] }
+    }
+
+    /// `k/n = p % (lo–hi)`.
+    pub fn text(&self) -> String {
+        if self.n == 0 {
+            return "— (none)".into();
+        }
+        format!("{}/{} = {:.1} % ({:.1}–{:.1})", self.k, self.n, self.percent, self.ci95_percent[0], self.ci95_percent[1])
+    }
+}
+
+/// The seeds and what they were used for.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SeedUse {
+    /// The seeds every reported figure comes from.
+    pub evaluation: Vec<u64>,
+    /// The seeds methods and constants were tuned on (not used here).
+    pub development: Vec<u64>,
+    /// Seeds of earlier reports (not used here).
+    pub earlier_reports: Vec<u64>,
+    /// Evaluation seeds that are development or earlier-report seeds (their figures are not
+    /// out of sample).
+    pub warnings: Vec<String>,
+}
+
+impl SeedUse {
+    /// The use of `evaluation` beside the cell's development and earlier-report seeds.
+    pub fn of(evaluation: &[u64], development: &[u64], earlier: &[u64]) -> Self {
+        let mut warnings = Vec::new();
+        for s in evaluation {
+            if development.contains(s) {
+                warnings.push(format!("seed {s} is a development seed: its figures are in-sample, not an evaluation"));
+            } else if earlier.contains(s) {
+                warnings.push(format!("seed {s} was used for an earlier report"));
+            }
+        }
+        Self { evaluation: evaluation.to_vec(), development: development.to_vec(), earlier_reports: earlier.to_vec(), warnings }
+    }
 }
 
 #[cfg(test)]

@@ -31,6 +31,31 @@ pub enum Experiment {
     /// occlusion, z-rotation error by tilt, A_x (Fig. 6), and pick success over seeded
     /// episodes, on evaluation seeds.
     BinPicking(BinPickingArgs),
+    /// The Meka paper's Fig. 3: detection by the depth stage alone and with fusion, for the
+    /// cylinder, block, bottle and cup, with and without the hand in view, on evaluation seeds.
+    MekaRecognition(MekaRecognitionArgs),
+}
+
+/// Arguments of `celltwin experiment meka-recognition`.
+#[derive(Debug, Args)]
+pub struct MekaRecognitionArgs {
+    /// World file (default: the embedded worlds/meka_conveyor.toml).
+    pub world: Option<PathBuf>,
+    /// Output directory for meka_recognition.json and the CSV files.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Evaluation seeds, comma-separated (default 54001,54002,54003; the first with --quick).
+    #[arg(long, value_delimiter = ',')]
+    pub seed: Option<Vec<u64>>,
+    /// Worker threads (default: all cores; results do not depend on it).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// A small run (one seed, 3 frames per object and hand condition).
+    #[arg(long)]
+    pub quick: bool,
+    /// Frames per object and hand condition per seed (default 40).
+    #[arg(long)]
+    pub frames: Option<usize>,
 }
 
 /// Arguments of `celltwin experiment bin-picking`.
@@ -133,6 +158,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     match &args.which {
         Experiment::Kr16Recognition(a) => kr16_recognition(a),
         Experiment::BinPicking(a) => bin_picking(a),
+        Experiment::MekaRecognition(a) => meka_recognition(a),
     }
 }
 
@@ -204,6 +230,38 @@ fn bin_picking(args: &BinPickingArgs) -> Result<()> {
         ],
     )?;
     eprintln!("celltwin: bin-picking experiment in {:.0} s on {threads} threads", started.elapsed().as_secs_f64());
+    Ok(())
+}
+
+fn meka_recognition(args: &MekaRecognitionArgs) -> Result<()> {
+    use ct_episode::meka::experiment::{MekaRecognitionConfig, run_experiment};
+    let path = args.world.clone().unwrap_or_else(|| PathBuf::from("worlds/meka_conveyor.toml"));
+    let (spec, origin) = crate::input::load_world(Some(&path))?;
+    let threads = threads_of(args.threads)?;
+    let mut config = if args.quick { MekaRecognitionConfig::quick() } else { MekaRecognitionConfig::paper() };
+    if let Some(s) = &args.seed {
+        config.seeds = s.clone();
+    }
+    if let Some(f) = args.frames {
+        config.frames = f;
+    }
+    let out = crate::input::output_dir(&args.out)?;
+    let started = std::time::Instant::now();
+    let report = run_experiment(&std::sync::Arc::new(spec), &config, threads, |what| {
+        eprintln!("celltwin: [{:>5.0} s] {what}", started.elapsed().as_secs_f64());
+    })
+    .with_context(|| format!("{origin}: the Meka recognition experiment failed"))?;
+    print!("{}", report.tables());
+    println!();
+    write_all(
+        &out,
+        vec![
+            ("meka_recognition.json", "report", serde_json::to_string_pretty(&report)? + "\n"),
+            ("meka_recognition_fig3.csv", "fig. 3", report.fig3_csv()),
+            ("meka_recognition_frames.csv", "frames", report.frames_csv()),
+        ],
+    )?;
+    eprintln!("celltwin: Meka recognition experiment in {:.0} s on {threads} threads", started.elapsed().as_secs_f64());
     Ok(())
 }
 

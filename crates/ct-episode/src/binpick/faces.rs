@@ -36,10 +36,8 @@ struct Patch {
     triangles: Vec<[u32; 3]>,
 }
 
-/// The distinct planar faces of `kind` larger than `min_area_m2`, largest first.
-pub fn distinct_faces(kind: PartKind, min_area_m2: f64) -> Vec<Face> {
-    let model = kind.model();
-    let mesh = &model.mesh;
+/// Every planar patch of `kind`'s model (coplanar triangles merged).
+fn patches_of(mesh: &ct_types::TriMesh) -> Vec<Patch> {
     let mut patches: Vec<Patch> = Vec::new();
     for t in &mesh.triangles {
         let [a, b, c] = [mesh.point(t[0]).coords, mesh.point(t[1]).coords, mesh.point(t[2]).coords];
@@ -60,6 +58,14 @@ pub fn distinct_faces(kind: PartKind, min_area_m2: f64) -> Vec<Face> {
             None => patches.push(Patch { normal: n, offset, area, centroid, triangles: vec![*t] }),
         }
     }
+    patches
+}
+
+/// The distinct planar faces of `kind` larger than `min_area_m2`, largest first.
+pub fn distinct_faces(kind: PartKind, min_area_m2: f64) -> Vec<Face> {
+    let model = kind.model();
+    let mesh = &model.mesh;
+    let mut patches = patches_of(mesh);
     patches.retain(|p| p.area >= min_area_m2);
     // Group patches of the same shape: the same area and the same sorted boundary edge lengths.
     let signature = |p: &Patch| -> Vec<i64> {
@@ -148,26 +154,19 @@ pub fn face_up_pose(kind: PartKind, face: &Face, world_from_top: &Iso3, xy: [f64
 /// n-gon or n-pointed section). A pose estimate is right up to one of them; scoring compares
 /// an estimate with the truth through the nearest.
 pub fn symmetry_rotations(kind: PartKind) -> Vec<UnitQuat> {
+    // A rotation is a symmetry when it maps every planar patch (its normal, its area-weighted
+    // centroid about the part's centre, its area) onto a patch: independent of how the faces
+    // are triangulated.
     let mesh = kind.model().mesh;
-    let mut vertices: Vec<Vec3> = Vec::new();
-    for i in 0..mesh.positions.len() {
-        let p = mesh.point(i as u32).coords;
-        if !vertices.iter().any(|v| (v - p).norm() < 1e-7) {
-            vertices.push(p);
-        }
-    }
-    if vertices.is_empty() {
+    let patches = patches_of(&mesh);
+    let total: f64 = patches.iter().map(|p| p.area).sum();
+    if patches.is_empty() || total <= 0.0 {
         return vec![UnitQuat::identity()];
     }
-    let centre = vertices.iter().sum::<Vec3>() / vertices.len() as f64;
-    let relative: Vec<Vec3> = vertices.iter().map(|v| v - centre).collect();
-    let mut normals: Vec<Vec3> = Vec::new();
-    for n in distinct_faces(kind, 1e-6).into_iter().flat_map(|f| f.normals) {
-        if !normals.iter().any(|m| m.dot(&n) > 1.0 - 1e-9) {
-            normals.push(n);
-        }
-    }
-    let Some(&n1) = normals.first() else { return vec![UnitQuat::identity()] };
+    let centre = patches.iter().map(|p| p.centroid * p.area).sum::<Vec3>() / total;
+    let normals: Vec<Vec3> = patches.iter().map(|p| p.normal).collect();
+    let largest = patches.iter().enumerate().max_by(|a, b| a.1.area.total_cmp(&b.1.area)).map_or(0, |x| x.0);
+    let n1 = normals[largest];
     let Some(&n2) = normals.iter().find(|n| n1.dot(n).abs() < 0.99) else { return vec![UnitQuat::identity()] };
     let frame = |a: &Vec3, b: &Vec3| {
         let y = (b - a * a.dot(b)).normalize();
@@ -175,6 +174,13 @@ pub fn symmetry_rotations(kind: PartKind) -> Vec<UnitQuat> {
     };
     let from = frame(&n1, &n2).transpose();
     let cos = n1.dot(&n2);
+    let maps = |r: &na::Matrix3<f64>| {
+        patches.iter().all(|p| {
+            let n = r * p.normal;
+            let c = r * (p.centroid - centre);
+            patches.iter().any(|q| q.normal.dot(&n) > 1.0 - 1e-6 && (q.centroid - centre - c).norm() < 1e-5 && (q.area - p.area).abs() < 1e-4 * total)
+        })
+    };
     let mut out = vec![UnitQuat::identity()];
     for m1 in &normals {
         for m2 in &normals {
@@ -182,12 +188,8 @@ pub fn symmetry_rotations(kind: PartKind) -> Vec<UnitQuat> {
                 continue;
             }
             let r = frame(m1, m2) * from;
-            let maps = relative.iter().all(|v| {
-                let w = r * v;
-                relative.iter().any(|u| (u - w).norm() < 1e-5)
-            });
             let q = UnitQuat::from_matrix(&r);
-            if maps && !out.iter().any(|o| o.angle_to(&q) < 1e-6) {
+            if !out.iter().any(|o| o.angle_to(&q) < 1e-6) && maps(&r) {
                 out.push(q);
             }
         }

@@ -102,7 +102,7 @@ pub(crate) fn tof_frame(renderer: &mut Renderer, world: &SimWorld, sensor: &Sens
 }
 
 /// The world without its spawner: what calibration and training start from.
-fn quiet(world: &WorldSpec) -> WorldSpec {
+pub(crate) fn quiet(world: &WorldSpec) -> WorldSpec {
     let mut w = world.clone();
     w.spawner = None;
     w.parts.clear();

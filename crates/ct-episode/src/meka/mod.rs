@@ -5,6 +5,7 @@
 
 pub mod cell;
 pub mod episode;
+pub mod experiment;
 mod track;
 
 pub use cell::{MekaCell, MekaPreparation};

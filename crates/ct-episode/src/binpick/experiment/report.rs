@@ -9,7 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use super::heaps::{AxObservation, PartObservation};
 use super::{BinExperimentConfig, DEVELOPMENT_SEEDS, EARLIER_REPORT_SEEDS, SeedRun, StageTimes};
-use crate::stats::{mean_t_95, rms_bootstrap_95, wilson_95};
+pub use crate::stats::{RateCi, SeedUse};
+use crate::stats::{mean_t_95, rms_bootstrap_95};
 
 /// Format tag of [`BinExperimentReport`].
 pub const REPORT_FORMAT: &str = "celltwin-bin-picking/1";
@@ -24,34 +25,6 @@ pub mod paper {
     pub const Z_ROTATION_ERROR_DEG: f64 = 2.1;
     /// Parts identified when less than this share is occluded.
     pub const IDENTIFIED_BELOW_OCCLUSION: f64 = 0.20;
-}
-
-/// A rate with its 95 % Wilson interval.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct RateCi {
-    /// Successes.
-    pub k: usize,
-    /// Trials.
-    pub n: usize,
-    /// `100 k / n` (0 when nothing was tried).
-    pub percent: f64,
-    /// 95 % Wilson interval, percent.
-    pub ci95_percent: [f64; 2],
-}
-
-impl RateCi {
-    /// `k` of `n`.
-    pub fn of(k: usize, n: usize) -> Self {
-        let (lo, hi) = wilson_95(k, n);
-        Self { k, n, percent: if n == 0 { 0.0 } else { 100.0 * k as f64 / n as f64 }, ci95_percent: [100.0 * lo, 100.0 * hi] }
-    }
-
-    fn text(&self) -> String {
-        if self.n == 0 {
-            return "— (none)".into();
-        }
-        format!("{}/{} = {:.1} % ({:.1}–{:.1})", self.k, self.n, self.percent, self.ci95_percent[0], self.ci95_percent[1])
-    }
 }
 
 /// A sample's mean with its 95 % t interval, and its RMS (bootstrap interval) and maximum.
@@ -147,17 +120,6 @@ pub struct PickingRow {
     pub mean_sim_time_s: f64,
     /// Mean wall seconds per episode (one thread each).
     pub mean_wall_time_s: f64,
-}
-
-/// The seeds and what they were used for.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SeedUse {
-    /// The seeds every reported figure comes from.
-    pub evaluation: Vec<u64>,
-    /// The seeds methods and constants were tuned on (not used here).
-    pub development: Vec<u64>,
-    /// Seeds of earlier reports (not used here).
-    pub earlier_reports: Vec<u64>,
 }
 
 /// One seed's headline figures.
@@ -294,7 +256,7 @@ impl BinExperimentReport {
         let per_seed = runs.iter().map(|r| seed_summary(r, config)).collect();
         Self {
             format: REPORT_FORMAT.into(),
-            seeds: SeedUse { evaluation: config.seeds.clone(), development: DEVELOPMENT_SEEDS.to_vec(), earlier_reports: EARLIER_REPORT_SEEDS.to_vec() },
+            seeds: SeedUse::of(&config.seeds, &DEVELOPMENT_SEEDS, &EARLIER_REPORT_SEEDS),
             config: config.clone(),
             dfd_relative_accuracy_pct: headline.map_or(f64::NAN, |r| r.max_relative_error_pct),
             dfd_rms_error_pct: headline.map_or(f64::NAN, |r| r.rms_relative_error_pct),
@@ -320,6 +282,9 @@ impl BinExperimentReport {
         let mut s = String::new();
         let seeds = |v: &[u64]| v.iter().map(u64::to_string).collect::<Vec<_>>().join(", ");
         let _ = writeln!(s, "bin-picking paper §8 on the twin — evaluation seeds {} (development seeds {} and earlier-report seeds {} not used)", seeds(&self.seeds.evaluation), seeds(&self.seeds.development), seeds(&self.seeds.earlier_reports));
+        for w in &self.seeds.warnings {
+            let _ = writeln!(s, "WARNING: {w}");
+        }
         let _ = writeln!(s, "\n{:<52} {:<22} twin (95 % CI)", "", "paper");
         let row = |s: &mut String, what: &str, paper: &str, ours: String| {
             let _ = writeln!(s, "{what:<52} {paper:<22} {ours}");

@@ -188,7 +188,8 @@ pub fn symmetry_rotations(kind: PartKind) -> Vec<UnitQuat> {
                 continue;
             }
             let r = frame(m1, m2) * from;
-            let q = UnitQuat::from_matrix(&r);
+            // Closed form: the iterative `from_matrix` stalls on half turns from the identity.
+            let q = UnitQuat::from_rotation_matrix(&na::Rotation3::from_matrix_unchecked(r));
             if !out.iter().any(|o| o.angle_to(&q) < 1e-6) && maps(&r) {
                 out.push(q);
             }
@@ -241,6 +242,13 @@ mod tests {
             let g = symmetry_rotations(kind);
             assert_eq!(g.len(), order, "{kind}");
             assert!(g[0].angle() < 1e-12);
+            // A group: closed under composition, each element once.
+            for a in &g {
+                assert!(a.angle() < 1e-9 || a.angle() > 1e-3, "{kind}: a near-identity element {a:?}");
+                for b in &g {
+                    assert!(g.iter().any(|c| c.angle_to(&(a * b)) < 1e-5), "{kind}: not closed");
+                }
+            }
         }
     }
 }

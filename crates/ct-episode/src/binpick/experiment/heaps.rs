@@ -111,6 +111,8 @@ pub struct AxObservation {
     pub tilt_deg: f64,
     /// Region pixels.
     pub pixels: usize,
+    /// The region was recognised as a part (passed the topmost test, matched, posed).
+    pub recognised: bool,
 }
 
 /// One heap, scored.
@@ -349,6 +351,7 @@ pub(crate) fn observe_heap(cell: &BinCell, renderer: &mut Renderer, seed: u64, h
             normal_error_deg: n_est.dot(&n_true_toward).clamp(-1.0, 1.0).acos().to_degrees(),
             tilt_deg: tilt_deg(&n_true_toward),
             pixels: n,
+            recognised: s.status == SurfaceStatus::Recognised,
         });
     }
     Ok(HeapObservation { heap, parts: in_bin.len(), observations, ax, recognitions_off_parts, recognitions: scene.parts.len() })

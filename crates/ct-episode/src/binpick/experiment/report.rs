@@ -173,6 +173,8 @@ pub struct BinExperimentReport {
     /// `|A_x|` error by the true `|A_x|` (`0-10`, `10-20`, `20-30`, `30+`, `all`), degrees
     /// (Fig. 6).
     pub ax_error_deg_by_ax: BTreeMap<String, MeanCi>,
+    /// `|A_x|` error of the planar regions recognised as parts, degrees.
+    pub ax_error_deg_recognised: MeanCi,
     /// Signed `A_x` error over all planar regions, degrees (the bias).
     pub ax_bias_deg: MeanCi,
     /// `|A_y|` error over all planar regions, degrees.
@@ -248,6 +250,7 @@ impl BinExperimentReport {
         }
         let all: Vec<f64> = ax.iter().map(|a| (a.ax_est_deg - a.ax_true_deg).abs()).collect();
         ax_error_deg_by_ax.insert("all".into(), MeanCi::of(&all, seed0, "ax-all"));
+        let recognised: Vec<f64> = ax.iter().filter(|a| a.recognised).map(|a| (a.ax_est_deg - a.ax_true_deg).abs()).collect();
         let signed: Vec<f64> = ax.iter().map(|a| a.ax_est_deg - a.ax_true_deg).collect();
         let ay: Vec<f64> = ax.iter().map(|a| (a.ay_est_deg - a.ay_true_deg).abs()).collect();
         let normal: Vec<f64> = ax.iter().map(|a| a.normal_error_deg).collect();
@@ -268,6 +271,7 @@ impl BinExperimentReport {
             recognitions,
             z_rotation_error_deg_by_tilt,
             ax_error_deg_by_ax,
+            ax_error_deg_recognised: MeanCi::of(&recognised, seed0, "ax-recognised"),
             ax_bias_deg: MeanCi::of(&signed, seed0, "ax-signed"),
             ay_error_deg: MeanCi::of(&ay, seed0, "ay"),
             normal_error_deg: MeanCi::of(&normal, seed0, "normal"),
@@ -303,8 +307,9 @@ impl BinExperimentReport {
             row(&mut s, "z-rotation error, tilt < 25°", "2.1°", z.text("°"));
         }
         if let Some(a) = self.ax_error_deg_by_ax.get("all") {
-            row(&mut s, "A_x error (Fig. 6)", "plot only", a.text("°"));
+            row(&mut s, "A_x error (Fig. 6), planar regions", "plot only", a.text("°"));
         }
+        row(&mut s, "  of them recognised as parts", "plot only", self.ax_error_deg_recognised.text("°"));
         for p in &self.picking {
             row(&mut s, &format!("pick success per attempt, {}-part heaps", p.heap_parts), "—", p.success_per_attempt.text());
             row(&mut s, &format!("parts cleared per episode, {}-part heaps", p.heap_parts), "—", format!("{:.2} ({:.2}–{:.2}) of {}; {} episodes", p.parts_cleared_per_episode.mean, p.parts_cleared_per_episode.ci95[0], p.parts_cleared_per_episode.ci95[1], p.heap_parts, p.episodes));
@@ -331,6 +336,7 @@ impl BinExperimentReport {
                 let _ = writeln!(s, "  |A_x| {label:<6} {}", a.text("°"));
             }
         }
+        let _ = writeln!(s, "  regions recognised as parts {}", self.ax_error_deg_recognised.text("°"));
         let _ = writeln!(s, "  signed A_x error {}", self.ax_bias_deg.text("°"));
         let _ = writeln!(s, "  |A_y error| {}; normal error {}", self.ay_error_deg.text("°"), self.normal_error_deg.text("°"));
         let _ = writeln!(s, "\npicking (the episodes of `celltwin run worlds/bin_picking.toml --seed S --heap-parts N`):");
@@ -416,10 +422,10 @@ impl BinExperimentReport {
 
     /// Fig. 6's scatter: true and estimated `A_x` (and `A_y`) of every planar region.
     pub fn ax_csv(&self) -> String {
-        let mut s = String::from("seed,heap,kind,ax_true_deg,ax_est_deg,ay_true_deg,ay_est_deg,normal_error_deg,tilt_deg,pixels\n");
+        let mut s = String::from("seed,heap,kind,ax_true_deg,ax_est_deg,ay_true_deg,ay_est_deg,normal_error_deg,tilt_deg,pixels,recognised\n");
         for r in &self.runs {
             for a in r.heaps.iter().flat_map(|h| &h.ax) {
-                let _ = writeln!(s, "{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{}", r.seed, a.heap, a.kind, a.ax_true_deg, a.ax_est_deg, a.ay_true_deg, a.ay_est_deg, a.normal_error_deg, a.tilt_deg, a.pixels);
+                let _ = writeln!(s, "{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{}", r.seed, a.heap, a.kind, a.ax_true_deg, a.ax_est_deg, a.ay_true_deg, a.ay_est_deg, a.normal_error_deg, a.tilt_deg, a.pixels, a.recognised);
             }
         }
         s

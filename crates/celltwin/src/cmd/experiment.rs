@@ -72,7 +72,8 @@ pub struct BinPickingArgs {
     /// Worker threads (default: all cores; results do not depend on it).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// A small run (one seed, two plate captures, one heap of 5, one episode of 3 parts).
+    /// A small run (one seed, two plate captures, one heap of 5, each part once on a 12° plate,
+    /// one episode of 3 parts).
     #[arg(long)]
     pub quick: bool,
     /// Picking episodes per heap size per seed (default 10 of 8 parts and 7 of 30).
@@ -90,6 +91,13 @@ pub struct BinPickingArgs {
     /// Plate captures per distance and albedo (default 10).
     #[arg(long)]
     pub captures: Option<usize>,
+    /// Tilts of the plate the parts lie on one at a time, degrees, comma-separated (default
+    /// 0,6,12,18,24,30).
+    #[arg(long, value_delimiter = ',')]
+    pub plate_tilts: Option<Vec<f64>>,
+    /// Placements of each part per plate tilt per seed (default 4).
+    #[arg(long)]
+    pub plate_placements: Option<usize>,
 }
 
 /// Arguments of `celltwin experiment kr16-recognition`.
@@ -211,6 +219,12 @@ fn bin_picking(args: &BinPickingArgs) -> Result<()> {
     if let Some(c) = args.captures {
         config.dfd.captures = c;
     }
+    if let Some(t) = &args.plate_tilts {
+        config.plate_tilts_deg = t.clone();
+    }
+    if let Some(p) = args.plate_placements {
+        config.plate_placements = p;
+    }
     let out = crate::input::output_dir(&args.out)?;
     let started = std::time::Instant::now();
     let report = run_experiment(&std::sync::Arc::new(spec), &config, threads, |what| {
@@ -226,6 +240,7 @@ fn bin_picking(args: &BinPickingArgs) -> Result<()> {
             ("bin_picking_dfd.csv", "DFD", report.dfd_csv()),
             ("bin_picking_parts.csv", "parts", report.parts_csv()),
             ("bin_picking_ax.csv", "fig. 6", report.ax_csv()),
+            ("bin_picking_plate.csv", "plate", report.plate_csv()),
             ("bin_picking_episodes.csv", "episodes", report.episodes_csv()),
         ],
     )?;

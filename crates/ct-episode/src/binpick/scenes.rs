@@ -16,7 +16,7 @@ pub const PLATE_ALBEDO: f64 = 0.4;
 pub const TRAINING_TABLE_ALBEDO: f64 = 0.12;
 
 /// The world without robots, furniture, parts or heap: only its lights and sensors.
-fn bare(world: &WorldSpec) -> WorldSpec {
+pub(crate) fn bare(world: &WorldSpec) -> WorldSpec {
     let mut w = world.clone();
     w.robots.clear();
     w.tables.clear();

@@ -27,9 +27,9 @@ use std::sync::Arc;
 
 use ct_physics::SimWorld;
 use ct_render::camera::Camera;
-use ct_render::Renderer;
-use ct_types::{Fnv64, InstanceId, PartKind, SceneSnapshot, UnitQuat, Vec3};
-use ct_vision_bin::pipeline::{SurfaceStatus, perceive};
+use ct_render::{Renderer, SensorFrame};
+use ct_types::{Fnv64, InstanceId, Iso3, PartKind, SceneSnapshot, UnitQuat, Vec3};
+use ct_vision_bin::pipeline::{BinScene, SurfaceStatus, perceive};
 use ct_vision_bin::plane::Plane;
 use serde::{Deserialize, Serialize};
 
@@ -208,11 +208,26 @@ pub(crate) fn observe_heap(cell: &BinCell, renderer: &mut Renderer, seed: u64, h
     }
     let (frame, images) = capture(renderer, &world, &cell.sensor, hs, 0)?;
     let scene = perceive(&images.near, &images.far, &cell.models, &cell.config).map_err(|e| EpisodeError::Vision(format!("recognition heap {heap}: {e}")))?;
+    let in_bin = parts_in(&world, &cell.bin, 0.05);
+    let (observations, ax, recognitions_off_parts) = score_capture(cell, renderer, &scene, &frame, &world.snapshot(), &in_bin, heap)?;
+    Ok(HeapObservation { heap, parts: in_bin.len(), observations, ax, recognitions_off_parts, recognitions: scene.parts.len() })
+}
+
+/// Scores one perceived capture against its ground truth: every part of `parts` (id, kind,
+/// pose) observed, every planar region on one face, and the recognitions that lie on no part
+/// of `parts`.
+pub(crate) fn score_capture(
+    cell: &BinCell,
+    renderer: &mut Renderer,
+    scene: &BinScene,
+    frame: &SensorFrame,
+    snapshot: &SceneSnapshot,
+    in_bin: &[(InstanceId, PartKind, Iso3)],
+    heap: usize,
+) -> Result<(Vec<PartObservation>, Vec<AxObservation>, usize), EpisodeError> {
     // Ground truth, for scoring only.
     let gt = &frame.ground_truth;
     let camera_from_world = gt.world_from_camera.inverse();
-    let in_bin = parts_in(&world, &cell.bin, 0.05);
-    let snapshot = world.snapshot();
     let camera = Camera::new(&cell.sensor.name, gt.intrinsics, gt.world_from_camera).map_err(|e| EpisodeError::Render(e.to_string()))?;
     let names: BTreeMap<InstanceId, String> = snapshot.bodies.iter().map(|b| (b.id, b.name.clone())).collect();
     // Each region's pixels by instance: its majority instance and that instance's share.
@@ -254,7 +269,7 @@ pub(crate) fn observe_heap(cell: &BinCell, renderer: &mut Renderer, seed: u64, h
         Some((mean, planar))
     };
     let mut faces_of: BTreeMap<PartKind, (Vec<Face>, Vec<UnitQuat>)> = BTreeMap::new();
-    for (_, kind, _) in &in_bin {
+    for (_, kind, _) in in_bin {
         faces_of.entry(*kind).or_insert_with(|| (distinct_faces(*kind, 3e-4), symmetry_rotations(*kind)));
     }
     // Recognised parts by the part they lie on.
@@ -267,11 +282,11 @@ pub(crate) fn observe_heap(cell: &BinCell, renderer: &mut Renderer, seed: u64, h
         }
     }
     let mut observations = Vec::new();
-    for (id, kind, pose) in &in_bin {
+    for (id, kind, pose) in in_bin {
         let (faces, symmetries) = &faces_of[kind];
         let camera_from_part = camera_from_world * pose;
         let visible = gt.instances.iter().find(|b| b.id == *id).map_or(0, |b| b.visible_pixels);
-        let unoccluded = unoccluded_pixels(renderer, &snapshot, &camera, *id)?;
+        let unoccluded = unoccluded_pixels(renderer, snapshot, &camera, *id)?;
         let occlusion = if unoccluded == 0 { 1.0 } else { (1.0 - visible as f64 / unoccluded as f64).clamp(0.0, 1.0) };
         // The face nearest to facing the sensor.
         let up_in_part = camera_from_part.rotation.inverse() * -Vec3::z();
@@ -354,7 +369,7 @@ pub(crate) fn observe_heap(cell: &BinCell, renderer: &mut Renderer, seed: u64, h
             recognised: s.status == SurfaceStatus::Recognised,
         });
     }
-    Ok(HeapObservation { heap, parts: in_bin.len(), observations, ax, recognitions_off_parts, recognitions: scene.parts.len() })
+    Ok((observations, ax, recognitions_off_parts))
 }
 
 /// Pixels of body `id` in a view of `snapshot` from `camera` with the other parts removed.

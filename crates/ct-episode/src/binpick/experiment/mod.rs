@@ -10,7 +10,10 @@
 //! 2. **Recognition on heaps** ([`heaps`]): [`BinExperimentConfig::heaps`] seeded heaps of
 //!    [`BinExperimentConfig::heap_sizes`] parts (cycled), one capture each with the arm parked:
 //!    identification by occlusion, z-rotation error by tilt, `A_x` accuracy (Fig. 6).
-//! 3. **Picking**: [`BinExperimentConfig::episodes`] closed-loop episodes per heap size, exactly
+//! 3. **Tilted plate** ([`tilt`]): each part alone on a plate tilted by
+//!    [`BinExperimentConfig::plate_tilts_deg`] about the camera's `x`: Fig. 6 and the
+//!    z-rotation error at known tilts.
+//! 4. **Picking**: [`BinExperimentConfig::episodes`] closed-loop episodes per heap size, exactly
 //!    those of `celltwin run worlds/bin_picking.toml --seed S --heap-parts N` (the batch seed
 //!    is the evaluation seed).
 //!
@@ -20,15 +23,18 @@
 pub mod dfd;
 pub mod heaps;
 pub mod report;
+pub mod tilt;
 
 use std::sync::Arc;
 
 use ct_render::Renderer;
 use ct_scene::WorldSpec;
+use ct_types::PartKind;
 use serde::{Deserialize, Serialize};
 
 use self::dfd::{DfdMeasurement, measure_plate};
 use self::heaps::{HeapObservation, observe_heap};
+use self::tilt::{TiltObservation, observe_on_plate};
 use super::cell::{BinCell, BinPreparation};
 use crate::batch::run_batch;
 use crate::clock::Lap;
@@ -83,14 +89,19 @@ pub struct BinExperimentConfig {
     pub heaps: usize,
     /// Their sizes, cycled.
     pub heap_sizes: Vec<usize>,
+    /// Tilts of the plate, degrees (the sign alternates between placements).
+    pub plate_tilts_deg: Vec<f64>,
+    /// Placements of each part kind per tilt per seed.
+    pub plate_placements: usize,
     /// Picking episodes per seed.
     pub episodes: Vec<EpisodeSet>,
 }
 
 impl BinExperimentConfig {
     /// The reported run: three evaluation seeds; DFD at 86 cm and eight distances between
-    /// the calibration knots, ten captures each; 12 heaps of 8, 15 and 30 parts per seed; 10
-    /// episodes of 8 parts and 7 of 30 parts per seed.
+    /// the calibration knots, ten captures each; 12 heaps of 8, 15 and 30 parts per seed;
+    /// each part 4 times on the plate at 0, 6, ... 30°; 10 episodes of 8 parts and 7 of 30
+    /// parts per seed.
     pub fn paper() -> Self {
         Self {
             seeds: EVALUATION_SEEDS.to_vec(),
@@ -104,18 +115,22 @@ impl BinExperimentConfig {
             },
             heaps: 12,
             heap_sizes: vec![8, 15, 30],
+            plate_tilts_deg: vec![0.0, 6.0, 12.0, 18.0, 24.0, 30.0],
+            plate_placements: 4,
             episodes: vec![EpisodeSet { parts: 8, episodes: 10 }, EpisodeSet { parts: 30, episodes: 7 }],
         }
     }
 
     /// A first look in seconds once the cell is prepared: one seed, DFD at 86 cm twice, one
-    /// heap of 5 parts, one episode of 3 parts.
+    /// heap of 5 parts, each part once on the plate at 12°, one episode of 3 parts.
     pub fn quick() -> Self {
         Self {
             seeds: vec![EVALUATION_SEEDS[0]],
             dfd: DfdTestConfig { distances_m: vec![0.86], other_albedos: vec![], captures: 2, ..Self::paper().dfd },
             heaps: 1,
             heap_sizes: vec![5],
+            plate_tilts_deg: vec![12.0],
+            plate_placements: 1,
             episodes: vec![EpisodeSet { parts: 3, episodes: 1 }],
         }
     }
@@ -194,6 +209,8 @@ pub struct StageTimes {
     pub dfd_s: f64,
     /// Recognition heaps.
     pub heaps_s: f64,
+    /// Tilted plate.
+    pub plate_s: f64,
     /// Picking episodes.
     pub episodes_s: f64,
 }
@@ -209,6 +226,8 @@ pub struct SeedRun {
     pub dfd: Vec<DfdMeasurement>,
     /// Every recognition heap.
     pub heaps: Vec<HeapObservation>,
+    /// Every part on the tilted plate.
+    pub plate: Vec<TiltObservation>,
     /// Every picking episode.
     pub episodes: Vec<EpisodeRow>,
     /// Wall time by stage.
@@ -274,7 +293,24 @@ pub fn run_seed(cell: &BinCell, seed: u64, config: &BinExperimentConfig, threads
     .into_iter()
     .collect::<Result<Vec<_>, _>>()?;
     wall.heaps_s = lap.lap();
-    // 3. Picking episodes.
+    // 3. The tilted plate.
+    let kinds = cell.kinds();
+    let jobs: Vec<(f64, PartKind, usize)> = config.plate_tilts_deg.iter().flat_map(|&t| kinds.iter().flat_map(move |&kind| (0..config.plate_placements).map(move |k| (t, kind, k)))).collect();
+    progress(&format!("seed {seed}: {} parts on the tilted plate", jobs.len()));
+    let plate = run_batch(
+        jobs.len(),
+        threads,
+        |j| {
+            let (t, kind, k) = jobs[j];
+            observe_on_plate(cell, &mut Renderer::new(), seed, t, kind, k)
+        },
+        |_, _| {},
+    )
+    .map_err(EpisodeError::Options)?
+    .into_iter()
+    .collect::<Result<Vec<_>, _>>()?;
+    wall.plate_s = lap.lap();
+    // 4. Picking episodes.
     let mut episodes = Vec::new();
     for set in &config.episodes {
         progress(&format!("seed {seed}: {} picking episodes of {} parts", set.episodes, set.parts));
@@ -307,5 +343,5 @@ pub fn run_seed(cell: &BinCell, seed: u64, config: &BinExperimentConfig, threads
         }
     }
     wall.episodes_s = lap.lap();
-    Ok(SeedRun { seed, preparation: cell.report.clone(), dfd, heaps, episodes, wall })
+    Ok(SeedRun { seed, preparation: cell.report.clone(), dfd, heaps, plate, episodes, wall })
 }

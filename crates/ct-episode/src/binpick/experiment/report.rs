@@ -97,6 +97,27 @@ pub struct IdentificationRow {
     pub misidentified: usize,
 }
 
+/// The parts on the plate at one tilt (both signs), pooled over seeds and kinds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlateRow {
+    /// The plate's tilt, degrees (unsigned).
+    pub plate_tilt_deg: f64,
+    /// Placements.
+    pub placements: usize,
+    /// Of those, parts that slid (not scored).
+    pub slid: usize,
+    /// Parts identified (class and face).
+    pub identified: RateCi,
+    /// Mean `|A_x|` of the true normals of the planar regions on the parts, degrees.
+    pub ax_true_abs_mean_deg: f64,
+    /// Mean `|A_x|` of the fitted planes, degrees.
+    pub ax_est_abs_mean_deg: f64,
+    /// `|A_x error|`, degrees.
+    pub ax_error_deg: MeanCi,
+    /// z-rotation error of the identified parts, degrees.
+    pub z_error_deg: MeanCi,
+}
+
 /// Picking at one heap size, pooled over seeds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PickingRow {
@@ -163,16 +184,21 @@ pub struct BinExperimentReport {
     pub identification_topmost: RateCi,
     /// Topmost parts whose upward face is tilted less than 25°, identified.
     pub identification_topmost_tilt_under_25: RateCi,
+    /// Topmost parts lying on a large face (their `top` face up, tilted less than 25°),
+    /// identified.
+    pub identification_topmost_large_face_up: RateCi,
     /// Why the topmost parts not identified were not (where perception stopped).
     pub topmost_not_identified_because: BTreeMap<String, usize>,
     /// Recognised parts: in all, on no part, on a part but the wrong class or face.
     pub recognitions: [usize; 3],
-    /// z-rotation error of identified parts by the face's tilt (`0-10`, `10-20`, `20-25`,
-    /// `25+`, and `under_25`), degrees.
+    /// z-rotation error of identified parts (heaps and tilted plate) by the face's true tilt
+    /// (`0-10`, `10-20`, `20-25`, `25+`, and `under_25`), degrees.
     pub z_rotation_error_deg_by_tilt: BTreeMap<String, MeanCi>,
-    /// `|A_x|` error by the true `|A_x|` (`0-10`, `10-20`, `20-30`, `30+`, `all`), degrees
-    /// (Fig. 6).
+    /// `|A_x|` error of every planar region on one face (heaps and tilted plate) by the true
+    /// `|A_x|` (`0-10`, `10-20`, `20-30`, `30+`, `all`), degrees (Fig. 6).
     pub ax_error_deg_by_ax: BTreeMap<String, MeanCi>,
+    /// Fig. 6: the tilted plate, by tilt.
+    pub fig6_ax_by_plate_tilt: Vec<PlateRow>,
     /// `|A_x|` error of the planar regions recognised as parts, degrees.
     pub ax_error_deg_recognised: MeanCi,
     /// Signed `A_x` error over all planar regions, degrees (the bias).
@@ -208,7 +234,8 @@ impl BinExperimentReport {
     pub fn new(config: &BinExperimentConfig, runs: Vec<SeedRun>) -> Self {
         let seed0 = config.seeds.first().copied().unwrap_or(0);
         let parts: Vec<&PartObservation> = runs.iter().flat_map(|r| r.heaps.iter().flat_map(|h| &h.observations)).collect();
-        let ax: Vec<&AxObservation> = runs.iter().flat_map(|r| r.heaps.iter().flat_map(|h| &h.ax)).collect();
+        let on_plate: Vec<&PartObservation> = runs.iter().flat_map(|r| r.plate.iter().filter_map(|t| t.part.as_ref())).collect();
+        let ax: Vec<&AxObservation> = runs.iter().flat_map(|r| r.heaps.iter().flat_map(|h| &h.ax).chain(r.plate.iter().flat_map(|t| &t.ax))).collect();
         // DFD.
         let dfd: Vec<DfdRow> = config.dfd_conditions().into_iter().map(|(d, a)| dfd_row(&runs, d, a)).collect();
         let headline = dfd.first();
@@ -223,6 +250,7 @@ impl BinExperimentReport {
         }
         let topmost: Vec<_> = parts.iter().filter(|p| p.topmost).collect();
         let flat: Vec<_> = topmost.iter().filter(|p| p.upward_tilt_deg < 25.0).collect();
+        let large: Vec<_> = flat.iter().filter(|p| p.upward_face == "top").collect();
         let mut because = BTreeMap::new();
         for p in topmost.iter().filter(|p| !p.identified) {
             let why = if p.misidentified_as.is_some() { "misidentified".to_string() } else { p.status.clone() };
@@ -235,7 +263,7 @@ impl BinExperimentReport {
         ];
         // z rotation by tilt.
         let mut z_rotation_error_deg_by_tilt = BTreeMap::new();
-        let z: Vec<(f64, f64)> = parts.iter().filter_map(|p| Some((p.face_tilt_deg?, p.z_error_deg?))).collect();
+        let z: Vec<(f64, f64)> = parts.iter().chain(&on_plate).filter_map(|p| Some((p.face_tilt_deg?, p.z_error_deg?))).collect();
         for label in ["0-10", "10-20", "20-25", "25+"] {
             let v: Vec<f64> = z.iter().filter(|(t, _)| bin_label(&TILT_EDGES, *t) == label).map(|x| x.1).collect();
             z_rotation_error_deg_by_tilt.insert(label.to_string(), MeanCi::of(&v, seed0, &format!("z-tilt-{label}")));
@@ -254,6 +282,8 @@ impl BinExperimentReport {
         let signed: Vec<f64> = ax.iter().map(|a| a.ax_est_deg - a.ax_true_deg).collect();
         let ay: Vec<f64> = ax.iter().map(|a| (a.ay_est_deg - a.ay_true_deg).abs()).collect();
         let normal: Vec<f64> = ax.iter().map(|a| a.normal_error_deg).collect();
+        // The tilted plate.
+        let fig6_ax_by_plate_tilt = config.plate_tilts_deg.iter().map(|&t| plate_row(&runs, t, seed0)).collect();
         // Picking.
         let picking = config.episodes.iter().map(|set| picking_row(&runs, set.parts, seed0)).collect();
         let per_seed = runs.iter().map(|r| seed_summary(r, config)).collect();
@@ -267,10 +297,12 @@ impl BinExperimentReport {
             identification_by_occlusion,
             identification_topmost: RateCi::of(topmost.iter().filter(|p| p.identified).count(), topmost.len()),
             identification_topmost_tilt_under_25: RateCi::of(flat.iter().filter(|p| p.identified).count(), flat.len()),
+            identification_topmost_large_face_up: RateCi::of(large.iter().filter(|p| p.identified).count(), large.len()),
             topmost_not_identified_because: because,
             recognitions,
             z_rotation_error_deg_by_tilt,
             ax_error_deg_by_ax,
+            fig6_ax_by_plate_tilt,
             ax_error_deg_recognised: MeanCi::of(&recognised, seed0, "ax-recognised"),
             ax_bias_deg: MeanCi::of(&signed, seed0, "ax-signed"),
             ay_error_deg: MeanCi::of(&ay, seed0, "ay"),
@@ -298,6 +330,7 @@ impl BinExperimentReport {
         row(&mut s, "DFD RMS error at 86 cm (/d)", "—", h.map_or("—".into(), |r| format!("{:.3} %, p99 {:.2} %, bias {:+.3} %", r.rms_relative_error_pct, r.p99_relative_error_pct, r.bias_pct)));
         row(&mut s, "topmost parts identified (≤ 2 % covered)", "all", self.identification_topmost.text());
         row(&mut s, "  of them with the upward face tilted < 25°", "all", self.identification_topmost_tilt_under_25.text());
+        row(&mut s, "  of them lying on a large face (< 25°)", "all", self.identification_topmost_large_face_up.text());
         for (label, paper) in [("0-10", "all (< 20 %)"), ("10-20", "all (< 20 %)"), ("20-30", "—"), ("30+", "—")] {
             if let Some(r) = self.identification_by_occlusion.get(label) {
                 row(&mut s, &format!("parts identified, occlusion {label} %"), paper, format!("{}; {} misidentified", r.identified.text(), r.misidentified));
@@ -324,13 +357,18 @@ impl BinExperimentReport {
         let _ = writeln!(s, "\nidentification: {heaps} heaps ({} parts each, cycled), {parts} parts; occlusion = 1 - visible / alone-in-the-bin pixels", self.config.heap_sizes.iter().map(usize::to_string).collect::<Vec<_>>().join("/"));
         let _ = writeln!(s, "  recognised parts {}, on no part {}, on a part with the wrong class or face {}", self.recognitions[0], self.recognitions[1], self.recognitions[2]);
         let _ = writeln!(s, "  topmost parts not identified, by where perception stopped: {}", self.topmost_not_identified_because.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join(", "));
-        let _ = writeln!(s, "\nz-rotation error of identified parts by the face's true tilt (degrees):");
+        let _ = writeln!(s, "\nz-rotation error of identified parts (heaps and plate) by the face's true tilt (degrees):");
         for label in ["0-10", "10-20", "20-25", "25+", "under_25"] {
             if let Some(z) = self.z_rotation_error_deg_by_tilt.get(label) {
                 let _ = writeln!(s, "  tilt {label:<9} {}", z.text("°"));
             }
         }
-        let _ = writeln!(s, "\nA_x estimation (Fig. 6), planar regions on one face, |A_x error| by true |A_x| (degrees):");
+        let _ = writeln!(s, "\nFig. 6 on a tilted plate (each part alone, large face up, the plate tilted ± about the camera's x; degrees):");
+        let _ = writeln!(s, "  {:>5} {:>10} {:>5} {:<28} {:>8} {:>8}  {:<52} z-rotation error", "tilt", "placements", "slid", "identified", "|A_x|", "|A_x| est", "|A_x error|");
+        for r in &self.fig6_ax_by_plate_tilt {
+            let _ = writeln!(s, "  {:>5.0} {:>10} {:>5} {:<28} {:>8.2} {:>8.2}  {:<52} {}", r.plate_tilt_deg, r.placements, r.slid, r.identified.text(), r.ax_true_abs_mean_deg, r.ax_est_abs_mean_deg, r.ax_error_deg.text("°"), r.z_error_deg.text("°"));
+        }
+        let _ = writeln!(s, "\nA_x estimation (Fig. 6), every planar region on one face (heaps and plate), |A_x error| by true |A_x| (degrees):");
         for label in ["0-10", "10-20", "20-30", "30+", "all"] {
             if let Some(a) = self.ax_error_deg_by_ax.get(label) {
                 let _ = writeln!(s, "  |A_x| {label:<6} {}", a.text("°"));
@@ -359,7 +397,7 @@ impl BinExperimentReport {
         for r in &self.per_seed {
             let _ = writeln!(
                 s,
-                "  {}: hand-eye {:.2} mm; DFD max {:.2} %; topmost identified {}; z error < 25° {:.2}°; attempts {}; wall {:.0} s prepare, {:.0} s DFD, {:.0} s heaps, {:.0} s episodes",
+                "  {}: hand-eye {:.2} mm; DFD max {:.2} %; topmost identified {}; z error < 25° {:.2}°; attempts {}; wall {:.0} s prepare, {:.0} s DFD, {:.0} s heaps, {:.0} s plate, {:.0} s episodes",
                 r.seed,
                 r.hand_eye_position_error_mm,
                 r.dfd_max_relative_error_pct,
@@ -369,6 +407,7 @@ impl BinExperimentReport {
                 r.wall.prepare_s,
                 r.wall.dfd_s,
                 r.wall.heaps_s,
+                r.wall.plate_s,
                 r.wall.episodes_s
             );
         }
@@ -422,10 +461,39 @@ impl BinExperimentReport {
 
     /// Fig. 6's scatter: true and estimated `A_x` (and `A_y`) of every planar region.
     pub fn ax_csv(&self) -> String {
-        let mut s = String::from("seed,heap,kind,ax_true_deg,ax_est_deg,ay_true_deg,ay_est_deg,normal_error_deg,tilt_deg,pixels,recognised\n");
+        let mut s = String::from("seed,source,heap_or_placement,plate_tilt_deg,kind,ax_true_deg,ax_est_deg,ay_true_deg,ay_est_deg,normal_error_deg,tilt_deg,pixels,recognised\n");
         for r in &self.runs {
-            for a in r.heaps.iter().flat_map(|h| &h.ax) {
-                let _ = writeln!(s, "{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{}", r.seed, a.heap, a.kind, a.ax_true_deg, a.ax_est_deg, a.ay_true_deg, a.ay_est_deg, a.normal_error_deg, a.tilt_deg, a.pixels, a.recognised);
+            let heap = r.heaps.iter().flat_map(|h| &h.ax).map(|a| ("heap", String::new(), a));
+            let plate = r.plate.iter().flat_map(|t| t.ax.iter().map(move |a| ("plate", format!("{}", t.plate_tilt_deg), a)));
+            for (source, tilt, a) in heap.chain(plate) {
+                let _ = writeln!(s, "{},{source},{},{tilt},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{}", r.seed, a.heap, a.kind, a.ax_true_deg, a.ax_est_deg, a.ay_true_deg, a.ay_est_deg, a.normal_error_deg, a.tilt_deg, a.pixels, a.recognised);
+            }
+        }
+        s
+    }
+
+    /// One row per part on the tilted plate.
+    pub fn plate_csv(&self) -> String {
+        let mut s = String::from("seed,plate_tilt_deg,kind,placement,slid,identified,misidentified_as,status,face_tilt_deg,z_error_deg,rotation_error_deg\n");
+        let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.3}"));
+        for r in &self.runs {
+            for t in &r.plate {
+                let p = t.part.as_ref();
+                let _ = writeln!(
+                    s,
+                    "{},{},{},{},{},{},{},{},{},{},{}",
+                    r.seed,
+                    t.plate_tilt_deg,
+                    t.kind,
+                    t.placement,
+                    t.slid,
+                    p.is_some_and(|p| p.identified),
+                    p.and_then(|p| p.misidentified_as.clone()).unwrap_or_default(),
+                    p.map(|p| p.status.clone()).unwrap_or_default(),
+                    opt(p.and_then(|p| p.face_tilt_deg)),
+                    opt(p.and_then(|p| p.z_error_deg)),
+                    opt(p.and_then(|p| p.rotation_error_deg))
+                );
             }
         }
         s
@@ -469,6 +537,23 @@ fn dfd_row(runs: &[SeedRun], distance_m: f64, albedo: f64) -> DfdRow {
     }
 }
 
+fn plate_row(runs: &[SeedRun], tilt_deg: f64, seed: u64) -> PlateRow {
+    let obs: Vec<_> = runs.iter().flat_map(|r| &r.plate).filter(|t| (t.plate_tilt_deg.abs() - tilt_deg).abs() < 1e-9).collect();
+    let scored: Vec<_> = obs.iter().filter_map(|t| t.part.as_ref()).collect();
+    let ax: Vec<_> = obs.iter().flat_map(|t| &t.ax).collect();
+    let mean = |v: Vec<f64>| if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 };
+    PlateRow {
+        plate_tilt_deg: tilt_deg,
+        placements: obs.len(),
+        slid: obs.iter().filter(|t| t.slid).count(),
+        identified: RateCi::of(scored.iter().filter(|p| p.identified).count(), scored.len()),
+        ax_true_abs_mean_deg: mean(ax.iter().map(|a| a.ax_true_deg.abs()).collect()),
+        ax_est_abs_mean_deg: mean(ax.iter().map(|a| a.ax_est_deg.abs()).collect()),
+        ax_error_deg: MeanCi::of(&ax.iter().map(|a| (a.ax_est_deg - a.ax_true_deg).abs()).collect::<Vec<_>>(), seed, &format!("plate-ax-{tilt_deg}")),
+        z_error_deg: MeanCi::of(&scored.iter().filter_map(|p| p.z_error_deg).collect::<Vec<_>>(), seed, &format!("plate-z-{tilt_deg}")),
+    }
+}
+
 fn picking_row(runs: &[SeedRun], heap_parts: usize, seed: u64) -> PickingRow {
     let eps: Vec<_> = runs.iter().flat_map(|r| &r.episodes).filter(|e| e.heap_parts == heap_parts).collect();
     let mut failures = BTreeMap::new();
@@ -495,7 +580,7 @@ fn picking_row(runs: &[SeedRun], heap_parts: usize, seed: u64) -> PickingRow {
 fn seed_summary(r: &SeedRun, config: &BinExperimentConfig) -> SeedSummary {
     let parts: Vec<_> = r.heaps.iter().flat_map(|h| &h.observations).collect();
     let topmost: Vec<_> = parts.iter().filter(|p| p.topmost).collect();
-    let z: Vec<f64> = parts.iter().filter(|p| p.face_tilt_deg.is_some_and(|t| t < 25.0)).filter_map(|p| p.z_error_deg).collect();
+    let z: Vec<f64> = parts.iter().copied().chain(r.plate.iter().filter_map(|t| t.part.as_ref())).filter(|p| p.face_tilt_deg.is_some_and(|t| t < 25.0)).filter_map(|p| p.z_error_deg).collect();
     let (d, a) = (config.dfd.paper_distance_m, config.dfd.bright_albedo);
     let head: Vec<_> = r.dfd.iter().filter(|m| (m.distance_m - d).abs() < 1e-9 && (m.albedo - a).abs() < 1e-9).collect();
     SeedSummary {

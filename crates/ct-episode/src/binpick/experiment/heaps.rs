@@ -16,8 +16,9 @@
 //!   of the part's symmetries; the error is the twist about the true face normal. Binned by
 //!   the face's true tilt from the optical axis.
 //! - **A_x** (Fig. 6): for every region with a fitted plane that lies on one planar face of one
-//!   part (90 % of its pixels the part's, 90 % of those within 5° of their mean true normal),
-//!   the paper's `A_x` and `A_y` of the fitted plane against those of the true normal.
+//!   part (90 % of its pixels the part's, 90 % of those within 5° of their mean rendered
+//!   normal), the paper's `A_x` and `A_y` of the fitted plane against those of the exact
+//!   normal of the model face it shows (the part's pose times the face's normal).
 //!
 //! Perception sees the two images and the cell's models only; this module alone holds its
 //! output and the truth side by side.
@@ -143,7 +144,7 @@ pub fn heap_seed(seed: u64, heap: usize) -> u64 {
 
 /// The paper's `(A_x, A_y)` of a normal `n` (camera frame, either sense), radians: those of
 /// the plane with that normal, computed as the vision stack computes them.
-fn alignment_angles(n: &Vec3) -> (f64, f64) {
+pub(crate) fn alignment_angles(n: &Vec3) -> (f64, f64) {
     let n = if n.z > 0.0 { -n } else { *n };
     Plane { a1: -n.x / n.z, a2: -n.y / n.z, a3: 0.0 }.alignment_angles()
 }
@@ -344,12 +345,20 @@ pub(crate) fn score_capture(
     for s in &scene.surfaces {
         let Some(fit) = &s.plane else { continue };
         let Some((id, share, n)) = majority(s.region.label) else { continue };
-        let Some((_, kind, _)) = in_bin.iter().find(|b| b.0 == id) else { continue };
+        let Some((_, kind, pose)) = in_bin.iter().find(|b| b.0 == id) else { continue };
         if share < AX_PART_SHARE {
             continue;
         }
-        let Some((n_true, planar)) = region_normal(s.region.label, id) else { continue };
+        let Some((n_mean, planar)) = region_normal(s.region.label, id) else { continue };
         if planar < AX_PLANAR_SHARE {
+            continue;
+        }
+        // The exact normal of the model face the region shows (the rendered normals are
+        // smoothed at the face's edges).
+        let camera_from_part = camera_from_world * pose;
+        let Some((_, member, _)) = nearest_face(&faces_of[kind].0, &(camera_from_part.rotation.inverse() * n_mean)) else { continue };
+        let n_true = camera_from_part.rotation * member;
+        if n_true.dot(&n_mean) < AX_PLANAR_DEG.to_radians().cos() {
             continue;
         }
         let (ax_t, ay_t) = alignment_angles(&n_true);

@@ -25,7 +25,7 @@ use super::super::cell::BinCell;
 use super::super::faces::{distinct_faces, face_up_pose};
 use super::super::scenes::{TRAINING_TABLE_ALBEDO, bare};
 use super::super::training::capture;
-use super::heaps::{AxObservation, PartObservation, score_capture};
+use super::heaps::{AxObservation, PartObservation, alignment_angles, score_capture};
 use crate::error::EpisodeError;
 
 /// One part on the tilted plate.
@@ -41,7 +41,7 @@ pub struct TiltObservation {
     pub slid: bool,
     /// The part, scored.
     pub part: Option<PartObservation>,
-    /// The planar regions on it.
+    /// The planar regions on its large face.
     pub ax: Vec<AxObservation>,
 }
 
@@ -99,6 +99,10 @@ pub(crate) fn observe_on_plate(cell: &BinCell, renderer: &mut Renderer, seed: u6
     let scene = perceive(&images.near, &images.far, &cell.models, &cell.config).map_err(|e| EpisodeError::Vision(format!("tilted plate: {e}")))?;
     let (mut parts, ax, _) = score_capture(cell, renderer, &scene, &frame, &world.snapshot(), &[(id, kind, settled)], k)?;
     out.part = parts.pop();
-    out.ax = ax;
+    // The regions of the large face: their true angles within 5° of the plate's (the sides
+    // a tilted part shows are other faces).
+    let n_plate = frame.ground_truth.world_from_camera.inverse().rotation * (top.rotation * Vec3::z());
+    let (ax_p, ay_p) = alignment_angles(&n_plate);
+    out.ax = ax.into_iter().filter(|a| (a.ax_true_deg - ax_p.to_degrees()).abs() < 5.0 && (a.ay_true_deg - ay_p.to_degrees()).abs() < 5.0).collect();
     Ok(out)
 }

@@ -124,3 +124,28 @@ fn small_heaps_are_picked_into_the_tray_without_collisions() {
     assert!(attempts > 0 && succeeded * 10 >= attempts * 8, "{succeeded} of {attempts} attempts succeeded");
     assert!(cleared * 10 >= at_start * 6, "{cleared} of {at_start} parts cleared");
 }
+
+#[test]
+fn a_quick_bin_picking_experiment_runs_and_reports_the_issues_keys() {
+    use ct_episode::binpick::experiment::{BinExperimentConfig, BinExperimentReport, run_seed};
+    let cell = cell();
+    // The prepared cell's own (development) seed: a check that the experiment runs, not a
+    // figure to report.
+    let config = BinExperimentConfig { seeds: vec![7], ..BinExperimentConfig::quick() };
+    let run = run_seed(cell, 7, &config, 2, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"));
+    let report = BinExperimentReport::new(&config, vec![run]);
+    let json = serde_json::to_value(&report).expect("serialises");
+    for key in ["dfd_relative_accuracy_pct", "dfd_rms_error_pct", "identification_by_occlusion", "identification_topmost", "z_rotation_error_deg_by_tilt", "ax_error_deg_by_ax", "fig6_ax_by_plate_tilt", "picking", "seeds"] {
+        assert!(json.get(key).is_some(), "no {key} in {json}");
+    }
+    for bin in ["0-10", "10-20", "20-30", "30+"] {
+        assert!(json["identification_by_occlusion"].get(bin).is_some(), "no occlusion bin {bin}");
+    }
+    assert!(json["seeds"]["warnings"][0].as_str().is_some_and(|w| w.contains("development")), "seed 7 not flagged as a development seed");
+    // The plate at 86 cm is measured to well within the paper's 3.4 %.
+    let dfd = report.dfd_relative_accuracy_pct;
+    assert!(dfd > 0.0 && dfd < 3.4, "DFD relative accuracy {dfd} %");
+    assert_eq!(report.picking[0].episodes, 1);
+    assert!(report.tables().contains("z-rotation error, tilt < 25°"));
+    assert!(report.parts_csv().lines().count() > 1 && report.plate_csv().lines().count() > 1);
+}

@@ -44,3 +44,84 @@ fn tracking_episodes_follow_the_cylinders_without_touching_the_belt() {
     }
     assert!(tracked >= 1, "no episode tracked a cylinder: {records:?}");
 }
+
+/// Fig. 7a's reference (as in `ct-control`'s kinematic test, `tests/tracking.rs`): from 20 cm
+/// above the belt's near edge it dips in a V to 1 cm below the belt top, inside the
+/// conveyor's box, and rises again, 0.2 m along the belt each way at about 5 cm/s (robot
+/// base frame).
+fn dip(t: f64) -> ct_types::Vec3 {
+    use ct_types::Vec3;
+    let (a, m, b) = (Vec3::new(0.40, -0.40, 1.05), Vec3::new(0.42, -0.20, 0.84), Vec3::new(0.40, 0.0, 1.05));
+    let leg = (m - a).norm() / 0.05;
+    let t = (t - 2.0).max(0.0);
+    if t < leg {
+        a + (m - a) * (t / leg)
+    } else if t < 2.0 * leg {
+        m + (b - m) * ((t - leg) / leg)
+    } else {
+        b
+    }
+}
+
+#[test]
+fn fig_7a_in_physics_the_mpc_keeps_the_hand_out_of_the_belt_box_where_the_ik_baseline_enters_it() {
+    use ct_episode::meka::scripted::follow_reference;
+    // The cell without its spawner, the torso leaned 10° forward (as in the kinematic test)
+    // so that the arm can reach into the box.
+    let mut spec = world("meka_conveyor.toml");
+    spec.spawner = None;
+    spec.parts.clear();
+    let robot = &mut spec.robots[0];
+    let j = robot.model.joint_index("m3joint_mt3_j1").expect("the torso's pitch joint");
+    robot.initial_positions[j] = 10f64.to_radians();
+    robot.initial_positions = robot.model.complete_positions(&robot.initial_positions);
+    let spec = Arc::new(spec);
+    let cfg = ct_control::MpcConfig::default();
+    // Tracking is counted where the reference leaves the hand room: 10 cm above the belt top.
+    let belt_top = spec.conveyors[0].world_from_belt.translation.z;
+    let count = |r: ct_types::Vec3| r.z >= belt_top + 0.10;
+    let mpc = follow_reference(spec.clone(), 3, "mpc", cfg.clone(), 16.0, &dip, &count).unwrap_or_else(|e| panic!("{e}"));
+    let ik = follow_reference(spec.clone(), 3, "ik", cfg.clone(), 16.0, &dip, &count).unwrap_or_else(|e| panic!("{e}"));
+    let lowest = |r: &ct_episode::meka::scripted::ScriptedRun| r.executed.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+    println!(
+        "Fig. 7a in physics (margin {} m): MPC sphere clearance {:.4} m, shape clearance {:.4} m, hand {:.2} s in the box, lowest hand {:.3} m, {} belt contacts, tracking RMS {:.4} m over {} periods; IK sphere clearance {:.4} m, shape clearance {:.4} m, hand {:.2} s in the box, lowest hand {:.3} m, {} belt contacts (belt top {belt_top} m)",
+        cfg.margin_m,
+        mpc.min_sphere_clearance_m,
+        mpc.min_shape_clearance_m,
+        mpc.time_inside_box_s,
+        lowest(&mpc),
+        mpc.belt_contacts,
+        mpc.tracking_rms_m,
+        mpc.tracked_periods,
+        ik.min_sphere_clearance_m,
+        ik.min_shape_clearance_m,
+        ik.time_inside_box_s,
+        lowest(&ik),
+        ik.belt_contacts
+    );
+    assert_eq!(mpc.time_inside_box_s, 0.0, "the MPC's hand entered the box");
+    assert_eq!(mpc.belt_contacts, 0, "the MPC's arm touched the belt");
+    assert!(mpc.min_sphere_clearance_m >= cfg.margin_m - 0.002, "the MPC's arm spheres came within {} m of the box", mpc.min_sphere_clearance_m);
+    assert!(mpc.min_shape_clearance_m >= cfg.margin_m, "the MPC's arm came within {} m of the belt", mpc.min_shape_clearance_m);
+    assert!(mpc.tracking_rms_m <= 0.02 && mpc.tracked_periods > 50, "MPC tracking RMS {} m over {} periods", mpc.tracking_rms_m, mpc.tracked_periods);
+    assert!(ik.time_inside_box_s > 0.0 || ik.belt_contacts > 0, "the IK baseline was expected to enter the box: clearance {} m", ik.min_shape_clearance_m);
+}
+
+#[test]
+fn a_quick_meka_recognition_experiment_runs_and_reports_both_stages() {
+    use ct_episode::meka::experiment::{MekaRecognitionConfig, MekaRecognitionReport, run_seed};
+    let cell = cell();
+    // The prepared cell's own (development) seed: a check that the experiment runs.
+    let config = MekaRecognitionConfig { seeds: vec![3], ..MekaRecognitionConfig::quick() };
+    let frames = run_seed(cell, 3, &config, 2).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(frames.len(), 4 * 2 * config.frames);
+    let report = MekaRecognitionReport::new(&config, frames, vec![]);
+    let json = serde_json::to_value(&report).expect("serialises");
+    for key in ["fig3", "cylinder_detection_rate", "lookalike_false_target_rate", "seeds"] {
+        assert!(json.get(key).is_some(), "no {key} in {json}");
+    }
+    assert_eq!(report.fig3.len(), 8);
+    assert!(report.fig3.iter().all(|r| r.frames == config.frames));
+    assert!(json["cylinder_detection_rate"]["fusion"][1].get("percent").is_some());
+    assert!(report.tables().contains("with fusion"));
+}

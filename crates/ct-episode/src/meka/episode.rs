@@ -62,6 +62,14 @@ const DETECTED_M: f64 = 0.03;
 /// A true cylinder is visible to the camera with at least this many pixels.
 const VISIBLE_PX: u64 = 60;
 
+/// A joint's servo setpoint `since` seconds after the tracker commanded velocity `v` from
+/// position `commanded` (physics step `dt`): along the ramp, with the lead that keeps a servo
+/// of acceleration limit `accel` moving at `v`.
+pub(crate) fn ramp_setpoint(commanded: f64, v: f64, accel: f64, since: f64, dt: f64) -> f64 {
+    let a = accel.max(1e-6);
+    commanded + v * since + v * v.abs() / (2.0 * a) + v * dt / 2.0
+}
+
 /// Runs episode `index` of a batch seeded with `seed`.
 pub fn run_episode(cell: &MekaCell, config: &MekaEpisodeConfig, index: usize, seed: u64, observer: &mut dyn Observer) -> EpisodeRecord {
     let mut wall = Lap::start();
@@ -79,13 +87,18 @@ pub fn run_episode(cell: &MekaCell, config: &MekaEpisodeConfig, index: usize, se
 /// The true belt box (belt and frame, down to the floor), world frame: centre pose and half
 /// extents.
 fn true_belt_box(cell: &MekaCell) -> (Iso3, [f64; 3]) {
-    let b = &cell.belt;
+    belt_box(&cell.belt)
+}
+
+/// The box of conveyor `b` (belt and frame, down to the floor), world frame: centre pose and
+/// half extents.
+pub(crate) fn belt_box(b: &ct_scene::ConveyorSpec) -> (Iso3, [f64; 3]) {
     let top = b.world_from_belt.translation.z;
     let half = [b.length_m / 2.0, b.width_m / 2.0 + 0.02, top / 2.0];
     (b.world_from_belt * Iso3::translation(0.0, 0.0, -top / 2.0), half)
 }
 
-fn inside(pose: &Iso3, half: &[f64; 3], p: &Point3) -> bool {
+pub(crate) fn inside(pose: &Iso3, half: &[f64; 3], p: &Point3) -> bool {
     let l = pose.inverse() * p;
     l.x.abs() <= half[0] && l.y.abs() <= half[1] && l.z.abs() <= half[2]
 }
@@ -268,9 +281,7 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
         // generator moving.
         let since = t - t_command + dt;
         for (k, j) in chain.joints.iter().enumerate() {
-            let v = velocity[k];
-            let a = accel[k].max(1e-6);
-            let target = commanded[k] + v * since + v * v.abs() / (2.0 * a) + v * dt / 2.0;
+            let target = ramp_setpoint(commanded[k], velocity[k], accel[k], since, dt);
             world.command_joint(&robot, &j.name, JointCommand::Position(target)).map_err(|e| e.to_string())?;
         }
         world.step();

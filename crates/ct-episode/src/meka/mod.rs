@@ -6,6 +6,7 @@
 pub mod cell;
 pub mod episode;
 pub mod experiment;
+pub mod scripted;
 mod track;
 
 pub use cell::{MekaCell, MekaPreparation};

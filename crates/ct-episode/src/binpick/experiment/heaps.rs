@@ -13,7 +13,8 @@
 //!   part on the part with another class or face is a **misidentification**.
 //! - **z rotation** (identified parts with a pose): the estimated pose — the recognised face's
 //!   frame times the trained face's part offset — against the true pose, through the nearest
-//!   of the part's symmetries; the error is the twist about the true face normal. Binned by
+//!   of the part's symmetries and of the face's turns by `2π / order` (the stack's angle is
+//!   defined modulo those); the error is the twist about the true face normal. Binned by
 //!   the face's true tilt from the optical axis.
 //! - **A_x** (Fig. 6): for every region with a fitted plane that lies on one planar face of one
 //!   part (90 % of its pixels the part's, 90 % of those within 5° of their mean rendered
@@ -322,8 +323,17 @@ pub(crate) fn score_capture(
                 o.face = Some(face.name.clone());
                 o.face_tilt_deg = Some(tilt_deg(&(camera_from_part.rotation * member)));
                 if let Some(model) = cell.faces.get(&format!("{}/{}", p.class, p.face)) {
-                    let estimate = (p.camera_from_face * model.face_from_part).rotation;
-                    let (z, whole) = rotation_errors(&estimate, &camera_from_part.rotation, symmetries, &member);
+                    // The stack's angle is defined modulo a turn over the face's symmetry order:
+                    // every such turn of the face frame is the same estimate.
+                    let order = p.symmetry_order.max(1);
+                    let (z, whole) = (0..order)
+                        .map(|k| {
+                            let turn = Iso3::rotation(Vec3::z() * (std::f64::consts::TAU * f64::from(k) / f64::from(order)));
+                            let estimate = (p.camera_from_face * turn * model.face_from_part).rotation;
+                            rotation_errors(&estimate, &camera_from_part.rotation, symmetries, &member)
+                        })
+                        .min_by(|a, b| a.1.total_cmp(&b.1))
+                        .unwrap_or((f64::NAN, f64::NAN));
                     o.z_error_deg = Some(z.to_degrees());
                     o.rotation_error_deg = Some(whole.to_degrees());
                 }

@@ -42,6 +42,8 @@ pub struct MeanCi {
     pub rms_ci95: [f64; 2],
     /// Largest value.
     pub max: f64,
+    /// Median.
+    pub median: f64,
 }
 
 impl MeanCi {
@@ -49,14 +51,21 @@ impl MeanCi {
     pub fn of(values: &[f64], seed: u64, name: &str) -> Self {
         let (mean, lo, hi) = mean_t_95(values);
         let (rms, rlo, rhi) = rms_bootstrap_95(values, 1000, &mut ct_types::stream_rng(seed, name));
-        Self { n: values.len(), mean, ci95: [lo, hi], rms, rms_ci95: [rlo, rhi], max: values.iter().copied().fold(f64::NAN, f64::max) }
+        let mut sorted = values.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let median = match sorted.len() {
+            0 => f64::NAN,
+            n if n % 2 == 1 => sorted[n / 2],
+            n => (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0,
+        };
+        Self { n: values.len(), mean, ci95: [lo, hi], rms, rms_ci95: [rlo, rhi], max: values.iter().copied().fold(f64::NAN, f64::max), median }
     }
 
     fn text(&self, unit: &str) -> String {
         if self.n == 0 {
             return "— (none)".into();
         }
-        format!("mean {:.2}{unit} ({:.2}–{:.2}), RMS {:.2}{unit}, max {:.2}{unit}, n = {}", self.mean, self.ci95[0], self.ci95[1], self.rms, self.max, self.n)
+        format!("mean {:.2}{unit} ({:.2}–{:.2}), median {:.2}{unit}, RMS {:.2}{unit}, max {:.2}{unit}, n = {}", self.mean, self.ci95[0], self.ci95[1], self.median, self.rms, self.max, self.n)
     }
 }
 
@@ -194,6 +203,9 @@ pub struct BinExperimentReport {
     /// z-rotation error of identified parts (heaps and tilted plate) by the face's true tilt
     /// (`0-10`, `10-20`, `20-25`, `25+`, and `under_25`), degrees.
     pub z_rotation_error_deg_by_tilt: BTreeMap<String, MeanCi>,
+    /// z-rotation error for tilts below 25° by the face seen: `top` (the large faces) and
+    /// `sides`, degrees.
+    pub z_rotation_error_deg_under_25_by_face: BTreeMap<String, MeanCi>,
     /// `|A_x|` error of every planar region on one face (heaps and tilted plate) by the true
     /// `|A_x|` (`0-10`, `10-20`, `20-30`, `30+`, `all`), degrees (Fig. 6).
     pub ax_error_deg_by_ax: BTreeMap<String, MeanCi>,
@@ -264,6 +276,11 @@ impl BinExperimentReport {
         // z rotation by tilt.
         let mut z_rotation_error_deg_by_tilt = BTreeMap::new();
         let z: Vec<(f64, f64)> = parts.iter().chain(&on_plate).filter_map(|p| Some((p.face_tilt_deg?, p.z_error_deg?))).collect();
+        let mut z_rotation_error_deg_under_25_by_face = BTreeMap::new();
+        for (label, top) in [("top", true), ("sides", false)] {
+            let v: Vec<f64> = parts.iter().chain(&on_plate).filter(|p| p.face_tilt_deg.is_some_and(|t| t < 25.0) && (p.face.as_deref() == Some("top")) == top).filter_map(|p| p.z_error_deg).collect();
+            z_rotation_error_deg_under_25_by_face.insert(label.to_string(), MeanCi::of(&v, seed0, &format!("z-face-{label}")));
+        }
         for label in ["0-10", "10-20", "20-25", "25+"] {
             let v: Vec<f64> = z.iter().filter(|(t, _)| bin_label(&TILT_EDGES, *t) == label).map(|x| x.1).collect();
             z_rotation_error_deg_by_tilt.insert(label.to_string(), MeanCi::of(&v, seed0, &format!("z-tilt-{label}")));
@@ -301,6 +318,7 @@ impl BinExperimentReport {
             topmost_not_identified_because: because,
             recognitions,
             z_rotation_error_deg_by_tilt,
+            z_rotation_error_deg_under_25_by_face,
             ax_error_deg_by_ax,
             fig6_ax_by_plate_tilt,
             ax_error_deg_recognised: MeanCi::of(&recognised, seed0, "ax-recognised"),
@@ -338,6 +356,11 @@ impl BinExperimentReport {
         }
         if let Some(z) = self.z_rotation_error_deg_by_tilt.get("under_25") {
             row(&mut s, "z-rotation error, tilt < 25°", "2.1°", z.text("°"));
+        }
+        for (label, what) in [("top", "  large faces"), ("sides", "  side faces")] {
+            if let Some(z) = self.z_rotation_error_deg_under_25_by_face.get(label) {
+                row(&mut s, what, "", z.text("°"));
+            }
         }
         if let Some(a) = self.ax_error_deg_by_ax.get("all") {
             row(&mut s, "A_x error (Fig. 6), planar regions", "plot only", a.text("°"));

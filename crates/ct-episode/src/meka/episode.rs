@@ -48,7 +48,7 @@ impl Default for MekaEpisodeConfig {
 }
 
 /// Detections closer than this to a point of the arm's own model are the arm, metres.
-const HAND_EXCLUSION_M: f64 = 0.05;
+pub(crate) const HAND_EXCLUSION_M: f64 = 0.05;
 /// Once tracking, the target is followed until its stand-off point is this much beyond reach.
 const REACH_HYSTERESIS_M: f64 = 0.03;
 

@@ -17,8 +17,10 @@
 //! apart); a **false target** is any target reported elsewhere — in a look-alike's frame,
 //! any target at all. The paper's Fig. 3 shows each object as the target in turn; this cell's
 //! target is the cylinder only, so for the block, bottle and cup the figure is the rejection.
-//! Perception alone is scored: the episode's rule that a target at the arm's own hand is the
-//! hand is not applied.
+//! Perception alone is scored in the first two columns; the third, **the cell's**, adds the
+//! episode's rule that a target within 5 cm of the arm's own model (measured joints, through
+//! the calibrated camera pose) is the hand and is dropped — no ground truth, what the cell
+//! acts on.
 
 use std::sync::Arc;
 
@@ -31,6 +33,7 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::cell::{MekaCell, MekaPreparation, hand_at, quiet, tof_frame};
+use super::episode::HAND_EXCLUSION_M;
 use crate::batch::run_batch;
 use crate::stats::{RateCi, SeedUse};
 use crate::clock::Lap;
@@ -108,6 +111,8 @@ pub struct FrameResult {
     pub depth_stage: Verdict,
     /// The whole pipeline.
     pub fusion: Verdict,
+    /// The whole pipeline with the cell's rule that a target at its own hand is the hand.
+    pub cell: Verdict,
     /// Which stage of the whole pipeline found its target.
     pub fusion_source: Option<TargetSource>,
 }
@@ -136,6 +141,8 @@ pub struct Fig3Row {
     pub depth_stage: StageRates,
     /// With fusion.
     pub fusion: StageRates,
+    /// With fusion and the cell's hand rule.
+    pub cell: StageRates,
     /// Of fusion's detections, the ones the MLP stage made.
     pub fusion_stage_detections: usize,
 }
@@ -158,6 +165,8 @@ pub struct ByStage {
     pub depth_stage: [RateCi; 2],
     /// With fusion: `[without the hand, with the hand]`.
     pub fusion: [RateCi; 2],
+    /// With fusion and the cell's hand rule: `[without the hand, with the hand]`.
+    pub cell: [RateCi; 2],
 }
 
 /// The report (the JSON file).
@@ -251,7 +260,16 @@ fn one_frame(cell: &MekaCell, world: &Arc<WorldSpec>, depth_only: &TofPipeline, 
         };
         let d = depth_only.perceive(&frame).map_err(|e| EpisodeError::Vision(e.to_string()))?;
         let full = cell.pipeline.perceive(&frame).map_err(|e| EpisodeError::Vision(e.to_string()))?;
-        return Ok(FrameResult { seed, class, hand_in_view: hand, frame: k, object_px, arm_px, depth_stage: verdict(&d), fusion: verdict(&full), fusion_source: full.target.as_ref().map(|t| t.source) });
+        // The cell's rule: the robot knows where its own arm is.
+        let (q_measured, _) = w.joint_state(&cell.robot)?;
+        let arm = cell.arm.kinematics(&cell.arm.chain.from_full(&q_measured));
+        let at_hand = full.target.as_ref().is_some_and(|t| {
+            let c = (cell.base_from_camera * Point3::from(t.centre)).coords;
+            arm.points.iter().chain(std::iter::once(&arm.tcp)).any(|p| (p - c).norm() <= HAND_EXCLUSION_M)
+        });
+        let fusion = verdict(&full);
+        let in_cell = if at_hand { Verdict::Nothing } else { fusion };
+        return Ok(FrameResult { seed, class, hand_in_view: hand, frame: k, object_px, arm_px, depth_stage: verdict(&d), fusion, cell: in_cell, fusion_source: full.target.as_ref().map(|t| t.source) });
     }
     Err(EpisodeError::Vision(format!("no hand pose near the {class} shows the hand in 20 tries (frame {k})")))
 }
@@ -306,7 +324,11 @@ fn rates(frames: &[&FrameResult], stage: impl Fn(&FrameResult) -> Verdict) -> St
 /// `pick` of each stage's rates over `frames_of(hand)`, without and with the hand.
 fn by_stage<'a>(frames_of: &dyn Fn(bool) -> Vec<&'a FrameResult>, pick: fn(&StageRates) -> RateCi) -> ByStage {
     let at = |hand: bool, stage: fn(&FrameResult) -> Verdict| pick(&rates(&frames_of(hand), stage));
-    ByStage { depth_stage: [at(false, |f| f.depth_stage), at(true, |f| f.depth_stage)], fusion: [at(false, |f| f.fusion), at(true, |f| f.fusion)] }
+    ByStage {
+        depth_stage: [at(false, |f| f.depth_stage), at(true, |f| f.depth_stage)],
+        fusion: [at(false, |f| f.fusion), at(true, |f| f.fusion)],
+        cell: [at(false, |f| f.cell), at(true, |f| f.cell)],
+    }
 }
 
 impl MekaRecognitionReport {
@@ -324,6 +346,7 @@ impl MekaRecognitionReport {
                     hidden: these.iter().filter(|f| class == PartKind::Cylinder && f.object_px < VISIBLE_PX).count(),
                     depth_stage: rates(&these, |f| f.depth_stage),
                     fusion: rates(&these, |f| f.fusion),
+                    cell: rates(&these, |f| f.cell),
                     fusion_stage_detections: these.iter().filter(|f| f.fusion == Verdict::Detected && f.fusion_source == Some(TargetSource::Fusion)).count(),
                 });
             }
@@ -355,14 +378,14 @@ impl MekaRecognitionReport {
             let _ = writeln!(s, "WARNING: {w}");
         }
         let _ = writeln!(s, "{} frames per object and hand condition per seed; the cylinder is the target, block, bottle and cup look-alikes", self.config.frames);
-        let _ = writeln!(s, "\n{:<9} {:<5} {:>6}  {:<34} {:<30}  {:<34} {:<30}  paper (Fig. 3: each object the target)", "object", "hand", "frames", "depth stage: detected", "depth stage: false target", "with fusion: detected", "with fusion: false target");
+        let _ = writeln!(s, "\n{:<9} {:<5} {:>6}  {:<34} {:<30}  {:<34} {:<30}  {:<34} {:<30}  paper (Fig. 3: each object the target)", "object", "hand", "frames", "depth stage: detected", "depth stage: false target", "with fusion: detected", "with fusion: false target", "cell (hand rule): detected", "cell (hand rule): false target");
         for r in &self.fig3 {
             let cylinder = r.class == PartKind::Cylinder;
             let det = |x: &RateCi| if cylinder { x.text() } else { "—".to_string() };
             let paper = if r.hand_in_view { "depth: false detection; fusion: true detection" } else { "depth: true detection" };
             let _ = writeln!(
                 s,
-                "{:<9} {:<5} {:>6}  {:<34} {:<30}  {:<34} {:<30}  {paper}",
+                "{:<9} {:<5} {:>6}  {:<34} {:<30}  {:<34} {:<30}  {:<34} {:<30}  {paper}",
                 r.class.name(),
                 if r.hand_in_view { "yes" } else { "no" },
                 r.frames,
@@ -370,6 +393,8 @@ impl MekaRecognitionReport {
                 r.depth_stage.false_target.text(),
                 det(&r.fusion.detected),
                 r.fusion.false_target.text(),
+                det(&r.cell.detected),
+                r.cell.false_target.text(),
             );
         }
         let _ = writeln!(s);
@@ -377,6 +402,7 @@ impl MekaRecognitionReport {
             let _ = writeln!(s, "{what}:");
             let _ = writeln!(s, "  depth stage alone   without the hand {:<34} with the hand {}", x.depth_stage[0].text(), x.depth_stage[1].text());
             let _ = writeln!(s, "  with fusion         without the hand {:<34} with the hand {}", x.fusion[0].text(), x.fusion[1].text());
+            let _ = writeln!(s, "  cell (hand rule)    without the hand {:<34} with the hand {}", x.cell[0].text(), x.cell[1].text());
         }
         let hidden: usize = self.fig3.iter().map(|r| r.hidden).sum();
         let by_mlp: usize = self.fig3.iter().map(|r| r.fusion_stage_detections).sum();
@@ -392,10 +418,10 @@ impl MekaRecognitionReport {
     pub fn frames_csv(&self) -> String {
         use std::fmt::Write as _;
         let name = |v: Verdict| serde_json::to_value(v).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
-        let mut s = String::from("seed,class,hand_in_view,frame,object_px,arm_px,depth_stage,fusion,fusion_source\n");
+        let mut s = String::from("seed,class,hand_in_view,frame,object_px,arm_px,depth_stage,fusion,cell,fusion_source\n");
         for f in &self.frames {
             let source = f.fusion_source.and_then(|x| serde_json::to_value(x).ok()).and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
-            let _ = writeln!(s, "{},{},{},{},{},{},{},{},{}", f.seed, f.class.name(), f.hand_in_view, f.frame, f.object_px, f.arm_px, name(f.depth_stage), name(f.fusion), source);
+            let _ = writeln!(s, "{},{},{},{},{},{},{},{},{},{}", f.seed, f.class.name(), f.hand_in_view, f.frame, f.object_px, f.arm_px, name(f.depth_stage), name(f.fusion), name(f.cell), source);
         }
         s
     }
@@ -403,9 +429,9 @@ impl MekaRecognitionReport {
     /// Fig. 3 as CSV.
     pub fn fig3_csv(&self) -> String {
         use std::fmt::Write as _;
-        let mut s = String::from("class,hand_in_view,frames,hidden,depth_detected,depth_detected_of,depth_false,fusion_detected,fusion_detected_of,fusion_false\n");
+        let mut s = String::from("class,hand_in_view,frames,hidden,depth_detected,depth_detected_of,depth_false,fusion_detected,fusion_detected_of,fusion_false,cell_detected,cell_detected_of,cell_false\n");
         for r in &self.fig3 {
-            let _ = writeln!(s, "{},{},{},{},{},{},{},{},{},{}", r.class.name(), r.hand_in_view, r.frames, r.hidden, r.depth_stage.detected.k, r.depth_stage.detected.n, r.depth_stage.false_target.k, r.fusion.detected.k, r.fusion.detected.n, r.fusion.false_target.k);
+            let _ = writeln!(s, "{},{},{},{},{},{},{},{},{},{},{},{},{}", r.class.name(), r.hand_in_view, r.frames, r.hidden, r.depth_stage.detected.k, r.depth_stage.detected.n, r.depth_stage.false_target.k, r.fusion.detected.k, r.fusion.detected.n, r.fusion.false_target.k, r.cell.detected.k, r.cell.detected.n, r.cell.false_target.k);
         }
         s
     }

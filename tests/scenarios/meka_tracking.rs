@@ -77,9 +77,10 @@ fn fig_7a_in_physics_the_mpc_keeps_the_hand_out_of_the_belt_box_where_the_ik_bas
     robot.initial_positions = robot.model.complete_positions(&robot.initial_positions);
     let spec = Arc::new(spec);
     let cfg = ct_control::MpcConfig::default();
-    // Tracking is counted where the reference leaves the hand room: 10 cm above the belt top.
+    // Tracking is counted after a 3 s acquisition, where the reference leaves the hand room:
+    // 10 cm above the belt top.
     let belt_top = spec.conveyors[0].world_from_belt.translation.z;
-    let count = |r: ct_types::Vec3| r.z >= belt_top + 0.10;
+    let count = |t: f64, r: ct_types::Vec3| t >= 3.0 && r.z >= belt_top + 0.10;
     let mpc = follow_reference(spec.clone(), 3, "mpc", cfg.clone(), 16.0, &dip, &count).unwrap_or_else(|e| panic!("{e}"));
     let ik = follow_reference(spec.clone(), 3, "ik", cfg.clone(), 16.0, &dip, &count).unwrap_or_else(|e| panic!("{e}"));
     let lowest = |r: &ct_episode::meka::scripted::ScriptedRun| r.executed.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
@@ -104,7 +105,8 @@ fn fig_7a_in_physics_the_mpc_keeps_the_hand_out_of_the_belt_box_where_the_ik_bas
     assert!(mpc.min_sphere_clearance_m >= cfg.margin_m - 0.002, "the MPC's arm spheres came within {} m of the box", mpc.min_sphere_clearance_m);
     assert!(mpc.min_shape_clearance_m >= cfg.margin_m, "the MPC's arm came within {} m of the belt", mpc.min_shape_clearance_m);
     assert!(mpc.tracking_rms_m <= 0.02 && mpc.tracked_periods > 50, "MPC tracking RMS {} m over {} periods", mpc.tracking_rms_m, mpc.tracked_periods);
-    assert!(ik.time_inside_box_s > 0.0 || ik.belt_contacts > 0, "the IK baseline was expected to enter the box: clearance {} m", ik.min_shape_clearance_m);
+    // The baseline drives its arm into the box until the belt stops it.
+    assert!(ik.min_sphere_clearance_m < 0.0 && (ik.belt_contacts > 0 || ik.time_inside_box_s > 0.0), "the IK baseline was expected to enter the box: sphere clearance {} m, {} belt contacts", ik.min_sphere_clearance_m, ik.belt_contacts);
 }
 
 #[test]

@@ -44,8 +44,8 @@ pub struct ScriptedRun {
 /// as the arm model's, the torso held) for `duration_s`, aiming the hand's tool point at
 /// `reference(t)` (robot base frame, `t` in seconds), with the box of the world's first
 /// conveyor (belt and frame down to the floor) as the obstacle. The tracking error is
-/// counted over the periods whose reference `count` accepts.
-pub fn follow_reference(world: Arc<WorldSpec>, seed: u64, controller: &str, mpc: MpcConfig, duration_s: f64, reference: &dyn Fn(f64) -> Vec3, count: &dyn Fn(Vec3) -> bool) -> Result<ScriptedRun, String> {
+/// counted over the periods `count(t, reference)` accepts.
+pub fn follow_reference(world: Arc<WorldSpec>, seed: u64, controller: &str, mpc: MpcConfig, duration_s: f64, reference: &dyn Fn(f64) -> Vec3, count: &dyn Fn(f64, Vec3) -> bool) -> Result<ScriptedRun, String> {
     let spec = world.robots.first().ok_or("no robot")?.clone();
     let belt = world.conveyors.first().ok_or("no conveyor")?.clone();
     let mut w = SimWorld::build(world.clone(), seed).map_err(|e| e.to_string())?;
@@ -118,7 +118,7 @@ pub fn follow_reference(world: Arc<WorldSpec>, seed: u64, controller: &str, mpc:
             if let Ok(Some(c)) = w.min_distance(&spec.name, &LinkFilter::Subtree(ARM_ROOT_LINK.into()), &BodyFilter::Named(vec![belt.name.clone()])) {
                 run.min_shape_clearance_m = run.min_shape_clearance_m.min(c.distance_m);
             }
-            if count(aim) {
+            if count(t, aim) {
                 let e = (base_from_world * hand).coords - aim;
                 sum_sq += e.norm_squared();
                 run.tracked_periods += 1;

@@ -195,19 +195,34 @@ fn write_all(out: &std::path::Path, files: Vec<(&str, &'static str, String)>) ->
 
 fn bin_picking(args: &BinPickingArgs) -> Result<()> {
     use ct_episode::binpick::experiment::{BinExperimentConfig, EpisodeSet, run_experiment};
-    let path = args.world.clone().unwrap_or_else(|| PathBuf::from("worlds/bin_picking.toml"));
+    let path = args
+        .world
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("worlds/bin_picking.toml"));
     let (spec, origin) = crate::input::load_world(Some(&path))?;
     let threads = threads_of(args.threads)?;
-    let mut config = if args.quick { BinExperimentConfig::quick() } else { BinExperimentConfig::paper() };
+    let mut config = if args.quick {
+        BinExperimentConfig::quick()
+    } else {
+        BinExperimentConfig::paper()
+    };
     if let Some(s) = &args.seed {
         config.seeds = s.clone();
     }
     if args.episodes.is_some() || args.heap_parts.is_some() {
-        let sizes = args.heap_parts.clone().unwrap_or_else(|| config.episodes.iter().map(|e| e.parts).collect());
+        let sizes = args
+            .heap_parts
+            .clone()
+            .unwrap_or_else(|| config.episodes.iter().map(|e| e.parts).collect());
         config.episodes = sizes
             .iter()
             .enumerate()
-            .map(|(i, &parts)| EpisodeSet { parts, episodes: args.episodes.unwrap_or_else(|| config.episodes.get(i).map_or(1, |e| e.episodes)) })
+            .map(|(i, &parts)| EpisodeSet {
+                parts,
+                episodes: args
+                    .episodes
+                    .unwrap_or_else(|| config.episodes.get(i).map_or(1, |e| e.episodes)),
+            })
             .collect();
     }
     if let Some(h) = args.heaps {
@@ -228,7 +243,10 @@ fn bin_picking(args: &BinPickingArgs) -> Result<()> {
     let out = crate::input::output_dir(&args.out)?;
     let started = std::time::Instant::now();
     let report = run_experiment(&std::sync::Arc::new(spec), &config, threads, |what| {
-        eprintln!("celltwin: [{:>5.0} s] {what}", started.elapsed().as_secs_f64());
+        eprintln!(
+            "celltwin: [{:>5.0} s] {what}",
+            started.elapsed().as_secs_f64()
+        );
     })
     .with_context(|| format!("{origin}: the bin-picking experiment failed"))?;
     print!("{}", report.tables());
@@ -236,24 +254,42 @@ fn bin_picking(args: &BinPickingArgs) -> Result<()> {
     write_all(
         &out,
         vec![
-            ("bin_picking.json", "report", serde_json::to_string_pretty(&report)? + "\n"),
+            (
+                "bin_picking.json",
+                "report",
+                serde_json::to_string_pretty(&report)? + "\n",
+            ),
             ("bin_picking_dfd.csv", "DFD", report.dfd_csv()),
             ("bin_picking_parts.csv", "parts", report.parts_csv()),
             ("bin_picking_ax.csv", "fig. 6", report.ax_csv()),
             ("bin_picking_plate.csv", "plate", report.plate_csv()),
-            ("bin_picking_episodes.csv", "episodes", report.episodes_csv()),
+            (
+                "bin_picking_episodes.csv",
+                "episodes",
+                report.episodes_csv(),
+            ),
         ],
     )?;
-    eprintln!("celltwin: bin-picking experiment in {:.0} s on {threads} threads", started.elapsed().as_secs_f64());
+    eprintln!(
+        "celltwin: bin-picking experiment in {:.0} s on {threads} threads",
+        started.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 
 fn meka_recognition(args: &MekaRecognitionArgs) -> Result<()> {
     use ct_episode::meka::experiment::{MekaRecognitionConfig, run_experiment};
-    let path = args.world.clone().unwrap_or_else(|| PathBuf::from("worlds/meka_conveyor.toml"));
+    let path = args
+        .world
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("worlds/meka_conveyor.toml"));
     let (spec, origin) = crate::input::load_world(Some(&path))?;
     let threads = threads_of(args.threads)?;
-    let mut config = if args.quick { MekaRecognitionConfig::quick() } else { MekaRecognitionConfig::paper() };
+    let mut config = if args.quick {
+        MekaRecognitionConfig::quick()
+    } else {
+        MekaRecognitionConfig::paper()
+    };
     if let Some(s) = &args.seed {
         config.seeds = s.clone();
     }
@@ -263,7 +299,10 @@ fn meka_recognition(args: &MekaRecognitionArgs) -> Result<()> {
     let out = crate::input::output_dir(&args.out)?;
     let started = std::time::Instant::now();
     let report = run_experiment(&std::sync::Arc::new(spec), &config, threads, |what| {
-        eprintln!("celltwin: [{:>5.0} s] {what}", started.elapsed().as_secs_f64());
+        eprintln!(
+            "celltwin: [{:>5.0} s] {what}",
+            started.elapsed().as_secs_f64()
+        );
     })
     .with_context(|| format!("{origin}: the Meka recognition experiment failed"))?;
     print!("{}", report.tables());
@@ -271,12 +310,19 @@ fn meka_recognition(args: &MekaRecognitionArgs) -> Result<()> {
     write_all(
         &out,
         vec![
-            ("meka_recognition.json", "report", serde_json::to_string_pretty(&report)? + "\n"),
+            (
+                "meka_recognition.json",
+                "report",
+                serde_json::to_string_pretty(&report)? + "\n",
+            ),
             ("meka_recognition_fig3.csv", "fig. 3", report.fig3_csv()),
             ("meka_recognition_frames.csv", "frames", report.frames_csv()),
         ],
     )?;
-    eprintln!("celltwin: Meka recognition experiment in {:.0} s on {threads} threads", started.elapsed().as_secs_f64());
+    eprintln!(
+        "celltwin: Meka recognition experiment in {:.0} s on {threads} threads",
+        started.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 

@@ -214,6 +214,7 @@ fn parked(cell: &MekaCell) -> Vec<f64> {
 }
 
 /// Renders and perceives frame `k` of `(class, hand)`.
+#[expect(clippy::too_many_arguments, reason = "one frame's identity: cell, world, pipelines, seed, condition, index, renderer")]
 fn one_frame(cell: &MekaCell, world: &Arc<WorldSpec>, depth_only: &TofPipeline, seed: u64, class: PartKind, hand: bool, k: usize, renderer: &mut Renderer) -> Result<FrameResult, EpisodeError> {
     let fs = frame_seed(seed, class, hand, k);
     let mut rng = stream_rng(fs, "meka-recognition");

@@ -62,6 +62,7 @@ impl DfdMeasurement {
 /// Captures the plate of `albedo` at `distance_m` from `cell`'s sensor (frame `frame` of the
 /// noise streams of `seed`) and measures the depth error in the window `border_px` inside the
 /// image border.
+#[expect(clippy::too_many_arguments, reason = "one capture's identity: cell, renderer, plate, capture and noise stream")]
 pub(crate) fn measure_plate(cell: &BinCell, renderer: &mut Renderer, distance_m: f64, albedo: f64, capture_index: usize, border_px: usize, seed: u64, frame: u64) -> Result<DfdMeasurement, EpisodeError> {
     let world = SimWorld::build(Arc::new(plate_world_of_albedo(&cell.world, &cell.sensor, distance_m, albedo)), seed)?;
     let (f, images) = capture(renderer, &world, &cell.sensor, seed, frame)?;

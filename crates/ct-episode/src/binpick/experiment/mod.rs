@@ -162,7 +162,8 @@ impl BinExperimentConfig {
         if self.episodes.iter().any(|e| e.parts == 0) {
             return bad("episode heaps must hold at least 1 part");
         }
-        if !(self.dfd.paper_distance_m > 0.0) || self.dfd.distances_m.iter().any(|d| !(*d > 0.0)) {
+        let positive = |d: f64| d.is_finite() && d > 0.0;
+        if !positive(self.dfd.paper_distance_m) || !self.dfd.distances_m.iter().all(|d| positive(*d)) {
             return bad("DFD distances must be positive");
         }
         Ok(())

@@ -79,7 +79,7 @@ fn placement_seed(seed: u64, tilt_deg: f64, kind: PartKind, k: usize) -> u64 {
 /// Places `kind` on the plate tilted by `tilt_deg` (placement `k` of seed `seed`), captures,
 /// perceives and scores it.
 pub(crate) fn observe_on_plate(cell: &BinCell, renderer: &mut Renderer, seed: u64, tilt_deg: f64, kind: PartKind, k: usize) -> Result<TiltObservation, EpisodeError> {
-    let signed = if k % 2 == 0 { tilt_deg } else { -tilt_deg };
+    let signed = if k.is_multiple_of(2) { tilt_deg } else { -tilt_deg };
     let (spec, top) = tilted_plate_world(cell, signed);
     let ps = placement_seed(seed, tilt_deg, kind, k);
     let mut rng = stream_rng(ps, "placement");

@@ -22,6 +22,8 @@ pub struct Face {
     pub area_m2: f64,
     /// How many faces of the part have this shape.
     pub multiplicity: usize,
+    /// The outward unit normals of all of them (part frame), [`Self::normal`] first.
+    pub normals: Vec<Vec3>,
 }
 
 /// A face found among the triangles: normal, plane offset, area, area-weighted centroid, and
@@ -34,10 +36,8 @@ struct Patch {
     triangles: Vec<[u32; 3]>,
 }
 
-/// The distinct planar faces of `kind` larger than `min_area_m2`, largest first.
-pub fn distinct_faces(kind: PartKind, min_area_m2: f64) -> Vec<Face> {
-    let model = kind.model();
-    let mesh = &model.mesh;
+/// Every planar patch of `kind`'s model (coplanar triangles merged).
+fn patches_of(mesh: &ct_types::TriMesh) -> Vec<Patch> {
     let mut patches: Vec<Patch> = Vec::new();
     for t in &mesh.triangles {
         let [a, b, c] = [mesh.point(t[0]).coords, mesh.point(t[1]).coords, mesh.point(t[2]).coords];
@@ -58,6 +58,14 @@ pub fn distinct_faces(kind: PartKind, min_area_m2: f64) -> Vec<Face> {
             None => patches.push(Patch { normal: n, offset, area, centroid, triangles: vec![*t] }),
         }
     }
+    patches
+}
+
+/// The distinct planar faces of `kind` larger than `min_area_m2`, largest first.
+pub fn distinct_faces(kind: PartKind, min_area_m2: f64) -> Vec<Face> {
+    let model = kind.model();
+    let mesh = &model.mesh;
+    let mut patches = patches_of(mesh);
     patches.retain(|p| p.area >= min_area_m2);
     // Group patches of the same shape: the same area and the same sorted boundary edge lengths.
     let signature = |p: &Patch| -> Vec<i64> {
@@ -120,7 +128,8 @@ pub fn distinct_faces(kind: PartKind, min_area_m2: f64) -> Vec<Face> {
                 sides += 1;
                 format!("side{sides}")
             };
-            Face { name, normal: p.normal, centroid: Point3::from(p.centroid), area_m2: p.area, multiplicity: members.len() }
+            let normals = members.iter().map(|&m| patches[m].normal).collect();
+            Face { name, normal: p.normal, centroid: Point3::from(p.centroid), area_m2: p.area, multiplicity: members.len(), normals }
         })
         .collect()
 }
@@ -138,6 +147,55 @@ pub fn face_up_pose(kind: PartKind, face: &Face, world_from_top: &Iso3, xy: [f64
     let c = rotation * face.centroid.coords;
     let top_from_part = Iso3::from_parts(na::Translation3::new(xy[0] - c.x, xy[1] - c.y, -lowest + 0.0005), rotation);
     world_from_top * top_from_part
+}
+
+/// The rotations that map `kind`'s model onto itself (about the centroid of its vertices),
+/// the identity first: its proper symmetry group (24 for a cube, 2n for a prism on a regular
+/// n-gon or n-pointed section). A pose estimate is right up to one of them; scoring compares
+/// an estimate with the truth through the nearest.
+pub fn symmetry_rotations(kind: PartKind) -> Vec<UnitQuat> {
+    // A rotation is a symmetry when it maps every planar patch (its normal, its area-weighted
+    // centroid about the part's centre, its area) onto a patch: independent of how the faces
+    // are triangulated.
+    let mesh = kind.model().mesh;
+    let patches = patches_of(&mesh);
+    let total: f64 = patches.iter().map(|p| p.area).sum();
+    if patches.is_empty() || total <= 0.0 {
+        return vec![UnitQuat::identity()];
+    }
+    let centre = patches.iter().map(|p| p.centroid * p.area).sum::<Vec3>() / total;
+    let normals: Vec<Vec3> = patches.iter().map(|p| p.normal).collect();
+    let largest = patches.iter().enumerate().max_by(|a, b| a.1.area.total_cmp(&b.1.area)).map_or(0, |x| x.0);
+    let n1 = normals[largest];
+    let Some(&n2) = normals.iter().find(|n| n1.dot(n).abs() < 0.99) else { return vec![UnitQuat::identity()] };
+    let frame = |a: &Vec3, b: &Vec3| {
+        let y = (b - a * a.dot(b)).normalize();
+        na::Matrix3::from_columns(&[*a, y, a.cross(&y)])
+    };
+    let from = frame(&n1, &n2).transpose();
+    let cos = n1.dot(&n2);
+    let maps = |r: &na::Matrix3<f64>| {
+        patches.iter().all(|p| {
+            let n = r * p.normal;
+            let c = r * (p.centroid - centre);
+            patches.iter().any(|q| q.normal.dot(&n) > 1.0 - 1e-6 && (q.centroid - centre - c).norm() < 1e-5 && (q.area - p.area).abs() < 1e-4 * total)
+        })
+    };
+    let mut out = vec![UnitQuat::identity()];
+    for m1 in &normals {
+        for m2 in &normals {
+            if (m1.dot(m2) - cos).abs() > 1e-6 {
+                continue;
+            }
+            let r = frame(m1, m2) * from;
+            // Closed form: the iterative `from_matrix` stalls on half turns from the identity.
+            let q = UnitQuat::from_rotation_matrix(&na::Rotation3::from_matrix_unchecked(r));
+            if !out.iter().any(|o| o.angle_to(&q) < 1e-6) && maps(&r) {
+                out.push(q);
+            }
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -174,6 +232,22 @@ mod tests {
                 assert!((low - 0.4005).abs() < 1e-6, "{kind} {}: lowest point {low}", face.name);
                 let c = pose * face.centroid;
                 assert!((c.x - 1.05).abs() < 1e-9 && (c.y + 0.02).abs() < 1e-9, "{c:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn symmetry_groups_have_their_orders() {
+        for (kind, order) in [(PartKind::Cube, 24), (PartKind::SquarePrism, 8), (PartKind::TrianglePrism, 6), (PartKind::CrossPrism, 8), (PartKind::StarPrism, 10)] {
+            let g = symmetry_rotations(kind);
+            assert_eq!(g.len(), order, "{kind}");
+            assert!(g[0].angle() < 1e-12);
+            // A group: closed under composition, each element once.
+            for a in &g {
+                assert!(a.angle() < 1e-9 || a.angle() > 1e-3, "{kind}: a near-identity element {a:?}");
+                for b in &g {
+                    assert!(g.iter().any(|c| c.angle_to(&(a * b)) < 1e-5), "{kind}: not closed");
+                }
             }
         }
     }

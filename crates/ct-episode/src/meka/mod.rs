@@ -5,6 +5,8 @@
 
 pub mod cell;
 pub mod episode;
+pub mod experiment;
+pub mod scripted;
 mod track;
 
 pub use cell::{MekaCell, MekaPreparation};

@@ -134,8 +134,8 @@ pub fn run(args: &CompareArgs) -> Result<ExitCode> {
     let md = write("compare.md", report.markdown())?;
     let html = write("compare.html", report.html())?;
     let json = write("compare.json", report.to_json())?;
-    print!("{}", report.table());
-    println!("report       {} ({}, {}, {})", md.display(), html.display(), json.display(), png_path.display());
+    crate::out!("{}", report.table());
+    crate::outln!("report       {} ({}, {}, {})", md.display(), html.display(), json.display(), png_path.display());
     Ok(if report.regressed() { ExitCode::from(1) } else { ExitCode::SUCCESS })
 }
 

@@ -188,7 +188,7 @@ fn write_all(out: &std::path::Path, files: Vec<(&str, &'static str, String)>) ->
     for (name, what, text) in files {
         let path = out.join(name);
         std::fs::write(&path, text).with_context(|| format!("{}: cannot write", path.display()))?;
-        println!("{:<12} {}", what, path.display());
+        crate::outln!("{:<12} {}", what, path.display());
     }
     Ok(())
 }
@@ -249,8 +249,8 @@ fn bin_picking(args: &BinPickingArgs) -> Result<()> {
         );
     })
     .with_context(|| format!("{origin}: the bin-picking experiment failed"))?;
-    print!("{}", report.tables());
-    println!();
+    crate::out!("{}", report.tables());
+    crate::outln!();
     write_all(
         &out,
         vec![
@@ -305,8 +305,8 @@ fn meka_recognition(args: &MekaRecognitionArgs) -> Result<()> {
         );
     })
     .with_context(|| format!("{origin}: the Meka recognition experiment failed"))?;
-    print!("{}", report.tables());
-    println!();
+    crate::out!("{}", report.tables());
+    crate::outln!();
     write_all(
         &out,
         vec![
@@ -350,9 +350,9 @@ fn kr16_recognition(args: &Kr16RecognitionArgs) -> Result<()> {
     .with_context(|| format!("{origin}: the recognition experiment failed"))?;
     progress.finish_and_clear();
     let elapsed = started.elapsed().as_secs_f64();
-    print!("{}", report.tables());
+    crate::out!("{}", report.tables());
     let t = &report.training;
-    println!(
+    crate::outln!(
         "\ntraining: {} of {} views gave a descriptor; light from the sphere {:?}; categories per feature set {:?}",
         t.samples,
         t.views,
@@ -361,14 +361,14 @@ fn kr16_recognition(args: &Kr16RecognitionArgs) -> Result<()> {
         t.categories
     );
     match t.sphere_grey_at_installed_exposure {
-        Some(g) => println!(
+        Some(g) => crate::outln!(
             "camera exposure {:.1} (set up from the calibration sphere, which read {g:.0} at the world's exposure)",
             t.exposure
         ),
-        None => println!("camera exposure {:.1} (the world's)", t.exposure),
+        None => crate::outln!("camera exposure {:.1} (the world's)", t.exposure),
     }
     for (path, text) in write_files(&out, &report)? {
-        println!("{:<12} {}", text, path.display());
+        crate::outln!("{:<12} {}", text, path.display());
     }
     eprintln!(
         "celltwin: {} test views in {elapsed:.0} s",

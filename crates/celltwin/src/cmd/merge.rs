@@ -64,12 +64,12 @@ pub fn run(args: &MergeArgs) -> Result<()> {
     let out = crate::input::output_dir(&out)?;
     let files = batch_files::write_batch(&out, &batch.world, batch.seed, &records)?;
     let recording = merge_recordings(&shards, &out)?;
-    print!("{}", files.summary.table());
-    println!("merged       {} shard(s) of {} ({})", shards.len(), batch.world, batch.build);
-    println!("episodes     {}", files.episodes.display());
-    println!("summary      {}", files.summary_path.display());
+    crate::out!("{}", files.summary.table());
+    crate::outln!("merged       {} shard(s) of {} ({})", shards.len(), batch.world, batch.build);
+    crate::outln!("episodes     {}", files.episodes.display());
+    crate::outln!("summary      {}", files.summary_path.display());
     if let Some(path) = recording {
-        println!("recording    {} (open with: rerun {})", path.display(), path.display());
+        crate::outln!("recording    {} (open with: rerun {})", path.display(), path.display());
     }
     Ok(())
 }

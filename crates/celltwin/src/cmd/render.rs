@@ -53,7 +53,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         for (name, bytes) in files {
             let path = out.join(&name);
             std::fs::write(&path, bytes).with_context(|| format!("{}: cannot write", path.display()))?;
-            println!("{}", path.display());
+            crate::outln!("{}", path.display());
         }
     }
     eprintln!("celltwin: {origin}: rendered {} sensor(s) at t = {:.3} s (settled: {})", sensors.len(), snapshot.time_s, settle.settled);

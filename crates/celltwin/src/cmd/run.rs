@@ -244,9 +244,9 @@ impl BatchPlan {
         match &self.shard {
             None => {
                 let files = batch_files::write_batch(&self.out, world, self.seed, &records)?;
-                print!("{}", files.summary.table());
-                println!("episodes     {}", files.episodes.display());
-                println!("summary      {}", files.summary_path.display());
+                crate::out!("{}", files.summary.table());
+                crate::outln!("episodes     {}", files.episodes.display());
+                crate::outln!("summary      {}", files.summary_path.display());
             }
             Some((choice, identity)) => {
                 let episodes = batch_files::write_episodes(&self.out, &records)?;
@@ -259,14 +259,14 @@ impl BatchPlan {
                     recording: recording.as_ref().and_then(|p| p.file_name()).map(|n| n.to_string_lossy().into_owned()),
                 };
                 crate::shard::write_manifest(&self.out, &manifest)?;
-                println!("shard        {} of the batch ({})", choice.shard, choice.from);
-                print!("{}", Summary::of(world, self.seed, &records).table());
-                println!("episodes     {}", episodes.display());
-                println!("manifest     {}", self.out.join(crate::shard::MANIFEST_FILE).display());
+                crate::outln!("shard        {} of the batch ({})", choice.shard, choice.from);
+                crate::out!("{}", Summary::of(world, self.seed, &records).table());
+                crate::outln!("episodes     {}", episodes.display());
+                crate::outln!("manifest     {}", self.out.join(crate::shard::MANIFEST_FILE).display());
             }
         }
         if let Some(path) = recording {
-            println!("recording    {} (open with: rerun {})", path.display(), path.display());
+            crate::outln!("recording    {} (open with: rerun {})", path.display(), path.display());
         }
         Ok(())
     }

@@ -30,14 +30,14 @@ pub fn run(args: &WorldArgs) -> Result<()> {
     let report = world.settle();
     let snapshot = world.snapshot();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&snapshot)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&snapshot)?);
         return Ok(());
     }
-    println!("world     {} — {}", spec.name, spec.description);
-    println!("file      {origin}");
-    println!("seed      {seed}");
-    println!("physics   {:.0} Hz, {} solver iterations, gravity {:?} m/s²", 1.0 / spec.physics.timestep_s, spec.physics.solver_iterations, spec.physics.gravity);
-    println!(
+    crate::outln!("world     {} — {}", spec.name, spec.description);
+    crate::outln!("file      {origin}");
+    crate::outln!("seed      {seed}");
+    crate::outln!("physics   {:.0} Hz, {} solver iterations, gravity {:?} m/s²", 1.0 / spec.physics.timestep_s, spec.physics.solver_iterations, spec.physics.gravity);
+    crate::outln!(
         "settled   {} after {:.3} s simulated ({} steps), fastest part {:.4} m/s",
         if report.settled { "yes" } else { "NO" },
         report.time_s,
@@ -55,29 +55,29 @@ pub fn run(args: &WorldArgs) -> Result<()> {
                 _ => format!("{} {:.1}°", model.joints[j].name, q[j].to_degrees()),
             })
             .collect();
-        println!("robot     {} ({}): {} links, {} actuated joints, {:.1} kg", r.name, model.file, model.links.len(), joints.len(), model.total_mass_kg());
-        println!("          {}", joints.join(", "));
+        crate::outln!("robot     {} ({}): {} links, {} actuated joints, {:.1} kg", r.name, model.file, model.links.len(), joints.len(), model.total_mass_kg());
+        crate::outln!("          {}", joints.join(", "));
         for w in &model.warnings {
-            println!("          warning: {w}");
+            crate::outln!("          warning: {w}");
         }
     }
     let fixtures: Vec<&str> = snapshot.bodies.iter().filter(|b| matches!(b.class, BodyClass::Fixture { .. })).map(|b| b.name.as_str()).collect();
-    println!("fixtures  {}", fixtures.join(", "));
+    crate::outln!("fixtures  {}", fixtures.join(", "));
     let parts: Vec<_> = snapshot.parts().collect();
-    println!("parts     {}", parts.len());
+    crate::outln!("parts     {}", parts.len());
     for (body, kind) in parts {
         let t = body.world_from_body.translation.vector;
         let rpy = rpy_from_rotation(&body.world_from_body.rotation).map(f64::to_degrees);
-        println!("          #{:<3} {:<20} {:<20} at ({:+.3}, {:+.3}, {:+.3}) m, rpy ({:+.1}, {:+.1}, {:+.1})°", body.id.0, body.name, kind.name(), t.x, t.y, t.z, rpy[0], rpy[1], rpy[2]);
+        crate::outln!("          #{:<3} {:<20} {:<20} at ({:+.3}, {:+.3}, {:+.3}) m, rpy ({:+.1}, {:+.1}, {:+.1})°", body.id.0, body.name, kind.name(), t.x, t.y, t.z, rpy[0], rpy[1], rpy[2]);
     }
     for s in &spec.sensors {
         let pose = snapshot.sensor_pose(&s.name).copied().unwrap_or_default();
         let t = pose.translation.vector;
-        println!("sensor    {} ({}) at ({:+.3}, {:+.3}, {:+.3}) m", s.name, s.model.kind_name(), t.x, t.y, t.z);
+        crate::outln!("sensor    {} ({}) at ({:+.3}, {:+.3}, {:+.3}) m", s.name, s.model.kind_name(), t.x, t.y, t.z);
     }
     for l in &snapshot.lighting.lights {
-        println!("light     {} at {:?}, intensity {} × dimmer {}", l.name, l.position, l.intensity, l.dimmer);
+        crate::outln!("light     {} at {:?}, intensity {} × dimmer {}", l.name, l.position, l.intensity, l.dimmer);
     }
-    println!("digest    {:016x}", world.state_digest());
+    crate::outln!("digest    {:016x}", world.state_digest());
     Ok(())
 }

@@ -265,10 +265,10 @@ pub fn run(args: &DfdArgs) -> Result<()> {
     let report = parts_json(args, &scene, &models, &config, faces.as_deref(), striped, outside);
     write_json(&dir.join("parts.json"), &report)?;
     let refused = report["refused"].as_array().map_or(0, Vec::len);
-    println!("{} parts recognised, {refused} surfaces refused, {} regions -> {}", scene.parts.len(), scene.regions.regions.len(), dir.display());
+    crate::outln!("{} parts recognised, {refused} surfaces refused, {} regions -> {}", scene.parts.len(), scene.regions.regions.len(), dir.display());
     for p in &scene.parts {
         let [x, y, z] = p.centroid_in_camera;
-        println!("  {}/{} at ({:.1}, {:.1}, {:.1}) mm, z rotation {:.1} deg, match distance {:.2}", p.class, p.face, x * 1e3, y * 1e3, z * 1e3, p.z_angle_rad.to_degrees(), p.distance);
+        crate::outln!("  {}/{} at ({:.1}, {:.1}, {:.1}) mm, z rotation {:.1} deg, match distance {:.2}", p.class, p.face, x * 1e3, y * 1e3, z * 1e3, p.z_angle_rad.to_degrees(), p.distance);
     }
     Ok(())
 }

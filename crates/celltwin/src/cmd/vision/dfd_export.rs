@@ -163,11 +163,11 @@ pub fn run(args: &ExportDfdArgs) -> Result<()> {
         write_png8(&dir.join(format!("{name}_near.png")), &images.near)?;
         write_png8(&dir.join(format!("{name}_far.png")), &images.far)?;
         write_truth(&dir.join("truth"), &name, h, heap_seed, &frame)?;
-        println!("{name}: {} parts, {} {:.2} s", frame.ground_truth.instances.iter().filter(|b| matches!(b.class, BodyClass::Part { .. })).count(), if settle.settled { "settled in" } else { "still moving after" }, settle.time_s);
+        crate::outln!("{name}: {} parts, {} {:.2} s", frame.ground_truth.instances.iter().filter(|b| matches!(b.class, BodyClass::Part { .. })).count(), if settle.settled { "settled in" } else { "still moving after" }, settle.time_s);
     }
-    println!("dfd.json, models.json, faces.json, pipeline.json, {} heaps (truth/ holds the ground truth) in {}", args.heaps, dir.display());
+    crate::outln!("dfd.json, models.json, faces.json, pipeline.json, {} heaps (truth/ holds the ground truth) in {}", args.heaps, dir.display());
     if args.heaps > 0 {
-        println!("try: celltwin vision dfd --near {0}/heap_00_near.png --far {0}/heap_00_far.png --calib {0}/dfd.json --models {0}/models.json --faces {0}/faces.json --out {0}/heap_00", dir.display());
+        crate::outln!("try: celltwin vision dfd --near {0}/heap_00_near.png --far {0}/heap_00_far.png --calib {0}/dfd.json --models {0}/models.json --faces {0}/faces.json --out {0}/heap_00", dir.display());
     }
     Ok(())
 }

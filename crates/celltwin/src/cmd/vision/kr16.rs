@@ -239,7 +239,7 @@ pub(super) fn describe(args: &DescribeArgs) -> Result<()> {
         }
         v
     };
-    println!("{}", serde_json::to_string_pretty(&value)?);
+    crate::outln!("{}", serde_json::to_string_pretty(&value)?);
     Ok(())
 }
 
@@ -252,7 +252,7 @@ pub(super) fn light(args: &LightArgs) -> Result<()> {
     )
     .map_err(|e| anyhow!("{}: {e}", args.image.display()))?;
     let json = serde_json::to_string_pretty(&light)? + "\n";
-    print!("{json}");
+    crate::out!("{json}");
     if let Some(out) = &args.out {
         std::fs::write(out, &json).with_context(|| format!("{}: cannot write", out.display()))?;
     }
@@ -309,13 +309,13 @@ pub(super) fn export(args: &ExportArgs) -> Result<()> {
             png(&base.join(format!("{}_right.png", v.name)), &v.pair.right)?;
         }
     }
-    println!(
+    crate::outln!(
         "{} training and {} test pairs, rig.json, light.json and calibration_sphere_left.png in {}",
         views.training.len(),
         views.test.len(),
         dir.display()
     );
-    println!(
+    crate::outln!(
         "try: celltwin vision train {0}/train --out {0}/net.json && celltwin vision classify {0}/test --net {0}/net.json",
         dir.display()
     );

@@ -239,7 +239,7 @@ pub(super) fn train(args: &TrainArgs) -> Result<()> {
     };
     std::fs::write(&args.out, serde_json::to_string(&model)? + "\n")
         .with_context(|| format!("{}: cannot write", args.out.display()))?;
-    println!(
+    crate::outln!(
         "trained {what} on {} pairs of {} classes ({skipped} skipped): {categories} -> {}",
         samples.len(),
         classes.len(),
@@ -366,7 +366,7 @@ pub(super) fn classify(args: &ClassifyArgs) -> Result<()> {
         .filter(|c| c.predicted.is_some() && c.predicted == c.truth)
         .count();
     if args.json {
-        println!(
+        crate::outln!(
             "{}",
             serde_json::to_string_pretty(
                 &serde_json::json!({ "features": model.features.name(), "pairs": out, "labelled": labelled.len(), "correct": correct })
@@ -385,7 +385,7 @@ pub(super) fn classify(args: &ClassifyArgs) -> Result<()> {
                 (Some(t), None) => format!("WRONG (is {t})"),
                 (None, None) => String::new(),
             };
-            println!(
+            crate::outln!(
                 "{:<60} {:<20} {:>6}  {verdict}",
                 c.left.display(),
                 predicted,
@@ -393,7 +393,7 @@ pub(super) fn classify(args: &ClassifyArgs) -> Result<()> {
             );
         }
         if !labelled.is_empty() {
-            println!(
+            crate::outln!(
                 "{correct}/{} correct ({:.1} %) with {}",
                 labelled.len(),
                 100.0 * correct as f64 / labelled.len() as f64,

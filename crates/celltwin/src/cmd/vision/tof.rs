@@ -311,14 +311,14 @@ pub fn run(args: &TofArgs) -> Result<()> {
     let dir = crate::input::output_dir(&args.out)?;
     write_json(&dir.join("tof.json"), &scene_json(&scene, base.as_ref(), measured, &files))?;
     match &scene.belt {
-        Some(b) => println!("belt box at ({:.3}, {:.3}, {:.3}) m, half extents ({:.3}, {:.3}, {:.3}) m", b.bbox.centre[0], b.bbox.centre[1], b.bbox.centre[2], b.bbox.half_extents[0], b.bbox.half_extents[1], b.bbox.half_extents[2]),
-        None => println!("no belt"),
+        Some(b) => crate::outln!("belt box at ({:.3}, {:.3}, {:.3}) m, half extents ({:.3}, {:.3}, {:.3}) m", b.bbox.centre[0], b.bbox.centre[1], b.bbox.centre[2], b.bbox.half_extents[0], b.bbox.half_extents[1], b.bbox.half_extents[2]),
+        None => crate::outln!("no belt"),
     }
     match &scene.target {
-        Some(t) => println!("target ({:?}) at ({:.3}, {:.3}, {:.3}) m, height {:.3} m", t.source, t.centre[0], t.centre[1], t.centre[2], t.height_m),
-        None => println!("target: none"),
+        Some(t) => crate::outln!("target ({:?}) at ({:.3}, {:.3}, {:.3}) m, height {:.3} m", t.source, t.centre[0], t.centre[1], t.centre[2], t.height_m),
+        None => crate::outln!("target: none"),
     }
     let targets = scene.regions.iter().filter(|r| r.class == Some(RegionClass::Target)).count();
-    println!("{} regions ({targets} classified as target) -> {}", scene.regions.len(), dir.join("tof.json").display());
+    crate::outln!("{} regions ({targets} classified as target) -> {}", scene.regions.len(), dir.join("tof.json").display());
     Ok(())
 }

@@ -159,13 +159,13 @@ pub fn export(args: &ExportTofArgs) -> Result<()> {
         let labels = serde_json::json!({ "format": LABELS_FORMAT, "min_purity": labelled.labels.min_purity, "instances": instances, "belt": belt });
         write_json(&dir.join(format!("{name}_labels.json")), &labels)?;
     }
-    println!(
+    crate::outln!(
         "calib.json (ToF-to-robot from {views} views, RMS {:.2} mm) and {} labelled frames ({targets} views of targets) in {}",
         fit.rms_m * 1e3,
         frames.len(),
         dir.display()
     );
-    println!("try: celltwin vision train-tof {0} --out {0}/mlp.json --seed {seed} && celltwin vision tof --distance {0}/frame_000_distance.png --amplitude {0}/frame_000_amplitude.png --confidence {0}/frame_000_confidence.png --calib {0}/calib.json --net {0}/mlp.json --out {0}/frame_000", dir.display());
+    crate::outln!("try: celltwin vision train-tof {0} --out {0}/mlp.json --seed {seed} && celltwin vision tof --distance {0}/frame_000_distance.png --amplitude {0}/frame_000_amplitude.png --confidence {0}/frame_000_confidence.png --calib {0}/calib.json --net {0}/mlp.json --out {0}/frame_000", dir.display());
     Ok(())
 }
 
@@ -250,7 +250,7 @@ pub fn train(args: &TrainTofArgs) -> Result<()> {
         anyhow!("{}: {named}", args.dir.display())
     })?;
     write(&args.out, (t.classifier.to_json() + "\n").as_bytes())?;
-    println!(
+    crate::outln!(
         "trained the target classifier on {} target and {} other regions from {} frames (MSE {:.3} after {} epochs{}) -> {}",
         t.samples[0],
         t.samples[1],

@@ -74,3 +74,19 @@ pub fn output_dir(dir: &Path) -> Result<PathBuf> {
     let _ = std::fs::remove_file(&probe);
     Ok(dir.to_path_buf())
 }
+
+/// Most worker threads a command starts: far more than any machine celltwin runs on has
+/// cores, few enough that a typo (`--threads 100000`) is refused instead of exhausting memory.
+pub const MAX_THREADS: usize = 256;
+
+/// `--threads`, or every core: at least 1 and at most [`MAX_THREADS`].
+pub fn threads(arg: Option<usize>) -> anyhow::Result<usize> {
+    let threads = arg.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(MAX_THREADS));
+    if threads == 0 {
+        anyhow::bail!("--threads must be at least 1");
+    }
+    if threads > MAX_THREADS {
+        anyhow::bail!("--threads {threads}: at most {MAX_THREADS}");
+    }
+    Ok(threads)
+}

@@ -34,3 +34,12 @@ fn bad_shards_exit_2_naming_the_variable() {
     check(&["merge", "/nonexistent/batch"], &[], "celltwin: /nonexistent/batch: not a directory");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn absurd_thread_counts_are_refused_before_any_work() {
+    let out = std::env::temp_dir().join(format!("celltwin-cli-threads-{}", std::process::id()));
+    let out = out.to_string_lossy().into_owned();
+    check(&["run", "--threads", "100000", "--no-record", "--out", out.as_str()], &[], "--threads 100000: at most 256");
+    check(&["run", "--threads", "0", "--no-record", "--out", out.as_str()], &[], "--threads must be at least 1");
+    check(&["vision", "export", out.as_str(), "--threads", "0"], &[], "--threads must be at least 1");
+}

@@ -9,7 +9,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use ct_episode::kr16::experiment::settings::ThresholdRule;
 use ct_episode::kr16::experiment::{ExperimentConfig, ExperimentReport, run_experiment};
@@ -172,15 +172,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
 
 /// `--threads`, or every core.
 fn threads_of(threads: Option<usize>) -> Result<usize> {
-    let threads = threads.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
-    if threads == 0 {
-        bail!("--threads must be at least 1");
-    }
-    Ok(threads)
+    crate::input::threads(threads)
 }
 
 /// Writes `files` (name, what, text) into `out`; prints and returns what was written.

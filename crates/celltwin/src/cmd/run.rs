@@ -159,10 +159,7 @@ impl BatchPlan {
             bail!("--evaluation: seed {seed} is a development seed (evaluation seeds are {}-{}, not among those looked at while tuning)", ct_episode::seeds::EVALUATION_MIN, ct_episode::seeds::EVALUATION_MAX);
         }
         let pipeline = load_pipeline(args.pipeline.as_deref(), &spec, &origin)?;
-        let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-        if threads == 0 {
-            bail!("--threads must be at least 1");
-        }
+        let threads = crate::input::threads(args.threads)?;
         let options = CellOptions {
             parts: args.parts.map(|p| match p {
                 Parts::SquarePair => PartSet::SquarePair,

@@ -275,14 +275,7 @@ fn png(path: &Path, image: &ct_types::GrayImage) -> Result<()> {
 pub(super) fn export(args: &ExportArgs) -> Result<()> {
     let (spec, origin) = crate::input::load_world(args.world.as_deref())?;
     let seed = args.seed.unwrap_or(spec.seed);
-    let threads = args
-        .threads
-        .unwrap_or_else(|| {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
-        })
-        .max(1);
+    let threads = crate::input::threads(args.threads)?;
     let dir = crate::input::output_dir(&args.dir)?;
     eprintln!(
         "celltwin: {origin}: rendering the experiment's training views and {} test views",

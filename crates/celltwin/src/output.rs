@@ -3,15 +3,6 @@
 
 use std::io::Write as _;
 
-/// Prints `text` to stdout; a closed pipe is not an error.
-pub fn print(text: &str) -> anyhow::Result<()> {
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        other => Ok(other?),
-    }
-}
-
 /// Writes `args` to stdout; when the reader has closed the pipe, the command has nothing left
 /// to say: it exits quietly with status 0 (the files it writes are written before it prints).
 pub fn write_stdout(args: std::fmt::Arguments<'_>) {

@@ -170,11 +170,6 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     }
 }
 
-/// `--threads`, or every core.
-fn threads_of(threads: Option<usize>) -> Result<usize> {
-    crate::input::threads(threads)
-}
-
 /// Writes `files` (name, what, text) into `out`; prints and returns what was written.
 fn write_all(out: &std::path::Path, files: Vec<(&str, &'static str, String)>) -> Result<()> {
     for (name, what, text) in files {
@@ -192,7 +187,7 @@ fn bin_picking(args: &BinPickingArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("worlds/bin_picking.toml"));
     let (spec, origin) = crate::input::load_world(Some(&path))?;
-    let threads = threads_of(args.threads)?;
+    let threads = crate::input::threads(args.threads)?;
     let mut config = if args.quick {
         BinExperimentConfig::quick()
     } else {
@@ -276,7 +271,7 @@ fn meka_recognition(args: &MekaRecognitionArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("worlds/meka_conveyor.toml"));
     let (spec, origin) = crate::input::load_world(Some(&path))?;
-    let threads = threads_of(args.threads)?;
+    let threads = crate::input::threads(args.threads)?;
     let mut config = if args.quick {
         MekaRecognitionConfig::quick()
     } else {
@@ -321,7 +316,7 @@ fn meka_recognition(args: &MekaRecognitionArgs) -> Result<()> {
 fn kr16_recognition(args: &Kr16RecognitionArgs) -> Result<()> {
     let (spec, origin) = crate::input::load_world(args.world.as_deref())?;
     let seed = args.seed.unwrap_or(spec.seed);
-    let threads = threads_of(args.threads)?;
+    let threads = crate::input::threads(args.threads)?;
     let config = config_of(args, seed);
     let out = crate::input::output_dir(&args.out)?;
     eprintln!(

@@ -32,13 +32,7 @@ pub enum PipelineCommand {
 
 /// Loads the pipeline `which` names: a cell's default or a file.
 pub fn resolve(which: &str) -> Result<ct_episode::Pipeline> {
-    let cell = match which {
-        "kr16_stereo" => Some(CellKind::Kr16Stereo),
-        "bin_picking" => Some(CellKind::BinPicking),
-        "meka_conveyor" => Some(CellKind::MekaConveyor),
-        _ => None,
-    };
-    if let Some(cell) = cell {
+    if let Some(cell) = [CellKind::Kr16Stereo, CellKind::BinPicking, CellKind::MekaConveyor].into_iter().find(|k| k.name() == which) {
         return Ok(ct_episode::default_pipeline(cell));
     }
     let path = Path::new(which);
@@ -53,11 +47,13 @@ pub fn run(args: &PipelineArgs) -> Result<()> {
     match &args.what {
         PipelineCommand::Show { which } => {
             let p = resolve(which)?;
-            crate::output::print(&p.to_toml())
+            crate::out!("{}", p.to_toml());
+            Ok(())
         }
         PipelineCommand::Check { file } => {
             let p = ct_episode::load_pipeline(file)?;
-            crate::output::print(&format!("{}: pipeline {:?} of the {} cell, digest {}\n", file.display(), p.name, p.cell(), p.digest()))
+            crate::outln!("{}: pipeline {:?} of the {} cell, digest {}", file.display(), p.name, p.cell(), p.digest());
+            Ok(())
         }
     }
 }

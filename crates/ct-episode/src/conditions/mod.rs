@@ -226,12 +226,14 @@ impl ConditionSet {
 pub(crate) trait UnderConditions: Clone {
     /// Which cell it is.
     fn cell_kind(&self) -> CellKind;
+    /// The name of the pipeline it was prepared with.
+    fn pipeline_name(&self) -> &str;
     /// The world, the sensor and the estimated camera pose in the robot base frame.
     fn parts_mut(&mut self) -> (&mut Arc<WorldSpec>, &mut SensorConfig, &mut Iso3);
 }
 
 /// Runs episode `index` of `cell` under a draw from `set`: `run` gets the cell as it is in
-/// that episode; the record is given the set's name and what was drawn.
+/// that episode; the record is given the pipeline's name, the set's name and what was drawn.
 pub(crate) fn run_under<C: UnderConditions>(cell: &C, set: &ConditionSet, index: usize, batch_seed: u64, run: impl FnOnce(&C) -> EpisodeRecord) -> EpisodeRecord {
     let seed = crate::batch::episode_seed(batch_seed, index);
     let mut record = if set.is_nominal() {
@@ -261,6 +263,7 @@ pub(crate) fn run_under<C: UnderConditions>(cell: &C, set: &ConditionSet, index:
             }
         }
     };
+    record.pipeline = cell.pipeline_name().to_string();
     record.condition_set = set.name.clone();
     record
 }

@@ -249,9 +249,7 @@ impl crate::cell::Cell for Kr16Cell {
     }
 
     fn run_episode(&self, index: usize, batch_seed: u64, observer: &mut dyn crate::observer::Observer) -> crate::record::EpisodeRecord {
-        let mut record = crate::conditions::run_under(self, &self.conditions, index, batch_seed, |cell| super::episode::run_episode(cell, &cell.episode, index, batch_seed, observer));
-        record.pipeline = self.pipeline_name.clone();
-        record
+        crate::conditions::run_under(self, &self.conditions, index, batch_seed, |cell| super::episode::run_episode(cell, &cell.episode, index, batch_seed, observer))
     }
 }
 
@@ -453,6 +451,10 @@ pub(crate) fn training_pairs(empty: &Arc<WorldSpec>, sensor: &SensorConfig, rend
 impl crate::conditions::UnderConditions for Kr16Cell {
     fn cell_kind(&self) -> crate::record::CellKind {
         crate::record::CellKind::Kr16Stereo
+    }
+
+    fn pipeline_name(&self) -> &str {
+        &self.pipeline_name
     }
 
     fn parts_mut(&mut self) -> (&mut Arc<WorldSpec>, &mut SensorConfig, &mut Iso3) {

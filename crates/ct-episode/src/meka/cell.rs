@@ -353,15 +353,17 @@ impl crate::cell::Cell for MekaCell {
     }
 
     fn run_episode(&self, index: usize, batch_seed: u64, observer: &mut dyn crate::observer::Observer) -> crate::record::EpisodeRecord {
-        let mut record = crate::conditions::run_under(self, &self.conditions, index, batch_seed, |cell| super::episode::run_episode(cell, &cell.episode, index, batch_seed, observer));
-        record.pipeline = self.pipeline_name.clone();
-        record
+        crate::conditions::run_under(self, &self.conditions, index, batch_seed, |cell| super::episode::run_episode(cell, &cell.episode, index, batch_seed, observer))
     }
 }
 
 impl crate::conditions::UnderConditions for MekaCell {
     fn cell_kind(&self) -> crate::record::CellKind {
         crate::record::CellKind::MekaConveyor
+    }
+
+    fn pipeline_name(&self) -> &str {
+        &self.pipeline_name
     }
 
     fn parts_mut(&mut self) -> (&mut Arc<WorldSpec>, &mut SensorConfig, &mut Iso3) {

@@ -27,22 +27,26 @@ fn tracking_episodes_follow_the_cylinders_without_touching_the_belt() {
     let mut cell = cell().clone();
     cell.episode.duration_s = 40.0;
     let records = run_batch(2, 2, |k| ct_episode::meka::run_episode(&cell, &cell.episode, k, 99, &mut NoObserver), |_, _| {}).expect("batch");
-    let mut tracked = 0;
+    let (mut tracked, mut visible, mut detected) = (0, 0.0, 0.0);
     for r in &records {
         let m = |name: &str| r.metric(name).unwrap_or(f64::NAN);
         let report = format!("episode {}: {:?} {:?} {:?}", r.episode, r.outcome, r.failure_reason, r.metrics);
         assert_eq!(r.collisions, 0, "{report}: {:?}", r.collision_pairs);
         assert_eq!(m("time_inside_box_s"), 0.0, "{report}");
         assert!(m("min_clearance_m") > 0.03, "{report}");
-        // Detection is reported, not gated: 0.77–0.95 of the frames showing a cylinder at
-        // the development seeds, short of the 95 % the cell is meant to reach.
         assert!(m("frames_target_visible") > 0.0, "{report}");
+        visible += m("frames_target_visible");
+        detected += m("frames_target_detected");
         if let Some(rms) = r.metric("tracking_rms_m") {
             tracked += 1;
             assert!(rms <= 0.025, "{report}");
         }
     }
     assert!(tracked >= 1, "no episode tracked a cylinder: {records:?}");
+    // Detection over the frames that show a cylinder. The cell is meant to reach 95 % and
+    // does not: 90.1 % at evaluation seed 63003 (the Meka baseline's 12 x 20 s), 91–93 % at
+    // development seeds 101 and 102. This gate, 5 points below, catches a regression.
+    assert!(detected >= 0.85 * visible, "detection {detected}/{visible} of the frames showing a cylinder");
 }
 
 /// Fig. 7a's reference (as in `ct-control`'s kinematic test, `tests/tracking.rs`): from 20 cm

@@ -35,6 +35,8 @@
 //! - [`training`]: labelled regions of exported frames → feature vectors, and
 //!   [`training::train_classifier`]: labelled frames → a trained classifier (the Meka cell's
 //!   preparation and `celltwin vision train-tof` both train through it).
+//! - [`self_filter`]: the robot's own body (spheres from its joint readings and the
+//!   camera-to-robot calibration) removed from the cloud before the rest (not in the paper).
 //! - [`marker`]: the bright calibration sphere held by the hand, for the ToF-to-robot
 //!   calibration.
 //!
@@ -68,8 +70,8 @@
 //! - The RSD radii are dominated by the SR4000's normal noise at these distances (the target's
 //!   minimum radius reads about 12 mm for its 30 mm); the classifier learns the pattern but
 //!   not the true radius.
-//! - An object cut by the image border is never accepted by RANSAC (it cannot be told from a
-//!   look-alike); the fusion stage may still find it.
+//! - An object whose top is cut by the image border is not accepted by RANSAC (its height
+//!   and centre are not seen); the fusion stage may still find it. One cut at the side is.
 //! - Multipath, lens scattering and motion between the four samples are not compensated.
 //! - A distorted calibration undistorts every ray once per [`TofPipeline`]; [`perceive`]
 //!   builds a new one per call.
@@ -89,6 +91,7 @@ pub mod normals;
 pub mod pipeline;
 pub mod plane;
 pub mod segment;
+pub mod self_filter;
 pub mod training;
 
 pub use error::{Result, TofVisionError};

@@ -32,6 +32,7 @@ use crate::geom::{add_scaled, basis, circle_known_radius, dot, unit};
 use crate::normals::{NeighbourSearch, NormalConfig, Normals, estimate_normals};
 use crate::plane::PlaneConfig;
 use crate::segment::{Region, SegmentConfig, grey_image, grow_regions};
+use crate::self_filter::{BodySphere, outside_body};
 
 /// Every setting of the pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -53,6 +54,9 @@ pub struct TofPipelineConfig {
     pub features: FeatureConfig,
     /// Run the fusion stage even when RANSAC found the target (to report every region).
     pub always_segment: bool,
+    /// Points within this of the robot's own body spheres (given per frame, see
+    /// [`crate::self_filter`]) are removed before anything else; below zero, none are.
+    pub self_filter_margin_m: f64,
 }
 
 impl TofPipelineConfig {
@@ -93,6 +97,7 @@ impl TofPipelineConfig {
                 probability: 0.999,
                 min_inliers: 60,
                 min_height_m: 0.08,
+                max_height_m: 0.135,
                 radius_tolerance_m: 0.0025,
                 max_axis_tilt_deg: 15.0,
                 min_surface_fraction: 0.6,
@@ -120,6 +125,7 @@ impl TofPipelineConfig {
                 glcm_levels: 16,
             },
             always_segment: false,
+            self_filter_margin_m: 0.015,
         }
     }
 
@@ -137,6 +143,12 @@ impl TofPipelineConfig {
             0.0..=1.0,
             "a confidence in [0, 1]",
         )?;
+        check_range(
+            "self_filter_margin_m",
+            self.self_filter_margin_m,
+            -1.0..=0.2,
+            "a margin up to 20 cm (below zero: no self-filtering)",
+        )?;
         self.normals.validate()?;
         self.belt.validate()?;
         self.cylinder.validate()?;
@@ -150,8 +162,11 @@ impl TofPipelineConfig {
 pub struct CloudStats {
     /// Pixels with a measurement (distance > 0).
     pub measured_pixels: usize,
-    /// Points within reach and confident enough.
+    /// Points within reach and confident enough (the robot's own body removed).
     pub within_reach: usize,
+    /// Points within reach removed as the robot's own body.
+    #[serde(default)]
+    pub own_body: usize,
     /// Of those, points with a normal.
     pub oriented: usize,
     /// Points left after the belt box was removed.
@@ -249,6 +264,8 @@ pub struct DepthStage {
     pub rest_normals: Normals,
     /// Pixels measured at all.
     pub measured_pixels: usize,
+    /// Points within reach removed as the robot's own body.
+    pub own_body: usize,
 }
 
 /// A pipeline for one camera: the calibration's rays computed once.
@@ -294,6 +311,16 @@ impl TofPipeline {
 
     /// Steps 1–3: cloud within reach, normals, belt and its removal.
     pub fn depth_stage(&self, frame: &TofFrame) -> Result<DepthStage> {
+        self.depth_stage_excluding(frame, &[])
+    }
+
+    /// [`TofPipeline::depth_stage`] with the robot's own `body` (camera frame) removed from the
+    /// cloud first.
+    pub fn depth_stage_excluding(
+        &self,
+        frame: &TofFrame,
+        body: &[BodySphere],
+    ) -> Result<DepthStage> {
         frame.validate(&self.calib)?;
         let cfg = &self.cfg;
         let measured_pixels = frame
@@ -308,6 +335,13 @@ impl TofPipeline {
             cfg.max_range_m as f32,
             cfg.min_confidence as f32,
         );
+        let keep = outside_body(&cloud, body, cfg.self_filter_margin_m);
+        let own_body = keep.iter().filter(|k| !**k).count();
+        let cloud = if own_body > 0 {
+            cloud.subset(&keep)
+        } else {
+            cloud
+        };
         let normals = estimate_normals(&cloud, &cfg.normals)?;
         let belt = find_belt(&cloud, &normals, &cfg.belt)?;
         let (rest, rest_normals) = match &belt {
@@ -324,6 +358,7 @@ impl TofPipeline {
             rest,
             rest_normals,
             measured_pixels,
+            own_body,
         })
     }
 
@@ -345,7 +380,13 @@ impl TofPipeline {
 
     /// The whole frame.
     pub fn perceive(&self, frame: &TofFrame) -> Result<TofScene> {
-        let depth = self.depth_stage(frame)?;
+        self.perceive_excluding(frame, &[])
+    }
+
+    /// The whole frame with the robot's own `body` (spheres in the camera frame, from its
+    /// joint readings and the camera-to-robot calibration) removed from the cloud first.
+    pub fn perceive_excluding(&self, frame: &TofFrame, body: &[BodySphere]) -> Result<TofScene> {
+        let depth = self.depth_stage_excluding(frame, body)?;
         let cfg = &self.cfg;
         let plane = depth.belt.as_ref().map(|b| b.plane);
         let search = ransac_cylinder(
@@ -422,6 +463,7 @@ impl TofPipeline {
             cloud: CloudStats {
                 measured_pixels: depth.measured_pixels,
                 within_reach: depth.cloud.len(),
+                own_body: depth.own_body,
                 oriented: (0..depth.normals.x.len())
                     .filter(|&i| depth.normals.is_valid(i))
                     .count(),

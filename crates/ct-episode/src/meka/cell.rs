@@ -23,6 +23,7 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::episode::MekaEpisodeConfig;
+use super::self_body::SelfBody;
 use crate::calibration::fit_rigid_robust;
 use crate::error::EpisodeError;
 
@@ -81,6 +82,8 @@ pub struct MekaCell {
     pub world_from_base: Iso3,
     /// The arm as the controller sees it.
     pub arm: ArmModel,
+    /// The arm's links as perception's self-filter is told them.
+    pub self_body: SelfBody,
     /// The conveyor (cell layout; scoring uses it for the true box).
     pub belt: ConveyorSpec,
     /// The robot's start posture (URDF joint order).
@@ -107,6 +110,9 @@ pub(crate) fn tof_frame(renderer: &mut Renderer, world: &SimWorld, sensor: &Sens
     }
 }
 
+/// The first joint of the tracking arm: the links it moves are the arm's own body.
+pub const FIRST_ARM_JOINT: &str = "m3joint_ma10_j0";
+
 /// The world without its spawner: what calibration and training start from.
 pub(crate) fn quiet(world: &WorldSpec) -> WorldSpec {
     let mut w = world.clone();
@@ -124,6 +130,13 @@ pub fn arm_model(model: &RobotModel, home: &[f64]) -> Result<ArmModel, EpisodeEr
 }
 
 impl MekaCell {
+    /// The arm's own body as perception is told it, camera frame: [`SelfBody`]'s spheres at
+    /// the joint readings `q_full` (URDF order), through the *estimated* camera-to-robot
+    /// transform.
+    pub fn own_body(&self, q_full: &[f64]) -> Vec<ct_vision_tof::self_filter::BodySphere> {
+        self.self_body.in_camera(&self.model, q_full, &self.base_from_camera)
+    }
+
     /// Prepares the cell of `world` with the default pipeline, drawing from `seed`.
     pub fn prepare(world: Arc<WorldSpec>, seed: u64) -> Result<Self, EpisodeError> {
         Self::prepare_with(world, seed, &MekaPipeline::default(), "default")
@@ -141,6 +154,7 @@ impl MekaCell {
         let bare = TofPipeline::new(&calibration, &config, None).map_err(|e| EpisodeError::Vision(e.to_string()))?;
         let home = robot.initial_positions.clone();
         let arm = arm_model(&robot.model, &home)?;
+        let self_body = SelfBody::of_arm(&robot.model, FIRST_ARM_JOINT).ok_or_else(|| fail(&format!("the robot has no joint {FIRST_ARM_JOINT:?} (the arm's first)")))?;
         let mut renderer = Renderer::new();
         let quiet = Arc::new(quiet(&world));
         let (fit, views) = calibrate(&quiet, &robot.name, &robot.model, &sensor, &calibration, &mut renderer, seed)?;
@@ -171,6 +185,7 @@ impl MekaCell {
             base_from_camera: fit.a_from_b,
             world_from_base: robot.world_from_base,
             arm,
+            self_body,
             belt,
             home,
             report,

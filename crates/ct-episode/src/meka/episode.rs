@@ -198,7 +198,9 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
             let (f, frame) = tof_frame(&mut renderer, &world, &cell.sensor, seed, frame_index).map_err(|e| e.to_string())?;
             frame_index += 1;
             record.wall_profile.render_s += clock.lap();
-            let scene = cell.pipeline.perceive(&frame).map_err(|e| format!("perception: {e}"))?;
+            // The robot's own arm, where its encoders and the calibration put it, is no target.
+            let (q_frame, _) = world.joint_state(&robot).map_err(|e| e.to_string())?;
+            let scene = cell.pipeline.perceive_excluding(&frame, &cell.own_body(&q_frame)).map_err(|e| format!("perception: {e}"))?;
             record.wall_profile.perception_s += clock.lap();
             // Score the frame against the truth: visible cylinders, what was reported.
             let camera_from_world = f.ground_truth.world_from_camera.inverse();

@@ -7,6 +7,7 @@ pub mod cell;
 pub mod episode;
 pub mod experiment;
 pub mod scripted;
+pub mod self_body;
 mod track;
 
 pub use cell::{MekaCell, MekaPreparation};

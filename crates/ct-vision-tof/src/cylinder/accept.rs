@@ -66,6 +66,14 @@ fn arc_deg(s: &Search<'_>, m: &Model, axis: [f64; 3], inl: &[u32]) -> f64 {
     (std::f64::consts::TAU - gap).to_degrees()
 }
 
+/// The bands at the top and the bottom of the inliers that give the axis's direction in the
+/// image and tell whether the border cuts the top, metres.
+const END_BAND_M: f64 = 0.01;
+
+/// Least arc around the axis of a candidate cut at the side by the image border, degrees (the
+/// near half of a cylinder seen whole covers about 150–200° in the SR4000's noise).
+const BORDER_MIN_ARC_DEG: f64 = 130.0;
+
 pub(super) fn judge(
     s: &Search<'_>,
     m: &Model,
@@ -108,7 +116,7 @@ pub(super) fn judge(
         .iter()
         .map(|&i| dot(sub(s.p(i as usize), m.origin), axis))
         .collect();
-    let (lo, hi) = extent(ts);
+    let (lo, hi) = extent(ts.clone());
     let visible = hi - lo;
     let fitted = free_radius(s, m, axis, (lo, hi));
     let near = (0..s.cloud.len())
@@ -169,12 +177,49 @@ pub(super) fn judge(
     if cfg.border_px > 0 {
         let (w, h) = (s.cloud.width(), s.cloud.height());
         let b = cfg.border_px;
-        let at_border = inl.iter().any(|&i| {
+        let pixel = |i: u32| {
             let px = s.cloud.pixel[i as usize] as usize;
-            let (u, v) = (px % w, px / w);
-            u < b || v < b || u + b >= w || v + b >= h
+            [(px % w) as f64, (px / w) as f64]
+        };
+        // The border may cut the cylinder's side (the circle fit of the known radius still
+        // finds the axis from the arc that is seen, and the full height is seen) but not its
+        // top, which fixes the height and so the centre: refused when an inlier of the top
+        // centimetre touches a border that the axis runs into in the image (from the mean
+        // pixel of the bottom centimetre's inliers to the top's, within 45° of the border's
+        // outward normal).
+        let band = |keep: &dyn Fn(f64) -> bool| -> Vec<u32> {
+            inl.iter().zip(&ts).filter(|(_, t)| keep(**t)).map(|(&i, _)| i).collect()
+        };
+        let top = band(&|t| t > hi - END_BAND_M);
+        let bottom = band(&|t| t < lo + END_BAND_M);
+        let mean = |v: &[u32]| {
+            let s = v.iter().fold([0.0, 0.0], |a, &i| {
+                let p = pixel(i);
+                [a[0] + p[0], a[1] + p[1]]
+            });
+            s.map(|c| c / v.len().max(1) as f64)
+        };
+        let (mt, mb) = (mean(&top), mean(&bottom));
+        let d = [mt[0] - mb[0], mt[1] - mb[1]];
+        let dn = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-9);
+        let runs_into = |outward: [f64; 2]| (d[0] * outward[0] + d[1] * outward[1]) / dn > 0.7;
+        let (bf, wf, hf) = (b as f64, w as f64, h as f64);
+        let touches = inl.iter().any(|&i| {
+            let [u, v] = pixel(i);
+            u < bf || v < bf || u + bf >= wf || v + bf >= hf
         });
-        if at_border {
+        // Cut at the side, it must still show the half of its surface toward the camera (an
+        // arc of BORDER_MIN_ARC_DEG): with less, its axis and the neck a bottle would have
+        // above it may lie beyond the border.
+        let side_cut_too_deep = touches && arc < BORDER_MIN_ARC_DEG;
+        let top_cut = side_cut_too_deep || top.iter().any(|&i| {
+            let [u, v] = pixel(i);
+            (u < bf && runs_into([-1.0, 0.0]))
+                || (u + bf >= wf && runs_into([1.0, 0.0]))
+                || (v < bf && runs_into([0.0, -1.0]))
+                || (v + bf >= hf && runs_into([0.0, 1.0]))
+        });
+        if top_cut {
             return Err(reject(
                 Rejection::AtBorder,
                 visible,
@@ -214,6 +259,15 @@ pub(super) fn judge(
         }
         None => lo,
     };
+    if hi - bottom > cfg.max_height_m {
+        return Err(reject(
+            Rejection::TooTall,
+            visible,
+            fitted,
+            fraction,
+            points_above,
+        ));
+    }
     let centre = add_scaled(m.origin, 0.5 * (bottom + hi), axis);
     Ok(CylinderFit {
         centre,

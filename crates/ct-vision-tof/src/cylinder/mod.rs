@@ -18,11 +18,14 @@
 //! **Acceptance** (the cylinder is the target, not a look-alike): at least `min_inliers`;
 //! at least `min_surface_fraction` of the points near the surface are inliers (a box edge is
 //! fitted by a strip of each face only);
-//! the inliers span at least `min_height_m` along the axis; a circle of *free* radius through
+//! the inliers span at least `min_height_m` along the axis and the top is at most
+//! `max_height_m` above the belt; a circle of *free* radius through
 //! them has a radius within `radius_tolerance_m` of the known one (this rejects the bottle's
 //! 34 mm body); few points lie within the radius just above the top (a bottle's neck); the
-//! inliers cover at least `min_arc_deg` around the axis and stay `border_px` away from the
-//! image border (an object cut by the field of view cannot be told from a look-alike); with a belt, the axis is within `max_axis_tilt_deg` of its normal (the target
+//! inliers cover at least `min_arc_deg` around the axis, and the border of the image (within
+//! `border_px`) does not cut the cylinder's top (most inliers of its top centimetre away from
+//! it: a side cut by the field of view leaves the arc seen, which the known radius fits, and the
+//! full height, but a cut top would move the centre); with a belt, the axis is within `max_axis_tilt_deg` of its normal (the target
 //! rides upright). A rejected best hypothesis has the points near its surface set aside and
 //! the search runs again, up to `max_candidates` times, so a look-alike with more inliers
 //! cannot hide the target.
@@ -73,6 +76,10 @@ pub struct CylinderConfig {
     pub min_inliers: usize,
     /// Least extent of the inliers along the axis, metres.
     pub min_height_m: f64,
+    /// Greatest height from the belt (or the lowest inlier) to the top, metres: the target's
+    /// known height with room for noise (a bottle's body is taller; its neck may be cut off
+    /// by the image border).
+    pub max_height_m: f64,
     /// Largest difference between the free-radius fit and the known radius, metres.
     pub radius_tolerance_m: f64,
     /// Largest angle between the axis and the belt normal, degrees (90 = no constraint).
@@ -83,8 +90,8 @@ pub struct CylinderConfig {
     pub min_surface_fraction: f64,
     /// Least arc around the axis covered by the inliers, degrees.
     pub min_arc_deg: f64,
-    /// Reject a candidate with inliers within `border_px` of the image border (cut by the
-    /// field of view, it cannot be told from a look-alike); 0 = keep such candidates.
+    /// Reject a candidate whose top is cut by the image border: most of the inliers of its top
+    /// centimetre within `border_px` of the border; 0 = keep such candidates.
     pub border_px: usize,
     /// Most points allowed within the radius from 1 to 10 cm above the inliers' top, as a
     /// fraction of the inliers (the target ends flat; a bottle goes on into its neck).
@@ -155,6 +162,12 @@ impl CylinderConfig {
             self.min_height_m,
             0.0..=10.0,
             "0 to 10 m",
+        )?;
+        check_range(
+            "cylinder.max_height_m",
+            self.max_height_m,
+            self.min_height_m..=10.0,
+            "at least min_height_m, at most 10 m",
         )?;
         check_range(
             "cylinder.radius_tolerance_m",
@@ -229,6 +242,8 @@ pub enum Rejection {
     TooFewInliers,
     /// The inliers span less than `min_height_m`.
     TooShort,
+    /// Taller than `max_height_m` from the belt.
+    TooTall,
     /// The free-radius fit is off the known radius.
     WrongRadius,
     /// The axis leans away from the belt normal.
@@ -237,7 +252,7 @@ pub enum Rejection {
     NotRound,
     /// The object continues above the cylinder's top within its radius (a bottle's neck).
     ContinuesAbove,
-    /// Inliers touch the image border: the object is cut by the field of view.
+    /// The image border cuts the top: the height, and so the centre, is not seen.
     AtBorder,
     /// The inliers cover too narrow an arc around the axis to tell the radius (an object cut
     /// by the image border, a strip of a larger curve).
@@ -584,6 +599,7 @@ mod tests {
             probability: 0.999,
             min_inliers: 50,
             min_height_m: 0.08,
+            max_height_m: 0.135,
             radius_tolerance_m: 0.002,
             max_axis_tilt_deg: 15.0,
             min_surface_fraction: 0.6,

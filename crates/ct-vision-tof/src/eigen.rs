@@ -95,15 +95,83 @@ pub fn smallest_eigenvalue_psd(a: &Sym3) -> Option<f64> {
     l3.is_finite().then_some(l3)
 }
 
-/// The unit normal of a covariance (the eigenvector of its smallest eigenvalue) and that
-/// eigenvalue, the fast way ([`smallest_eigenvalue_psd`]); falls back to
-/// [`smallest_eigenvector`] when the eigenvector is undetermined.
-pub fn covariance_normal(a: &Sym3) -> Option<([f64; 3], f64)> {
-    let l = smallest_eigenvalue_psd(a)?;
+/// Lanes of [`smallest_eigenvalues_psd`].
+pub const LANES: usize = 4;
+
+/// [`smallest_eigenvalue_psd`] of [`LANES`] matrices at once, with exactly its arithmetic in
+/// each lane (the same results, bit for bit): the lanes' Newton iterations are independent
+/// chains of divisions that the processor overlaps, where one matrix at a time waits on each.
+pub fn smallest_eigenvalues_psd(a: &[Sym3; LANES]) -> [Option<f64>; LANES] {
+    #[derive(Clone, Copy, PartialEq)]
+    enum State {
+        Running,
+        Done,
+        ClosedForm,
+    }
+    let mut tr = [0.0f64; LANES];
+    let mut c2 = [0.0f64; LANES];
+    let mut det = [0.0f64; LANES];
+    for k in 0..LANES {
+        let [a00, a01, a02, a11, a12, a22] = a[k];
+        tr[k] = a00 + a11 + a22;
+        c2[k] = a00 * a11 + a00 * a22 + a11 * a22 - a01 * a01 - a02 * a02 - a12 * a12;
+        det[k] = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02)
+            + a02 * (a01 * a12 - a11 * a02);
+    }
+    let mut l = [0.0f64; LANES];
+    let mut state = [State::Running; LANES];
+    let mut out = [None; LANES];
+    for _ in 0..40 {
+        let mut running = false;
+        for k in 0..LANES {
+            if state[k] != State::Running {
+                continue;
+            }
+            running = true;
+            let p = ((l[k] - tr[k]) * l[k] + c2[k]) * l[k] - det[k];
+            let dp = (3.0 * l[k] - 2.0 * tr[k]) * l[k] + c2[k];
+            if dp.is_nan() || dp == 0.0 {
+                state[k] = State::ClosedForm;
+                continue;
+            }
+            let step = p / dp;
+            l[k] -= step;
+            if step.abs() <= 1e-9 * tr[k].abs() {
+                if dp.abs() > 1e-3 * tr[k] * tr[k] {
+                    out[k] = l[k].is_finite().then_some(l[k].max(0.0));
+                    state[k] = State::Done;
+                } else {
+                    state[k] = State::ClosedForm;
+                }
+            }
+        }
+        if !running {
+            break;
+        }
+    }
+    for k in 0..LANES {
+        if state[k] != State::Done {
+            let l3 = eigenvalues(&a[k])[2];
+            out[k] = l3.is_finite().then_some(l3);
+        }
+    }
+    out
+}
+
+/// [`covariance_normal`] given the smallest eigenvalue `l` ([`smallest_eigenvalue_psd`]).
+pub fn covariance_normal_with(a: &Sym3, l: Option<f64>) -> Option<([f64; 3], f64)> {
+    let l = l?;
     if let Some(v) = eigenvector(a, l) {
         return Some((v, l));
     }
     smallest_eigenvector(a).map(|(v, ls)| (v, ls[2]))
+}
+
+/// The unit normal of a covariance (the eigenvector of its smallest eigenvalue) and that
+/// eigenvalue, the fast way ([`smallest_eigenvalue_psd`]); falls back to
+/// [`smallest_eigenvector`] when the eigenvector is undetermined.
+pub fn covariance_normal(a: &Sym3) -> Option<([f64; 3], f64)> {
+    covariance_normal_with(a, smallest_eigenvalue_psd(a))
 }
 
 /// The unit eigenvector of the smallest eigenvalue and the eigenvalues (decreasing). When
@@ -171,6 +239,45 @@ mod tests {
                     a == [1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-4],
                     "only the isotropic matrix has no normal"
                 ),
+            }
+        }
+    }
+
+    #[test]
+    fn four_lanes_give_the_scalar_results_bit_for_bit() {
+        // Covariances of every kind: planes, lines, isotropic, zero, repeated roots, noisy.
+        let mut mats: Vec<Sym3> = vec![
+            [1.0, 0.0, 0.0, 2.0, 0.0, 3.0],
+            [4e-5, 1e-6, -2e-8, 3e-5, 5e-8, 1e-7],
+            [1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-8],
+            [1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-4],
+            [0.0; 6],
+            [1e-4, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [f64::NAN, 0.0, 0.0, 1.0, 0.0, 1.0],
+        ];
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut r = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..400 {
+            // B·Bᵀ scaled: positive semi-definite, some nearly singular.
+            let b: Vec<f64> = (0..9).map(|_| r()).collect();
+            let thin = if r() > 0.0 { 1e-3 } else { 1.0 };
+            let col = |i: usize, j: usize| b[3 * i] * b[3 * j] + b[3 * i + 1] * b[3 * j + 1] + thin * b[3 * i + 2] * b[3 * j + 2];
+            mats.push([col(0, 0), col(0, 1), col(0, 2), col(1, 1), col(1, 2), col(2, 2)].map(|v| v * 1e-4));
+        }
+        while mats.len() % LANES != 0 {
+            mats.push([2.0, 1.0, 0.5, 2.0, 0.3, 1.0]);
+        }
+        for group in mats.chunks(LANES) {
+            let lanes: [Sym3; LANES] = [group[0], group[1], group[2], group[3]];
+            let got = smallest_eigenvalues_psd(&lanes);
+            for k in 0..LANES {
+                let want = smallest_eigenvalue_psd(&lanes[k]);
+                assert_eq!(got[k].map(f64::to_bits), want.map(f64::to_bits), "{:?}", lanes[k]);
             }
         }
     }

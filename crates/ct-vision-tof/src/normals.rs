@@ -17,7 +17,7 @@ use rstar::primitives::GeomWithData;
 use serde::{Deserialize, Serialize};
 
 use crate::cloud::PointCloud;
-use crate::eigen::covariance_normal;
+use crate::eigen::{LANES, Sym3, covariance_normal_with, smallest_eigenvalue_psd, smallest_eigenvalues_psd};
 use crate::error::{Result, check_count};
 
 /// How the neighbours of a point are found.
@@ -111,13 +111,24 @@ impl Normals {
     }
 }
 
-/// Normal and surface variation from neighbour indices.
+/// Normal and surface variation from neighbour indices, one point at a time (what
+/// [`normals_of_chunk`] computes for [`LANES`] points at once).
 ///
 /// The covariance is accumulated in `f32` about the query point (neighbourhoods span
 /// centimetres, so the sums keep about six digits) and solved in `f64`.
+#[cfg(test)]
 fn normal_of(cloud: &PointCloud, i: usize, nb: &[u32]) -> ([f32; 3], f32) {
+    match covariance_of(cloud, i, nb) {
+        Some(c) => finish_normal(cloud.point(i), &c, smallest_eigenvalue_psd(&c)),
+        None => ([0.0; 3], 0.0),
+    }
+}
+
+/// The covariance of the neighbours `nb` of point `i` (`None` for fewer than three).
+#[inline]
+fn covariance_of(cloud: &PointCloud, i: usize, nb: &[u32]) -> Option<Sym3> {
     if nb.len() < 3 {
-        return ([0.0; 3], 0.0);
+        return None;
     }
     let p = cloud.point(i);
     let (mut s, mut ss) = ([0.0f32; 3], [0.0f32; 6]);
@@ -136,15 +147,21 @@ fn normal_of(cloud: &PointCloud, i: usize, nb: &[u32]) -> ([f32; 3], f32) {
     }
     let n = nb.len() as f64;
     let m = s.map(|v| f64::from(v) / n);
-    let c = [
+    Some([
         f64::from(ss[0]) - n * m[0] * m[0],
         f64::from(ss[1]) - n * m[0] * m[1],
         f64::from(ss[2]) - n * m[0] * m[2],
         f64::from(ss[3]) - n * m[1] * m[1],
         f64::from(ss[4]) - n * m[1] * m[2],
         f64::from(ss[5]) - n * m[2] * m[2],
-    ];
-    let Some((v, l3)) = covariance_normal(&c) else {
+    ])
+}
+
+/// The normal at `p` (turned toward the camera) and the surface variation of covariance `c`
+/// whose smallest eigenvalue is `l`.
+#[inline]
+fn finish_normal(p: [f32; 3], c: &Sym3, l: Option<f64>) -> ([f32; 3], f32) {
+    let Some((v, l3)) = covariance_normal_with(c, l) else {
         return ([0.0; 3], 0.0);
     };
     let toward_camera =
@@ -164,6 +181,31 @@ fn normal_of(cloud: &PointCloud, i: usize, nb: &[u32]) -> ([f32; 3], f32) {
         ],
         curvature,
     )
+}
+
+/// The normals of the points of one chunk, [`LANES`] at a time: their covariances first, then
+/// their smallest eigenvalues together ([`smallest_eigenvalues_psd`]), then the normals.
+fn normals_of_chunk(cloud: &PointCloud, first: usize, chunk: &mut [([f32; 3], f32)], mut neighbours: impl FnMut(usize, &mut Vec<u32>), nb: &mut Vec<u32>) {
+    for (g, group) in chunk.chunks_mut(LANES).enumerate() {
+        let base = first + g * LANES;
+        let mut covs = [[0.0f64; 6]; LANES];
+        let mut has = [false; LANES];
+        for (o, (cov, h)) in covs.iter_mut().zip(&mut has).enumerate().take(group.len()) {
+            neighbours(base + o, nb);
+            if let Some(c) = covariance_of(cloud, base + o, nb) {
+                *cov = c;
+                *h = true;
+            }
+        }
+        let ls = smallest_eigenvalues_psd(&covs);
+        for (o, slot) in group.iter_mut().enumerate() {
+            *slot = if has[o] {
+                finish_normal(cloud.point(base + o), &covs[o], ls[o])
+            } else {
+                ([0.0; 3], 0.0)
+            };
+        }
+    }
 }
 
 /// The `k` nearest points to point `i` among the pixels of its window (the point included),
@@ -257,11 +299,13 @@ pub fn estimate_normals(cloud: &PointCloud, cfg: &NormalConfig) -> Result<Normal
                 .for_each(|(c, chunk)| {
                     let mut nb = Vec::with_capacity(cfg.k);
                     let mut keys = Vec::with_capacity((2 * half_window + 1).pow(2));
-                    for (o, slot) in chunk.iter_mut().enumerate() {
-                        let i = c * CHUNK + o;
-                        grid_neighbours_with(cloud, i, cfg.k, half_window, &mut nb, &mut keys);
-                        *slot = normal_of(cloud, i, &nb);
-                    }
+                    normals_of_chunk(
+                        cloud,
+                        c * CHUNK,
+                        chunk,
+                        |i, nb| grid_neighbours_with(cloud, i, cfg.k, half_window, nb, &mut keys),
+                        &mut nb,
+                    );
                 });
         }
         NeighbourSearch::Tree => {
@@ -270,11 +314,13 @@ pub fn estimate_normals(cloud: &PointCloud, cfg: &NormalConfig) -> Result<Normal
                 .enumerate()
                 .for_each(|(c, chunk)| {
                     let mut nb = Vec::with_capacity(cfg.k);
-                    for (o, slot) in chunk.iter_mut().enumerate() {
-                        let i = c * CHUNK + o;
-                        tree.nearest(cloud.point(i), cfg.k, &mut nb);
-                        *slot = normal_of(cloud, i, &nb);
-                    }
+                    normals_of_chunk(
+                        cloud,
+                        c * CHUNK,
+                        chunk,
+                        |i, nb| tree.nearest(cloud.point(i), cfg.k, nb),
+                        &mut nb,
+                    );
                 });
         }
     }
@@ -325,6 +371,37 @@ mod tests {
                 worst = worst.min(n[0] * truth[0] + n[1] * truth[1] + n[2] * truth[2]);
             }
             assert!(worst > 0.95, "{search:?}: worst cosine {worst}");
+        }
+    }
+
+    #[test]
+    fn chunked_normals_equal_one_point_at_a_time_bit_for_bit() {
+        // A noisy plane with a gap (points without enough neighbours) and a ridge.
+        let (w, h) = (45usize, 31usize);
+        let cloud = PointCloud::from_pixels(
+            w,
+            h,
+            (0..w * h).filter(|i| i % 97 != 5 && !(300..340).contains(i)).map(|i| {
+                let (u, v) = ((i % w) as f32, (i / w) as f32);
+                let (x, y) = ((u - 22.0) * 0.004, (v - 15.0) * 0.004);
+                let jitter = (((i * 7919) % 13) as f32 - 6.0) * 3e-4;
+                (i, [x, y, 1.0 + 0.3 * x.abs() + jitter])
+            }),
+        );
+        for search in [NeighbourSearch::Tree, NeighbourSearch::Grid { half_window: 2 }, NeighbourSearch::Grid { half_window: 3 }] {
+            let cfg = NormalConfig { k: 10, search };
+            let normals = estimate_normals(&cloud, &cfg).expect("normals");
+            let tree = PointTree::new(&cloud);
+            let mut nb = Vec::new();
+            for i in 0..cloud.len() {
+                match search {
+                    NeighbourSearch::Tree => tree.nearest(cloud.point(i), 10, &mut nb),
+                    NeighbourSearch::Grid { half_window } => grid_neighbours(&cloud, i, 10, half_window, &mut nb),
+                }
+                let (n, c) = normal_of(&cloud, i, &nb);
+                assert_eq!(normals.at(i).map(f32::to_bits), n.map(f32::to_bits), "{search:?}: point {i}");
+                assert_eq!(normals.curvature[i].to_bits(), c.to_bits(), "{search:?}: point {i}");
+            }
         }
     }
 

@@ -238,6 +238,9 @@ fn count(
 }
 
 /// The inliers of `plane`.
+///
+/// Two passes: a branch-free (vectorisable) pass flags every point in blocks of [`CHUNK`],
+/// then the flagged indices are gathered; the set and its order are those of a plain filter.
 pub fn inliers(
     cloud: &PointCloud,
     normals: Option<&Normals>,
@@ -251,15 +254,41 @@ pub fn inliers(
         distance_m as f32,
         normal_angle_deg.to_radians().cos() as f32,
     );
-    (0..cloud.len())
-        .filter(|&i| {
-            let dist = (a * cloud.x[i] + b * cloud.y[i] + c * cloud.z[i] + d).abs();
-            dist < t
-                && normals.is_none_or(|n| (a * n.x[i] + b * n.y[i] + c * n.z[i]).abs() >= cos_min)
-        })
-        .map(|i| i as u32)
-        .collect()
+    let n = cloud.len();
+    let (x, y, z) = (&cloud.x[..n], &cloud.y[..n], &cloud.z[..n]);
+    let mut out = Vec::with_capacity(n);
+    let mut flags = [0u8; CHUNK];
+    for start in (0..n).step_by(CHUNK) {
+        let end = (start + CHUNK).min(n);
+        let m = end - start;
+        let (xs, ys, zs) = (&x[start..end], &y[start..end], &z[start..end]);
+        match normals {
+            None => {
+                for i in 0..m {
+                    let dist = (a * xs[i] + b * ys[i] + c * zs[i] + d).abs();
+                    flags[i] = u8::from(dist < t);
+                }
+            }
+            Some(nr) => {
+                let (nx, ny, nz) = (&nr.x[start..end], &nr.y[start..end], &nr.z[start..end]);
+                for i in 0..m {
+                    let dist = (a * xs[i] + b * ys[i] + c * zs[i] + d).abs();
+                    let cos = (a * nx[i] + b * ny[i] + c * nz[i]).abs();
+                    flags[i] = u8::from(dist < t) & u8::from(cos >= cos_min);
+                }
+            }
+        }
+        for (i, &f) in flags[..m].iter().enumerate() {
+            if f != 0 {
+                out.push((start + i) as u32);
+            }
+        }
+    }
+    out
 }
+
+/// Points flagged per block by [`inliers`].
+const CHUNK: usize = 256;
 
 /// The largest plane of `cloud` (see the module docs), or `None` when no hypothesis reaches
 /// `min_inliers`.
@@ -446,6 +475,34 @@ mod tests {
             .expect("pool")
             .install(|| ransac_plane(&cloud, None, &cfg()));
         assert_eq!(one.expect("ok").expect("found"), a);
+    }
+
+    #[test]
+    fn blocked_inliers_equal_a_plain_filter() {
+        // 1000 points (not a multiple of the block) scattered about z = 1, normals of all tilts.
+        let h = |i: usize, k: usize| ((i * 7919 + k * 104_729) % 1000) as f32 / 1000.0 - 0.5;
+        let cloud = PointCloud::from_pixels(40, 25, (0..1000).map(|i| (i, [h(i, 0), h(i, 1), 1.0 + 0.05 * h(i, 2)])));
+        let normals = Normals {
+            x: (0..1000).map(|i| h(i, 3)).collect(),
+            y: (0..1000).map(|i| h(i, 4)).collect(),
+            z: (0..1000).map(|i| -1.0 + 0.2 * h(i, 5)).collect(),
+            curvature: vec![0.0; 1000],
+        };
+        let plane = Plane::through([0.0, 0.0, 1.0], [1.0, 0.0, 1.01], [0.0, 1.0, 0.99]).expect("plane");
+        for nr in [None, Some(&normals)] {
+            let got = inliers(&cloud, nr, &plane, 0.01, 20.0);
+            let [a, b, c] = plane.normal.map(|v| v as f32);
+            let (d, cos_min) = (plane.offset as f32, 20f64.to_radians().cos() as f32);
+            let want: Vec<u32> = (0..cloud.len())
+                .filter(|&i| {
+                    (a * cloud.x[i] + b * cloud.y[i] + c * cloud.z[i] + d).abs() < 0.01
+                        && nr.is_none_or(|n| (a * n.x[i] + b * n.y[i] + c * n.z[i]).abs() >= cos_min)
+                })
+                .map(|i| i as u32)
+                .collect();
+            assert!(!want.is_empty() && want.len() < 1000, "{} inliers", want.len());
+            assert_eq!(got, want);
+        }
     }
 
     #[test]

@@ -40,13 +40,25 @@ impl RobotModel {
     pub fn joint_space_inertia(&self, values: &[f64], u: &[f64]) -> f64 {
         let poses = self.forward_kinematics(values);
         let q = self.complete_positions(values);
+        self.inertia_at(&poses, &q, &self.children(), u)
+    }
+
+    /// The child links of every link.
+    fn children(&self) -> Vec<Vec<usize>> {
         let mut children: Vec<Vec<usize>> = vec![Vec::new(); self.links.len()];
         for j in &self.joints {
             children[j.parent].push(j.child);
         }
+        children
+    }
+
+    /// [`Self::joint_space_inertia`] at link poses `poses` and complete positions `q`: links
+    /// that do not move contribute exactly zero and are skipped.
+    fn inertia_at(&self, poses: &[Iso3], q: &[f64], children: &[Vec<usize>], u: &[f64]) -> f64 {
         // Twist (angular velocity, linear velocity of the root origin point) of every link.
         let mut omega = vec![ct_types::Vec3::zeros(); self.links.len()];
         let mut v0 = vec![ct_types::Vec3::zeros(); self.links.len()];
+        let mut moved = vec![false; self.links.len()];
         for (k, joint) in self.joints.iter().enumerate() {
             let uk = u.get(k).copied().unwrap_or(0.0);
             if uk == 0.0 || !joint.kind.is_moving() {
@@ -58,6 +70,7 @@ impl RobotModel {
             let mut stack = vec![joint.child];
             while let Some(l) = stack.pop() {
                 stack.extend(children[l].iter().copied());
+                moved[l] = true;
                 if joint.kind == super::JointKind::Prismatic {
                     v0[l] += axis * uk;
                 } else {
@@ -69,7 +82,7 @@ impl RobotModel {
         }
         let mut total = 0.0;
         for (l, link) in self.links.iter().enumerate() {
-            let Some(inertial) = link.inertial else { continue };
+            let Some(inertial) = link.inertial.filter(|_| moved[l]) else { continue };
             let root_from_com = poses[l] * inertial.link_from_com;
             let c = root_from_com.translation.vector;
             let v = v0[l] + omega[l].cross(&c);
@@ -85,6 +98,10 @@ impl RobotModel {
     /// joint held and its mimic followers moving with it (kg·m² or kg); zero for fixed and
     /// mimic joints.
     pub fn drive_inertias(&self, values: &[f64]) -> Vec<f64> {
+        // One forward kinematics for all joints (the same numbers as one per joint).
+        let poses = self.forward_kinematics(values);
+        let q = self.complete_positions(values);
+        let children = self.children();
         let mut out = vec![0.0; self.joints.len()];
         for j in self.actuated_joints() {
             let mut u = vec![0.0; self.joints.len()];
@@ -96,7 +113,7 @@ impl RobotModel {
                     u[f] = m.multiplier;
                 }
             }
-            out[j] = self.joint_space_inertia(values, &u);
+            out[j] = self.inertia_at(&poses, &q, &children, &u);
         }
         out
     }
@@ -115,5 +132,36 @@ impl RobotModel {
             q[j] = value;
         }
         Ok(self.complete_positions(&q))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// `drive_inertias` shares one forward kinematics between joints and skips links that do
+    /// not move: the numbers must be exactly those of one `joint_space_inertia` per joint.
+    #[test]
+    fn drive_inertias_equal_one_joint_space_inertia_per_joint() {
+        let source = crate::embedded::source();
+        for urdf in ["robots/meka/meka.urdf", "robots/kr16/kr16.urdf"] {
+            let Ok(model) = crate::load_robot(&source, urdf.as_ref()) else { continue };
+            let q: Vec<f64> = (0..model.joints.len()).map(|j| 0.1 + 0.07 * j as f64).collect();
+            let fast = model.drive_inertias(&q);
+            let mut checked = 0;
+            for j in model.actuated_joints() {
+                let mut u = vec![0.0; model.joints.len()];
+                u[j] = 1.0;
+                for (f, follower) in model.joints.iter().enumerate() {
+                    if let Some(m) = follower.mimic
+                        && m.joint == j
+                    {
+                        u[f] = m.multiplier;
+                    }
+                }
+                assert_eq!(fast[j].to_bits(), model.joint_space_inertia(&q, &u).to_bits(), "{urdf}: joint {j}");
+                assert!(fast[j] > 0.0, "{urdf}: joint {j} has inertia {}", fast[j]);
+                checked += 1;
+            }
+            assert!(checked > 0, "{urdf}: no actuated joint");
+        }
     }
 }

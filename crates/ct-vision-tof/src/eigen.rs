@@ -266,8 +266,22 @@ mod tests {
             // B·Bᵀ scaled: positive semi-definite, some nearly singular.
             let b: Vec<f64> = (0..9).map(|_| r()).collect();
             let thin = if r() > 0.0 { 1e-3 } else { 1.0 };
-            let col = |i: usize, j: usize| b[3 * i] * b[3 * j] + b[3 * i + 1] * b[3 * j + 1] + thin * b[3 * i + 2] * b[3 * j + 2];
-            mats.push([col(0, 0), col(0, 1), col(0, 2), col(1, 1), col(1, 2), col(2, 2)].map(|v| v * 1e-4));
+            let col = |i: usize, j: usize| {
+                b[3 * i] * b[3 * j]
+                    + b[3 * i + 1] * b[3 * j + 1]
+                    + thin * b[3 * i + 2] * b[3 * j + 2]
+            };
+            mats.push(
+                [
+                    col(0, 0),
+                    col(0, 1),
+                    col(0, 2),
+                    col(1, 1),
+                    col(1, 2),
+                    col(2, 2),
+                ]
+                .map(|v| v * 1e-4),
+            );
         }
         while mats.len() % LANES != 0 {
             mats.push([2.0, 1.0, 0.5, 2.0, 0.3, 1.0]);
@@ -277,7 +291,12 @@ mod tests {
             let got = smallest_eigenvalues_psd(&lanes);
             for k in 0..LANES {
                 let want = smallest_eigenvalue_psd(&lanes[k]);
-                assert_eq!(got[k].map(f64::to_bits), want.map(f64::to_bits), "{:?}", lanes[k]);
+                assert_eq!(
+                    got[k].map(f64::to_bits),
+                    want.map(f64::to_bits),
+                    "{:?}",
+                    lanes[k]
+                );
             }
         }
     }

@@ -17,7 +17,9 @@ use rstar::primitives::GeomWithData;
 use serde::{Deserialize, Serialize};
 
 use crate::cloud::PointCloud;
-use crate::eigen::{LANES, Sym3, covariance_normal_with, smallest_eigenvalue_psd, smallest_eigenvalues_psd};
+use crate::eigen::{
+    LANES, Sym3, covariance_normal_with, smallest_eigenvalue_psd, smallest_eigenvalues_psd,
+};
 use crate::error::{Result, check_count};
 
 /// How the neighbours of a point are found.
@@ -185,7 +187,13 @@ fn finish_normal(p: [f32; 3], c: &Sym3, l: Option<f64>) -> ([f32; 3], f32) {
 
 /// The normals of the points of one chunk, [`LANES`] at a time: their covariances first, then
 /// their smallest eigenvalues together ([`smallest_eigenvalues_psd`]), then the normals.
-fn normals_of_chunk(cloud: &PointCloud, first: usize, chunk: &mut [([f32; 3], f32)], mut neighbours: impl FnMut(usize, &mut Vec<u32>), nb: &mut Vec<u32>) {
+fn normals_of_chunk(
+    cloud: &PointCloud,
+    first: usize,
+    chunk: &mut [([f32; 3], f32)],
+    mut neighbours: impl FnMut(usize, &mut Vec<u32>),
+    nb: &mut Vec<u32>,
+) {
     for (g, group) in chunk.chunks_mut(LANES).enumerate() {
         let base = first + g * LANES;
         let mut covs = [[0.0f64; 6]; LANES];
@@ -381,14 +389,20 @@ mod tests {
         let cloud = PointCloud::from_pixels(
             w,
             h,
-            (0..w * h).filter(|i| i % 97 != 5 && !(300..340).contains(i)).map(|i| {
-                let (u, v) = ((i % w) as f32, (i / w) as f32);
-                let (x, y) = ((u - 22.0) * 0.004, (v - 15.0) * 0.004);
-                let jitter = (((i * 7919) % 13) as f32 - 6.0) * 3e-4;
-                (i, [x, y, 1.0 + 0.3 * x.abs() + jitter])
-            }),
+            (0..w * h)
+                .filter(|i| i % 97 != 5 && !(300..340).contains(i))
+                .map(|i| {
+                    let (u, v) = ((i % w) as f32, (i / w) as f32);
+                    let (x, y) = ((u - 22.0) * 0.004, (v - 15.0) * 0.004);
+                    let jitter = (((i * 7919) % 13) as f32 - 6.0) * 3e-4;
+                    (i, [x, y, 1.0 + 0.3 * x.abs() + jitter])
+                }),
         );
-        for search in [NeighbourSearch::Tree, NeighbourSearch::Grid { half_window: 2 }, NeighbourSearch::Grid { half_window: 3 }] {
+        for search in [
+            NeighbourSearch::Tree,
+            NeighbourSearch::Grid { half_window: 2 },
+            NeighbourSearch::Grid { half_window: 3 },
+        ] {
             let cfg = NormalConfig { k: 10, search };
             let normals = estimate_normals(&cloud, &cfg).expect("normals");
             let tree = PointTree::new(&cloud);
@@ -396,11 +410,21 @@ mod tests {
             for i in 0..cloud.len() {
                 match search {
                     NeighbourSearch::Tree => tree.nearest(cloud.point(i), 10, &mut nb),
-                    NeighbourSearch::Grid { half_window } => grid_neighbours(&cloud, i, 10, half_window, &mut nb),
+                    NeighbourSearch::Grid { half_window } => {
+                        grid_neighbours(&cloud, i, 10, half_window, &mut nb)
+                    }
                 }
                 let (n, c) = normal_of(&cloud, i, &nb);
-                assert_eq!(normals.at(i).map(f32::to_bits), n.map(f32::to_bits), "{search:?}: point {i}");
-                assert_eq!(normals.curvature[i].to_bits(), c.to_bits(), "{search:?}: point {i}");
+                assert_eq!(
+                    normals.at(i).map(f32::to_bits),
+                    n.map(f32::to_bits),
+                    "{search:?}: point {i}"
+                );
+                assert_eq!(
+                    normals.curvature[i].to_bits(),
+                    c.to_bits(),
+                    "{search:?}: point {i}"
+                );
             }
         }
     }

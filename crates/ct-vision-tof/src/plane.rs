@@ -481,14 +481,19 @@ mod tests {
     fn blocked_inliers_equal_a_plain_filter() {
         // 1000 points (not a multiple of the block) scattered about z = 1, normals of all tilts.
         let h = |i: usize, k: usize| ((i * 7919 + k * 104_729) % 1000) as f32 / 1000.0 - 0.5;
-        let cloud = PointCloud::from_pixels(40, 25, (0..1000).map(|i| (i, [h(i, 0), h(i, 1), 1.0 + 0.05 * h(i, 2)])));
+        let cloud = PointCloud::from_pixels(
+            40,
+            25,
+            (0..1000).map(|i| (i, [h(i, 0), h(i, 1), 1.0 + 0.05 * h(i, 2)])),
+        );
         let normals = Normals {
             x: (0..1000).map(|i| h(i, 3)).collect(),
             y: (0..1000).map(|i| h(i, 4)).collect(),
             z: (0..1000).map(|i| -1.0 + 0.2 * h(i, 5)).collect(),
             curvature: vec![0.0; 1000],
         };
-        let plane = Plane::through([0.0, 0.0, 1.0], [1.0, 0.0, 1.01], [0.0, 1.0, 0.99]).expect("plane");
+        let plane =
+            Plane::through([0.0, 0.0, 1.0], [1.0, 0.0, 1.01], [0.0, 1.0, 0.99]).expect("plane");
         for nr in [None, Some(&normals)] {
             let got = inliers(&cloud, nr, &plane, 0.01, 20.0);
             let [a, b, c] = plane.normal.map(|v| v as f32);
@@ -496,11 +501,16 @@ mod tests {
             let want: Vec<u32> = (0..cloud.len())
                 .filter(|&i| {
                     (a * cloud.x[i] + b * cloud.y[i] + c * cloud.z[i] + d).abs() < 0.01
-                        && nr.is_none_or(|n| (a * n.x[i] + b * n.y[i] + c * n.z[i]).abs() >= cos_min)
+                        && nr
+                            .is_none_or(|n| (a * n.x[i] + b * n.y[i] + c * n.z[i]).abs() >= cos_min)
                 })
                 .map(|i| i as u32)
                 .collect();
-            assert!(!want.is_empty() && want.len() < 1000, "{} inliers", want.len());
+            assert!(
+                !want.is_empty() && want.len() < 1000,
+                "{} inliers",
+                want.len()
+            );
             assert_eq!(got, want);
         }
     }

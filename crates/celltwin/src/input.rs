@@ -75,6 +75,34 @@ pub fn output_dir(dir: &Path) -> Result<PathBuf> {
     Ok(dir.to_path_buf())
 }
 
+/// A file the command will write at `path` (`--rrd`, `--out FILE`), checked before any work:
+/// its directory is created if needed and must be writable, and `path` must not be a
+/// directory. `what` names the option in the message.
+pub fn output_file(path: &Path, what: &str) -> Result<PathBuf> {
+    if path.as_os_str().is_empty() || path.is_dir() {
+        bail!("{what} {}: expected a file name, not a directory", path.display());
+    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    std::fs::create_dir_all(parent).with_context(|| format!("{what} {}: cannot create its directory {}", path.display(), parent.display()))?;
+    let probe = parent.join(format!(".celltwin-write-test-{}", std::process::id()));
+    std::fs::write(&probe, b"").with_context(|| format!("{what} {}: its directory {} is not writable", path.display(), parent.display()))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(path.to_path_buf())
+}
+
+/// `dir/name` for a file the command writes into its output directory, refusing a `name` that
+/// is not one plain file name (`../x.rrd`, `a/b`): nothing is written outside `dir`.
+pub fn file_in(dir: &Path, name: &str) -> Result<PathBuf> {
+    let mut components = Path::new(name).components();
+    match (components.next(), components.next()) {
+        (Some(std::path::Component::Normal(n)), None) if n == std::ffi::OsStr::new(name) && !name.starts_with('.') => Ok(dir.join(name)),
+        _ => bail!("{name:?}: not a plain file name; refusing to write outside {}", dir.display()),
+    }
+}
+
 /// Most worker threads a command starts: far more than any machine celltwin runs on has
 /// cores, few enough that a typo (`--threads 100000`) is refused instead of exhausting memory.
 pub const MAX_THREADS: usize = 256;
@@ -89,4 +117,28 @@ pub fn threads(arg: Option<usize>) -> anyhow::Result<usize> {
         anyhow::bail!("--threads {threads}: at most {MAX_THREADS}");
     }
     Ok(threads)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_plain_file_names_join_the_output_directory() {
+        let dir = Path::new("out");
+        assert_eq!(file_in(dir, "kr16_stereo.rrd").expect("plain"), PathBuf::from("out/kr16_stereo.rrd"));
+        for bad in ["../x.rrd", "a/b c.rrd", "/etc/x", "..", ".", "", "./x"] {
+            let e = file_in(dir, bad).expect_err(bad).to_string();
+            assert!(e.contains("not a plain file name"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn an_output_file_in_a_directory_that_cannot_be_made_is_refused() {
+        let e = output_file(Path::new("/proc/x/a.rrd"), "--rrd").expect_err("/proc is not writable");
+        assert!(format!("{e:#}").starts_with("--rrd /proc/x/a.rrd: cannot create its directory /proc/x"), "{e:#}");
+        let dir = std::env::temp_dir();
+        let e = output_file(&dir, "--rrd").expect_err("a directory");
+        assert!(e.to_string().contains("expected a file name, not a directory"), "{e}");
+    }
 }

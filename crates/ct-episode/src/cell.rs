@@ -66,13 +66,12 @@ pub fn cell_kind(world: &WorldSpec) -> Result<CellKind, EpisodeError> {
     }
 }
 
-/// Prepares the cell `world` describes with `pipeline` (the cell's default when `None`),
-/// drawing from `seed`.
-pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions, pipeline: Option<&Pipeline>) -> Result<Box<dyn Cell>, EpisodeError> {
-    let kind = cell_kind(&world)?;
-    let default = crate::pipeline::default_for(kind);
-    let pipeline = pipeline.unwrap_or(&default);
-    let wrong = |e: crate::pipeline::PipelineError| EpisodeError::Options(e.to_string());
+/// Checks `options` against the cell `world` describes, before anything is prepared: an
+/// option of another cell, a KR16 target that is not laid out, a heap size, controller or
+/// duration out of range. [`prepare`] checks the same first; the command line calls this
+/// before the output directory is made.
+pub fn check_options(world: &WorldSpec, options: &CellOptions) -> Result<(), EpisodeError> {
+    let kind = cell_kind(world)?;
     if (options.controller.is_some() || options.duration_s.is_some()) && kind != CellKind::MekaConveyor {
         return Err(EpisodeError::Options(format!("--controller and --duration apply to the Meka cell only, not to the {kind} cell of world {:?}", world.name)));
     }
@@ -80,17 +79,55 @@ pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions, pipeline
         return Err(EpisodeError::Options(format!("--heap-parts applies to the bin-picking cell only, not to the {kind} cell of world {:?}", world.name)));
     }
     let refuse = |what: &str| EpisodeError::Options(format!("{what} applies to the KR16 cell only, not to the {kind} cell of world {:?}", world.name));
+    if kind != CellKind::Kr16Stereo {
+        if options.parts.is_some() {
+            return Err(refuse("--parts"));
+        }
+        if options.target.is_some() {
+            return Err(refuse("--target"));
+        }
+    }
+    if kind == CellKind::Kr16Stereo
+        && let Some(target) = options.target
+    {
+        let parts = options.parts.unwrap_or(crate::kr16::Kr16EpisodeConfig::default().parts);
+        if !parts.kinds().contains(&target) {
+            let laid_out: Vec<&str> = parts.kinds().iter().map(|k| k.name()).collect();
+            return Err(EpisodeError::Options(format!("--target {target}: not among the parts --parts {} lays out ({})", parts.name(), laid_out.join(", "))));
+        }
+    }
+    if let Some(n) = options.heap_parts
+        && (n == 0 || n > 200)
+    {
+        return Err(EpisodeError::Options(format!("--heap-parts {n}: between 1 and 200")));
+    }
+    if let Some(c) = &options.controller {
+        c.parse::<ct_control::TrackerKind>().map_err(|e| EpisodeError::Options(format!("--controller: {e}")))?;
+    }
+    if let Some(d) = options.duration_s
+        && !(d.is_finite() && d > 0.0 && d <= 3600.0)
+    {
+        return Err(EpisodeError::Options(format!("--duration {d}: seconds in (0, 3600]")));
+    }
+    Ok(())
+}
+
+/// Prepares the cell `world` describes with `pipeline` (the cell's default when `None`),
+/// drawing from `seed`.
+pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions, pipeline: Option<&Pipeline>) -> Result<Box<dyn Cell>, EpisodeError> {
+    check_options(&world, options)?;
+    let kind = cell_kind(&world)?;
+    let default = crate::pipeline::default_for(kind);
+    let pipeline = pipeline.unwrap_or(&default);
+    let wrong = |e: crate::pipeline::PipelineError| EpisodeError::Options(e.to_string());
     match kind {
         CellKind::Kr16Stereo => {
             let mut cell = crate::kr16::Kr16Cell::prepare_with(world, seed, pipeline.kr16().map_err(wrong)?, &pipeline.name)?;
             if let Some(parts) = options.parts {
                 cell.episode.parts = parts;
             }
-            if let Some(target) = options.target {
-                if !cell.episode.parts.kinds().contains(&target) {
-                    return Err(EpisodeError::Options(format!("target {target} is not among the parts laid out ({:?})", cell.episode.parts)));
-                }
-                cell.episode.target = Some(target);
+            if options.target.is_some() {
+                cell.episode.target = options.target;
             }
             if let Some(c) = &options.conditions {
                 cell.conditions = c.clone();
@@ -98,17 +135,8 @@ pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions, pipeline
             Ok(Box::new(cell))
         }
         CellKind::BinPicking => {
-            if options.parts.is_some() {
-                return Err(refuse("--parts"));
-            }
-            if options.target.is_some() {
-                return Err(refuse("--target"));
-            }
             let mut cell = crate::binpick::BinCell::prepare_with(world, seed, pipeline.bin().map_err(wrong)?, &pipeline.name)?;
             if let Some(n) = options.heap_parts {
-                if n == 0 || n > 200 {
-                    return Err(EpisodeError::Options(format!("a heap of {n} parts: between 1 and 200")));
-                }
                 cell.episode.parts = Some(n);
             }
             if let Some(c) = &options.conditions {
@@ -117,21 +145,11 @@ pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions, pipeline
             Ok(Box::new(cell))
         }
         CellKind::MekaConveyor => {
-            if options.parts.is_some() {
-                return Err(refuse("--parts"));
-            }
-            if options.target.is_some() {
-                return Err(refuse("--target"));
-            }
             let mut cell = crate::meka::MekaCell::prepare_with(world, seed, pipeline.meka().map_err(wrong)?, &pipeline.name)?;
             if let Some(c) = &options.controller {
-                c.parse::<ct_control::TrackerKind>().map_err(|e| EpisodeError::Options(format!("--controller: {e}")))?;
                 cell.episode.controller = c.clone();
             }
             if let Some(d) = options.duration_s {
-                if !(d.is_finite() && d > 0.0 && d <= 3600.0) {
-                    return Err(EpisodeError::Options(format!("--duration {d}: seconds in (0, 3600]")));
-                }
                 cell.episode.duration_s = d;
             }
             if let Some(c) = &options.conditions {

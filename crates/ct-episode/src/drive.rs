@@ -104,6 +104,8 @@ impl<'o> Drive<'o> {
             }
         }
         self.world.step();
+        // A body gone non-finite ends the episode naming it (Rapier would freeze it silently).
+        self.world.check_finite().map_err(|e| format!("the physics diverged: {e}"))?;
         let grasped = self.grasped;
         let prefixes = &self.gripper_links;
         self.collisions.update(&self.world, |link, other| Some(other) == grasped && prefixes.iter().any(|p| link.starts_with(p.as_str())));

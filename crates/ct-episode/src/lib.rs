@@ -50,7 +50,7 @@ pub mod stats;
 pub mod summary;
 
 pub use batch::{episode_seed, run_batch};
-pub use cell::{Cell, CellOptions, cell_kind, prepare};
+pub use cell::{Cell, CellOptions, cell_kind, check_options, prepare};
 pub use clock::Lap;
 pub use conditions::ConditionSet;
 pub use error::EpisodeError;

@@ -17,6 +17,14 @@ pub enum PartSet {
 }
 
 impl PartSet {
+    /// Its name on the command line (`square-pair`, `all-eight`).
+    pub fn name(self) -> &'static str {
+        match self {
+            PartSet::SquarePair => "square-pair",
+            PartSet::AllEight => "all-eight",
+        }
+    }
+
     /// The kinds laid out.
     pub fn kinds(self) -> Vec<PartKind> {
         match self {

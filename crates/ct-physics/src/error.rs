@@ -45,6 +45,18 @@ pub enum PhysicsError {
         /// The name given.
         name: String,
     },
+    /// A robot that starts inside another body (the physics would blow it apart).
+    #[error("{body:?} starts inside {other:?} by {depth_m:.3} m at ({:.3}, {:.3}, {:.3}) m (at its initial joint positions); move one of them so that they do not overlap", at[0], at[1], at[2])]
+    Overlap {
+        /// The robot link (`robot/link`).
+        body: String,
+        /// The body it is inside.
+        other: String,
+        /// How deep, metres.
+        depth_m: f64,
+        /// Where, world frame.
+        at: [f64; 3],
+    },
     /// A body's pose or velocity became NaN or infinite.
     #[error("body {body:?} diverged at t = {time_s:.4} s: {what}")]
     Diverged {

@@ -51,6 +51,15 @@ impl SimWorld {
         }
     }
 
+    /// Whether the world has diverged (recording the first divergence found): then it must
+    /// not be stepped again.
+    pub(crate) fn halted(&mut self) -> bool {
+        if self.divergence.is_none() {
+            self.divergence = self.first_divergence();
+        }
+        self.divergence.is_some()
+    }
+
     /// `Ok` while every body's pose and velocity and every joint coordinate are finite and no
     /// body has diverged since the world was built; otherwise the first body found, with when
     /// and what.
@@ -163,6 +172,24 @@ mod tests {
                 .iter()
                 .all(|x| x.is_finite())
         );
+    }
+
+    #[test]
+    fn a_world_whose_joint_went_nan_is_frozen_not_stepped_into_a_panic() {
+        let mut w = gantry_world(0.0, 15.0, "");
+        w.step_for(0.05);
+        let dof = w.robots[0].dofs.iter().flatten().next().copied().expect("a moving joint");
+        if let Some((mb, _)) = w.multibodies.get_mut(dof.handle) {
+            mb.generalized_velocity_mut()[0] = f32::NAN;
+        }
+        let steps = w.steps();
+        // Rapier's joint motor clamps with NaN bounds and panics if this is stepped.
+        w.step_for(0.1);
+        assert_eq!(w.steps(), steps + 24, "time advances");
+        let e = w.check_finite().expect_err("the joint diverged");
+        assert!(e.to_string().contains("gantry/carriage_x") && e.to_string().contains("velocity NaN"), "{e}");
+        let report = w.settle();
+        assert!(!report.settled && report.diverged.is_some(), "{report:?}");
     }
 
     #[test]

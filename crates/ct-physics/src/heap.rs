@@ -22,6 +22,9 @@ pub struct SettleReport {
     /// [`SimWorld::check_finite`] says what and when). Every body of a world is registered, so
     /// this is never [`ct_types::InstanceId::BACKGROUND`] in practice.
     pub diverged: Option<ct_types::InstanceId>,
+    /// The fastest part at the end, if there is a part (what a world that did not settle
+    /// names).
+    pub fastest: Option<ct_types::InstanceId>,
 }
 
 /// Diameter of the smallest sphere about the model's origin region that holds it: twice the
@@ -82,20 +85,23 @@ impl SimWorld {
         let (speed, max_s) = self.spec.heap.as_ref().map(|h| (h.settle_speed_mps, h.settle_max_s)).unwrap_or((0.01, 3.0));
         let start = self.time_s();
         let fastest = |w: &SimWorld| {
-            w.parts().iter().filter_map(|(id, ..)| w.body_speed(*id)).map(|(v, omega)| v.max(omega * 0.03)).fold(0.0, f64::max)
+            w.parts()
+                .iter()
+                .filter_map(|(id, ..)| w.body_speed(*id).map(|(v, omega)| (*id, v.max(omega * 0.03))))
+                .fold((None, 0.0), |best: (Option<ct_types::InstanceId>, f64), (id, v)| if best.0.is_none() || v > best.1 { (Some(id), v) } else { best })
         };
         loop {
             self.step();
             let elapsed = self.time_s() - start;
             if let Some((id, _)) = self.first_divergence() {
-                return SettleReport { settled: false, time_s: elapsed, max_speed_mps: f64::NAN, parts: self.parts().len(), diverged: Some(id.unwrap_or(ct_types::InstanceId::BACKGROUND)) };
+                return SettleReport { settled: false, time_s: elapsed, max_speed_mps: f64::NAN, parts: self.parts().len(), diverged: Some(id.unwrap_or(ct_types::InstanceId::BACKGROUND)), fastest: None };
             }
-            let max = fastest(self);
+            let (fastest_id, max) = fastest(self);
             if elapsed >= 0.1 && max < speed {
-                return SettleReport { settled: true, time_s: elapsed, max_speed_mps: max, parts: self.parts().len(), diverged: None };
+                return SettleReport { settled: true, time_s: elapsed, max_speed_mps: max, parts: self.parts().len(), diverged: None, fastest: fastest_id };
             }
             if elapsed >= max_s {
-                return SettleReport { settled: false, time_s: elapsed, max_speed_mps: max, parts: self.parts().len(), diverged: None };
+                return SettleReport { settled: false, time_s: elapsed, max_speed_mps: max, parts: self.parts().len(), diverged: None, fastest: fastest_id };
             }
         }
     }

@@ -95,6 +95,11 @@ pub(crate) fn gantry_world(slope_deg: f64, seal_angle_deg: f64, parts: &str) -> 
         .unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// [`gantry_world`], or why it cannot be built.
+pub(crate) fn gantry_world_result(slope_deg: f64, seal_angle_deg: f64, extra: &str) -> Result<SimWorld, crate::PhysicsError> {
+    SimWorld::build(Arc::new(gantry_spec(slope_deg, seal_angle_deg, extra)), 1)
+}
+
 /// Gantry joint positions (x, y, z, fixed cup joint) putting the cup face at `(x, y, face_z)`.
 pub(crate) fn gantry_q(x: f64, y: f64, face_z: f64) -> Vec<f64> {
     vec![x, y, face_z - FACE_Z0, 0.0]

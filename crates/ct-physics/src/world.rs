@@ -183,6 +183,7 @@ impl SimWorld {
         if let Some(s) = &spec.spawner {
             world.spawner = Some(Spawner::new(s, seed));
         }
+        world.check_start_overlaps()?;
         Ok(world)
     }
 
@@ -247,8 +248,14 @@ impl SimWorld {
 
     /// Advances the world by one time step: spawns, drives the joints, tests the suction
     /// cups' seals and applies their vacuum forces, then steps Rapier. A body whose state
-    /// went non-finite is reported by [`Self::check_finite`].
+    /// went non-finite is reported by [`Self::check_finite`], and the world no longer moves.
     pub fn step(&mut self) {
+        if self.halted() {
+            // Rapier's multibody solver panics on a non-finite joint state: a diverged world
+            // stays frozen where it diverged (time still advances, so loops end).
+            self.steps += 1;
+            return;
+        }
         if let Some(mut spawner) = self.spawner.take() {
             spawner.update(self);
             self.spawner = Some(spawner);

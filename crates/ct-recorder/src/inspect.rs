@@ -49,10 +49,14 @@ impl RrdContents {
 pub fn read_rrd(path: &Path) -> Result<RrdContents, RecorderError> {
     let bad = |message: String| RecorderError::Read { path: path.display().to_string(), message };
     let file = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
+    let len = file.metadata().map_err(|e| bad(e.to_string()))?.len();
+    if len == 0 {
+        return Err(bad("the file is empty (not an rrd recording)".into()));
+    }
     let mut order: Vec<String> = Vec::new();
     let mut by_id: BTreeMap<String, RecordingContents> = BTreeMap::new();
-    let decoder = re_log_encoding::DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| bad(format!("not an rrd file: {e}")))?;
-    for msg in decoder {
+    let mut decoder = re_log_encoding::DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| bad(format!("not an rrd file: {e}")))?;
+    for msg in decoder.by_ref() {
         let msg = msg.map_err(|e| bad(format!("corrupt message: {e}")))?;
         let store = msg.store_id();
         if store.kind() != re_log_types::StoreKind::Recording {
@@ -83,6 +87,15 @@ pub fn read_rrd(path: &Path) -> Result<RrdContents, RecorderError> {
                 None => (lo, hi),
             });
         }
+    }
+    // The decoder stops quietly at a message cut short: the bytes it took say whether the
+    // whole file was read.
+    let read = decoder.num_bytes_processed();
+    if read < len {
+        return Err(bad(format!("truncated or corrupt: only the first {read} of its {len} bytes are whole messages")));
+    }
+    if order.is_empty() {
+        return Err(bad("holds no recording".into()));
     }
     Ok(RrdContents { recordings: order.into_iter().filter_map(|id| by_id.remove(&id)).collect() })
 }

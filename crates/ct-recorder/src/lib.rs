@@ -24,12 +24,14 @@
 mod episode_observer;
 pub mod inspect;
 mod merge;
+mod viewer;
 
 use std::collections::BTreeSet;
 
 pub use episode_observer::EpisodeRecorder;
 pub use inspect::{RrdContents, read_rrd};
 pub use merge::merge_rrd;
+pub use viewer::{VIEWER_TIMEOUT, check_viewer, viewer_address};
 
 use ct_types::{CameraIntrinsics, DepthImage, GrayImage, Iso3, Point3, SceneSnapshot, Shape};
 use rerun::RecordingStream;
@@ -47,6 +49,14 @@ pub enum RecorderError {
         /// The file.
         path: String,
         /// Why.
+        message: String,
+    },
+    /// `--connect`: not a viewer's address, or no viewer there.
+    #[error("--connect {url}: {message}")]
+    Viewer {
+        /// The URL given.
+        url: String,
+        /// What is wrong.
         message: String,
     },
     /// An `.rrd` file could not be read back.
@@ -265,7 +275,12 @@ impl Recorder {
 
     /// Flushes and closes the recording; returns the in-memory storage, if any.
     pub fn finish(self) -> Result<Option<rerun::sink::MemorySinkStorage>, RecorderError> {
-        self.rec.flush_blocking().map_err(rr_err)?;
+        if self.memory.is_some() {
+            self.rec.flush_blocking().map_err(rr_err)?;
+        } else {
+            // A viewer that went away would otherwise keep the batch waiting forever.
+            self.rec.flush_with_timeout(VIEWER_TIMEOUT).map_err(|e| rr_err(format!("the viewer did not take the recording within {} s: {e}", VIEWER_TIMEOUT.as_secs())))?;
+        }
         Ok(self.memory)
     }
 }

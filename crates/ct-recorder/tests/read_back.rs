@@ -114,3 +114,31 @@ fn merged_files_hold_every_recording_in_the_given_order() {
     assert!(missing.to_string().contains("/nonexistent/s.rrd"), "{missing}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn empty_short_and_truncated_files_are_errors_not_empty_listings() {
+    let dir = std::env::temp_dir().join(format!("ct-recorder-truncated-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let mut rec = Recorder::in_memory("celltwin-test", "episode0").expect("recorder");
+    for k in 0..5 {
+        rec.set_time(k as f64 * 0.1);
+        rec.log_scene(&snapshot()).expect("scene");
+    }
+    let bytes = ct_recorder::rrd_bytes(&[rec.finish().expect("flush").expect("in memory")]).expect("bytes");
+    let whole = dir.join("whole.rrd");
+    std::fs::write(&whole, &bytes).expect("written");
+    assert_eq!(read_rrd(&whole).expect("reads").recordings.len(), 1);
+    let cases: [(&str, Vec<u8>, &str); 4] = [
+        ("empty", Vec::new(), "the file is empty"),
+        ("ten", bytes[..10].to_vec(), "truncated or corrupt: only the first 0 of its 10 bytes"),
+        ("half", bytes[..bytes.len() / 2].to_vec(), "truncated or corrupt"),
+        ("short_by_one", bytes[..bytes.len() - 1].to_vec(), "truncated or corrupt"),
+    ];
+    for (name, cut, expected) in cases {
+        let path = dir.join(format!("{name}.rrd"));
+        std::fs::write(&path, &cut).expect("written");
+        let e = read_rrd(&path).expect_err(name).to_string();
+        assert!(e.contains(expected) && e.contains(&path.display().to_string()), "{name} ({} of {} bytes): {e}", cut.len(), bytes.len());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

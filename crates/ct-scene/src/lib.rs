@@ -28,6 +28,7 @@
 //! - `floating`, `planar` and `spherical` joints are rejected, and mimic chains (a mimic of
 //!   a mimic) are not supported.
 
+pub mod bounds;
 pub mod embedded;
 pub mod error;
 pub mod mesh_file;

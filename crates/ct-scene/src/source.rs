@@ -39,8 +39,26 @@ impl Source for FsSource {
         path.exists()
     }
 
+    /// Every symbolic link resolved: the longest leading part of `path` that exists is
+    /// canonicalised and the rest (files not there yet) appended lexically, so a package root
+    /// and a file in it resolve the same way whether or not the file exists.
     fn resolved(&self, path: &Path) -> PathBuf {
-        std::fs::canonicalize(path).unwrap_or_else(|_| normalize(path))
+        let path = normalize(path);
+        let mut existing = path.as_path();
+        let mut rest: Vec<&std::ffi::OsStr> = Vec::new();
+        loop {
+            let here = if existing.as_os_str().is_empty() { Path::new(".") } else { existing };
+            if let Ok(real) = std::fs::canonicalize(here) {
+                return normalize(&rest.iter().rev().fold(real, |p, c| p.join(c)));
+            }
+            match (existing.parent(), existing.file_name()) {
+                (Some(parent), Some(name)) => {
+                    rest.push(name);
+                    existing = parent;
+                }
+                _ => return path,
+            }
+        }
     }
 }
 

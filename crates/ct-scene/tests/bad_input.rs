@@ -198,3 +198,59 @@ fn suction_cups_are_checked_against_the_urdf_and_physics() {
     let e = world_error(&format!("{base}link = \"suction_cup\"\nseal_distance = 0.004\n"));
     check(&e, WORLD, "robots[0].suction.seal_distance", "unknown field");
 }
+
+#[test]
+fn huge_finite_numbers_in_a_world_are_refused() {
+    let table = |extra: &str, pose: &str| format!("{MINIMAL}\n[[tables]]\nname = \"t\"\npose = {{ xyz = {pose} }}\nsize_m = [1, 1]\n{extra}");
+    check(&world_error(&table("", "[1e308, 0, 0.4]")), WORLD, "tables[0].pose.xyz[0]", "within ±100 m, got 1e308");
+    check(&world_error(&table("thickness_m = 1e39\n", "[1, 0, 0.4]")), WORLD, "tables[0].thickness_m", "must be a length in (0, 100] m, got 1e39");
+    check(&world_error(&format!("{MINIMAL}gravity = [0, 0, 1e30]\n")), WORLD, "world.gravity[2]", "must be in [-100, 100] m/s²");
+    check(&world_error(&format!("{MINIMAL}\n[lighting]\nambient = 1e300\n")), WORLD, "lighting.ambient", "magnitude at most");
+    check(
+        &world_error(&format!("{MINIMAL}\n[[robots]]\nname = \"kr16\"\nurdf = \"../robots/kr16/kr16.urdf\"\nservo = {{ bandwidth_hz = 1000 }}\n")),
+        WORLD,
+        "robots[0].servo.bandwidth_hz",
+        "an eighth of world.physics_hz",
+    );
+    check(
+        &world_error(&format!("{MINIMAL}\n[[bins]]\nname = \"b\"\npose = {{ xyz = [0, 0, 0] }}\ninner_size_m = [0.3, 0.3, 0.2]\n[heap]\nbin = \"b\"\ncount = 3\nkinds = [\"cube\"]\nsettle_max_s = 1e12\n")),
+        WORLD,
+        "heap.settle_max_s",
+        "at most 600 s",
+    );
+}
+
+#[test]
+fn names_that_are_paths_are_refused() {
+    let e = world_error("[world]\nname = \"../x\"\n");
+    check(&e, WORLD, "world.name", "\"../x\" is not a valid name");
+    let sensor = |name: &str| format!("{MINIMAL}\n[[sensors]]\nname = \"{name}\"\npose = {{ xyz = [0, 0, 1] }}\n[sensors.stereo]\n");
+    check(&world_error(&sensor("../escaped")), WORLD, "sensors[0].name", "not a valid name");
+    check(&world_error(&sensor("a/b c")), WORLD, "sensors[0].name", "not a valid name");
+}
+
+#[test]
+fn huge_numbers_in_a_urdf_are_refused() {
+    let joint = |origin: &str| format!("{URDF_HEAD}  <joint name=\"j1\" type=\"revolute\"><origin {origin}/><parent link=\"base\"/><child link=\"arm\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" velocity=\"1\" effort=\"1\"/></joint>\n</robot>\n");
+    check(&robot_error(&joint("xyz=\"0 0 1e308\""), &[]), "robots/test/test.urdf", "joint \"j1\": <origin>", "xyz[2] must be a coordinate within ±100 m");
+    check(&robot_error(&joint("xyz=\"0 0 0\" rpy=\"-1e308 0 0\""), &[]), "robots/test/test.urdf", "joint \"j1\": <origin>", "rpy[0] must be an angle");
+    let inertial = |ixx: &str, mass: &str| format!("<robot name=\"t\"><link name=\"a\"><inertial><mass value=\"{mass}\"/><inertia ixx=\"{ixx}\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link></robot>");
+    check(&robot_error(&inertial("1e308", "1"), &[]), "robots/test/test.urdf", "link \"a\": <inertia>", "magnitude at most 100000 kg·m², got 1e308");
+    check(&robot_error(&inertial("1", "1e30"), &[]), "robots/test/test.urdf", "link \"a\": <inertial><mass>", "at most 100000 kg");
+    let far = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1e30 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
+    let mesh = "<robot name=\"t\"><link name=\"a\"><collision><geometry><mesh filename=\"far.stl\"/></geometry></collision></link></robot>";
+    check(&robot_error(mesh, &[("robots/test/far.stl", far)]), "robots/test/test.urdf", "link \"a\": <collision> #0", "a vertex lies");
+    let big = "<robot name=\"t\"><link name=\"a\"><collision><geometry><box size=\"1e39 1 1\"/></geometry></collision></link></robot>";
+    check(&robot_error(big, &[]), "robots/test/test.urdf", "link \"a\": <collision> #0", "at most 100 m");
+}
+
+#[test]
+fn a_link_whose_visuals_cannot_be_loaded_is_drawn_with_its_collision_geometry() {
+    let urdf = "<robot name=\"t\"><link name=\"a\"><visual><geometry><mesh filename=\"a.obj\"/></geometry></visual><collision><geometry><box size=\"0.1 0.2 0.3\"/></geometry></collision></link></robot>";
+    let source = source_with(&[]);
+    let model = parse_robot(&source, Path::new("robots/test/test.urdf"), urdf).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(model.links[0].visuals.len(), 1, "the collision box stands in");
+    assert_eq!(model.links[0].visuals[0].shape, model.links[0].collisions[0].shape);
+    assert!(model.warnings.iter().any(|w| w.message.contains(".obj meshes are not supported")), "{:?}", model.warnings);
+    assert!(model.warnings.iter().any(|w| w.message.contains("drawn with its collision geometry")), "{:?}", model.warnings);
+}

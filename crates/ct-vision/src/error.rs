@@ -79,6 +79,22 @@ pub enum VisionError {
         /// Minimum required.
         need: usize,
     },
+    /// The image shows no calibration sphere: its largest object is not round.
+    #[error("no calibration sphere in the image: the largest object ({area_px} px, bounding box {width}x{height} at ({x}, {y})) is not a disc ({why})")]
+    NotASphere {
+        /// Its area, pixels.
+        area_px: usize,
+        /// Its bounding box's left column.
+        x: usize,
+        /// Its bounding box's top row.
+        y: usize,
+        /// Bounding box width, pixels.
+        width: usize,
+        /// Bounding box height, pixels.
+        height: usize,
+        /// Which test it failed.
+        why: String,
+    },
     /// A saved model could not be read.
     #[error("model json: {0}")]
     Json(String),

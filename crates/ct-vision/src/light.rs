@@ -26,6 +26,7 @@ pub fn estimate_from_sphere(image: &GrayImage, segment: &SegmentConfig) -> Resul
     if sphere.area_px < 100 {
         return Err(VisionError::TooFewPixels { what: "light calibration sphere", got: sphere.area_px, need: 100 });
     }
+    check_disc(sphere)?;
     let [cx, cy] = sphere.centroid_px;
     // Area of a digital disc of radius R, pixel centres inside: ≈ πR².
     let radius = (sphere.area_px as f64 / std::f64::consts::PI).sqrt();
@@ -75,6 +76,31 @@ pub fn estimate_from_sphere(image: &GrayImage, segment: &SegmentConfig) -> Resul
     Ok(calib)
 }
 
+/// Most a sphere's outline may be stretched (bounding box, longer over shorter side): a
+/// sphere off the optical axis projects to a slight ellipse.
+const MAX_DISC_ASPECT: f64 = 1.25;
+/// Range of a disc's area over its bounding ellipse's, `π·w·h/4` (1 for an ideal disc; the
+/// pixel grid and a shadowed rim move it a little).
+const DISC_FILL: std::ops::RangeInclusive<f64> = 0.85..=1.12;
+
+/// `Ok` when `blob` is round: a calibration sphere, not a part or a reflection.
+fn check_disc(blob: &crate::segment::Blob) -> Result<()> {
+    let (w, h) = (blob.bbox.width() as f64, blob.bbox.height() as f64);
+    let aspect = w.max(h) / w.min(h).max(1.0);
+    let fill = blob.area_px as f64 / (std::f64::consts::PI * w * h / 4.0);
+    let why = if aspect > MAX_DISC_ASPECT {
+        Some(format!("{aspect:.2} times as long as wide, at most {MAX_DISC_ASPECT}"))
+    } else if !DISC_FILL.contains(&fill) {
+        Some(format!("it fills {:.0} % of its bounding ellipse, a disc {:.0}-{:.0} %", fill * 100.0, DISC_FILL.start() * 100.0, DISC_FILL.end() * 100.0))
+    } else {
+        None
+    };
+    match why {
+        None => Ok(()),
+        Some(why) => Err(VisionError::NotASphere { area_px: blob.area_px, x: blob.bbox.x0, y: blob.bbox.y0, width: blob.bbox.width(), height: blob.bbox.height(), why }),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -95,6 +121,27 @@ mod tests {
             assert!((cal.ambient_grey - 25.0).abs() < 3.0, "ambient {}", cal.ambient_grey);
             assert!((cal.albedo_grey.expect("set") - 225.0).abs() < 5.0, "albedo {:?}", cal.albedo_grey);
         }
+    }
+
+    #[test]
+    fn a_shaded_pyramid_is_not_a_sphere() {
+        // A square pyramid lit from the side: its four faces are shaded differently, so a
+        // Lambertian fit finds a light, but the object is no sphere.
+        let pyramid = |x: f64, y: f64| {
+            let (dx, dy) = (x - 100.0, y - 100.0);
+            let r = dx.abs().max(dy.abs());
+            (r < 60.0).then(|| {
+                let (hx, hy) = if dx.abs() >= dy.abs() { (-dx.signum() * 0.8, 0.0) } else { (0.0, -dy.signum() * 0.8) };
+                ((60.0 - r) * 0.8, hx, hy)
+            })
+        };
+        let img = synth::lambertian(200, 200, &pyramid, [0.4, -0.2, -0.89], 200.0, 25.0, 5);
+        let seg = SegmentConfig { threshold: Threshold::Fixed(15), polarity: Polarity::Bright, ..SegmentConfig::default() };
+        let e = estimate_from_sphere(&img, &seg).expect_err("a square is not a disc");
+        assert!(matches!(&e, VisionError::NotASphere { .. }) && e.to_string().contains("fills"), "{e}");
+        // The same light on a sphere calibrates.
+        let sphere = synth::lambertian(200, 200, &synth::sphere(100.0, 100.0, 60.0), [0.4, -0.2, -0.89], 200.0, 25.0, 5);
+        estimate_from_sphere(&sphere, &seg).expect("a sphere calibrates");
     }
 
     #[test]

@@ -202,10 +202,15 @@ fn merge_recordings(shards: &[ShardDir], out: &Path) -> Result<Option<PathBuf>> 
     }
     let batch = &shards[0].manifest.batch;
     let order: BTreeMap<String, usize> = (0..batch.episodes).map(|k| (crate::cmd::run::recording_id(&batch.world, batch.seed, k), k)).collect();
-    let paths: Vec<PathBuf> = recorded.iter().filter_map(|s| s.manifest.recording.as_ref().map(|name| s.dir.join(name))).collect();
+    // Names from the manifests become paths: plain file names only, read and written inside
+    // the shard and output directories.
+    let paths: Vec<PathBuf> = recorded
+        .iter()
+        .filter_map(|s| s.manifest.recording.as_ref().map(|name| crate::input::file_in(&s.dir, name).with_context(|| format!("{}: recording", s.dir.join(crate::shard::MANIFEST_FILE).display()))))
+        .collect::<Result<_>>()?;
     let inputs: Vec<&Path> = paths.iter().map(PathBuf::as_path).collect();
     let bytes = ct_recorder::merge_rrd(&inputs, |id| order.get(id).copied().unwrap_or(usize::MAX))?;
-    let path = out.join(format!("{}.rrd", batch.world));
+    let path = crate::input::file_in(out, &format!("{}.rrd", batch.world)).with_context(|| format!("{}: batch.world", shards[0].dir.join(crate::shard::MANIFEST_FILE).display()))?;
     batch_files::write_atomic(&path, &bytes)?;
     Ok(Some(path))
 }

@@ -44,14 +44,19 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let out = crate::input::output_dir(&args.out)?;
     let seed = args.seed.unwrap_or(spec.seed);
     let mut world = SimWorld::build(Arc::new(spec), seed).with_context(|| format!("{origin}: cannot build the world"))?;
-    let settle = world.settle();
+    for r in &world.spec().robots {
+        for w in &r.model.warnings {
+            eprintln!("celltwin: warning: robot {:?}: {w}", r.name);
+        }
+    }
+    let settle = super::world::settle_checked(&mut world, &origin)?;
     let snapshot = world.snapshot();
     let mut renderer = ct_render::Renderer::new();
     for sensor in &sensors {
         let frame = renderer.render_sensor(&snapshot, sensor, seed, 0).with_context(|| format!("sensor {:?}", sensor.name))?;
         let files = ct_render::export::export_frame(&frame).with_context(|| format!("sensor {:?}: cannot encode the images", sensor.name))?;
         for (name, bytes) in files {
-            let path = out.join(&name);
+            let path = crate::input::file_in(&out, &name)?;
             std::fs::write(&path, bytes).with_context(|| format!("{}: cannot write", path.display()))?;
             crate::outln!("{}", path.display());
         }

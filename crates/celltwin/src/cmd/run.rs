@@ -171,6 +171,14 @@ impl BatchPlan {
             duration_s: args.duration,
             conditions: args.conditions.as_deref().map(ct_episode::ConditionSet::resolve).transpose().map_err(|e| anyhow::anyhow!("--conditions {e}"))?,
         };
+        // Everything that can be wrong with the options is found now, not after preparing.
+        ct_episode::check_options(&spec, &options).with_context(|| origin.clone())?;
+        if let Some(url) = &args.connect {
+            ct_recorder::check_viewer(url, ct_recorder::VIEWER_TIMEOUT)?;
+        }
+        if let Some(rrd) = &args.rrd {
+            crate::input::output_file(rrd, "--rrd")?;
+        }
         let (out, indices, shard) = match shard {
             None => (crate::input::output_dir(&args.out)?, (0..args.episodes).collect(), None),
             Some(choice) => {
@@ -204,7 +212,10 @@ impl BatchPlan {
         let recording = match (&args.connect, args.no_record) {
             (_, true) => Recording::Off,
             (Some(url), false) => Recording::Live(url.clone()),
-            (None, false) => Recording::File(args.rrd.clone().unwrap_or_else(|| out.join(format!("{}.rrd", spec.name)))),
+            (None, false) => Recording::File(match &args.rrd {
+                Some(rrd) => rrd.clone(),
+                None => crate::input::file_in(&out, &format!("{}.rrd", spec.name))?,
+            }),
         };
         Ok(Self { spec: Arc::new(spec), origin, seed, options, episodes: args.episodes, indices, threads, out, recording, shard, pipeline })
     }
@@ -297,9 +308,19 @@ impl BatchPlan {
                     Ok(rec) => {
                         let mut obs = EpisodeRecorder::new(rec);
                         let rec_out = cell.run_episode(k, seed, &mut obs);
-                        (rec_out, obs.finish().ok().and_then(|(m, _)| m))
+                        let memory = match obs.finish() {
+                            Ok((memory, _)) => memory,
+                            Err(e) => {
+                                eprintln!("celltwin: warning: episode {k}'s recording is incomplete: {e}");
+                                None
+                            }
+                        };
+                        (rec_out, memory)
                     }
-                    Err(_) => (cell.run_episode(k, seed, &mut NoObserver), None),
+                    Err(e) => {
+                        eprintln!("celltwin: warning: episode {k} is not recorded: {e}");
+                        (cell.run_episode(k, seed, &mut NoObserver), None)
+                    }
                 }
             },
             |_, (rec, _): &(EpisodeRecord, Option<MemorySinkStorage>)| {

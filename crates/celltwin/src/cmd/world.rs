@@ -21,13 +21,28 @@ pub struct WorldArgs {
     pub json: bool,
 }
 
+/// Settles `world`: a body that diverged is an error naming it; a world still moving when
+/// the settling time is up is a warning naming the fastest part (its state is what it is).
+pub(crate) fn settle_checked(world: &mut SimWorld, origin: &str) -> Result<ct_physics::SettleReport> {
+    let report = world.settle();
+    world.check_finite().with_context(|| format!("{origin}: the physics diverged while the world settled (bodies overlapping, or forces out of range)"))?;
+    if !report.settled {
+        let fastest = report.fastest.and_then(|id| world.body_info(id)).map(|(name, _)| format!("part {name:?}")).unwrap_or_else(|| "a part".into());
+        eprintln!(
+            "celltwin: warning: {origin}: the world did not settle: after {:.2} s {fastest} still moves at {:.3} m/s (parts overlapping, or not supported by anything?)",
+            report.time_s, report.max_speed_mps
+        );
+    }
+    Ok(report)
+}
+
 /// Runs `celltwin world`.
 pub fn run(args: &WorldArgs) -> Result<()> {
     let (spec, origin) = crate::input::load_world(args.world.as_deref())?;
     let seed = args.seed.unwrap_or(spec.seed);
     let spec = Arc::new(spec);
     let mut world = SimWorld::build(spec.clone(), seed).with_context(|| format!("{origin}: cannot build the world"))?;
-    let report = world.settle();
+    let report = settle_checked(&mut world, &origin)?;
     let snapshot = world.snapshot();
     if args.json {
         crate::outln!("{}", serde_json::to_string_pretty(&snapshot)?);

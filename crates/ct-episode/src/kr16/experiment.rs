@@ -1118,6 +1118,12 @@ pub fn export_views(
         .num_threads(threads.max(1))
         .build()
         .map_err(|e| fail(world, format!("cannot start {threads} threads: {e}")))?;
+    // How many test views there are is known before anything is rendered: refuse more.
+    let (planned_conditions, _, planned) = plan(world, config)?;
+    let available = planned.iter().filter(|v| planned_conditions[v.condition].condition == Condition::Base).count();
+    if test_views > available {
+        return Err(fail(world, format!("{test_views} test views asked for, but the experiment's base set holds {available} (--test-views at most {available})")));
+    }
     let (world, _) = pool.install(|| set_up_world(world, config))?;
     let world = &world;
     let (conditions, lightings, views) = plan(world, config)?;

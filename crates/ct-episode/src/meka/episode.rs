@@ -305,6 +305,7 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
             world.command_joint(&robot, &j.name, JointCommand::Position(target)).map_err(|e| e.to_string())?;
         }
         world.step();
+        world.check_finite().map_err(|e| format!("the physics diverged: {e}"))?;
         collisions.update(&world, |_, _| false);
         record.wall_profile.physics_s += clock.lap();
         // Scores every control period.

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use ct_types::{Iso3, Material, Shape, Vec3, Visual, iso_from_xyz_rpy};
 
 use super::{CollisionModel, InertialModel, JointKind, JointLimits, JointModel, LinkModel, Mimic, RobotModel};
+use crate::bounds;
 use crate::error::{SceneError, SceneWarning};
 use crate::mesh_file::parse_stl;
 use crate::source::{Source, inside, normalize};
@@ -14,6 +15,16 @@ use crate::source::{Source, inside, normalize};
 /// Reads, parses and checks the URDF at `path`.
 pub fn load_robot(source: &dyn Source, path: &Path) -> Result<RobotModel, SceneError> {
     let file = path.display().to_string();
+    if !path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("urdf")) {
+        return Err(SceneError::file(&file, "not a URDF file name (expected a name ending in .urdf)"));
+    }
+    // The URDF itself must lie in its package, links resolved: a link in a package that
+    // points out of it is not followed.
+    let package = Package::find(source, path).map_err(|m| SceneError::file(&file, m))?;
+    let (real, real_root) = (source.resolved(path), source.resolved(&package.root));
+    if !inside(&real_root, &real) {
+        return Err(SceneError::file(&file, format!("resolves to {} outside its package {}; refusing to read it", real.display(), real_root.display())));
+    }
     let bytes = source.read(path).map_err(|e| SceneError::file(&file, e))?;
     let text = String::from_utf8(bytes).map_err(|_| SceneError::file(&file, "not UTF-8 text (expected a URDF XML file)"))?;
     parse_robot(source, path, &text)
@@ -73,11 +84,17 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
             if values.iter().any(|v| !v.is_finite()) {
                 return Err(err(field("<inertial>"), "mass and inertia must be finite numbers".into()).at_line(at));
             }
+            if i.mass.value > bounds::MAX_MASS_KG {
+                return Err(err(field("<inertial><mass>"), format!("must be at most {} kg, got {}", bounds::MAX_MASS_KG, bounds::show(i.mass.value))).at_line(at));
+            }
+            if let Some(v) = values[1..].iter().find(|v| v.abs() > bounds::MAX_INERTIA_KGM2) {
+                return Err(err(field("<inertia>"), format!("entries must be of magnitude at most {} kg·m², got {}", bounds::MAX_INERTIA_KGM2, bounds::show(*v))).at_line(at));
+            }
             if i.mass.value < 0.0 {
                 return Err(err(field("<inertial><mass>"), format!("must be >= 0, got {}", i.mass.value)).at_line(at));
             }
             if i.mass.value > 0.0 {
-                let link_from_com = pose(&i.origin).ok_or_else(|| err(field("<inertial><origin>"), "must be finite".into()).at_line(at))?;
+                let link_from_com = pose(&i.origin).map_err(|m| err(field("<inertial><origin>"), m).at_line(at))?;
                 if i.inertia.ixx < 0.0 || i.inertia.iyy < 0.0 || i.inertia.izz < 0.0 {
                     return Err(err(field("<inertia>"), "principal moments must be >= 0".into()).at_line(at));
                 }
@@ -105,7 +122,7 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
         let mut visuals = Vec::new();
         for (k, v) in l.visual.iter().enumerate() {
             let f = field(&format!("<visual> #{k}"));
-            let body_from_shape = pose(&v.origin).ok_or_else(|| err(f.clone(), "<origin> must be finite".into()).at_line(at))?;
+            let body_from_shape = pose(&v.origin).map_err(|m| err(f.clone(), format!("<origin>: {m}")).at_line(at))?;
             match geometry(source, &package, path, &v.geometry).map_err(|m| err(f.clone(), m).at_line(at))? {
                 Geom::Shape(shape) => visuals.push(Visual { body_from_shape, shape, material: material_of(&v.material) }),
                 Geom::Skip(why) => warnings.push(SceneWarning { file: file.clone(), field: f, message: format!("{why}; visual skipped") }),
@@ -114,13 +131,19 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
         let mut collisions = Vec::new();
         for (k, c) in l.collision.iter().enumerate() {
             let f = field(&format!("<collision> #{k}"));
-            let link_from_shape = pose(&c.origin).ok_or_else(|| err(f.clone(), "<origin> must be finite".into()).at_line(at))?;
+            let link_from_shape = pose(&c.origin).map_err(|m| err(f.clone(), format!("<origin>: {m}")).at_line(at))?;
             match geometry(source, &package, path, &c.geometry).map_err(|m| err(f.clone(), m).at_line(at))? {
                 Geom::Shape(shape) => collisions.push(CollisionModel { name: c.name.clone(), link_from_shape, shape }),
                 Geom::Skip(why) => {
                     return Err(err(f, format!("{why} (collision geometry is needed for physics; use STL or a primitive)")).at_line(at));
                 }
             }
+        }
+        if visuals.is_empty() && !l.visual.is_empty() && !collisions.is_empty() {
+            // Every visual was skipped: draw the collision geometry instead of nothing, so a
+            // robot never silently vanishes from the images.
+            visuals = collisions.iter().map(|c| Visual { body_from_shape: c.link_from_shape, shape: c.shape.clone(), material: material_of(&l.visual[0].material) }).collect();
+            warnings.push(SceneWarning { file: file.clone(), field: field("<visual>"), message: "no visual geometry could be loaded; the link is drawn with its collision geometry".into() });
         }
         links.push(LinkModel { name: l.name.clone(), inertial, visuals, collisions, friction: friction_by_link.get(&l.name).copied() });
     }
@@ -158,7 +181,7 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
                 return Err(err(field("type"), format!("{other:?} joints are not supported (expected fixed, revolute, continuous or prismatic)")).at_line(at));
             }
         };
-        let parent_from_joint = pose(&j.origin).ok_or_else(|| err(field("<origin>"), "must be finite".into()).at_line(at))?;
+        let parent_from_joint = pose(&j.origin).map_err(|m| err(field("<origin>"), m).at_line(at))?;
         let axis_raw = Vec3::from(j.axis.xyz.0);
         let axis = if kind.is_moving() {
             if !axis_raw.iter().all(|v| v.is_finite()) || axis_raw.norm() < 1e-9 {
@@ -179,6 +202,11 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
             if l.effort < 0.0 {
                 return Err(err(field("<limit>"), format!("effort must be >= 0, got {}", l.effort)).at_line(at));
             }
+            for (name, v, hi) in [("velocity", l.velocity, MAX_JOINT_VELOCITY), ("effort", l.effort, bounds::MAX_MAGNITUDE)] {
+                if v.is_finite() && v > hi {
+                    return Err(err(field("<limit>"), format!("{name} must be of magnitude at most {hi}, got {}", bounds::show(v))).at_line(at));
+                }
+            }
             let (lower, upper) = match kind {
                 JointKind::Continuous => {
                     if l.lower < l.upper {
@@ -197,6 +225,9 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
                     if l.lower > l.upper {
                         return Err(err(field("<limit>"), format!("lower ({}) > upper ({})", l.lower, l.upper)).at_line(at));
                     }
+                    if l.lower.abs().max(l.upper.abs()) > MAX_JOINT_POSITION {
+                        return Err(err(field("<limit>"), format!("lower and upper must be within ±{MAX_JOINT_POSITION}, got [{}, {}]", l.lower, l.upper)).at_line(at));
+                    }
                     (l.lower, l.upper)
                 }
             };
@@ -214,6 +245,9 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
         if !(damping.is_finite() && damping >= 0.0 && friction.is_finite() && friction >= 0.0) {
             return Err(err(field("<dynamics>"), "damping and friction must be finite and >= 0".into()).at_line(at));
         }
+        if damping > bounds::MAX_MAGNITUDE || friction > bounds::MAX_MAGNITUDE {
+            return Err(err(field("<dynamics>"), format!("damping and friction must be at most {:e}, got {damping} and {friction}", bounds::MAX_MAGNITUDE)).at_line(at));
+        }
         joints.push(JointModel { name: j.name.clone(), kind, parent, child, parent_from_joint, axis, limits, mimic: None, damping, friction });
     }
     // Mimics, once every joint is known.
@@ -230,6 +264,9 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
             let offset = m.offset.unwrap_or(0.0);
             if !(multiplier.is_finite() && offset.is_finite()) {
                 return Err(err(format!("joint {:?}: <mimic>", j.name), "multiplier and offset must be finite".into()).at_line(at));
+            }
+            if multiplier.abs() > 100.0 || offset.abs() > MAX_JOINT_POSITION {
+                return Err(err(format!("joint {:?}: <mimic>", j.name), format!("multiplier must be within ±100 and offset within ±{MAX_JOINT_POSITION}, got {multiplier} and {offset}")).at_line(at));
             }
             joints[ji].mimic = Some(Mimic { joint: leader, multiplier, offset });
         }
@@ -281,9 +318,20 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
     })
 }
 
-fn pose(p: &urdf_rs::Pose) -> Option<Iso3> {
-    let ok = p.xyz.0.iter().chain(p.rpy.0.iter()).all(|v| v.is_finite());
-    ok.then(|| iso_from_xyz_rpy(p.xyz.0, p.rpy.0))
+/// Largest joint position or limit (radians or metres) and mimic offset.
+const MAX_JOINT_POSITION: f64 = 1000.0;
+/// Largest joint velocity limit (rad/s or m/s).
+const MAX_JOINT_VELOCITY: f64 = 1000.0;
+/// Largest magnitude of a mesh scale factor.
+const MAX_MESH_SCALE: f64 = 1000.0;
+
+/// An `<origin>`: finite, and within the plausible ranges of [`bounds`].
+fn pose(p: &urdf_rs::Pose) -> Result<Iso3, String> {
+    if !p.xyz.0.iter().chain(p.rpy.0.iter()).all(|v| v.is_finite()) {
+        return Err(format!("must be finite, got xyz {:?} rpy {:?}", p.xyz.0, p.rpy.0));
+    }
+    bounds::xyz_rpy_rad(p.xyz.0, p.rpy.0)?;
+    Ok(iso_from_xyz_rpy(p.xyz.0, p.rpy.0))
 }
 
 enum Geom {
@@ -292,7 +340,7 @@ enum Geom {
 }
 
 fn positive(name: &str, v: f64) -> Result<f64, String> {
-    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(format!("{name} must be a positive length, got {v}")) }
+    if v.is_finite() && v > 0.0 && v <= bounds::MAX_LENGTH_M { Ok(v) } else { Err(format!("{name} must be a positive length of at most {} m, got {}", bounds::MAX_LENGTH_M, bounds::show(v))) }
 }
 
 fn geometry(source: &dyn Source, package: &Package, urdf_path: &Path, g: &urdf_rs::Geometry) -> Result<Geom, String> {
@@ -310,8 +358,8 @@ fn geometry(source: &dyn Source, package: &Package, urdf_path: &Path, g: &urdf_r
         urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: positive("sphere radius", *radius)? },
         urdf_rs::Geometry::Mesh { filename, scale } => {
             let scale = scale.map(|s| s.0).unwrap_or([1.0; 3]);
-            if !scale.iter().all(|s| s.is_finite() && *s != 0.0) {
-                return Err(format!("<mesh scale> must be finite and non-zero, got {scale:?}"));
+            if !scale.iter().all(|s| s.is_finite() && *s != 0.0 && s.abs() <= MAX_MESH_SCALE) {
+                return Err(format!("<mesh scale> must be finite, non-zero and of magnitude at most {MAX_MESH_SCALE}, got {scale:?}"));
             }
             let resolved = package.resolve(urdf_path, filename)?;
             // Links could still lead outside: check the resolved target as well.
@@ -328,8 +376,12 @@ fn geometry(source: &dyn Source, package: &Package, urdf_path: &Path, g: &urdf_r
                 Ok(b) => b,
                 Err(e) => return Err(format!("mesh {filename:?} ({}): {e}", resolved.display())),
             };
-            let mesh = parse_stl(&bytes).map_err(|e| format!("mesh {filename:?} ({}): {e}", resolved.display()))?;
-            Shape::Mesh(Arc::new(mesh.scaled(scale)))
+            let mesh = parse_stl(&bytes).map_err(|e| format!("mesh {filename:?} ({}): {e}", resolved.display()))?.scaled(scale);
+            let far = mesh.positions.iter().flatten().map(|v| f64::from(v.abs())).fold(0.0, f64::max);
+            if !(far <= bounds::MAX_COORDINATE_M) {
+                return Err(format!("mesh {filename:?} ({}): a vertex lies {} m from the link's origin (at most {} m)", resolved.display(), bounds::show(far), bounds::MAX_COORDINATE_M));
+            }
+            Shape::Mesh(Arc::new(mesh))
         }
     }))
 }
@@ -350,6 +402,10 @@ impl Package {
             for manifest in ["package.xml", "manifest.xml"] {
                 let p = c.join(manifest);
                 if source.exists(&p) {
+                    let (real, real_dir) = (source.resolved(&p), source.resolved(c));
+                    if !inside(&real_dir, &real) {
+                        return Err(format!("{} resolves to {} outside its package {}; refusing to read it", p.display(), real.display(), real_dir.display()));
+                    }
                     let name = if manifest == "package.xml" {
                         let bytes = source.read(&p)?;
                         let text = String::from_utf8_lossy(&bytes).into_owned();

@@ -8,6 +8,7 @@
 //! expected.
 
 mod file;
+pub mod names;
 mod spec;
 mod suction;
 

@@ -9,10 +9,15 @@ use ct_types::sensor::{Mount, SensorConfig, SensorModel};
 use ct_types::{Iso3, PartKind, PoseSpec, UnitQuat, Vec3, na};
 
 use super::file::{self, WorldFile};
+use super::names;
 use super::suction::{self, SuctionSpec};
+use crate::bounds;
 use crate::error::SceneError;
 use crate::source::{Source, normalize};
 use crate::urdf::{JointKind, RobotModel, load_robot};
+
+/// Longest settling of a heap, seconds of simulated time.
+const MAX_SETTLE_S: f64 = 600.0;
 
 /// Simulation settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -284,12 +289,29 @@ impl Checker<'_> {
         SceneError::field(&self.file, field, msg)
     }
 
+    /// A finite number of plausible magnitude (`1e308` is finite, and overflows downstream).
     fn finite(&self, field: &str, v: f64) -> Result<f64, SceneError> {
-        if v.is_finite() { Ok(v) } else { Err(self.err(field, format!("must be a finite number, got {v}"))) }
+        bounds::magnitude(v).map_err(|m| self.err(field, m))
     }
 
     fn positive(&self, field: &str, v: f64) -> Result<f64, SceneError> {
-        if v.is_finite() && v > 0.0 { Ok(v) } else { Err(self.err(field, format!("must be > 0, got {v}"))) }
+        if !(v.is_finite() && v > 0.0) {
+            return Err(self.err(field, format!("must be > 0, got {}", bounds::show(v))));
+        }
+        self.finite(field, v)
+    }
+
+    /// A size in metres, bounded (see [`bounds::length`]).
+    fn length(&self, field: &str, v: f64) -> Result<f64, SceneError> {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(self.err(field, format!("must be > 0, got {}", bounds::show(v))));
+        }
+        bounds::length(v).map_err(|m| self.err(field, m))
+    }
+
+    /// A coordinate in metres, bounded (see [`bounds::coordinate`]).
+    fn coordinate(&self, field: &str, v: f64) -> Result<f64, SceneError> {
+        bounds::coordinate(v).map_err(|m| self.err(field, m))
     }
 
     fn fraction(&self, field: &str, v: f64) -> Result<f64, SceneError> {
@@ -297,7 +319,16 @@ impl Checker<'_> {
     }
 
     fn pose(&self, field: &str, p: &PoseSpec) -> Result<Iso3, SceneError> {
-        if p.is_finite() { Ok(p.iso()) } else { Err(self.err(field, format!("must hold finite numbers, got xyz {:?} rpy_deg {:?}", p.xyz, p.rpy_deg))) }
+        if !p.is_finite() {
+            return Err(self.err(field, format!("must hold finite numbers, got xyz {:?} rpy_deg {:?}", p.xyz, p.rpy_deg)));
+        }
+        for (k, v) in p.xyz.iter().enumerate() {
+            self.coordinate(&format!("{field}.xyz[{k}]"), *v)?;
+        }
+        for (k, v) in p.rpy_deg.iter().enumerate() {
+            bounds::angle_deg(*v).map_err(|m| self.err(format!("{field}.rpy_deg[{k}]"), m))?;
+        }
+        Ok(p.iso())
     }
 
     fn kind(&self, field: &str, name: &str) -> Result<PartKind, SceneError> {
@@ -309,6 +340,9 @@ impl Checker<'_> {
         for (i, n) in names.into_iter().enumerate() {
             if n.is_empty() {
                 return Err(self.err(format!("{what}[{i}].name"), "must not be empty"));
+            }
+            if !names::is_valid(n) {
+                return Err(self.err(format!("{what}[{i}].name"), names::rule(n)));
             }
             if !seen.insert(n) {
                 return Err(self.err(format!("{what}[{i}].name"), format!("{n:?} is used twice (names must be unique)")));
@@ -326,8 +360,11 @@ impl Checker<'_> {
         if !(1..=64).contains(&w.solver_iterations) {
             return Err(self.err("world.solver_iterations", format!("must be between 1 and 64, got {}", w.solver_iterations)));
         }
+        if !names::is_valid(&w.name) {
+            return Err(self.err("world.name", names::rule(&w.name)));
+        }
         for (k, g) in w.gravity.iter().enumerate() {
-            self.finite(&format!("world.gravity[{k}]"), *g)?;
+            bounds::within(*g, -bounds::MAX_GRAVITY_MPS2, bounds::MAX_GRAVITY_MPS2, " m/s²").map_err(|m| self.err(format!("world.gravity[{k}]"), m))?;
         }
         let length_unit_m = self.positive("world.length_unit_m", w.length_unit_m)?;
         if !(0.001..=10.0).contains(&length_unit_m) {
@@ -344,7 +381,7 @@ impl Checker<'_> {
         self.unique("sensors", raw.sensors.iter().map(|r| r.name.as_str()))?;
         self.unique("lighting.lights", raw.lighting.lights.iter().map(|r| r.name.as_str()))?;
 
-        let robots = raw.robots.iter().enumerate().map(|(i, r)| self.robot(i, r)).collect::<Result<Vec<_>, _>>()?;
+        let robots = raw.robots.iter().enumerate().map(|(i, r)| self.robot(i, r, hz)).collect::<Result<Vec<_>, _>>()?;
         let tables = raw.tables.iter().enumerate().map(|(i, t)| self.table(i, t)).collect::<Result<Vec<_>, _>>()?;
         let regions = raw.regions.iter().enumerate().map(|(i, r)| self.region(i, r, &tables)).collect::<Result<Vec<_>, _>>()?;
         let bins = raw.bins.iter().enumerate().map(|(i, b)| self.bin(i, b)).collect::<Result<Vec<_>, _>>()?;
@@ -379,7 +416,7 @@ impl Checker<'_> {
         })
     }
 
-    fn robot(&self, i: usize, r: &file::RobotEntry) -> Result<RobotSpec, SceneError> {
+    fn robot(&self, i: usize, r: &file::RobotEntry, hz: f64) -> Result<RobotSpec, SceneError> {
         let f = |s: &str| format!("robots[{i}].{s}");
         let dir = self.path.parent().unwrap_or(Path::new(""));
         let urdf_path = normalize(&dir.join(&r.urdf));
@@ -412,9 +449,14 @@ impl Checker<'_> {
             }
         }
         let s = &r.servo;
+        let within = |field: &str, v: f64, hi: f64, unit: &str| {
+            self.positive(&f(field), v).and_then(|v| bounds::within(v, 0.0, hi, unit).map_err(|m| self.err(f(field), m)))
+        };
         let servo = ServoGains {
-            bandwidth_hz: self.positive(&f("servo.bandwidth_hz"), s.bandwidth_hz)?,
-            damping_ratio: self.positive(&f("servo.damping_ratio"), s.damping_ratio)?,
+            // Gains grow with the square of the bandwidth: beyond a fraction of the step rate
+            // the discrete servo is unstable and the robot diverges.
+            bandwidth_hz: within("servo.bandwidth_hz", s.bandwidth_hz, hz / 8.0, " Hz (an eighth of world.physics_hz)")?,
+            damping_ratio: within("servo.damping_ratio", s.damping_ratio, 10.0, "")?,
             integral_time_s: {
                 let v = self.finite(&f("servo.integral_time_s"), s.integral_time_s)?;
                 if v < 0.0 {
@@ -422,7 +464,7 @@ impl Checker<'_> {
                 }
                 v
             },
-            acceleration_per_velocity: self.positive(&f("servo.acceleration_per_velocity"), s.acceleration_per_velocity)?,
+            acceleration_per_velocity: within("servo.acceleration_per_velocity", s.acceleration_per_velocity, 1000.0, " 1/s")?,
         };
         let initial_positions = model.complete_positions(&q);
         let suction = r.suction.as_ref().map(|e| suction::check(&self.file, &f("suction"), e, &model)).transpose()?;
@@ -432,8 +474,8 @@ impl Checker<'_> {
     fn table(&self, i: usize, t: &file::TableEntry) -> Result<TableSpec, SceneError> {
         let f = |s: &str| format!("tables[{i}].{s}");
         let level = self.pose(&f("pose"), &t.pose)?;
-        let size_m = [self.positive(&f("size_m[0]"), t.size_m[0])?, self.positive(&f("size_m[1]"), t.size_m[1])?];
-        let thickness_m = self.positive(&f("thickness_m"), t.thickness_m)?;
+        let size_m = [self.length(&f("size_m[0]"), t.size_m[0])?, self.length(&f("size_m[1]"), t.size_m[1])?];
+        let thickness_m = self.length(&f("thickness_m"), t.thickness_m)?;
         let slope = self.finite(&f("slope_deg"), t.slope_deg)?;
         if !(0.0..45.0).contains(&slope) {
             return Err(self.err(f("slope_deg"), format!("must be in [0, 45) degrees, got {slope}")));
@@ -458,8 +500,8 @@ impl Checker<'_> {
     fn region(&self, i: usize, r: &file::RegionEntry, tables: &[TableSpec]) -> Result<RegionSpec, SceneError> {
         let f = |s: &str| format!("regions[{i}].{s}");
         let table = tables.iter().position(|t| t.name == r.table).ok_or_else(|| self.err(f("table"), format!("no table named {:?}", r.table)))?;
-        let size = [self.positive(&f("size_xy_m[0]"), r.size_xy_m[0])?, self.positive(&f("size_xy_m[1]"), r.size_xy_m[1])?];
-        let c = [self.finite(&f("centre_xy_m[0]"), r.centre_xy_m[0])?, self.finite(&f("centre_xy_m[1]"), r.centre_xy_m[1])?];
+        let size = [self.length(&f("size_xy_m[0]"), r.size_xy_m[0])?, self.length(&f("size_xy_m[1]"), r.size_xy_m[1])?];
+        let c = [self.coordinate(&f("centre_xy_m[0]"), r.centre_xy_m[0])?, self.coordinate(&f("centre_xy_m[1]"), r.centre_xy_m[1])?];
         let t = &tables[table];
         for k in 0..2 {
             if (c[k].abs() + size[k] / 2.0) > t.size_m[k] / 2.0 + 1e-9 {
@@ -473,9 +515,9 @@ impl Checker<'_> {
         let f = |s: &str| format!("bins[{i}].{s}");
         let mut inner = [0.0; 3];
         for k in 0..3 {
-            inner[k] = self.positive(&f(&format!("inner_size_m[{k}]")), b.inner_size_m[k])?;
+            inner[k] = self.length(&f(&format!("inner_size_m[{k}]")), b.inner_size_m[k])?;
         }
-        let wall = self.positive(&f("wall_thickness_m"), b.wall_thickness_m)?;
+        let wall = self.length(&f("wall_thickness_m"), b.wall_thickness_m)?;
         if wall < 0.005 {
             return Err(self.err(f("wall_thickness_m"), format!("{wall} m is too thin: parts tunnel through walls under 5 mm at the usual time steps")));
         }
@@ -502,8 +544,8 @@ impl Checker<'_> {
         Ok(ConveyorSpec {
             name: c.name.clone(),
             world_from_belt,
-            length_m: self.positive(&f("length_m"), c.length_m)?,
-            width_m: self.positive(&f("width_m"), c.width_m)?,
+            length_m: self.length(&f("length_m"), c.length_m)?,
+            width_m: self.length(&f("width_m"), c.width_m)?,
             belt_speed_mps: speed,
             albedo: self.fraction(&f("albedo"), c.albedo)?,
             frame_albedo: self.fraction(&f("frame_albedo"), c.frame_albedo)?,
@@ -515,7 +557,7 @@ impl Checker<'_> {
         let f = |s: &str| format!("parts[{i}].{s}");
         let kind = self.kind(&f("kind"), &p.kind)?;
         let name = p.name.clone().unwrap_or_else(|| format!("part_{i:02}"));
-        let yaw = self.finite(&f("yaw_deg"), p.yaw_deg)?.to_radians();
+        let yaw = bounds::angle_deg(p.yaw_deg).map_err(|m| self.err(f("yaw_deg"), m))?.to_radians();
         let world_from_part = match (&p.pose, &p.on) {
             (Some(pose), None) => {
                 if p.region.is_some() || p.xy_m.is_some() {
@@ -526,7 +568,7 @@ impl Checker<'_> {
             (None, Some(on)) => {
                 let t = tables.iter().position(|t| &t.name == on).ok_or_else(|| self.err(f("on"), format!("no table named {on:?}")))?;
                 let mut xy = match &p.xy_m {
-                    Some(xy) => [self.finite(&f("xy_m[0]"), xy[0])?, self.finite(&f("xy_m[1]"), xy[1])?],
+                    Some(xy) => [self.coordinate(&f("xy_m[0]"), xy[0])?, self.coordinate(&f("xy_m[1]"), xy[1])?],
                     None => [0.0, 0.0],
                 };
                 if let Some(region) = &p.region {
@@ -566,9 +608,13 @@ impl Checker<'_> {
             bin,
             count: h.count,
             kinds,
-            drop_height_m: self.positive("heap.drop_height_m", h.drop_height_m)?,
-            layer_spacing_m: self.positive("heap.layer_spacing_m", h.layer_spacing_m)?,
-            settle_max_s: self.positive("heap.settle_max_s", h.settle_max_s)?,
+            drop_height_m: self.length("heap.drop_height_m", h.drop_height_m)?,
+            layer_spacing_m: self.length("heap.layer_spacing_m", h.layer_spacing_m)?,
+            // A heap settles until it rests or this time is up: bounded, or settling could hang.
+            settle_max_s: match self.positive("heap.settle_max_s", h.settle_max_s)? {
+                v if v > MAX_SETTLE_S => return Err(self.err("heap.settle_max_s", format!("must be at most {MAX_SETTLE_S} s, got {v}"))),
+                v => v,
+            },
             settle_speed_mps: self.positive("heap.settle_speed_mps", h.settle_speed_mps)?,
         })
     }
@@ -618,7 +664,7 @@ impl Checker<'_> {
         for (i, e) in l.lights.iter().enumerate() {
             let f = |s: &str| format!("lighting.lights[{i}].{s}");
             for k in 0..3 {
-                self.finite(&f(&format!("position[{k}]")), e.position[k])?;
+                self.coordinate(&f(&format!("position[{k}]")), e.position[k])?;
             }
             let intensity = self.finite(&f("intensity"), e.intensity)?;
             if intensity < 0.0 {
@@ -628,7 +674,7 @@ impl Checker<'_> {
                 None => LightKind::Point,
                 Some(s) => {
                     for k in 0..3 {
-                        self.finite(&f(&format!("spot.target[{k}]")), s.target[k])?;
+                        self.coordinate(&f(&format!("spot.target[{k}]")), s.target[k])?;
                     }
                     if (Vec3::from(s.target) - Vec3::from(e.position)).norm() < 1e-6 {
                         return Err(self.err(f("spot.target"), "must differ from the light's position"));

@@ -213,7 +213,7 @@ fn huge_finite_numbers_in_a_world_are_refused() {
         "an eighth of world.physics_hz",
     );
     check(
-        &world_error(&format!("{MINIMAL}\n[[bins]]\nname = \"b\"\npose = {{ xyz = [0, 0, 0] }}\ninner_size_m = [0.3, 0.3, 0.2]\n[heap]\nbin = \"b\"\ncount = 3\nkinds = [\"cube\"]\nsettle_max_s = 1e12\n")),
+        &world_error(&format!("{MINIMAL}\n[[bins]]\nname = \"b\"\npose = {{ xyz = [0, 0, 0] }}\ninner_size_m = [0.3, 0.3, 0.2]\n[heap]\nbin = \"b\"\ncount = 3\nkinds = [\"cube\"]\nsettle_max_s = 1e4\n")),
         WORLD,
         "heap.settle_max_s",
         "at most 600 s",

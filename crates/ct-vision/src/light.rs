@@ -82,16 +82,27 @@ const MAX_DISC_ASPECT: f64 = 1.25;
 /// Range of a disc's area over its bounding ellipse's, `π·w·h/4` (1 for an ideal disc; the
 /// pixel grid and a shadowed rim move it a little).
 const DISC_FILL: std::ops::RangeInclusive<f64> = 0.85..=1.12;
+/// Most the outline's distance from the centre may vary over its mean (plus 2 px for the
+/// pixel grid).
+const MAX_RADIUS_SPREAD: f64 = 0.12;
 
 /// `Ok` when `blob` is round: a calibration sphere, not a part or a reflection.
 fn check_disc(blob: &crate::segment::Blob) -> Result<()> {
     let (w, h) = (blob.bbox.width() as f64, blob.bbox.height() as f64);
     let aspect = w.max(h) / w.min(h).max(1.0);
     let fill = blob.area_px as f64 / (std::f64::consts::PI * w * h / 4.0);
+    // A disc's outline keeps its distance from the centre; a rounded square's swings by a
+    // fifth between its sides and its corners.
+    let [cx, cy] = blob.centroid_px;
+    let radii: Vec<f64> = blob.boundary.iter().map(|&[x, y]| (f64::from(x) - cx).hypot(f64::from(y) - cy)).collect();
+    let mean = radii.iter().sum::<f64>() / radii.len().max(1) as f64;
+    let spread = radii.iter().copied().fold(f64::NEG_INFINITY, f64::max) - radii.iter().copied().fold(f64::INFINITY, f64::min);
     let why = if aspect > MAX_DISC_ASPECT {
         Some(format!("{aspect:.2} times as long as wide, at most {MAX_DISC_ASPECT}"))
     } else if !DISC_FILL.contains(&fill) {
         Some(format!("it fills {:.0} % of its bounding ellipse, a disc {:.0}-{:.0} %", fill * 100.0, DISC_FILL.start() * 100.0, DISC_FILL.end() * 100.0))
+    } else if spread > MAX_RADIUS_SPREAD * mean + 2.0 {
+        Some(format!("its outline lies {:.1}-{:.1} px from its centre, a disc's within {:.0} % + 2 px", mean - spread / 2.0, mean + spread / 2.0, MAX_RADIUS_SPREAD * 100.0))
     } else {
         None
     };

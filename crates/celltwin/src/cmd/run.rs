@@ -173,6 +173,8 @@ impl BatchPlan {
         };
         // Everything that can be wrong with the options is found now, not after preparing.
         ct_episode::check_options(&spec, &options).with_context(|| origin.clone())?;
+        // A world that cannot be built (a robot inside a bin) fails in milliseconds here.
+        ct_physics::SimWorld::build(Arc::new(spec.clone()), seed).with_context(|| format!("{origin}: cannot build the world"))?;
         if let Some(url) = &args.connect {
             ct_recorder::check_viewer(url, ct_recorder::VIEWER_TIMEOUT)?;
         }

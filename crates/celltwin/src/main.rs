@@ -44,6 +44,8 @@ enum Command {
     Vision(cmd::vision::VisionArgs),
     /// Compare a candidate batch with its baseline on the same seeds; exit 1 if it regressed.
     Compare(cmd::compare::CompareArgs),
+    /// Write a dataset for learning-based peers: the BOP format of a cell's sensor, with ground truth.
+    Export(cmd::export::ExportArgs),
 }
 
 fn main() -> ExitCode {
@@ -57,6 +59,7 @@ fn main() -> ExitCode {
         Command::Experiment(args) => cmd::experiment::run(&args),
         Command::Vision(args) => cmd::vision::run(&args),
         Command::Pipeline(args) => cmd::pipeline::run(&args),
+        Command::Export(args) => cmd::export::run(&args),
         // The one command whose success has two statuses: 0 (no regression) and 1.
         Command::Compare(args) => match cmd::compare::run(&args) {
             Ok(status) => return status,

@@ -36,6 +36,7 @@ pub mod cell;
 mod clock;
 pub mod conditions;
 pub mod contacts;
+pub mod dataset;
 pub mod drive;
 mod error;
 pub mod kr16;

@@ -71,6 +71,7 @@ mod spawner;
 mod suction;
 #[cfg(test)]
 mod test_worlds;
+mod tolerance;
 mod world;
 
 pub use clearance::{BodyFilter, Clearance, LinkFilter, ShapeClearance};

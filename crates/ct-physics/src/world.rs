@@ -202,7 +202,7 @@ impl SimWorld {
 
     fn assets(&mut self, kind: PartKind) -> Result<&PartAssets, PhysicsError> {
         if !self.part_assets.contains_key(&kind) {
-            let model = kind.model();
+            let model = crate::tolerance::toleranced(kind.model(), self.spec.part_scale, self.spec.part_albedo_scale);
             let shapes = part_shapes(&model).map_err(|message| PhysicsError::Shape { body: kind.to_string(), message })?;
             let volume: f32 = shapes.iter().map(|(_, s)| s.mass_properties(1.0).mass()).sum();
             let visuals = Arc::new(vec![Visual { body_from_shape: Iso3::identity(), shape: ct_types::Shape::Mesh(Arc::new(model.mesh.clone())), material: model.material }]);

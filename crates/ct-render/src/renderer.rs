@@ -192,6 +192,19 @@ impl Renderer {
         Ok(())
     }
 
+    /// Depth along `+z` and instance ids of a view of `snapshot`, without shading, normals or
+    /// shadows: the cheapest pass, for silhouettes (render a snapshot holding one body to get
+    /// its full silhouette, occluders left out) and occlusion tests.
+    pub fn render_geometry(&mut self, snapshot: &SceneSnapshot, camera: &Camera) -> Result<(ct_types::DepthImage, Image<u32>), RenderError> {
+        self.options.validate()?;
+        let scene = self.cache.prepare(snapshot)?;
+        let plan = plan_cached(&mut self.plans, "view", &camera.intrinsics)?;
+        let keep = Keep { normal: false, material: false };
+        let g = view::draw(&scene, &plan, camera, self.options.raster(), None, keep, &mut self.scratch, GBuffer::empty());
+        let (w, h) = (g.width, g.height);
+        Ok((view::image_of(w, h, g.depth), view::image_of(w, h, g.instance)))
+    }
+
     fn view(&mut self, snapshot: &SceneSnapshot, camera: &Camera, projector: Option<&PatternProjector>, recycle: GBuffer) -> Result<View, RenderError> {
         self.options.validate()?;
         validate_lighting(&snapshot.lighting)?;

@@ -141,6 +141,15 @@ pub struct StereoConfig {
     /// Sensor noise.
     #[serde(default)]
     pub noise: CameraNoise,
+    /// The right camera's residual rotation after rectification (roll, pitch, yaw about the
+    /// left camera's axes), degrees: zero for a perfectly rectified pair, which is what the
+    /// vision stack assumes. Perturbed conditions set it; world files may too.
+    #[serde(default, skip_serializing_if = "is_zero3")]
+    pub rectification_error_rpy_deg: [f64; 3],
+}
+
+fn is_zero3(v: &[f64; 3]) -> bool {
+    *v == [0.0; 3]
 }
 
 impl StereoConfig {
@@ -154,9 +163,10 @@ impl StereoConfig {
         StereoCalibration { intrinsics: self.intrinsics(), baseline_m: self.baseline_m }
     }
 
-    /// `left_from_right`.
+    /// `left_from_right`: the right camera `baseline_m` along `+x`, turned by the
+    /// rectification error if there is one.
     pub fn left_from_right(&self) -> Iso3 {
-        Iso3::translation(self.baseline_m, 0.0, 0.0)
+        iso_from_xyz_rpy([self.baseline_m, 0.0, 0.0], self.rectification_error_rpy_deg.map(f64::to_radians))
     }
 }
 
@@ -170,6 +180,7 @@ impl Default for StereoConfig {
             baseline_m: d_bb2_baseline(),
             exposure: d_exposure(),
             noise: CameraNoise::default(),
+            rectification_error_rpy_deg: [0.0; 3],
         }
     }
 }

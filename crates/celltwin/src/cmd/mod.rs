@@ -2,6 +2,7 @@
 
 pub mod compare;
 pub mod experiment;
+pub mod export;
 pub mod inspect;
 pub mod pipeline;
 pub mod merge;

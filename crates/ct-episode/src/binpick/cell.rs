@@ -210,4 +210,10 @@ impl crate::conditions::UnderConditions for BinCell {
     fn parts_mut(&mut self) -> (&mut Arc<WorldSpec>, &mut SensorConfig, &mut Iso3) {
         (&mut self.world, &mut self.sensor, &mut self.base_from_camera)
     }
+
+    fn believe_intrinsics(&mut self, error: &crate::conditions::IntrinsicsError) -> Result<(), String> {
+        self.intrinsics = error.believed(&self.intrinsics);
+        self.models.intrinsics = error.believed(&self.models.intrinsics);
+        Ok(())
+    }
 }

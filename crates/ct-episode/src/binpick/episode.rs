@@ -61,18 +61,25 @@ pub fn run_episode(cell: &BinCell, config: &BinEpisodeConfig, index: usize, seed
     record
 }
 
-/// The episode body; `Err` is a set-up failure (the record says `error`).
-fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn Observer, record: &mut EpisodeRecord, detail: &mut BinDetail) -> Result<(), String> {
-    let mut clock = Lap::start();
-    let mut spec = (*cell.world).clone();
-    if let (Some(n), Some(h)) = (config.parts, spec.heap.as_mut()) {
+/// The scene an episode of `world` seeded `seed` starts from: its heap (of `parts` parts, or
+/// the world's count) dropped and settled. Shared with dataset export ([`crate::dataset`]).
+pub(crate) fn settled_heap(world: &ct_scene::WorldSpec, parts: Option<usize>, seed: u64) -> Result<SimWorld, String> {
+    let mut spec = world.clone();
+    if let (Some(n), Some(h)) = (parts, spec.heap.as_mut()) {
         h.count = n;
     }
-    let mut world = SimWorld::build(Arc::new(spec), seed).map_err(|e| e.to_string())?;
-    let settle = world.settle();
+    let mut sim = SimWorld::build(Arc::new(spec), seed).map_err(|e| e.to_string())?;
+    let settle = sim.settle();
     if let Some(id) = settle.diverged {
         return Err(format!("the heap diverged while settling (body {id:?})"));
     }
+    Ok(sim)
+}
+
+/// The episode body; `Err` is a set-up failure (the record says `error`).
+fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn Observer, record: &mut EpisodeRecord, detail: &mut BinDetail) -> Result<(), String> {
+    let mut clock = Lap::start();
+    let world = settled_heap(&cell.world, config.parts, seed)?;
     let model = world.robot(&cell.robot).map_err(|e| e.to_string())?.model.clone();
     let tcp = model.link_index(TCP_LINK).ok_or("no tcp link")?;
     detail.parts_at_start = parts_in(&world, &cell.bin, 0.05).len();

@@ -6,9 +6,13 @@
 //! tilted, the camera moved along its axis (re-measured: the cell's camera estimate moves
 //! with it, so this tests recognition at another scale, not calibration), an error in the
 //! cell's hand–eye estimate, joint encoder offsets (the joints sit off what the controller
-//! believes), surface albedo, sensor noise, belt speed. The cell is never told: its
-//! calibration and training stay the installed ones. Each record carries the set's name and
-//! every value drawn ([`Drawn`]).
+//! believes), surface albedo, sensor noise, belt speed, part-size and part-albedo tolerances
+//! (every part of the episode made larger or smaller and lighter or darker), the right
+//! stereo camera's residual rotation after rectification. The cell is never told: its
+//! calibration and training stay the installed ones. One condition is an error in what the
+//! cell was told rather than in the world: the intrinsics error (focal length and principal
+//! point of the calibration perception is given differ from the true camera's). Each record
+//! carries the set's name and every value drawn ([`Drawn`]).
 //!
 //! Named sets: `nominal` (nothing changes), `paper-table-3` (the KR16 paper's test plan:
 //! 3 days × 3 times of day, and either the table sloped 10–25° or the camera 10–40 % closer,
@@ -78,6 +82,20 @@ pub struct ConditionSet {
     pub noise_scale: Range,
     /// Factor on the belt speed (Meka cell).
     pub belt_speed_scale: Range,
+    /// Factor on every part's size about its origin (a manufacturing tolerance; mass scales
+    /// with volume).
+    pub part_scale: Range,
+    /// Factor on every part's albedo.
+    pub part_albedo_scale: Range,
+    /// Relative error of the focal length (fx and fy alike) in the calibration perception is
+    /// given, drawn in ±this.
+    pub focal_error: f64,
+    /// Error of each coordinate of the principal point in that calibration, pixels, drawn in
+    /// ±this.
+    pub principal_point_error_px: f64,
+    /// Stereo pair (KR16): the right camera's residual rotation after rectification, each
+    /// axis drawn in ±this, degrees; perception assumes a perfectly rectified pair.
+    pub rectification_error_deg: f64,
 }
 
 impl Default for ConditionSet {
@@ -96,6 +114,11 @@ impl Default for ConditionSet {
             albedo_scale: [1.0, 1.0],
             noise_scale: [1.0, 1.0],
             belt_speed_scale: [1.0, 1.0],
+            part_scale: [1.0, 1.0],
+            part_albedo_scale: [1.0, 1.0],
+            focal_error: 0.0,
+            principal_point_error_px: 0.0,
+            rectification_error_deg: 0.0,
         }
     }
 }
@@ -128,6 +151,11 @@ impl ConditionSet {
                 albedo_scale: [0.85, 1.15],
                 noise_scale: [1.0, 2.0],
                 belt_speed_scale: [0.9, 1.1],
+                part_scale: [0.99, 1.01],
+                part_albedo_scale: [0.9, 1.1],
+                focal_error: 0.005,
+                principal_point_error_px: 2.0,
+                rectification_error_deg: 0.03,
                 ..Self::default()
             }),
             _ => None,
@@ -171,11 +199,16 @@ impl ConditionSet {
         range("albedo_scale", self.albedo_scale, 0.0, 2.0)?;
         range("noise_scale", self.noise_scale, 0.0, 20.0)?;
         range("belt_speed_scale", self.belt_speed_scale, 0.0, 3.0)?;
+        range("part_scale", self.part_scale, 0.5, 2.0)?;
+        range("part_albedo_scale", self.part_albedo_scale, 0.0, 2.0)?;
         let scalar = |field: &str, v: f64, hi: f64| if v.is_finite() && (0.0..=hi).contains(&v) { Ok(()) } else { Err((field.to_string(), format!("{v}: in [0, {hi}]"))) };
         scalar("slope_or_scale", self.slope_or_scale, 1.0)?;
         scalar("hand_eye_error_m", self.hand_eye_error_m, 0.05)?;
         scalar("hand_eye_error_deg", self.hand_eye_error_deg, 5.0)?;
-        scalar("joint_offset_deg", self.joint_offset_deg, 5.0)
+        scalar("joint_offset_deg", self.joint_offset_deg, 5.0)?;
+        scalar("focal_error", self.focal_error, 0.2)?;
+        scalar("principal_point_error_px", self.principal_point_error_px, 50.0)?;
+        scalar("rectification_error_deg", self.rectification_error_deg, 2.0)
     }
 
     /// Whether nothing changes.
@@ -217,7 +250,35 @@ impl ConditionSet {
         let hand_eye_deg = normal(self.hand_eye_error_deg);
         let mut rng = stream_rng(episode_seed, "conditions/joints");
         let joint_offsets_deg: Vec<f64> = (0..16).map(|_| if self.joint_offset_deg > 0.0 { rng.random_range(-self.joint_offset_deg..=self.joint_offset_deg) } else { 0.0 }).collect();
-        Drawn { set: self.name.clone(), day, time, light_scale, ambient_scale, slope_deg: slope, camera_closer: closer, hand_eye_m, hand_eye_deg, joint_offsets_deg, albedo_scale, noise_scale, belt_speed_scale }
+        // Streams of their own, so the draws above stay what they were before these existed.
+        let mut rng = stream_rng(episode_seed, "conditions/tolerances");
+        let mut u = |r: Range| if r[0] == r[1] { r[0] } else { rng.random_range(r[0]..=r[1]) };
+        let part_scale = u(self.part_scale);
+        let part_albedo_scale = u(self.part_albedo_scale);
+        let mut rng = stream_rng(episode_seed, "conditions/intrinsics");
+        let mut pm = |h: f64| if h > 0.0 { rng.random_range(-h..=h) } else { 0.0 };
+        let focal_error = pm(self.focal_error);
+        let principal_point_px = [pm(self.principal_point_error_px), pm(self.principal_point_error_px)];
+        let rectification_deg = [0; 3].map(|_| pm(self.rectification_error_deg));
+        Drawn {
+            set: self.name.clone(),
+            day,
+            time,
+            light_scale,
+            ambient_scale,
+            slope_deg: slope,
+            camera_closer: closer,
+            hand_eye_m,
+            hand_eye_deg,
+            joint_offsets_deg,
+            albedo_scale,
+            noise_scale,
+            belt_speed_scale,
+            part_scale,
+            part_albedo_scale,
+            intrinsics: IntrinsicsError { focal: focal_error, principal_point_px },
+            rectification_deg,
+        }
     }
 }
 
@@ -230,6 +291,8 @@ pub(crate) trait UnderConditions: Clone {
     fn pipeline_name(&self) -> &str;
     /// The world, the sensor and the estimated camera pose in the robot base frame.
     fn parts_mut(&mut self) -> (&mut Arc<WorldSpec>, &mut SensorConfig, &mut Iso3);
+    /// Gives perception the intrinsics it believes under `error` (the true camera unchanged).
+    fn believe_intrinsics(&mut self, error: &IntrinsicsError) -> Result<(), String>;
 }
 
 /// Runs episode `index` of `cell` under a draw from `set`: `run` gets the cell as it is in
@@ -244,28 +307,37 @@ pub(crate) fn run_under<C: UnderConditions>(cell: &C, set: &ConditionSet, index:
         let (world, sensor, estimate) = copy.parts_mut();
         match drawn.apply(cell.cell_kind(), world, sensor, estimate, seed) {
             Ok(p) => {
+                let name = p.world.name.clone();
                 *world = p.world;
                 *sensor = p.sensor;
                 *estimate = p.base_from_camera;
-                let mut r = run(&copy);
-                r.conditions = p.applied.to_map();
-                r
+                match copy.believe_intrinsics(&p.applied.intrinsics) {
+                    Ok(()) => {
+                        let mut r = run(&copy);
+                        r.conditions = p.applied.to_map();
+                        r
+                    }
+                    Err(e) => failed(cell.cell_kind(), index, seed, &name, &set.name, &e),
+                }
             }
-            Err(e) => {
-                let detail = match cell.cell_kind() {
-                    CellKind::Kr16Stereo => EpisodeDetail::Pick(Default::default()),
-                    CellKind::BinPicking => EpisodeDetail::Bin(Default::default()),
-                    CellKind::MekaConveyor => EpisodeDetail::Tracking(Default::default()),
-                };
-                let mut r = EpisodeRecord::new(index, seed, &world.name, cell.cell_kind(), detail);
-                r.finish(Outcome::Error, Some(format!("conditions {:?}: {e}", set.name)));
-                r
-            }
+            Err(e) => failed(cell.cell_kind(), index, seed, &world.name, &set.name, &e),
         }
     };
     record.pipeline = cell.pipeline_name().to_string();
     record.condition_set = set.name.clone();
     record
+}
+
+/// The record of an episode whose conditions could not be applied.
+fn failed(kind: CellKind, index: usize, seed: u64, world: &str, set: &str, e: &str) -> EpisodeRecord {
+    let detail = match kind {
+        CellKind::Kr16Stereo => EpisodeDetail::Pick(Default::default()),
+        CellKind::BinPicking => EpisodeDetail::Bin(Default::default()),
+        CellKind::MekaConveyor => EpisodeDetail::Tracking(Default::default()),
+    };
+    let mut r = EpisodeRecord::new(index, seed, world, kind, detail);
+    r.finish(Outcome::Error, Some(format!("conditions {set:?}: {e}")));
+    r
 }
 
 /// The conditions one episode drew.
@@ -297,6 +369,41 @@ pub struct Drawn {
     pub noise_scale: f64,
     /// Factor on belt speed.
     pub belt_speed_scale: f64,
+    /// Factor on part size.
+    pub part_scale: f64,
+    /// Factor on part albedo.
+    pub part_albedo_scale: f64,
+    /// The error of the calibration perception is given.
+    pub intrinsics: IntrinsicsError,
+    /// The right stereo camera's rotation after rectification (roll, pitch, yaw), degrees.
+    pub rectification_deg: [f64; 3],
+}
+
+/// An error in the intrinsics perception is given: the calibrated focal length is
+/// `(1 + focal)` times the true one, the principal point `principal_point_px` off.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IntrinsicsError {
+    /// Relative focal length error.
+    pub focal: f64,
+    /// Principal point error (x, y), pixels.
+    pub principal_point_px: [f64; 2],
+}
+
+impl IntrinsicsError {
+    /// Whether there is none.
+    pub fn is_none(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// The intrinsics `k` as they are believed with this error.
+    pub fn believed(&self, k: &ct_types::CameraIntrinsics) -> ct_types::CameraIntrinsics {
+        let mut b = *k;
+        b.fx *= 1.0 + self.focal;
+        b.fy *= 1.0 + self.focal;
+        b.cx += self.principal_point_px[0];
+        b.cy += self.principal_point_px[1];
+        b
+    }
 }
 
 impl Drawn {
@@ -315,6 +422,12 @@ impl Drawn {
         put("albedo_scale", self.albedo_scale, 1.0);
         put("noise_scale", self.noise_scale, 1.0);
         put("belt_speed_scale", self.belt_speed_scale, 1.0);
+        put("part_scale", self.part_scale, 1.0);
+        put("part_albedo_scale", self.part_albedo_scale, 1.0);
+        put("focal_error", self.intrinsics.focal, 0.0);
+        put("principal_point_error_x_px", self.intrinsics.principal_point_px[0], 0.0);
+        put("principal_point_error_y_px", self.intrinsics.principal_point_px[1], 0.0);
+        put("rectification_error_deg", self.rectification_deg.iter().map(|v| v * v).sum::<f64>().sqrt(), 0.0);
         put("hand_eye_error_m", self.hand_eye_m.iter().map(|v| v * v).sum::<f64>().sqrt(), 0.0);
         put("hand_eye_error_deg", self.hand_eye_deg.iter().map(|v| v * v).sum::<f64>().sqrt(), 0.0);
         put("joint_offset_max_deg", self.joint_offsets_deg.iter().fold(0.0f64, |a, v| a.max(v.abs())), 0.0);
@@ -360,6 +473,13 @@ mod tests {
         assert!(draws.iter().all(|d| (d.slope_deg == 0.0) != (d.camera_closer == 0.0)));
         assert!(draws.iter().any(|d| d.slope_deg > 0.0) && draws.iter().any(|d| d.camera_closer > 0.0));
         assert!(draws.iter().all(|d| d.day.is_some() && d.time.is_some()));
+    }
+
+    #[test]
+    fn the_shop_floor_file_is_the_named_set() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../conditions/shop-floor.toml");
+        let text = std::fs::read_to_string(path).expect("conditions/shop-floor.toml");
+        assert_eq!(ConditionSet::parse(path, &text).expect("parses"), ConditionSet::named("shop-floor").expect("set"));
     }
 
     #[test]

@@ -96,6 +96,8 @@ pub struct Kr16Cell {
     pub pipeline_name: String,
     /// The conditions episodes are drawn under (nominal unless a batch says otherwise).
     pub conditions: crate::conditions::ConditionSet,
+    /// The error of the intrinsics perception is given in this episode (none as installed).
+    pub intrinsics_error: crate::conditions::IntrinsicsError,
 }
 
 /// The classifier a KR16 pipeline trains.
@@ -210,6 +212,7 @@ impl Kr16Cell {
             pipeline: pipeline.clone(),
             pipeline_name: name.to_string(),
             conditions: crate::conditions::ConditionSet::default(),
+            intrinsics_error: crate::conditions::IntrinsicsError::default(),
         })
     }
 
@@ -459,5 +462,10 @@ impl crate::conditions::UnderConditions for Kr16Cell {
 
     fn parts_mut(&mut self) -> (&mut Arc<WorldSpec>, &mut SensorConfig, &mut Iso3) {
         (&mut self.world, &mut self.sensor, &mut self.base_from_camera)
+    }
+
+    fn believe_intrinsics(&mut self, error: &crate::conditions::IntrinsicsError) -> Result<(), String> {
+        self.intrinsics_error = *error;
+        Ok(())
     }
 }

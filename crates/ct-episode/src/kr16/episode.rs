@@ -18,7 +18,8 @@ use super::grasp::{GRASP_ABOVE_SUPPORT_M, GRASP_BELOW_TOP_M, min_width, top_down
 use crate::clock::Lap;
 use crate::drive::Drive;
 use crate::observer::{Observer, Overlay2D};
-use crate::placement::{PartSet, place};
+use crate::placement::{PartSet, Placement, place};
+use ct_scene::WorldSpec;
 use crate::record::{CellKind, EpisodeDetail, EpisodeRecord, Outcome, PickDetail};
 
 /// What an episode does.
@@ -62,6 +63,24 @@ struct Truth {
     start: Vec<Iso3>,
 }
 
+/// The scene an episode of `world` seeded `seed` looks at: the world without its own parts,
+/// `parts` laid out from `seed`, the arm `robot` commanded to `home` and 0.25 s stepped.
+/// Returns the world, the placements and the parts' ids and kinds in placement order. Shared
+/// with dataset export ([`crate::dataset`]), so an export's frame `k` is episode `k`'s scene.
+pub(crate) fn lay_out(world: &WorldSpec, robot: &str, home: &[f64], parts: PartSet, seed: u64) -> Result<(SimWorld, Vec<Placement>, Vec<(InstanceId, PartKind)>), String> {
+    let spec = std::sync::Arc::new(empty_world(world));
+    let mut sim = SimWorld::build(spec, seed).map_err(|e| e.to_string())?;
+    let placements = place(world, parts, seed)?;
+    let mut ids = Vec::with_capacity(placements.len());
+    for (k, p) in placements.iter().enumerate() {
+        let id = sim.add_part(p.kind, &p.world_from_part, &format!("{}_{k}", p.kind.short_name())).map_err(|e| e.to_string())?;
+        ids.push((id, p.kind));
+    }
+    sim.command_positions(robot, home).map_err(|e| e.to_string())?;
+    sim.step_for(0.25);
+    Ok((sim, placements, ids))
+}
+
 /// Ends the episode early with `outcome`.
 fn stop(record: &mut EpisodeRecord, world: &SimWorld, outcome: Outcome, reason: String) -> Result<(), String> {
     record.finish(outcome, Some(reason));
@@ -72,20 +91,13 @@ fn stop(record: &mut EpisodeRecord, world: &SimWorld, outcome: Outcome, reason: 
 /// The episode body; `Err` is a set-up failure (the record says `error`).
 fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dyn Observer, record: &mut EpisodeRecord, detail: &mut PickDetail) -> Result<(), String> {
     let mut clock = Lap::start();
-    let spec = std::sync::Arc::new(empty_world(&cell.world));
-    let mut world = SimWorld::build(spec.clone(), seed).map_err(|e| e.to_string())?;
     let robot = cell.robot.clone();
+    // Lay out the parts and choose the task.
+    let (mut world, placements, ids) = lay_out(&cell.world, &robot, &cell.home, config.parts, seed)?;
     let model = world.robot(&robot).map_err(|e| e.to_string())?.model.clone();
     let tcp_link = model.link_index(TCP_LINK).ok_or("no tcp link")?;
     let chain = cell.ik.chain().clone();
-
-    // Lay out the parts and choose the task.
-    let placements = place(&cell.world, config.parts, seed)?;
-    let mut truth = Truth { ids: Vec::new(), start: Vec::new() };
-    for (k, p) in placements.iter().enumerate() {
-        let id = world.add_part(p.kind, &p.world_from_part, &format!("{}_{k}", p.kind.short_name())).map_err(|e| e.to_string())?;
-        truth.ids.push((id, p.kind));
-    }
+    let mut truth = Truth { ids, start: Vec::new() };
     let mut rng = stream_rng(seed, "task");
     let target_kind = match config.target {
         Some(k) => k,
@@ -94,8 +106,6 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     detail.target = target_kind.name().to_string();
     record.task = format!("pick {}", target_kind.name());
     let target_id = truth.ids.iter().find(|(_, k)| *k == target_kind).map(|(id, _)| *id).ok_or_else(|| format!("{target_kind} is not among the laid-out parts"))?;
-    world.command_positions(&robot, &cell.home).map_err(|e| e.to_string())?;
-    world.step_for(0.25);
     truth.start = truth.ids.iter().map(|(id, _)| world.parts().into_iter().find(|p| p.0 == *id).map(|p| p.2).unwrap_or_default()).collect();
     observer.time(world.time_s());
     observer.scene(&world.snapshot());
@@ -104,7 +114,9 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
 
     // Look.
     let mut renderer = Renderer::new();
-    let (frame, pair) = render_pair(&mut renderer, &world, &cell.sensor, seed, 0).map_err(|e| e.to_string())?;
+    let (frame, mut pair) = render_pair(&mut renderer, &world, &cell.sensor, seed, 0).map_err(|e| e.to_string())?;
+    // Perception works with the calibration it was given, which may be off the true camera.
+    pair.calibration.intrinsics = cell.intrinsics_error.believed(&pair.calibration.intrinsics);
     record.wall_profile.render_s = clock.lap();
     let (disparity, observations) = describe_pair(&pair.left, &pair.right, &pair.calibration, &cell.light, &cell.pair_config).map_err(|e| format!("recognition: {e}"))?;
     record.set_metric("objects_seen", observations.len() as f64);

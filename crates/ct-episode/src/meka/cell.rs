@@ -369,4 +369,13 @@ impl crate::conditions::UnderConditions for MekaCell {
     fn parts_mut(&mut self) -> (&mut Arc<WorldSpec>, &mut SensorConfig, &mut Iso3) {
         (&mut self.world, &mut self.sensor, &mut self.base_from_camera)
     }
+
+    fn believe_intrinsics(&mut self, error: &crate::conditions::IntrinsicsError) -> Result<(), String> {
+        if error.is_none() {
+            return Ok(());
+        }
+        self.calibration.intrinsics = error.believed(&self.calibration.intrinsics);
+        self.pipeline = TofPipeline::new(&self.calibration, self.pipeline.config(), Some(&self.classifier)).map_err(|e| format!("the ToF pipeline with the believed intrinsics: {e}"))?;
+        Ok(())
+    }
 }

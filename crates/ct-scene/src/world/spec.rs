@@ -229,6 +229,11 @@ pub struct WorldSpec {
     pub lighting: Lighting,
     /// Sensors.
     pub sensors: Vec<SensorConfig>,
+    /// Factor on every part's size about its origin (1 in a world file): the part-size
+    /// tolerance perturbed conditions draw (`ct_episode::conditions`). Mass scales with volume.
+    pub part_scale: f64,
+    /// Factor on every part's albedo (1 in a world file), as `part_scale`.
+    pub part_albedo_scale: f64,
 }
 
 impl WorldSpec {
@@ -376,6 +381,8 @@ impl Checker<'_> {
             spawner,
             lighting,
             sensors,
+            part_scale: 1.0,
+            part_albedo_scale: 1.0,
         })
     }
 

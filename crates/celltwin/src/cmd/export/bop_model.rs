@@ -1,0 +1,159 @@
+//! The object models of a BOP export: each catalog part's visual mesh (the one the renderer
+//! draws) as an ASCII PLY in millimetres with angle-weighted vertex normals, its origin moved
+//! to the centre of its bounding box as the BOP format asks, and `models_info.json`.
+
+use std::fmt::Write as _;
+
+use ct_types::{Iso3, PartKind, TriMesh};
+
+/// One object of the dataset.
+#[derive(Clone, Debug)]
+pub struct BopModel {
+    /// Which part.
+    pub kind: PartKind,
+    /// BOP object id: the part's place in the catalog (`PartKind::ALL`) plus one, the same in
+    /// every cell's export.
+    pub obj_id: u32,
+    /// The model frame in the part's body frame: a translation to its bounding box's centre.
+    pub body_from_model: Iso3,
+    /// Vertices in the model frame, millimetres.
+    pub vertices_mm: Vec<[f64; 3]>,
+    /// Triangles (counter-clockwise seen from outside).
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// The BOP object id of `kind`.
+pub fn obj_id(kind: PartKind) -> u32 {
+    PartKind::ALL.iter().position(|k| *k == kind).map_or(0, |i| i as u32 + 1)
+}
+
+impl BopModel {
+    /// The model of `kind` from its catalog mesh.
+    pub fn of(kind: PartKind) -> Self {
+        let mesh: TriMesh = kind.model().mesh;
+        let b = mesh.aabb();
+        let c = [(b.min[0] + b.max[0]) / 2.0, (b.min[1] + b.max[1]) / 2.0, (b.min[2] + b.max[2]) / 2.0];
+        let vertices_mm = mesh.positions.iter().map(|p| [0, 1, 2].map(|i| (f64::from(p[i]) - c[i]) * 1000.0)).collect();
+        Self { kind, obj_id: obj_id(kind), body_from_model: Iso3::translation(c[0], c[1], c[2]), vertices_mm, triangles: mesh.triangles }
+    }
+
+    /// Largest distance between two vertices, millimetres.
+    pub fn diameter_mm(&self) -> f64 {
+        let v = &self.vertices_mm;
+        let mut d2 = 0.0f64;
+        for (i, a) in v.iter().enumerate() {
+            for b in &v[i + 1..] {
+                d2 = d2.max((0..3).map(|k| (a[k] - b[k]).powi(2)).sum());
+            }
+        }
+        d2.sqrt()
+    }
+
+    /// Angle-weighted vertex normals (unit; zero for a vertex of no triangle).
+    fn normals(&self) -> Vec<[f64; 3]> {
+        let v = &self.vertices_mm;
+        let mut n = vec![[0.0f64; 3]; v.len()];
+        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let cross = |a: [f64; 3], b: [f64; 3]| [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+        let unit = |a: [f64; 3]| {
+            let l = dot(a, a).sqrt();
+            if l > 0.0 { a.map(|x| x / l) } else { [0.0; 3] }
+        };
+        for t in &self.triangles {
+            let p = t.map(|i| v[i as usize]);
+            let face = unit(cross(sub(p[1], p[0]), sub(p[2], p[0])));
+            for k in 0..3 {
+                let (a, b) = (unit(sub(p[(k + 1) % 3], p[k])), unit(sub(p[(k + 2) % 3], p[k])));
+                let angle = dot(a, b).clamp(-1.0, 1.0).acos();
+                for (acc, f) in n[t[k] as usize].iter_mut().zip(face) {
+                    *acc += angle * f;
+                }
+            }
+        }
+        n.into_iter().map(unit).collect()
+    }
+
+    /// The ASCII PLY file.
+    pub fn ply(&self) -> String {
+        let mut s = String::new();
+        let _ = write!(
+            s,
+            "ply\nformat ascii 1.0\ncomment celltwin part {}: millimetres, origin at the centre of its bounding box\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
+            self.kind.name(),
+            self.vertices_mm.len(),
+            self.triangles.len()
+        );
+        for (p, n) in self.vertices_mm.iter().zip(self.normals()) {
+            let _ = writeln!(s, "{:.4} {:.4} {:.4} {:.5} {:.5} {:.5}", p[0], p[1], p[2], n[0], n[1], n[2]);
+        }
+        for t in &self.triangles {
+            let _ = writeln!(s, "3 {} {} {}", t[0], t[1], t[2]);
+        }
+        s
+    }
+
+    /// Its `models_info.json` entry: diameter and 3D bounding box, millimetres.
+    pub fn info(&self) -> serde_json::Value {
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for p in &self.vertices_mm {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        let r = |x: f64| (x * 1e4).round() / 1e4;
+        serde_json::json!({
+            "diameter": r(self.diameter_mm()),
+            "min_x": r(lo[0]), "min_y": r(lo[1]), "min_z": r(lo[2]),
+            "size_x": r(hi[0] - lo[0]), "size_y": r(hi[1] - lo[1]), "size_z": r(hi[2] - lo[2]),
+        })
+    }
+}
+
+/// A JSON object keyed by integer ids in numeric order (`"0"`, `"1"`, … `"10"`), one entry
+/// per line, as the BOP files are: a map would order the keys as text.
+pub fn json_by_id(entries: &[(u64, serde_json::Value)]) -> String {
+    let mut s = String::from("{\n");
+    for (i, (id, v)) in entries.iter().enumerate() {
+        let _ = writeln!(s, "  \"{id}\": {}{}", serde_json::to_string(v).unwrap_or_else(|_| "null".into()), if i + 1 < entries.len() { "," } else { "" });
+    }
+    s.push_str("}\n");
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn models_are_centred_millimetres_with_outward_normals() {
+        for kind in [PartKind::Cube, PartKind::Cylinder, PartKind::PyramidalSquare] {
+            let m = BopModel::of(kind);
+            assert_eq!(PartKind::ALL[m.obj_id as usize - 1], kind);
+            let info = m.info();
+            for (min, size) in [("min_x", "size_x"), ("min_y", "size_y"), ("min_z", "size_z")] {
+                let (lo, sz) = (info[min].as_f64().expect("min"), info[size].as_f64().expect("size"));
+                assert!((lo + sz / 2.0).abs() < 1e-3, "{kind}: {min} {lo} size {sz}: not centred");
+                assert!(sz > 5.0 && sz < 300.0, "{kind}: {size} {sz} is not millimetres");
+            }
+            let d = info["diameter"].as_f64().expect("diameter");
+            let sizes: f64 = ["size_x", "size_y", "size_z"].iter().map(|k| info[*k].as_f64().expect("size").powi(2)).sum::<f64>().sqrt();
+            assert!(d <= sizes + 1e-3 && d >= sizes / 3f64.sqrt(), "{kind}: diameter {d}, box diagonal {sizes}");
+            // Normals point away from the centre for these convex-ish solids, on average.
+            let outward = m.vertices_mm.iter().zip(m.normals()).map(|(p, n)| p[0] * n[0] + p[1] * n[1] + p[2] * n[2]).filter(|d| *d > 0.0).count();
+            assert!(outward * 10 >= m.vertices_mm.len() * 9, "{kind}: {outward} of {} normals outward", m.vertices_mm.len());
+            let ply = m.ply();
+            assert!(ply.starts_with("ply\nformat ascii 1.0\n"));
+            assert_eq!(ply.lines().count(), 14 + m.vertices_mm.len() + m.triangles.len());
+        }
+    }
+
+    #[test]
+    fn ids_are_in_numeric_order() {
+        let s = json_by_id(&[(2, serde_json::json!(1)), (10, serde_json::json!([1, 2]))]);
+        assert_eq!(s, "{\n  \"2\": 1,\n  \"10\": [1,2]\n}\n");
+        let v: serde_json::Value = serde_json::from_str(&s).expect("json");
+        assert_eq!(v["10"][1], 2);
+    }
+}

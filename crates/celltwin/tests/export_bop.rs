@@ -136,13 +136,15 @@ struct Checked {
     instances: usize,
     visible_px: usize,
     depth_err_mm: Vec<f64>,
+    worst_beyond_px: f64,
+    min_iou: f64,
 }
 
 /// Reads back every file of the dataset at `root` and checks them against each other.
 /// `depth_tolerance_mm` is the largest |depth − model z| allowed at a visible pixel (away from
 /// the silhouette's edge) for all but 1 % of them.
 fn check_dataset(root: &Path, split: &str, frames: usize, depth_tolerance_mm: f64) -> Checked {
-    let mut out = Checked::default();
+    let mut out = Checked { min_iou: 1.0, ..Checked::default() };
     let scene = root.join(split).join("000000");
     let camera = json(&root.join("camera.json"));
     let (w, h) = (camera["width"].as_u64().expect("width") as usize, camera["height"].as_u64().expect("height") as usize);
@@ -227,7 +229,11 @@ fn check_dataset(root: &Path, split: &str, frames: usize, depth_tolerance_mm: f6
             assert_eq!(nums(&b["bbox_obj"]), bb(&full));
             assert_eq!(nums(&b["bbox_visib"]), bb(&vis));
             // The model projected with cam_K, R and t: inside bbox_obj, on the mask.
-            let cam_pts: Vec<[f64; 3]> = verts.iter().map(|p| to_camera(&r, &t, p)).collect();
+            // Under a part-size tolerance the part is the model scaled about the body origin,
+            // which sits `body_from_model_m` from the model's origin: the export records both.
+            let scale = meta["images"][im]["conditions"]["part_scale"].as_f64().unwrap_or(1.0);
+            let offset = meta["objects"].as_array().expect("objects").iter().find(|o| o["obj_id"].as_u64() == Some(obj)).map(|o| nums(&o["body_from_model_m"])).expect("object offset");
+            let cam_pts: Vec<[f64; 3]> = verts.iter().map(|p| to_camera(&r, &t, &[0, 1, 2].map(|i| scale * (p[i] + offset[i] * 1000.0) - offset[i] * 1000.0))).collect();
             let bo = nums(&b["bbox_obj"]);
             let (mut in_image, mut on_mask) = (0, 0);
             for p in &cam_pts {
@@ -237,7 +243,12 @@ fn check_dataset(root: &Path, split: &str, frames: usize, depth_tolerance_mm: f6
                     continue;
                 }
                 in_image += 1;
-                assert!(u >= bo[0] - 1.0 && u <= bo[0] + bo[2] && v >= bo[1] - 1.0 && v <= bo[1] + bo[3], "image {im} gt {j}: vertex at ({u:.1}, {v:.1}) outside bbox_obj {bo:?}");
+                // A pixel is the silhouette's when its centre is: a vertex at an acute corner
+                // can lie up to about two pixels beyond the last centre covered (measured:
+                // 1.85 px at most on a heap of star and cross prisms), a wrong pose or K by many.
+                let beyond = (bo[0] - u).max(u - (bo[0] + bo[2] - 1.0)).max(bo[1] - v).max(v - (bo[1] + bo[3] - 1.0));
+                assert!(beyond <= 2.0, "image {im} gt {j}: vertex at ({u:.1}, {v:.1}) outside bbox_obj {bo:?}");
+                out.worst_beyond_px = out.worst_beyond_px.max(beyond);
                 let (x, y) = (u.round() as i64, v.round() as i64);
                 let near = (-1..=1).any(|dy| (-1..=1).any(|dx| {
                     let (xx, yy) = (x + dx, y + dy);
@@ -251,7 +262,8 @@ fn check_dataset(root: &Path, split: &str, frames: usize, depth_tolerance_mm: f6
             let ours: Vec<bool> = z.iter().map(|v| *v > 0.0).collect();
             let inter = ours.iter().zip(&full).filter(|(a, b)| **a && **b).count();
             let union = ours.iter().zip(&full).filter(|(a, b)| **a || **b).count();
-            assert!(inter as f64 >= 0.95 * union as f64, "image {im} gt {j}: mask against the model's silhouette, IoU {inter}/{union}");
+            assert!(inter as f64 >= 0.99 * union as f64, "image {im} gt {j}: mask against the model's silhouette, IoU {inter}/{union}");
+            out.min_iou = out.min_iou.min(inter as f64 / union as f64);
             let interior = |i: usize| {
                 let (x, y) = (i % w, i / w);
                 x > 0 && y > 0 && x + 1 < w && y + 1 < h && [i - 1, i + 1, i - w, i + w].iter().all(|n| vis[*n] && ours[*n])
@@ -283,7 +295,17 @@ fn check_dataset(root: &Path, split: &str, frames: usize, depth_tolerance_mm: f6
     for t in targets.as_array().expect("targets") {
         assert!(t["im_id"].as_u64().expect("im_id") < frames as u64 && t["inst_count"].as_u64().expect("count") >= 1 && t["scene_id"] == 0);
     }
-    eprintln!("{}: {} frames, {} instances, {} visible px, depth |error| median {:.3} mm, p99 {p99:.3} mm over {} px", root.display(), out.frames, out.instances, out.visible_px, errs[errs.len() / 2], errs.len());
+    eprintln!(
+        "{}: {} frames, {} instances, {} visible px, depth |error| median {:.3} mm, p99 {p99:.3} mm over {} px; masks against the PLY rasterised here: IoU >= {:.4}; vertices at most {:.2} px beyond bbox_obj's pixel centres",
+        root.display(),
+        out.frames,
+        out.instances,
+        out.visible_px,
+        errs[errs.len() / 2],
+        errs.len(),
+        out.min_iou,
+        out.worst_beyond_px
+    );
     out
 }
 
@@ -325,12 +347,12 @@ fn kr16_all_eight_under_shop_floor_reads_back_and_is_independent_of_threads() {
 #[test]
 fn bin_heap_reads_back_with_occlusion() {
     let dir = tmp("bin");
-    ok(&["export", "bop", &world("bin_picking.toml"), "--frames", "2", "--out", s(&dir), "--seed", "51002", "--heap-parts", "12", "--split", "test"]);
+    ok(&["export", "bop", &world("bin_picking.toml"), "--frames", "2", "--out", s(&dir), "--seed", "51002", "--split", "test"]);
     let c = check_dataset(&dir, "test", 2, 1.0);
     let infos = json(&dir.join("test/000000/scene_gt_info.json"));
     let fracts: Vec<f64> = infos.as_object().expect("info").values().flat_map(|v| v.as_array().expect("list").iter().map(|i| f(&i["visib_fract"]))).collect();
-    assert!(fracts.iter().any(|v| *v < 0.9), "a heap of 12 occludes some part: {fracts:?}");
-    assert!(c.instances >= 12, "{} instances", c.instances);
+    assert!(fracts.iter().any(|v| *v < 0.9), "the world's heap of 30 occludes some part: {fracts:?}");
+    assert!(c.instances >= 2 * 20, "{} instances", c.instances);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

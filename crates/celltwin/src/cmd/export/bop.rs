@@ -354,7 +354,14 @@ fn export_frame(ctx: &Job, renderer: &mut Renderer, k: usize) -> Result<FrameOut
     let camera_from_world = gt.world_from_camera.inverse();
     let (r_w2c, t_w2c) = r_t_mm(&camera_from_world);
     let camera_json = json!({"cam_K": [k_cam.fx, 0.0, k_cam.cx, 0.0, k_cam.fy, k_cam.cy, 0.0, 0.0, 1.0], "depth_scale": DEPTH_SCALE_MM, "cam_R_w2c": r_w2c, "cam_t_w2c": t_w2c});
-    let camera = Camera::new(&frame.sensor.name, k_cam, gt.world_from_camera)?;
+    // Silhouettes are sampled where the sensor's ground truth is: a ToF pixel's instance is
+    // its centre sub-sample of the supersampled raster, so the full masks are drawn on that
+    // raster too (else a pixel on an edge could be visible but outside its own silhouette).
+    let (silhouette_k, step) = match &frame.sensor.model {
+        SensorModel::Tof(c) if c.supersample > 1 => (k_cam.scaled(f64::from(c.supersample)), c.supersample as usize),
+        _ => (k_cam, 1),
+    };
+    let camera = Camera::new(&frame.sensor.name, silhouette_k, gt.world_from_camera)?;
     let (mut gts, mut infos, mut targets) = (Vec::new(), Vec::new(), Vec::new());
     for body in &frame.snapshot.bodies {
         let BodyClass::Part { kind } = body.class else { continue };
@@ -362,7 +369,7 @@ fn export_frame(ctx: &Job, renderer: &mut Renderer, k: usize) -> Result<FrameOut
         // The full silhouette: the part rendered alone from the same camera.
         let alone = SceneSnapshot { time_s: frame.snapshot.time_s, bodies: vec![body.clone()], robots: Vec::new(), sensors: Vec::new(), lighting: frame.snapshot.lighting.clone() };
         let (_, instance_alone) = renderer.render_geometry(&alone, &camera)?;
-        let full: Vec<bool> = instance_alone.as_slice().iter().map(|&i| i == body.id.0).collect();
+        let full: Vec<bool> = (0..w * h).map(|i| *instance_alone.get((i % w) * step + step / 2, (i / w) * step + step / 2) == body.id.0).collect();
         let all = full.iter().filter(|m| **m).count();
         if all == 0 {
             continue;

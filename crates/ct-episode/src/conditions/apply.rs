@@ -275,7 +275,7 @@ mod tests {
         let SensorModel::Stereo(st) = &p.sensor.model else { panic!("stereo") };
         let (k, b) = (st.intrinsics(), e.believed(&st.intrinsics()));
         assert!((b.fx / k.fx - 1.0 - e.focal).abs() < 1e-12 && (b.fy / k.fy - 1.0 - e.focal).abs() < 1e-12);
-        assert_eq!((b.cx - k.cx, b.cy - k.cy), (e.principal_point_px[0], e.principal_point_px[1]));
+        assert!((b.cx - k.cx - e.principal_point_px[0]).abs() < 1e-9 && (b.cy - k.cy - e.principal_point_px[1]).abs() < 1e-9);
         assert_eq!((b.width, b.height, b.distortion), (k.width, k.height, k.distortion));
         assert!(ConditionSet::default().draw(5).intrinsics.is_none());
     }

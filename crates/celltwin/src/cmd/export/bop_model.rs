@@ -145,7 +145,7 @@ mod tests {
             assert!(outward * 10 >= m.vertices_mm.len() * 9, "{kind}: {outward} of {} normals outward", m.vertices_mm.len());
             let ply = m.ply();
             assert!(ply.starts_with("ply\nformat ascii 1.0\n"));
-            assert_eq!(ply.lines().count(), 14 + m.vertices_mm.len() + m.triangles.len());
+            assert_eq!(ply.lines().count(), 13 + m.vertices_mm.len() + m.triangles.len(), "13 header lines, one per vertex and face");
         }
     }
 

@@ -20,6 +20,11 @@ pub struct BopModel {
     pub vertices_mm: Vec<[f64; 3]>,
     /// Triangles (counter-clockwise seen from outside).
     pub triangles: Vec<[u32; 3]>,
+    /// Its symmetries for the BOP toolkit's pose errors: `p ↦ R p + t` (R row-major, t in
+    /// mm, model frame) mapping it onto itself, the identity left out.
+    pub symmetries: Vec<([f64; 9], [f64; 3])>,
+    /// Whether it is a solid of revolution about `z` (`symmetries_continuous`).
+    pub continuous_z: bool,
 }
 
 /// The BOP object id of `kind`.
@@ -34,7 +39,42 @@ impl BopModel {
         let b = mesh.aabb();
         let c = [(b.min[0] + b.max[0]) / 2.0, (b.min[1] + b.max[1]) / 2.0, (b.min[2] + b.max[2]) / 2.0];
         let vertices_mm = mesh.positions.iter().map(|p| [0, 1, 2].map(|i| (f64::from(p[i]) - c[i]) * 1000.0)).collect();
-        Self { kind, obj_id: obj_id(kind), body_from_model: Iso3::translation(c[0], c[1], c[2]), vertices_mm, triangles: mesh.triangles }
+        // Discrete symmetries of the polyhedra (the bin parts: the cell's own symmetry groups,
+        // rotations about the surface's area-weighted centroid), a continuous one for the
+        // cylinder; the KR16 workpieces' curved tops and the other conveyor objects are left
+        // without.
+        let continuous_z = kind == PartKind::Cylinder;
+        let symmetries = if kind.family() == ct_types::PartFamily::BinPart {
+            // The centre the rotations are about, in the model frame (mm).
+            let (mut sum, mut area) = ([0.0f64; 3], 0.0f64);
+            for t in &mesh.triangles {
+                let p = t.map(|i| mesh.positions[i as usize].map(f64::from));
+                let (u, v) = ([0, 1, 2].map(|k| p[1][k] - p[0][k]), [0, 1, 2].map(|k| p[2][k] - p[0][k]));
+                let a = 0.5 * ((u[1] * v[2] - u[2] * v[1]).powi(2) + (u[2] * v[0] - u[0] * v[2]).powi(2) + (u[0] * v[1] - u[1] * v[0]).powi(2)).sqrt();
+                for k in 0..3 {
+                    sum[k] += a * (p[0][k] + p[1][k] + p[2][k]) / 3.0;
+                }
+                area += a;
+            }
+            let centre = [0, 1, 2].map(|k| (sum[k] / area.max(1e-300) - c[k]) * 1000.0);
+            ct_episode::binpick::faces::symmetry_rotations(kind)
+                .iter()
+                .skip(1)
+                .map(|q| {
+                    let m = q.to_rotation_matrix();
+                    let mut r = [0.0; 9];
+                    for (k, v) in r.iter_mut().enumerate() {
+                        *v = m[(k / 3, k % 3)];
+                    }
+                    // p ↦ R (p − centre) + centre.
+                    let t = [0, 1, 2].map(|i| centre[i] - (0..3).map(|j| r[3 * i + j] * centre[j]).sum::<f64>());
+                    (r, t)
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Self { kind, obj_id: obj_id(kind), body_from_model: Iso3::translation(c[0], c[1], c[2]), vertices_mm, triangles: mesh.triangles, symmetries, continuous_z }
     }
 
     /// Largest distance between two vertices, millimetres.
@@ -103,11 +143,20 @@ impl BopModel {
             }
         }
         let r = |x: f64| (x * 1e4).round() / 1e4;
-        serde_json::json!({
+        let mut info = serde_json::json!({
             "diameter": r(self.diameter_mm()),
             "min_x": r(lo[0]), "min_y": r(lo[1]), "min_z": r(lo[2]),
             "size_x": r(hi[0] - lo[0]), "size_y": r(hi[1] - lo[1]), "size_z": r(hi[2] - lo[2]),
-        })
+        });
+        if !self.symmetries.is_empty() {
+            // BOP: 4×4 row-major, translation in mm.
+            let m: Vec<Vec<f64>> = self.symmetries.iter().map(|(s, t)| vec![s[0], s[1], s[2], t[0], s[3], s[4], s[5], t[1], s[6], s[7], s[8], t[2], 0.0, 0.0, 0.0, 1.0].into_iter().map(|v| (v * 1e9).round() / 1e9 + 0.0).collect()).collect();
+            info["symmetries_discrete"] = serde_json::json!(m);
+        }
+        if self.continuous_z {
+            info["symmetries_continuous"] = serde_json::json!([{"axis": [0, 0, 1], "offset": [0, 0, 0]}]);
+        }
+        info
     }
 }
 
@@ -146,6 +195,24 @@ mod tests {
             let ply = m.ply();
             assert!(ply.starts_with("ply\nformat ascii 1.0\n"));
             assert_eq!(ply.lines().count(), 13 + m.vertices_mm.len() + m.triangles.len(), "13 header lines, one per vertex and face");
+        }
+    }
+
+    #[test]
+    fn symmetries_map_each_model_onto_itself() {
+        for (kind, n) in [(PartKind::Cube, 23), (PartKind::SquarePrism, 7), (PartKind::TrianglePrism, 5), (PartKind::StarPrism, 9), (PartKind::Cylinder, 0), (PartKind::RoundedSquare, 0)] {
+            let m = BopModel::of(kind);
+            assert_eq!(m.symmetries.len(), n, "{kind}");
+            assert_eq!(m.continuous_z, kind == PartKind::Cylinder);
+            for (s, t) in &m.symmetries {
+                for p in &m.vertices_mm {
+                    let q = [0, 1, 2].map(|i| s[3 * i] * p[0] + s[3 * i + 1] * p[1] + s[3 * i + 2] * p[2] + t[i]);
+                    let near = m.vertices_mm.iter().map(|v| (0..3).map(|k| (v[k] - q[k]).powi(2)).sum::<f64>()).fold(f64::INFINITY, f64::min).sqrt();
+                    assert!(near < 1e-2, "{kind}: a symmetry moves a vertex {near} mm off the model");
+                }
+            }
+            let info = m.info();
+            assert_eq!(info["symmetries_discrete"].as_array().map_or(0, Vec::len), n);
         }
     }
 

@@ -204,11 +204,13 @@ mod tests {
             let m = BopModel::of(kind);
             assert_eq!(m.symmetries.len(), n, "{kind}");
             assert_eq!(m.continuous_z, kind == PartKind::Cylinder);
+            // Each vertex mapped lands on the model's surface (not necessarily on a vertex:
+            // the tessellation need not share the symmetry).
             for (s, t) in &m.symmetries {
                 for p in &m.vertices_mm {
                     let q = [0, 1, 2].map(|i| s[3 * i] * p[0] + s[3 * i + 1] * p[1] + s[3 * i + 2] * p[2] + t[i]);
-                    let near = m.vertices_mm.iter().map(|v| (0..3).map(|k| (v[k] - q[k]).powi(2)).sum::<f64>()).fold(f64::INFINITY, f64::min).sqrt();
-                    assert!(near < 1e-2, "{kind}: a symmetry moves a vertex {near} mm off the model");
+                    let near = m.triangles.iter().map(|tr| point_triangle_distance(q, tr.map(|i| m.vertices_mm[i as usize]))).fold(f64::INFINITY, f64::min);
+                    assert!(near < 1e-2, "{kind}: a symmetry moves a vertex {near} mm off the model's surface");
                 }
             }
             let info = m.info();
@@ -222,5 +224,41 @@ mod tests {
         assert_eq!(s, "{\n  \"2\": 1,\n  \"10\": [1,2]\n}\n");
         let v: serde_json::Value = serde_json::from_str(&s).expect("json");
         assert_eq!(v["10"][1], 2);
+    }
+
+    /// Distance from `p` to the triangle `t` (closest point by region, as in Ericson's
+    /// "Real-Time Collision Detection", 5.1.5).
+    fn point_triangle_distance(p: [f64; 3], t: [[f64; 3]; 3]) -> f64 {
+        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let at = |a: [f64; 3], u: [f64; 3], s: f64, v: [f64; 3], w: f64| [0, 1, 2].map(|k| a[k] + s * u[k] + w * v[k]);
+        let [a, b, c] = t;
+        let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
+        let (d1, d2) = (dot(ab, ap), dot(ac, ap));
+        let closest = if d1 <= 0.0 && d2 <= 0.0 {
+            a
+        } else {
+            let bp = sub(p, b);
+            let (d3, d4) = (dot(ab, bp), dot(ac, bp));
+            let cp = sub(p, c);
+            let (d5, d6) = (dot(ab, cp), dot(ac, cp));
+            let (vc, vb, va) = (d1 * d4 - d3 * d2, d5 * d2 - d1 * d6, d3 * d6 - d5 * d4);
+            if d3 >= 0.0 && d4 <= d3 {
+                b
+            } else if d6 >= 0.0 && d5 <= d6 {
+                c
+            } else if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+                at(a, ab, d1 / (d1 - d3), ac, 0.0)
+            } else if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+                at(a, ab, 0.0, ac, d2 / (d2 - d6))
+            } else if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+                let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+                at(b, sub(c, b), w, ac, 0.0)
+            } else {
+                let denom = 1.0 / (va + vb + vc);
+                at(a, ab, vb * denom, ac, vc * denom)
+            }
+        };
+        dot(sub(p, closest), sub(p, closest)).sqrt()
     }
 }

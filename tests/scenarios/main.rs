@@ -2,6 +2,8 @@
 
 mod baselines;
 mod bin_picking;
+mod golden;
+mod hash_order;
 mod kr16_episodes;
 mod kr16_recognition;
 mod layering;

@@ -7,7 +7,7 @@
 //! sharper edges keep their face normals (prisms and boxes stay faceted). Vertices are welded
 //! by position first, so meshes stored as unshared triangles (STL) smooth the same way.
 
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 use std::sync::{Arc, Weak};
 
 use ct_types::{Iso3, Material, SceneSnapshot, TriMesh, Visual};
@@ -103,7 +103,7 @@ pub(crate) struct PreparedScene {
 /// never returns a stale mesh, and entries whose visuals are gone are dropped.
 #[derive(Debug, Default)]
 pub(crate) struct MeshCache {
-    entries: HashMap<usize, (Weak<Vec<Visual>>, Arc<PreparedBody>)>,
+    entries: BTreeMap<usize, (Weak<Vec<Visual>>, Arc<PreparedBody>)>,
 }
 
 impl MeshCache {
@@ -193,7 +193,7 @@ pub(crate) fn prepare_mesh(mesh: &TriMesh, material: ShadeMaterial) -> PreparedM
         }
     }
     // Weld vertices by exact position so unshared (STL-style) meshes smooth too.
-    let mut weld: HashMap<[u32; 3], u32> = HashMap::new();
+    let mut weld: BTreeMap<[u32; 3], u32> = BTreeMap::new();
     let welded: Vec<u32> = pos
         .iter()
         .map(|p| {

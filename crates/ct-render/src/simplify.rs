@@ -12,7 +12,7 @@
 //! mesh is closed around them, so that no vertex of a neighbouring region is left in the
 //! middle of an edge (a T-junction, which can crack by a pixel).
 
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 
 use ct_types::TriMesh;
 use ct_types::mesh::triangulate_polygon;
@@ -47,7 +47,7 @@ fn find(parent: &mut [u32], mut i: u32) -> u32 {
 /// re-triangulated from its outline.
 pub(crate) fn merge_coplanar(mesh: &TriMesh) -> TriMesh {
     // Weld by exact position.
-    let mut index: HashMap<[u32; 3], u32> = HashMap::new();
+    let mut index: BTreeMap<[u32; 3], u32> = BTreeMap::new();
     let mut positions: Vec<[f32; 3]> = Vec::new();
     let remap: Vec<u32> = mesh
         .positions
@@ -149,7 +149,7 @@ pub(crate) fn merge_coplanar(mesh: &TriMesh) -> TriMesh {
 /// The boundary loop of a region (vertex ids in order, counter-clockwise about its normal),
 /// or `None` if its boundary is not one simple loop.
 fn outline<'e>(faces: &[u32], tris: &[[u32; 3]], region: &[u32], r: u32, edge_faces: &dyn Fn(u32, u32) -> &'e [((u32, u32), u32)]) -> Option<Vec<u32>> {
-    let mut next: HashMap<u32, u32> = HashMap::new();
+    let mut next: BTreeMap<u32, u32> = BTreeMap::new();
     for &f in faces {
         let t = tris[f as usize];
         for k in 0..3 {
@@ -160,7 +160,7 @@ fn outline<'e>(faces: &[u32], tris: &[[u32; 3]], region: &[u32], r: u32, edge_fa
             }
         }
     }
-    let &start = next.keys().min()?;
+    let &start = next.keys().next()?;
     let mut lp = vec![start];
     let mut v = start;
     loop {
@@ -180,7 +180,7 @@ fn outline<'e>(faces: &[u32], tris: &[[u32; 3]], region: &[u32], r: u32, edge_fa
 /// faces at `v` that is on the outline points along one line.
 fn collinear_in(v: u32, faces: &[u32], tris: &[[u32; 3]], point: &dyn Fn(u32) -> D3) -> bool {
     // The outline neighbours of v are the other ends of its region edges used once.
-    let mut count: HashMap<u32, u32> = HashMap::new();
+    let mut count: BTreeMap<u32, u32> = BTreeMap::new();
     for &f in faces {
         let t = tris[f as usize];
         if let Some(k) = t.iter().position(|&x| x == v) {

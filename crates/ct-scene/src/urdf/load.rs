@@ -1,6 +1,6 @@
 //! URDF loading and checking.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -41,7 +41,7 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
     let urdf = urdf_rs::read_from_string(&cleaned).map_err(|e| SceneError::file(&file, format!("not a valid URDF: {e}")))?;
 
     // Names.
-    let mut link_index: HashMap<&str, usize> = HashMap::new();
+    let mut link_index: BTreeMap<&str, usize> = BTreeMap::new();
     for (i, l) in urdf.links.iter().enumerate() {
         if l.name.is_empty() {
             return Err(SceneError::file(&file, format!("link #{i} has an empty name")));
@@ -53,7 +53,7 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
     if urdf.links.is_empty() {
         return Err(SceneError::file(&file, "the robot has no <link>"));
     }
-    let mut joint_index: HashMap<&str, usize> = HashMap::new();
+    let mut joint_index: BTreeMap<&str, usize> = BTreeMap::new();
     for (i, j) in urdf.joints.iter().enumerate() {
         if joint_index.insert(j.name.as_str(), i).is_some() {
             return Err(err(format!("joint {:?}", j.name), "defined twice (joint names must be unique)".into()).at_line(lines.joint(&j.name)));

@@ -29,6 +29,16 @@ impl EpisodeLog {
         Ok(Self { path, file })
     }
 
+    /// Continues `dir/episodes.jsonl` of an interrupted batch: the file is first replaced,
+    /// atomically, by the rows kept (`lines`, a torn last line gone), then appended to.
+    pub fn resume(dir: &Path, lines: &[String]) -> Result<Self> {
+        let path = dir.join(EPISODES_FILE);
+        let text: String = lines.iter().map(|l| format!("{l}\n")).collect();
+        write_atomic(&path, text.as_bytes())?;
+        let file = std::fs::OpenOptions::new().append(true).open(&path).with_context(|| format!("{}: cannot open to append", path.display()))?;
+        Ok(Self { path, file })
+    }
+
     /// Appends one row.
     pub fn append(&mut self, record: &EpisodeRecord) -> Result<()> {
         let line = serde_json::to_string(record)? + "\n";

@@ -10,6 +10,7 @@ mod build_id;
 mod cmd;
 mod input;
 mod output;
+mod resume;
 mod shard;
 
 use std::process::ExitCode;

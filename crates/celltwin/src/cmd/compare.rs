@@ -148,7 +148,7 @@ fn run_side(world: &Path, pipeline: Option<&Path>, run_args: &[String], dir: &Pa
         #[command(flatten)]
         run: super::run::RunArgs,
     }
-    for forbidden in ["--out", "--pipeline", "--shard", "--shards", "--rrd", "--connect"] {
+    for forbidden in ["--out", "--resume", "--pipeline", "--shard", "--shards", "--rrd", "--connect"] {
         if run_args.iter().any(|a| a == forbidden || a.starts_with(&format!("{forbidden}="))) {
             bail!("compare --world: {forbidden} is set by compare itself (use --out, --baseline-pipeline, --candidate-pipeline)");
         }

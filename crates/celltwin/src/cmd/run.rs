@@ -9,12 +9,13 @@ use std::sync::Arc;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use ct_episode::{Cell, CellOptions, EpisodeRecord, NoObserver, PartSet, Pipeline, Summary, run_batch};
-use ct_recorder::{EpisodeRecorder, MemorySinkStorage, Recorder};
+use ct_recorder::{EpisodeRecorder, Recorder};
 use ct_scene::WorldSpec;
 use ct_types::PartKind;
 
 use crate::batch_files::{self, EpisodeLog};
 use crate::build_id::BuildId;
+use crate::resume::{self, RunManifest};
 use crate::shard::{BatchIdentity, RunOptions, ShardArgs, ShardChoice, ShardManifest};
 
 /// Which parts a KR16 episode lays out.
@@ -53,6 +54,10 @@ pub struct RunArgs {
     /// Output directory for episodes.jsonl, summary.json and the recording.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
+    /// Continue the interrupted batch whose --out was DIR: keep its finished episodes, run the
+    /// rest. The other options must be those it was started with (stored in DIR/run.json).
+    #[arg(long, value_name = "DIR", conflicts_with = "out")]
+    pub resume: Option<PathBuf>,
     /// Write the Rerun recording to this .rrd file (default: DIR/<world>.rrd).
     #[arg(long, conflicts_with = "connect")]
     pub rrd: Option<PathBuf>,
@@ -135,6 +140,12 @@ pub struct BatchPlan {
     recording: Recording,
     shard: Option<(ShardChoice, BatchIdentity)>,
     pipeline: Pipeline,
+    /// What `run.json` holds for this batch (or shard).
+    manifest: RunManifest,
+    /// `--resume`: continue the batch in `out`.
+    resume: bool,
+    /// The episodes an interrupted run finished (none for a fresh run).
+    finished: resume::Finished,
 }
 
 /// Runs `celltwin run`.
@@ -171,34 +182,40 @@ impl BatchPlan {
             duration_s: args.duration,
             conditions: args.conditions.as_deref().map(ct_episode::ConditionSet::resolve).transpose().map_err(|e| anyhow::anyhow!("--conditions {e}"))?,
         };
+        let (pipeline_name, pipeline_blake3) = pipeline_identity(&pipeline);
+        let identity = BatchIdentity {
+            world: spec.name.clone(),
+            world_blake3,
+            pipeline: pipeline_name,
+            pipeline_blake3,
+            seed,
+            episodes: args.episodes,
+            shards: shard.as_ref().map_or(1, |c| c.shard.count),
+            options: RunOptions {
+                parts: args.parts.and_then(|p| p.to_possible_value()).map(|v| v.get_name().to_string()),
+                target: target.map(|t| t.to_string()),
+                heap_parts: args.heap_parts,
+                controller: args.controller.clone(),
+                duration_s: args.duration,
+                conditions: options.conditions.as_ref().map(|c| serde_json::to_string(c).unwrap_or_else(|_| c.name.clone())),
+            },
+            build: BuildId::current()?,
+        };
+        let base = args.resume.as_ref().unwrap_or(&args.out);
+        if let Some(dir) = &args.resume
+            && !dir.is_dir()
+        {
+            bail!("--resume {}: not a directory (give the --out of the interrupted run)", dir.display());
+        }
         let (out, indices, shard) = match shard {
-            None => (crate::input::output_dir(&args.out)?, (0..args.episodes).collect(), None),
+            None => (crate::input::output_dir(base)?, (0..args.episodes).collect(), None),
             Some(choice) => {
-                let dir = args.out.join(choice.shard.dir_name());
+                let dir = base.join(choice.shard.dir_name());
                 if args.rrd.is_some() {
                     bail!("--rrd: a shard writes its recording into its shard directory ({}); leave --rrd out", dir.display());
                 }
-                let (pipeline_name, pipeline_blake3) = pipeline_identity(&pipeline);
-                let identity = BatchIdentity {
-                    world: spec.name.clone(),
-                    world_blake3,
-                    pipeline: pipeline_name,
-                    pipeline_blake3,
-                    seed,
-                    episodes: args.episodes,
-                    shards: choice.shard.count,
-                    options: RunOptions {
-                        parts: args.parts.and_then(|p| p.to_possible_value()).map(|v| v.get_name().to_string()),
-                        target: target.map(|t| t.to_string()),
-                        heap_parts: args.heap_parts,
-                        controller: args.controller.clone(),
-                        duration_s: args.duration,
-                        conditions: options.conditions.as_ref().map(|c| serde_json::to_string(c).unwrap_or_else(|_| c.name.clone())),
-                    },
-                    build: BuildId::current()?,
-                };
                 let indices = choice.shard.episodes(args.episodes);
-                (crate::input::output_dir(&dir)?, indices, Some((choice, identity)))
+                (crate::input::output_dir(&dir)?, indices, Some((choice, identity.clone())))
             }
         };
         let recording = match (&args.connect, args.no_record) {
@@ -206,12 +223,37 @@ impl BatchPlan {
             (Some(url), false) => Recording::Live(url.clone()),
             (None, false) => Recording::File(args.rrd.clone().unwrap_or_else(|| out.join(format!("{}.rrd", spec.name)))),
         };
-        Ok(Self { spec: Arc::new(spec), origin, seed, options, episodes: args.episodes, indices, threads, out, recording, shard, pipeline })
+        let manifest = RunManifest {
+            format: resume::FORMAT.to_string(),
+            batch: identity,
+            shard_index: shard.as_ref().map(|(c, _)| c.shard.index),
+            recording: match &recording {
+                Recording::Off => "off".to_string(),
+                Recording::File(p) if args.rrd.is_none() => format!("file {} in the output directory", p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()),
+                Recording::File(p) => format!("file {}", p.display()),
+                Recording::Live(url) => format!("live {url}"),
+            },
+            command: std::env::args().collect(),
+        };
+        let resume = args.resume.is_some();
+        let finished = if resume {
+            resume::check_manifest(&out, &manifest)?;
+            resume::read_finished(&out, &manifest.batch, &indices)?
+        } else {
+            resume::Finished::default()
+        };
+        Ok(Self { spec: Arc::new(spec), origin, seed, options, episodes: args.episodes, indices, threads, out, recording, shard, pipeline, manifest, resume, finished })
+    }
+
+    /// The planned episodes that have not finished, in order.
+    fn remaining(&self) -> Vec<usize> {
+        let done = self.finished.episodes();
+        self.indices.iter().copied().filter(|k| !done.contains(k)).collect()
     }
 
     /// Prepares the cell (calibrations, training); `None` for a shard that holds no episode.
     pub fn prepare(&self) -> Result<Option<Box<dyn Cell>>> {
-        if self.indices.is_empty() {
+        if self.remaining().is_empty() {
             return Ok(None);
         }
         let kind = ct_episode::cell_kind(&self.spec).with_context(|| self.origin.clone())?;
@@ -229,14 +271,40 @@ impl BatchPlan {
             crate::shard::begin(&self.out)?;
             eprintln!("celltwin: shard {} ({}): {} of the {} episodes (k % {} == {}) into {}", choice.shard, choice.from, self.indices.len(), self.episodes, choice.shard.count, choice.shard.index, self.out.display());
         }
-        let (records, recordings) = self.run_episodes(cell)?;
+        let parts = match &self.recording {
+            Recording::File(path) => Some(resume::parts_dir(path)),
+            Recording::Off | Recording::Live(_) => None,
+        };
+        if self.resume {
+            let f = &self.finished;
+            eprintln!(
+                "celltwin: resuming {}: {} of its {} episodes finished{}, {} to run",
+                self.out.display(),
+                f.records.len(),
+                self.indices.len(),
+                if f.dropped_torn_line { " (a torn last row dropped: its episode runs again)" } else { "" },
+                self.indices.len() - f.records.len()
+            );
+        } else {
+            resume::write_manifest(&self.out, &self.manifest)?;
+            if let Some(parts) = &parts {
+                remove_dir_if_present(parts)?;
+            }
+        }
+        // A finished batch resumed: its recording was joined and its parts removed.
+        let joined = self.resume && self.remaining().is_empty() && parts.as_ref().is_some_and(|p| !p.exists());
+        if let Some(parts) = parts.as_ref().filter(|_| !joined) {
+            std::fs::create_dir_all(parts).with_context(|| format!("{}: cannot create the directory of the recording's parts", parts.display()))?;
+        }
+        let records = self.run_episodes(cell, parts.as_deref())?;
         let world = &self.spec.name;
-        let recording = match &self.recording {
-            Recording::File(path) => {
-                batch_files::write_atomic(path, &ct_recorder::rrd_bytes(&recordings)?)?;
+        let recording = match (&self.recording, &parts) {
+            (Recording::File(path), Some(_)) if joined => path.exists().then(|| path.clone()),
+            (Recording::File(path), Some(parts)) => {
+                self.join_recording(path, parts)?;
                 Some(path.clone())
             }
-            Recording::Off | Recording::Live(_) => None,
+            _ => None,
         };
         match &self.shard {
             None => {
@@ -268,28 +336,32 @@ impl BatchPlan {
         Ok(())
     }
 
-    /// Runs the planned episodes, appending each row to `episodes.jsonl` as it ends; returns
-    /// the records in episode order and the in-memory recordings.
-    fn run_episodes(&self, cell: Option<&dyn Cell>) -> Result<(Vec<EpisodeRecord>, Vec<MemorySinkStorage>)> {
-        let mut log = EpisodeLog::create(&self.out)?;
+    /// Runs the episodes that have not finished, appending each row to `episodes.jsonl` as it
+    /// ends (after its recording's part, in `parts`, when recording to a file); returns every
+    /// record of the batch (or shard), finished before or now, in episode order.
+    fn run_episodes(&self, cell: Option<&dyn Cell>, parts: Option<&std::path::Path>) -> Result<Vec<EpisodeRecord>> {
+        let mut log = if self.resume { EpisodeLog::resume(&self.out, &self.finished.lines)? } else { EpisodeLog::create(&self.out)? };
+        let remaining = self.remaining();
+        let mut records = self.finished.records.clone();
         let Some(cell) = cell else {
-            if !self.indices.is_empty() {
-                bail!("no prepared cell for {} episodes", self.indices.len());
+            if !remaining.is_empty() {
+                bail!("no prepared cell for {} episodes", remaining.len());
             }
-            return Ok((Vec::new(), Vec::new()));
+            records.sort_by_key(|r| r.episode);
+            return Ok(records);
         };
-        let progress = indicatif::ProgressBar::new(self.indices.len() as u64);
+        let progress = indicatif::ProgressBar::new(remaining.len() as u64);
         progress.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} episodes, {elapsed} elapsed, eta {eta} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
         let (world, seed, recording) = (&self.spec.name, self.seed, &self.recording);
         let mut write_error: Option<anyhow::Error> = None;
         let mut successes = 0;
         let results = run_batch(
-            self.indices.len(),
+            remaining.len(),
             self.threads,
             |j| {
-                let k = self.indices[j];
+                let k = remaining[j];
                 let recorder = match recording {
-                    Recording::Off => return (cell.run_episode(k, seed, &mut NoObserver), None),
+                    Recording::Off => return (cell.run_episode(k, seed, &mut NoObserver), Ok(())),
                     Recording::Live(url) => Recorder::connect("celltwin", &recording_id(world, seed, k), url),
                     Recording::File(_) => Recorder::in_memory("celltwin", &recording_id(world, seed, k)),
                 };
@@ -297,18 +369,28 @@ impl BatchPlan {
                     Ok(rec) => {
                         let mut obs = EpisodeRecorder::new(rec);
                         let rec_out = cell.run_episode(k, seed, &mut obs);
-                        (rec_out, obs.finish().ok().and_then(|(m, _)| m))
+                        let memory = obs.finish().ok().and_then(|(m, _)| m);
+                        // The part is on disk before the row: a finished row has its recording.
+                        let written = match (memory, parts) {
+                            (Some(m), Some(parts)) => ct_recorder::rrd_bytes(&[m]).map_err(anyhow::Error::from).and_then(|bytes| batch_files::write_atomic(&resume::part_path(parts, k), &bytes)),
+                            _ => Ok(()),
+                        };
+                        (rec_out, written)
                     }
-                    Err(_) => (cell.run_episode(k, seed, &mut NoObserver), None),
+                    Err(_) => (cell.run_episode(k, seed, &mut NoObserver), Ok(())),
                 }
             },
-            |_, (rec, _): &(EpisodeRecord, Option<MemorySinkStorage>)| {
+            |_, (rec, written): &(EpisodeRecord, Result<()>)| {
                 if rec.success {
                     successes += 1;
                 }
                 progress.set_message(format!("{successes} succeeded"));
                 progress.inc(1);
-                if let Err(e) = log.append(rec)
+                let appended = match written {
+                    Ok(()) => log.append(rec),
+                    Err(e) => Err(anyhow::anyhow!("episode {}: cannot write its recording: {e:#}", rec.episode)),
+                };
+                if let Err(e) = appended
                     && write_error.is_none()
                 {
                     write_error = Some(e);
@@ -320,7 +402,32 @@ impl BatchPlan {
         if let Some(e) = write_error {
             return Err(e);
         }
-        let (records, recordings): (Vec<EpisodeRecord>, Vec<Option<MemorySinkStorage>>) = results.into_iter().unzip();
-        Ok((records, recordings.into_iter().flatten().collect()))
+        records.extend(results.into_iter().map(|(r, _)| r));
+        records.sort_by_key(|r| r.episode);
+        Ok(records)
+    }
+
+    /// Joins the recording's parts (one per episode) into `path` in episode order, atomically,
+    /// then removes them.
+    fn join_recording(&self, path: &std::path::Path, parts: &std::path::Path) -> Result<()> {
+        let (world, seed) = (&self.spec.name, self.seed);
+        let files: Vec<PathBuf> = self.indices.iter().map(|&k| resume::part_path(parts, k)).filter(|p| p.exists()).collect();
+        if files.len() != self.indices.len() {
+            eprintln!("celltwin: warning: {} of the {} episodes have no recording in {} (a recorder failed); {} holds the others", self.indices.len() - files.len(), self.indices.len(), parts.display(), path.display());
+        }
+        let order: std::collections::BTreeMap<String, usize> = self.indices.iter().map(|&k| (recording_id(world, seed, k), k)).collect();
+        let inputs: Vec<&std::path::Path> = files.iter().map(PathBuf::as_path).collect();
+        let bytes = ct_recorder::merge_rrd(&inputs, |id| order.get(id).copied().unwrap_or(usize::MAX))?;
+        batch_files::write_atomic(path, &bytes)?;
+        remove_dir_if_present(parts)
+    }
+}
+
+/// Removes `dir` and what it holds, if it exists.
+fn remove_dir_if_present(dir: &std::path::Path) -> Result<()> {
+    match std::fs::remove_dir_all(dir) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(e).with_context(|| format!("{}: cannot remove", dir.display())),
     }
 }

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cloud::PointCloud;
 use crate::eigen::{
-    LANES, Sym3, covariance_normal_with, smallest_eigenvalue_psd, smallest_eigenvalues_psd,
+    LANES, Sym3, covariance_normal_with, smallest_eigenvalues_psd,
 };
 use crate::error::{Result, check_count};
 
@@ -121,7 +121,7 @@ impl Normals {
 #[cfg(test)]
 fn normal_of(cloud: &PointCloud, i: usize, nb: &[u32]) -> ([f32; 3], f32) {
     match covariance_of(cloud, i, nb) {
-        Some(c) => finish_normal(cloud.point(i), &c, smallest_eigenvalue_psd(&c)),
+        Some(c) => finish_normal(cloud.point(i), &c, crate::eigen::smallest_eigenvalue_psd(&c)),
         None => ([0.0; 3], 0.0),
     }
 }

@@ -104,18 +104,24 @@ impl RobotModel {
         let children = self.children();
         let mut out = vec![0.0; self.joints.len()];
         for j in self.actuated_joints() {
-            let mut u = vec![0.0; self.joints.len()];
-            u[j] = 1.0;
-            for (f, follower) in self.joints.iter().enumerate() {
-                if let Some(m) = follower.mimic
-                    && m.joint == j
-                {
-                    u[f] = m.multiplier;
-                }
-            }
-            out[j] = self.inertia_at(&poses, &q, &children, &u);
+            out[j] = self.inertia_at(&poses, &q, &children, &self.drive_velocity(j));
         }
         out
+    }
+
+    /// Joint velocities (one per joint) of joint `j` moving at unit speed with its mimic
+    /// followers moving with it and every other joint held.
+    fn drive_velocity(&self, j: usize) -> Vec<f64> {
+        let mut u = vec![0.0; self.joints.len()];
+        u[j] = 1.0;
+        for (f, follower) in self.joints.iter().enumerate() {
+            if let Some(m) = follower.mimic
+                && m.joint == j
+            {
+                u[f] = m.multiplier;
+            }
+        }
+        u
     }
 
     /// The pose of link `link` in the root frame for joint positions `values`.
@@ -148,15 +154,7 @@ mod tests {
             let fast = model.drive_inertias(&q);
             let mut checked = 0;
             for j in model.actuated_joints() {
-                let mut u = vec![0.0; model.joints.len()];
-                u[j] = 1.0;
-                for (f, follower) in model.joints.iter().enumerate() {
-                    if let Some(m) = follower.mimic
-                        && m.joint == j
-                    {
-                        u[f] = m.multiplier;
-                    }
-                }
+                let u = model.drive_velocity(j);
                 assert_eq!(fast[j].to_bits(), model.joint_space_inertia(&q, &u).to_bits(), "{urdf}: joint {j}");
                 assert!(fast[j] > 0.0, "{urdf}: joint {j} has inertia {}", fast[j]);
                 checked += 1;

@@ -74,6 +74,59 @@ const END_BAND_M: f64 = 0.01;
 /// near half of a cylinder seen whole covers about 150–200° in the SR4000's noise).
 const BORDER_MIN_ARC_DEG: f64 = 130.0;
 
+/// Whether the image border (within `border_px`) cuts the candidate so that its centre is
+/// not seen. The border may cut the cylinder's side (the circle fit of the known radius still
+/// finds the axis from the arc that is seen, and the full height is seen), provided at least
+/// [`BORDER_MIN_ARC_DEG`] of its surface shows (with less, its axis and the neck a bottle
+/// would have above it may lie beyond the border); but not its top, which fixes the height
+/// and so the centre: cut when an inlier of the top centimetre touches a border that the axis
+/// runs into in the image (from the mean pixel of the bottom centimetre's inliers to the
+/// top's, within 45° of the border's outward normal). `ts` are the inliers' positions along
+/// the axis, `(lo, hi)` their extent.
+fn cut_by_border(s: &Search<'_>, inl: &[u32], ts: &[f64], (lo, hi): (f64, f64), arc: f64) -> bool {
+    let (w, h) = (s.cloud.width() as f64, s.cloud.height() as f64);
+    let b = s.cfg.border_px as f64;
+    let pixel = |i: u32| {
+        let px = s.cloud.pixel[i as usize] as usize;
+        [(px % s.cloud.width()) as f64, (px / s.cloud.width()) as f64]
+    };
+    // The outward normals of the borders pixel `i` touches.
+    let borders = |i: u32| {
+        let [u, v] = pixel(i);
+        [
+            (u < b, [-1.0, 0.0]),
+            (u + b >= w, [1.0, 0.0]),
+            (v < b, [0.0, -1.0]),
+            (v + b >= h, [0.0, 1.0]),
+        ]
+        .into_iter()
+        .filter(|(touched, _)| *touched)
+        .map(|(_, outward)| outward)
+    };
+    if !inl.iter().any(|&i| borders(i).next().is_some()) {
+        return false;
+    }
+    if arc < BORDER_MIN_ARC_DEG {
+        return true;
+    }
+    let band = |keep: &dyn Fn(f64) -> bool| -> Vec<u32> {
+        inl.iter().zip(ts).filter(|(_, t)| keep(**t)).map(|(&i, _)| i).collect()
+    };
+    let top = band(&|t| t > hi - END_BAND_M);
+    let mean = |v: &[u32]| {
+        let sum = v.iter().fold([0.0, 0.0], |a, &i| {
+            let p = pixel(i);
+            [a[0] + p[0], a[1] + p[1]]
+        });
+        sum.map(|c| c / v.len().max(1) as f64)
+    };
+    let (mt, mb) = (mean(&top), mean(&band(&|t| t < lo + END_BAND_M)));
+    let d = [mt[0] - mb[0], mt[1] - mb[1]];
+    let dn = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-9);
+    let runs_into = |outward: [f64; 2]| (d[0] * outward[0] + d[1] * outward[1]) / dn > 0.7;
+    top.iter().any(|&i| borders(i).any(runs_into))
+}
+
 pub(super) fn judge(
     s: &Search<'_>,
     m: &Model,
@@ -174,60 +227,14 @@ pub(super) fn judge(
             points_above,
         ));
     }
-    if cfg.border_px > 0 {
-        let (w, h) = (s.cloud.width(), s.cloud.height());
-        let b = cfg.border_px;
-        let pixel = |i: u32| {
-            let px = s.cloud.pixel[i as usize] as usize;
-            [(px % w) as f64, (px / w) as f64]
-        };
-        // The border may cut the cylinder's side (the circle fit of the known radius still
-        // finds the axis from the arc that is seen, and the full height is seen) but not its
-        // top, which fixes the height and so the centre: refused when an inlier of the top
-        // centimetre touches a border that the axis runs into in the image (from the mean
-        // pixel of the bottom centimetre's inliers to the top's, within 45° of the border's
-        // outward normal).
-        let band = |keep: &dyn Fn(f64) -> bool| -> Vec<u32> {
-            inl.iter().zip(&ts).filter(|(_, t)| keep(**t)).map(|(&i, _)| i).collect()
-        };
-        let top = band(&|t| t > hi - END_BAND_M);
-        let bottom = band(&|t| t < lo + END_BAND_M);
-        let mean = |v: &[u32]| {
-            let s = v.iter().fold([0.0, 0.0], |a, &i| {
-                let p = pixel(i);
-                [a[0] + p[0], a[1] + p[1]]
-            });
-            s.map(|c| c / v.len().max(1) as f64)
-        };
-        let (mt, mb) = (mean(&top), mean(&bottom));
-        let d = [mt[0] - mb[0], mt[1] - mb[1]];
-        let dn = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-9);
-        let runs_into = |outward: [f64; 2]| (d[0] * outward[0] + d[1] * outward[1]) / dn > 0.7;
-        let (bf, wf, hf) = (b as f64, w as f64, h as f64);
-        let touches = inl.iter().any(|&i| {
-            let [u, v] = pixel(i);
-            u < bf || v < bf || u + bf >= wf || v + bf >= hf
-        });
-        // Cut at the side, it must still show the half of its surface toward the camera (an
-        // arc of BORDER_MIN_ARC_DEG): with less, its axis and the neck a bottle would have
-        // above it may lie beyond the border.
-        let side_cut_too_deep = touches && arc < BORDER_MIN_ARC_DEG;
-        let top_cut = side_cut_too_deep || top.iter().any(|&i| {
-            let [u, v] = pixel(i);
-            (u < bf && runs_into([-1.0, 0.0]))
-                || (u + bf >= wf && runs_into([1.0, 0.0]))
-                || (v < bf && runs_into([0.0, -1.0]))
-                || (v + bf >= hf && runs_into([0.0, 1.0]))
-        });
-        if top_cut {
-            return Err(reject(
-                Rejection::AtBorder,
-                visible,
-                fitted,
-                fraction,
-                points_above,
-            ));
-        }
+    if cfg.border_px > 0 && cut_by_border(s, inl, &ts, (lo, hi), arc) {
+        return Err(reject(
+            Rejection::AtBorder,
+            visible,
+            fitted,
+            fraction,
+            points_above,
+        ));
     }
     if arc < cfg.min_arc_deg {
         return Err(reject(

@@ -6,13 +6,11 @@
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use serde_json::Value;
 
-fn celltwin(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_celltwin")).args(args).output().expect("celltwin runs")
-}
+mod common;
+use common::{celltwin, json, refused, s};
 
 fn ok(args: &[&str]) {
     let out = celltwin(args);
@@ -20,30 +18,12 @@ fn ok(args: &[&str]) {
     eprintln!("{}", String::from_utf8_lossy(&out.stderr).trim());
 }
 
-fn refused(args: &[&str]) -> String {
-    let out = celltwin(args);
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(out.status.code(), Some(2), "celltwin {} should be refused: {err}", args.join(" "));
-    assert!(err.starts_with("celltwin: "), "{err}");
-    err
-}
-
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("celltwin-export-bop-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
+    common::scratch_path("export-bop", name)
 }
 
 fn world(name: &str) -> String {
     format!("{}/../../worlds/{name}", env!("CARGO_MANIFEST_DIR"))
-}
-
-fn json(p: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 fn f(v: &Value) -> f64 {

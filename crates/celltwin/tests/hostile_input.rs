@@ -4,19 +4,14 @@
 //! message naming what and where — before any cell is prepared — or with correct behaviour.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn celltwin(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_celltwin")).args(args).output().expect("celltwin runs")
-}
+mod common;
+use common::{celltwin, s};
 
 /// Runs `args`, which must fail with status 2 and say `expected`, before preparing a cell,
 /// without a panic and without Rust-internal names; returns stderr.
 fn refused(args: &[&str], expected: &str) -> String {
-    let out = celltwin(args);
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(out.status.code(), Some(2), "celltwin {} should be refused: {err}", args.join(" "));
-    assert!(err.starts_with("celltwin: "), "{err}");
+    let err = common::refused(args);
     assert!(err.contains(expected), "celltwin {}: expected {expected:?} in {err:?}", args.join(" "));
     assert!(!err.contains("preparing") && !err.contains("panicked"), "{err}");
     for internal in ["SquarePair", "AllEight", "Some(", "PartKind", "Err("] {
@@ -26,14 +21,7 @@ fn refused(args: &[&str], expected: &str) -> String {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("celltwin-hostile-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
+    common::scratch_dir("hostile", name)
 }
 
 /// The repository's root.

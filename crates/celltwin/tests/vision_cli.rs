@@ -4,15 +4,13 @@
 //! Bad input must end with exit status 2 and a message naming the file.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 use ct_types::{Iso3, PartKind, UnitQuat, Vec3, na};
 use serde_json::Value;
 
-fn celltwin(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_celltwin")).args(args).output().expect("celltwin runs")
-}
+mod common;
+use common::{celltwin, json, refused, s};
 
 /// Runs `args` and returns stdout; panics with stderr unless it succeeded.
 fn ok(args: &[&str]) -> String {
@@ -21,28 +19,8 @@ fn ok(args: &[&str]) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
-/// Runs `args`, which must fail with status 2; returns stderr.
-fn refused(args: &[&str]) -> String {
-    let out = celltwin(args);
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(out.status.code(), Some(2), "celltwin {} should be refused: {err}", args.join(" "));
-    assert!(err.starts_with("celltwin: "), "{err}");
-    err
-}
-
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("celltwin-vision-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
-}
-
-fn json(p: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+    common::scratch_dir("vision-cli", name)
 }
 
 fn v3(v: &Value) -> Vec3 {

@@ -276,12 +276,13 @@ impl Observer for DigestObserver {
 }
 
 /// The golden episodes: (name, world file, options, episode index). Each short: the KR16
-/// pick of the square pair, a bin of 3 parts, 3 s of the Meka cell.
+/// pick of the square pair, a bin of 3 parts, 14 s of the Meka cell (its first cylinder comes
+/// into view and into reach, so perception, tracking and the MPC are all in the digest).
 fn golden_cases() -> Vec<(&'static str, &'static str, CellOptions, usize)> {
     vec![
         ("kr16_stereo", "kr16_stereo.toml", CellOptions::default(), 0),
         ("bin_picking", "bin_picking.toml", CellOptions { heap_parts: Some(3), ..CellOptions::default() }, 0),
-        ("meka_conveyor", "meka_conveyor.toml", CellOptions { duration_s: Some(3.0), ..CellOptions::default() }, 0),
+        ("meka_conveyor", "meka_conveyor.toml", CellOptions { duration_s: Some(14.0), ..CellOptions::default() }, 0),
     ]
 }
 

@@ -58,7 +58,7 @@ pub use error::EpisodeError;
 pub use observer::{Boxes3D, ImageLayer, NoObserver, Observer, Overlay2D};
 pub use pipeline::{Pipeline, PipelineError, default_for as default_pipeline, load_pipeline};
 pub use placement::PartSet;
-pub use record::{Attempt, BinDetail, CellKind, EpisodeDetail, EpisodeRecord, Outcome, PickDetail, TrackingDetail, WallProfile};
+pub use record::{Attempt, BinDetail, CellKind, EpisodeDetail, EpisodeRecord, Outcome, PickDetail, TargetInReach, TrackingDetail, WallProfile};
 pub use seeds::{SeedRole, seed_role};
 pub use shard::{Shard, ShardError};
 pub use summary::{MetricSummary, Summary};

@@ -262,6 +262,27 @@ pub struct TrackingDetail {
     pub arrivals: Vec<String>,
     /// The belt and frame bodies the arm must not touch.
     pub obstacles: Vec<String>,
+    /// Every cylinder that came within reach, in the order it arrived.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub targets: Vec<TargetInReach>,
+}
+
+/// One cylinder that came within the arm's reach during a tracking episode (ground truth).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TargetInReach {
+    /// Its place in `arrivals`.
+    pub arrival: usize,
+    /// When its stand-off point first came within reach, seconds.
+    pub entered_s: f64,
+    /// How long its stand-off point was within reach, seconds.
+    pub in_reach_s: f64,
+    /// ... of which the cell was tracking no other cylinder, seconds.
+    pub free_in_reach_s: f64,
+    /// How long the cell's reference followed it, seconds.
+    pub tracked_s: f64,
+    /// Seconds from entering reach to the hand within 2 cm of its stand-off point (`None`:
+    /// never).
+    pub acquired_after_s: Option<f64>,
 }
 
 /// Wall-clock seconds an episode spent per stage. Measurement, not result: it varies from run

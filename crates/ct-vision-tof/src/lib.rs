@@ -35,6 +35,8 @@
 //! - [`training`]: labelled regions of exported frames → feature vectors, and
 //!   [`training::train_classifier`]: labelled frames → a trained classifier (the Meka cell's
 //!   preparation and `celltwin vision train-tof` both train through it).
+//! - [`objects`]: the objects standing on the belt as boxes (depth clusters of what is left
+//!   above it), for the controller to keep out of (not in the paper).
 //! - [`self_filter`]: the robot's own body (spheres from its joint readings and the
 //!   camera-to-robot calibration) removed from the cloud before the rest (not in the paper).
 //! - [`marker`]: the bright calibration sphere held by the hand, for the ToF-to-robot
@@ -88,6 +90,7 @@ pub mod geom;
 pub mod marker;
 pub mod mlp;
 pub mod normals;
+pub mod objects;
 pub mod pipeline;
 pub mod plane;
 pub mod segment;

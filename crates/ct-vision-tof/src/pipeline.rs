@@ -30,6 +30,7 @@ use crate::features::{FeatureConfig, RsdConfig, region_features};
 use crate::frame::{Rays, TofCalibration, TofFrame};
 use crate::geom::{add_scaled, basis, circle_known_radius, dot, unit};
 use crate::normals::{NeighbourSearch, NormalConfig, Normals, estimate_normals};
+use crate::objects::{BeltObject, ObjectConfig, objects_on_belt};
 use crate::plane::PlaneConfig;
 use crate::segment::{Region, SegmentConfig, grey_image, grow_regions};
 use crate::self_filter::{BodySphere, outside_body};
@@ -57,6 +58,9 @@ pub struct TofPipelineConfig {
     /// Points within this of the robot's own body spheres (given per frame, see
     /// [`crate::self_filter`]) are removed before anything else; below zero, none are.
     pub self_filter_margin_m: f64,
+    /// The objects on the belt, boxed for the controller (see [`crate::objects`]).
+    #[serde(default)]
+    pub objects: ObjectConfig,
 }
 
 impl TofPipelineConfig {
@@ -126,6 +130,7 @@ impl TofPipelineConfig {
             },
             always_segment: false,
             self_filter_margin_m: 0.015,
+            objects: ObjectConfig::default(),
         }
     }
 
@@ -153,6 +158,7 @@ impl TofPipelineConfig {
         self.belt.validate()?;
         self.cylinder.validate()?;
         self.segment.validate()?;
+        self.objects.validate()?;
         self.features.validate()
     }
 }
@@ -247,6 +253,9 @@ pub struct TofScene {
     /// Regions of the fusion stage (empty when RANSAC found the target, unless
     /// `always_segment`).
     pub regions: Vec<RegionResult>,
+    /// The objects standing on the belt, the target's among them (empty without a belt).
+    #[serde(default)]
+    pub objects: Vec<BeltObject>,
 }
 
 /// The outputs of the depth stage, kept for the fusion stage and for training.
@@ -405,6 +414,10 @@ impl TofPipeline {
             score: None,
             region: None,
         });
+        let objects = match &depth.belt {
+            Some(b) => objects_on_belt(&depth.rest, b, &cfg.objects)?,
+            None => Vec::new(),
+        };
         let mut regions = Vec::new();
         if target.is_none() || cfg.always_segment {
             let (_, grown, features) = self.regions(frame, &depth);
@@ -473,6 +486,7 @@ impl TofPipeline {
             target,
             cylinder_rejections: search.rejected,
             regions,
+            objects,
         })
     }
 }

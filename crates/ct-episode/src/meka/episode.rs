@@ -13,15 +13,16 @@ use ct_physics::{BodyFilter, JointCommand, LinkFilter, SimWorld};
 use ct_render::Renderer;
 use ct_types::{BodyClass, InstanceId, Iso3, PartKind, Point3, UnitQuat, Vec3, na};
 use ct_vision_tof::TofScene;
+use ct_vision_tof::belt::OrientedBox;
 use serde::{Deserialize, Serialize};
 
 use super::cell::{ARM_ROOT_LINK, MekaCell, TCP_LINK, tof_frame};
-use super::track::Track;
+use super::track::Tracks;
 use crate::clock::Lap;
 use crate::pipeline::{MekaPipeline, MpcTuning};
 use crate::contacts::Collisions;
 use crate::observer::{Boxes3D, ImageLayer, Observer};
-use crate::record::{CellKind, EpisodeDetail, EpisodeRecord, Outcome, TrackingDetail};
+use crate::record::{CellKind, EpisodeDetail, EpisodeRecord, Outcome, TargetInReach, TrackingDetail};
 
 /// What an episode does.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -40,6 +41,8 @@ pub struct MekaEpisodeConfig {
     pub margin_m: f64,
     /// Farthest stand-off point from the shoulder the cell tracks, metres (the arm's reach).
     pub reach_m: f64,
+    /// Keep out of the boxes of the objects on the belt, too (all but the target's).
+    pub avoid_objects: bool,
     /// The MPC's horizon and weights.
     pub mpc: MpcTuning,
 }
@@ -62,6 +65,7 @@ impl MekaEpisodeConfig {
             standoff_m: t.standoff_m,
             margin_m: t.margin_m,
             reach_m: t.reach_m,
+            avoid_objects: t.avoid_objects,
             mpc: pipeline.mpc.clone(),
         }
     }
@@ -81,6 +85,9 @@ const ACQUIRED_M: f64 = 0.02;
 const DETECTED_M: f64 = 0.03;
 /// A true cylinder is visible to the camera with at least this many pixels.
 const VISIBLE_PX: u64 = 60;
+/// The object box around the followed target's top centre grown by this is the target's,
+/// not an obstacle, metres.
+const TARGET_BOX_M: f64 = 0.04;
 
 /// A joint's servo setpoint `since` seconds after the tracker commanded velocity `v` from
 /// position `commanded` (physics step `dt`): along the ramp, with the lead that keeps a servo
@@ -123,15 +130,41 @@ pub(crate) fn inside(pose: &Iso3, half: &[f64; 3], p: &Point3) -> bool {
     l.x.abs() <= half[0] && l.y.abs() <= half[1] && l.z.abs() <= half[2]
 }
 
-/// The recognised belt box in the base frame, inflated.
-fn obstacle(cell: &MekaCell, scene: &TofScene, margin: f64) -> Option<BoxObstacle> {
-    let b = scene.belt.as_ref()?;
-    let c = cell.base_from_camera * Point3::from(b.bbox.centre);
-    let axes: Vec<Vec3> = b.bbox.axes.iter().map(|a| cell.base_from_camera.rotation * Vec3::from(*a)).collect();
+/// Pose (in the frame `frame_from_camera` maps to) of a box perception reported in the
+/// camera frame.
+fn box_pose(b: &OrientedBox, frame_from_camera: &Iso3) -> Iso3 {
+    let axes: Vec<Vec3> = b.axes.iter().map(|a| frame_from_camera.rotation * Vec3::from(*a)).collect();
     let m = na::Matrix3::from_columns(&[axes[0], axes[1], axes[2]]);
     let r = UnitQuat::from_rotation_matrix(&na::Rotation3::from_matrix(&m));
-    let h = b.bbox.half_extents;
-    BoxObstacle::new(c.coords, r, Vec3::new(h[0], h[1], h[2])).ok().map(|o| o.inflated(margin))
+    Iso3::from_parts((frame_from_camera * Point3::from(b.centre)).coords.into(), r)
+}
+
+/// A box perception reported, as the controller's obstacle in the base frame, inflated.
+fn box_obstacle(cell: &MekaCell, b: &OrientedBox, margin: f64) -> Option<BoxObstacle> {
+    let pose = box_pose(b, &cell.base_from_camera);
+    let h = b.half_extents;
+    BoxObstacle::new(pose.translation.vector, pose.rotation, Vec3::new(h[0], h[1], h[2])).ok().map(|o| o.inflated(margin))
+}
+
+/// The recognised belt box in the base frame, inflated.
+fn obstacle(cell: &MekaCell, scene: &TofScene, margin: f64) -> Option<BoxObstacle> {
+    box_obstacle(cell, &scene.belt.as_ref()?.bbox, margin)
+}
+
+/// The objects on the belt the arm must keep out of (base frame, inflated): every one
+/// perception boxed but the followed target's (the box around `target`, the tracked top
+/// centre, grown by [`TARGET_BOX_M`]) and any the arm is already inside (`arm`: points along
+/// it; such a box is the arm, or a contact the controller cannot undo by avoiding it).
+fn object_obstacles(cell: &MekaCell, scene: &TofScene, target: Option<Vec3>, arm: &[Vec3], margin: f64) -> Vec<BoxObstacle> {
+    let camera_from_base = cell.base_from_camera.inverse();
+    let camera = |p: &Vec3| (camera_from_base * Point3::from(*p)).coords.into();
+    scene
+        .objects
+        .iter()
+        .filter(|o| !target.is_some_and(|t| o.bbox.contains(camera(&t), TARGET_BOX_M)))
+        .filter(|o| !arm.iter().any(|p| o.bbox.contains(camera(p), 0.0)))
+        .filter_map(|o| box_obstacle(cell, &o.bbox, margin))
+        .collect()
 }
 
 /// The episode body; `Err` is a set-up failure (the record says `error`).
@@ -162,8 +195,14 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
     let mut renderer = Renderer::new();
     let mut collisions = Collisions::new(&robot);
     let mut pending: Vec<(u64, TofScene)> = Vec::new();
-    let mut track = Track::default();
+    let mut track = Tracks::default();
+    let standoff = Vec3::new(0.0, 0.0, config.standoff_m);
+    // A target is worth following while its stand-off point is within reach (the followed one
+    // until it is a little beyond).
+    let wanted = |p: Vec3, followed: bool| (p + standoff - shoulder).norm() <= config.reach_m + if followed { REACH_HYSTERESIS_M } else { 0.0 };
     let mut obstacle_box: Option<BoxObstacle> = None;
+    // The objects on the belt as the last perceived frame boxed them.
+    let mut object_boxes: Vec<BoxObstacle> = Vec::new();
     let mut commanded = chain.from_full(&cell.home);
     let mut velocity = vec![0.0; chain.joints.len()];
     let mut t_command = 0.0;
@@ -176,12 +215,17 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
     let (mut reference_errors, mut control_errors): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
     let mut reference_now = home_tcp;
     let mut min_clearance = f64::INFINITY;
+    // ... and the look-alikes riding the belt (blocks, bottles, cups).
+    let mut min_lookalike_clearance = f64::INFINITY;
     let mut inside_s = 0.0;
     let mut limit_hits = 0usize;
     // Per true cylinder that came within reach: when it did, when it was acquired (seconds
     // after), how long it was in reach while the cell was tracking no other cylinder.
     let mut acquire: BTreeMap<InstanceId, (f64, Option<f64>)> = BTreeMap::new();
-    let mut free_in_reach: BTreeMap<InstanceId, f64> = BTreeMap::new();
+    // Control periods (not summed seconds, which would drift off the period's multiples).
+    let mut free_in_reach: BTreeMap<InstanceId, u32> = BTreeMap::new();
+    let mut in_reach: BTreeMap<InstanceId, u32> = BTreeMap::new();
+    let mut tracked_for: BTreeMap<InstanceId, u32> = BTreeMap::new();
     // Targets the hand is locked on: tracked and once within ACQUIRED_M since it began
     // tracking them (the error while it travels to a target is the acquisition, not tracking).
     let mut locked: BTreeMap<InstanceId, bool> = BTreeMap::new();
@@ -260,15 +304,19 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
                     c.coords + axis * (tg.height_m / 2.0)
                 });
             // The frame was taken one latency ago.
-            track.update(t - config.latency_s, seen);
+            track.update(t - config.latency_s, seen, wanted);
+            let followed = track.predict(t - config.latency_s, 0.0, 1).map(|p| p[0]);
+            let arm: Vec<Vec3> = hand_now.points.iter().copied().chain(std::iter::once(hand_now.tcp)).collect();
+            if config.avoid_objects {
+                object_boxes = object_obstacles(cell, &scene, followed, &arm, config.margin_m);
+            }
         }
         // A control period: the reference, one tracker step, the commanded velocity.
         if step % steps_per_period == 0 {
             let (q_full, _) = world.joint_state(&robot).map_err(|e| e.to_string())?;
             let q = chain.from_full(&q_full);
-            let standoff = Vec3::new(0.0, 0.0, config.standoff_m);
             let reference: Vec<Vec3> = match track.predict(t, period, tracker.horizon()) {
-                Some(points) if points.first().is_some_and(|p| (p + standoff - shoulder).norm() <= config.reach_m + if tracking_now.is_some() { REACH_HYSTERESIS_M } else { 0.0 }) => {
+                Some(points) if points.first().is_some_and(|p| wanted(*p, tracking_now.is_some())) => {
                     tracking_now = points.first().copied();
                     points.iter().map(|p| p + standoff).collect()
                 }
@@ -279,7 +327,7 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
             };
             reference_path.push(Point3::from(reference[0]));
             reference_now = reference[0];
-            let obstacles: Vec<BoxObstacle> = obstacle_box.iter().cloned().collect();
+            let obstacles: Vec<BoxObstacle> = obstacle_box.iter().chain(&object_boxes).cloned().collect();
             match tracker.step(&q, &reference, &obstacles) {
                 Ok(s) => {
                     // Integrate from the last commanded positions (servo lag does not add up).
@@ -322,6 +370,12 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
                 min_clearance = min_clearance.min(c.distance_m);
                 observer.score("clearance_m", c.distance_m);
             }
+            let lookalikes: Vec<InstanceId> = world.parts().iter().filter(|(_, k, _, _)| *k != PartKind::Cylinder).map(|(id, ..)| *id).collect();
+            if !lookalikes.is_empty()
+                && let Ok(Some(c)) = world.min_distance(&robot, &LinkFilter::Subtree(ARM_ROOT_LINK.into()), &BodyFilter::Ids(lookalikes))
+            {
+                min_lookalike_clearance = min_lookalike_clearance.min(c.distance_m);
+            }
             // The true target: every cylinder whose stand-off point is within reach.
             let tracked_other = |id: InstanceId, world: &SimWorld| {
                 tracking_now.is_some_and(|p| {
@@ -343,11 +397,15 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
                     continue;
                 }
                 if !tracked_other(id, &world) {
-                    *free_in_reach.entry(id).or_insert(0.0) += period;
+                    *free_in_reach.entry(id).or_insert(0) += 1;
                 }
+                *in_reach.entry(id).or_insert(0) += 1;
                 let entry = acquire.entry(id).or_insert((t, None));
                 let error = (hand - goal).norm();
                 let tracked = tracking_now.is_some_and(|p| (cell.world_from_base * Point3::from(p) - top).norm() < 0.05);
+                if tracked {
+                    *tracked_for.entry(id).or_insert(0) += 1;
+                }
                 if entry.1.is_none() && tracked && error < ACQUIRED_M {
                     entry.1 = Some(t - entry.0);
                 }
@@ -376,6 +434,9 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
     record.collision_pairs = collisions.pairs();
     let belt_contacts = record.collision_pairs.iter().filter(|p| p.ends_with(&format!("- {}", cell.belt.name))).count();
     record.set_metric("min_clearance_m", min_clearance);
+    if min_lookalike_clearance.is_finite() {
+        record.set_metric("min_lookalike_clearance_m", min_lookalike_clearance);
+    }
     record.set_metric("time_inside_box_s", inside_s);
     record.set_metric("belt_contacts", belt_contacts as f64);
     record.set_metric("joint_limit_hits", limit_hits as f64);
@@ -397,8 +458,22 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
     let acquired: Vec<f64> = acquire.values().filter_map(|a| a.1).collect();
     // Missed: never acquired although in reach for at least MISS_AFTER_S while the cell
     // tracked no other cylinder (one hand tracks one target at a time).
-    let missed = acquire.iter().filter(|(id, a)| a.1.is_none() && free_in_reach.get(id).copied().unwrap_or(0.0) >= MISS_AFTER_S).count();
+    let missed = acquire.iter().filter(|(id, a)| a.1.is_none() && f64::from(free_in_reach.get(id).copied().unwrap_or(0)) * period >= MISS_AFTER_S).count();
     record.set_metric("targets_missed", missed as f64);
+    let arrival_of: BTreeMap<InstanceId, usize> = arrivals.iter().enumerate().map(|(k, id)| (*id, k)).collect();
+    let mut targets: Vec<TargetInReach> = acquire
+        .iter()
+        .map(|(id, (entered, after))| TargetInReach {
+            arrival: arrival_of.get(id).copied().unwrap_or(usize::MAX),
+            entered_s: *entered,
+            in_reach_s: f64::from(in_reach.get(id).copied().unwrap_or(0)) * period,
+            free_in_reach_s: f64::from(free_in_reach.get(id).copied().unwrap_or(0)) * period,
+            tracked_s: f64::from(tracked_for.get(id).copied().unwrap_or(0)) * period,
+            acquired_after_s: *after,
+        })
+        .collect();
+    targets.sort_by_key(|tg| tg.arrival);
+    detail.targets = targets;
     record.set_metric("targets_in_reach", acquire.len() as f64);
     record.set_metric("targets_acquired", acquired.len() as f64);
     if !acquired.is_empty() {
@@ -433,12 +508,17 @@ fn show_scene(observer: &mut dyn Observer, cell: &MekaCell, scene: &TofScene, t:
     let world_from_camera = cell.world_from_base * cell.base_from_camera;
     observer.time(t);
     if let Some(b) = &scene.belt {
-        let axes: Vec<Vec3> = b.bbox.axes.iter().map(|a| world_from_camera.rotation * Vec3::from(*a)).collect();
-        let m = na::Matrix3::from_columns(&[axes[0], axes[1], axes[2]]);
-        let r = UnitQuat::from_rotation_matrix(&na::Rotation3::from_matrix(&m));
-        let c = world_from_camera * Point3::from(b.bbox.centre);
-        observer.boxes("perception/belt_box", &Boxes3D { poses: vec![Iso3::from_parts(c.coords.into(), r)], half_extents: vec![b.bbox.half_extents], labels: vec!["belt box (seen)".into()], rgb: [255, 120, 0] });
+        observer.boxes("perception/belt_box", &Boxes3D { poses: vec![box_pose(&b.bbox, &world_from_camera)], half_extents: vec![b.bbox.half_extents], labels: vec!["belt box (seen)".into()], rgb: [255, 120, 0] });
     }
+    observer.boxes(
+        "perception/objects",
+        &Boxes3D {
+            poses: scene.objects.iter().map(|o| box_pose(&o.bbox, &world_from_camera)).collect(),
+            half_extents: scene.objects.iter().map(|o| o.bbox.half_extents).collect(),
+            labels: scene.objects.iter().map(|o| format!("object on the belt ({} points)", o.points)).collect(),
+            rgb: [230, 200, 60],
+        },
+    );
     let points: Vec<Point3> = scene.target.iter().map(|tg| world_from_camera * Point3::from(tg.centre)).collect();
     let labels: Vec<String> = scene.target.iter().map(|tg| format!("target ({:?})", tg.source)).collect();
     observer.points("perception/target", &points, &labels, [60, 220, 90]);

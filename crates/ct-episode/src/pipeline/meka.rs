@@ -43,11 +43,16 @@ pub struct MekaTracking {
     pub margin_m: f64,
     /// Farthest stand-off point from the shoulder the cell tracks, metres.
     pub reach_m: f64,
+    /// Keep the arm out of the boxes of the objects perception sees on the belt (all but the
+    /// followed target's), inflated by `margin_m`, as well as the belt's (not in the paper; off
+    /// by default: on a crowded belt it cost tracking and did not prevent every contact, see
+    /// the README).
+    pub avoid_objects: bool,
 }
 
 impl Default for MekaTracking {
     fn default() -> Self {
-        Self { controller: "mpc".into(), frame_hz: 10.0, latency_s: 0.1, standoff_m: 0.10, margin_m: 0.03, reach_m: 0.70 }
+        Self { controller: "mpc".into(), frame_hz: 10.0, latency_s: 0.1, standoff_m: 0.10, margin_m: 0.03, reach_m: 0.70, avoid_objects: false }
     }
 }
 

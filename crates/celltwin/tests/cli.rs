@@ -1,5 +1,6 @@
 //! The `celltwin` binary on bad sharding input: exit status 2 and a message naming what is
-//! wrong, before any cell is prepared.
+//! wrong, before any cell is prepared; `celltwin render --at`, refused out of range and
+//! capturing what the conveyor brought in.
 
 use std::process::Command;
 
@@ -42,4 +43,42 @@ fn absurd_thread_counts_are_refused_before_any_work() {
     check(&["run", "--threads", "100000", "--no-record", "--out", out.as_str()], &[], "--threads 100000: at most 256");
     check(&["run", "--threads", "0", "--no-record", "--out", out.as_str()], &[], "--threads must be at least 1");
     check(&["vision", "export", out.as_str(), "--threads", "0"], &[], "--threads must be at least 1");
+}
+
+#[test]
+fn render_at_a_capture_time_outside_its_range_is_refused() {
+    let out = std::env::temp_dir().join(format!("celltwin-cli-render-at-{}", std::process::id()));
+    let out = out.to_string_lossy().into_owned();
+    for (at, expected) in [("-1", "from 0 to 600"), ("NaN", "from 0 to 600"), ("inf", "from 0 to 600"), ("601", "from 0 to 600"), ("soon", "\"soon\" is not a number of seconds")] {
+        check(&["render", "worlds/meka_conveyor.toml", "--out", out.as_str(), &format!("--at={at}")], &[], expected);
+    }
+    // A time the settling has passed (the bin's heap settles after about 1.7 s).
+    check(&["render", "worlds/bin_picking.toml", "--out", out.as_str(), "--at", "0.01"], &[], "--at 0.01 s: the world has settled only at");
+    let written = std::fs::read_dir(&out).map(|d| d.count()).unwrap_or(0);
+    assert_eq!(written, 0, "nothing is rendered");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// The parts of a rendered camera JSON that the sensor sees (ground truth: this is a test).
+fn parts_in_view(camera_json: &std::path::Path) -> usize {
+    let info: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(camera_json).expect("camera json")).expect("json");
+    info["instances"].as_array().expect("instances").iter().filter(|i| i["class"]["class"] == "part" && i["visible_pixels"].as_u64().unwrap_or(0) > 0).count()
+}
+
+#[test]
+fn render_at_a_later_time_shows_what_the_conveyor_brought_in() {
+    let base = std::env::temp_dir().join(format!("celltwin-cli-render-meka-{}", std::process::id()));
+    let (first, later) = (base.join("first"), base.join("later"));
+    for (dir, at) in [(&first, None), (&later, Some("20"))] {
+        let mut args = vec!["render", "worlds/meka_conveyor.toml", "--out", dir.to_str().expect("utf-8")];
+        if let Some(at) = at {
+            args.extend(["--at", at]);
+        }
+        let run = Command::new(env!("CARGO_BIN_EXE_celltwin")).args(&args).output().expect("celltwin runs");
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    }
+    // Captured as soon as it settles, the belt is empty; 20 s later it carries objects in view.
+    assert_eq!(parts_in_view(&first.join("sr4000_camera.json")), 0);
+    assert!(parts_in_view(&later.join("sr4000_camera.json")) >= 1, "no object in view at 20 s");
+    let _ = std::fs::remove_dir_all(&base);
 }

@@ -3,6 +3,7 @@
 
 use std::collections::BTreeMap;
 
+use ct_types::human;
 use serde::{Deserialize, Serialize};
 
 use crate::record::{EpisodeRecord, WallProfile};
@@ -145,19 +146,25 @@ impl Summary {
             100.0 * self.success_rate_95ci[0],
             100.0 * self.success_rate_95ci[1]
         );
-        let _ = writeln!(s, "collisions   {} in {} episodes", self.collisions, self.episodes_with_collisions);
+        let _ = match self.episodes_with_collisions {
+            0 => writeln!(s, "collisions   none"),
+            n => writeln!(s, "collisions   {} in {}", self.collisions, human::count(n, "episode")),
+        };
         let _ = writeln!(s, "outcomes     {}", self.outcomes.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join(", "));
         for (reason, count) in &self.failure_reasons {
             let _ = writeln!(s, "  {count} × {reason}");
         }
         if !self.metrics.is_empty() {
-            let _ = writeln!(s, "metrics      (mean, min–max over the episodes that measured them)");
+            let _ = writeln!(s, "metrics      (mean, and min to max where they differ, over the episodes that measured them)");
             for (name, m) in &self.metrics {
-                let _ = writeln!(s, "  {name:<34} {} ({}–{}){}", human(name, m.mean), human(name, m.min), human(name, m.max), if m.count < self.episodes { format!(" in {} episodes", m.count) } else { String::new() });
+                let range = human::metric_range(name, m.min, m.max, 1).map_or(String::new(), |r| format!(" ({r})"));
+                let some = if m.count < self.episodes { format!(" in {}", human::count(m.count, "episode")) } else { String::new() };
+                let _ = writeln!(s, "  {name:<34} {}{range}{some}", human::metric(name, m.mean, 1));
             }
         }
         if self.wall_time_s > 0.0 {
-            let _ = writeln!(s, "time         {:.1} s simulated in {:.2} s of episode wall time ({:.0}× real time)", self.sim_time_s, self.wall_time_s, self.sim_time_s / self.wall_time_s);
+            let speed = self.sim_time_s / self.wall_time_s;
+            let _ = writeln!(s, "time         {} s simulated in {} s of episode wall time ({}× real time)", human::fixed(self.sim_time_s, 1), human::fixed(self.wall_time_s, 2), human::significant(speed, 2));
             let stages: Vec<String> = self.wall_profile.stages().iter().map(|(name, t)| format!("{name} {:.0} %", 100.0 * t / self.wall_time_s)).collect();
             let _ = writeln!(s, "  wall time  {}", stages.join(", "));
         }
@@ -165,35 +172,11 @@ impl Summary {
     }
 }
 
-/// A metric value in the unit its name ends with, scaled for reading (metres as mm).
-fn human(name: &str, v: f64) -> String {
-    format_metric(name, v, 1)
-}
-
 /// A metric value in the unit its name ends with, scaled for reading: metres as mm with
 /// `mm_decimals` decimals, `_deg` in degrees, `_s` in seconds, counts without decimals, never
-/// "-0".
+/// "-0" (`ct_types::human::metric`).
 pub fn format_metric(name: &str, v: f64, mm_decimals: usize) -> String {
-    let text = format_signed(name, v, mm_decimals);
-    // A value that rounds to zero is printed without its sign.
-    match text.strip_prefix('-') {
-        Some(rest) if rest.chars().all(|c| !c.is_ascii_digit() || c == '0') => rest.to_string(),
-        _ => text,
-    }
-}
-
-fn format_signed(name: &str, v: f64, mm_decimals: usize) -> String {
-    if name.ends_with("_m") {
-        format!("{:.*} mm", mm_decimals, v * 1000.0)
-    } else if name.ends_with("_deg") {
-        format!("{v:.2}°")
-    } else if name.ends_with("_s") {
-        format!("{v:.2} s")
-    } else if v.fract() == 0.0 && v.abs() < 1e9 {
-        format!("{v:.0}")
-    } else {
-        format!("{v:.3}")
-    }
+    human::metric(name, v, mm_decimals)
 }
 
 #[cfg(test)]
@@ -227,7 +210,7 @@ mod tests {
         assert_eq!(m.count, 2);
         assert!((m.mean - 0.002).abs() < 1e-12 && m.min == 0.001 && m.max == 0.003);
         assert_eq!(s.outcomes.get("missed"), Some(&1));
-        assert!(s.table().contains("2.0 mm (1.0 mm–3.0 mm) in 2 episodes"), "{}", s.table());
+        assert!(s.table().contains("2.0 mm (1.0 to 3.0 mm) in 2 episodes"), "{}", s.table());
     }
 
     #[test]

@@ -21,6 +21,8 @@
 //! - [`sensor`] and [`light`]: typed sensor and light entries of a world.
 //! - [`rng`] and [`digest`]: [`SimRng`] streams and the [`Fnv64`] digest used for
 //!   determinism checks.
+//! - [`human`]: numbers as the commands print them for people (fixed decimals, never `-0.0`,
+//!   significant digits, counts with their noun).
 //!
 //! # Example
 //! ```
@@ -32,6 +34,7 @@
 
 pub mod camera;
 pub mod digest;
+pub mod human;
 pub mod image;
 pub mod light;
 pub mod math;

@@ -340,11 +340,10 @@ fn kr16_recognition(args: &Kr16RecognitionArgs) -> Result<()> {
     crate::out!("{}", report.tables());
     let t = &report.training;
     crate::outln!(
-        "\ntraining: {} of {} views gave a descriptor; light from the sphere {:?}; categories per feature set {:?}",
+        "\ntraining: {} of {} views gave a descriptor; light from the sphere {}; categories per feature set {:?}",
         t.samples,
         t.views,
-        t.light_direction_in_camera
-            .map(|v| (v * 1000.0).round() / 1000.0),
+        ct_types::human::point(&t.light_direction_in_camera, 3),
         t.categories
     );
     match t.sphere_grey_at_installed_exposure {

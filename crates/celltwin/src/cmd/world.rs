@@ -6,7 +6,7 @@ use std::sync::Arc;
 use anyhow::{Context, Result};
 use clap::Args;
 use ct_physics::SimWorld;
-use ct_types::{BodyClass, rpy_from_rotation};
+use ct_types::{BodyClass, human, rpy_from_rotation};
 
 /// Arguments of `celltwin world`.
 #[derive(Debug, Args)]
@@ -29,8 +29,9 @@ pub(crate) fn settle_checked(world: &mut SimWorld, origin: &str) -> Result<ct_ph
     if !report.settled {
         let fastest = report.fastest.and_then(|id| world.body_info(id)).map(|(name, _)| format!("part {name:?}")).unwrap_or_else(|| "a part".into());
         eprintln!(
-            "celltwin: warning: {origin}: the world did not settle: after {:.2} s {fastest} still moves at {:.3} m/s (parts overlapping, or not supported by anything?)",
-            report.time_s, report.max_speed_mps
+            "celltwin: warning: {origin}: the world did not settle: after {} s {fastest} still moves at {} m/s (parts overlapping, or not supported by anything?)",
+            human::fixed(report.time_s, 2),
+            human::fixed(report.max_speed_mps, 3)
         );
     }
     Ok(report)
@@ -51,13 +52,13 @@ pub fn run(args: &WorldArgs) -> Result<()> {
     crate::outln!("world     {} — {}", spec.name, spec.description);
     crate::outln!("file      {origin}");
     crate::outln!("seed      {seed}");
-    crate::outln!("physics   {:.0} Hz, {} solver iterations, gravity {:?} m/s²", 1.0 / spec.physics.timestep_s, spec.physics.solver_iterations, spec.physics.gravity);
+    crate::outln!("physics   {} Hz, {} solver iterations, gravity {} m/s²", human::significant(1.0 / spec.physics.timestep_s, 4), spec.physics.solver_iterations, human::list(&spec.physics.gravity, 2));
     crate::outln!(
-        "settled   {} after {:.3} s simulated ({} steps), fastest part {:.4} m/s",
+        "settled   {} after {} s simulated ({}), fastest part {} m/s",
         if report.settled { "yes" } else { "NO" },
-        report.time_s,
-        world.steps(),
-        report.max_speed_mps
+        human::fixed(report.time_s, 3),
+        human::count(world.steps() as usize, "step"),
+        human::fixed(report.max_speed_mps, 4)
     );
     for r in &spec.robots {
         let (q, _) = world.joint_state(&r.name)?;
@@ -66,11 +67,11 @@ pub fn run(args: &WorldArgs) -> Result<()> {
             .actuated_joints()
             .iter()
             .map(|&j| match model.joints[j].kind {
-                ct_scene::JointKind::Prismatic => format!("{} {:.1} mm", model.joints[j].name, q[j] * 1000.0),
-                _ => format!("{} {:.1}°", model.joints[j].name, q[j].to_degrees()),
+                ct_scene::JointKind::Prismatic => format!("{} {} mm", model.joints[j].name, human::fixed(q[j] * 1000.0, 1)),
+                _ => format!("{} {}°", model.joints[j].name, human::fixed(q[j].to_degrees(), 1)),
             })
             .collect();
-        crate::outln!("robot     {} ({}): {} links, {} actuated joints, {:.1} kg", r.name, model.file, model.links.len(), joints.len(), model.total_mass_kg());
+        crate::outln!("robot     {} ({}): {} links, {} actuated joints, {} kg", r.name, model.file, model.links.len(), joints.len(), human::fixed(model.total_mass_kg(), 1));
         crate::outln!("          {}", joints.join(", "));
         for w in &model.warnings {
             crate::outln!("          warning: {w}");
@@ -83,15 +84,15 @@ pub fn run(args: &WorldArgs) -> Result<()> {
     for (body, kind) in parts {
         let t = body.world_from_body.translation.vector;
         let rpy = rpy_from_rotation(&body.world_from_body.rotation).map(f64::to_degrees);
-        crate::outln!("          #{:<3} {:<20} {:<20} at ({:+.3}, {:+.3}, {:+.3}) m, rpy ({:+.1}, {:+.1}, {:+.1})°", body.id.0, body.name, kind.name(), t.x, t.y, t.z, rpy[0], rpy[1], rpy[2]);
+        crate::outln!("          #{:<3} {:<20} {:<20} at {} m, rpy {}°", body.id.0, body.name, kind.name(), human::point(t.as_slice(), 3), human::point(&rpy, 1));
     }
     for s in &spec.sensors {
         let pose = snapshot.sensor_pose(&s.name).copied().unwrap_or_default();
         let t = pose.translation.vector;
-        crate::outln!("sensor    {} ({}) at ({:+.3}, {:+.3}, {:+.3}) m", s.name, s.model.kind_name(), t.x, t.y, t.z);
+        crate::outln!("sensor    {} ({}) at {} m", s.name, s.model.kind_name(), human::point(t.as_slice(), 3));
     }
     for l in &snapshot.lighting.lights {
-        crate::outln!("light     {} at {:?}, intensity {} × dimmer {}", l.name, l.position, l.intensity, l.dimmer);
+        crate::outln!("light     {} at {} m, intensity {} × dimmer {}", l.name, human::point(&l.position, 3), human::significant(l.intensity, 4), human::significant(l.dimmer, 4));
     }
     crate::outln!("digest    {:016x}", world.state_digest());
     Ok(())

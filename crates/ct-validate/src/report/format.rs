@@ -1,4 +1,6 @@
-//! Numbers as the reports write them.
+//! Numbers as the reports write them (through `ct_types::human`: never `-0.0`).
+
+use ct_types::human;
 
 /// A metric value in the unit its name ends with, scaled for reading: metres as mm, `_deg`
 /// in degrees, `_s` in seconds, counts without decimals (the batch summary's format, with
@@ -14,18 +16,17 @@ pub fn format_p(p: f64) -> String {
 
 /// A rate as a percentage.
 pub fn format_rate(r: f64) -> String {
-    format!("{:.1} %", 100.0 * r)
+    format!("{} %", human::fixed(100.0 * r, 1))
 }
 
 /// An interval of rates as percentages.
 pub fn format_rate_interval(i: [f64; 2]) -> String {
-    format!("{:.1}–{:.1} %", 100.0 * i[0], 100.0 * i[1])
+    format!("{}–{} %", human::fixed(100.0 * i[0], 1), human::fixed(100.0 * i[1], 1))
 }
 
 /// A difference of rates in percentage points, signed.
 pub fn format_points(d: f64) -> String {
-    let d = if d == 0.0 { 0.0 } else { d };
-    format!("{:+.1} pts", 100.0 * d)
+    format!("{} pts", human::signed(100.0 * d, 1))
 }
 
 /// A confidence level as a percentage ("95 %").
@@ -49,6 +50,8 @@ mod tests {
         assert_eq!(format_p(0.021_484_375), "0.021");
         assert_eq!(format_p(0.000_2), "2.0e-4");
         assert_eq!(format_points(-0.3), "-30.0 pts");
+        assert_eq!(format_points(-0.000_01), "+0.0 pts");
+        assert_eq!(format_rate_interval([-0.0, 0.5]), "0.0–50.0 %");
         assert_eq!(format_confidence(0.95), "95 %");
         assert_eq!(format_confidence(0.975), "97.5 %");
     }

@@ -2,6 +2,8 @@
 
 use std::fmt::Write as _;
 
+use ct_types::human;
+
 use super::format::{format_p, format_points, format_value};
 use super::{CompareReport, FlipChange, Rate, Verdict};
 use crate::direction::Direction;
@@ -9,7 +11,7 @@ use crate::options::Correction;
 use crate::stats::SprtDecision;
 
 fn rate(r: &Rate) -> String {
-    format!("{}/{} {:.1} % [{:.0}–{:.0}]", r.successes, r.episodes, 100.0 * r.rate, 100.0 * r.interval[0], 100.0 * r.interval[1])
+    format!("{}/{} {} % [{}–{}]", r.successes, r.episodes, human::fixed(100.0 * r.rate, 1), human::fixed(100.0 * r.interval[0], 0), human::fixed(100.0 * r.interval[1], 0))
 }
 
 /// The terminal table of `r`.
@@ -23,7 +25,7 @@ pub fn render(r: &CompareReport) -> String {
     let _ = writeln!(s, "{:<36} {:>5}  {:<22} {:<22} {:<26} {:>9}  verdict", "group / metric", "pairs", "baseline", "candidate", "difference", "p (adj.)");
     for g in &r.groups {
         let su = &g.success;
-        let diff = format!("{} [{:+.1}, {:+.1}]", format_points(su.difference), 100.0 * su.difference_interval[0], 100.0 * su.difference_interval[1]);
+        let diff = format!("{} [{}, {}]", format_points(su.difference), human::signed(100.0 * su.difference_interval[0], 1), human::signed(100.0 * su.difference_interval[1], 1));
         let p = su.test.adjusted_p.map_or("-".to_string(), format_p);
         let _ = writeln!(s, "{:<36} {:>5}  {:<22} {:<22} {:<26} {:>9}  {}", g.group, g.pairs, rate(&su.baseline), rate(&su.candidate), diff, p, su.test.verdict.name());
         let mut informational = 0;
@@ -33,7 +35,8 @@ pub fn render(r: &CompareReport) -> String {
                 continue;
             }
             let f = |v: f64| format_value(&m.name, v);
-            let sign = if m.mean_difference > 0.0 { "+" } else { "" };
+            // "+" before an increase, none before a difference that prints as zero.
+            let sign = if m.mean_difference > 0.0 && f(m.mean_difference).chars().any(|c| matches!(c, '1'..='9')) { "+" } else { "" };
             let diff = format!("{sign}{} [{}, {}]", f(m.mean_difference), f(m.interval[0]), f(m.interval[1]));
             let p = m.test.adjusted_p.map_or("-".to_string(), format_p);
             let name = format!("  {} ({})", m.name, m.direction.label());

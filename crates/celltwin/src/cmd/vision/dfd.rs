@@ -268,7 +268,14 @@ pub fn run(args: &DfdArgs) -> Result<()> {
     crate::outln!("{} parts recognised, {refused} surfaces refused, {} regions -> {}", scene.parts.len(), scene.regions.regions.len(), dir.display());
     for p in &scene.parts {
         let [x, y, z] = p.centroid_in_camera;
-        crate::outln!("  {}/{} at ({:.1}, {:.1}, {:.1}) mm, z rotation {:.1} deg, match distance {:.2}", p.class, p.face, x * 1e3, y * 1e3, z * 1e3, p.z_angle_rad.to_degrees(), p.distance);
+        crate::outln!(
+            "  {}/{} at {} mm, z rotation {} deg, match distance {}",
+            p.class,
+            p.face,
+            ct_types::human::point(&[x * 1e3, y * 1e3, z * 1e3], 1),
+            ct_types::human::fixed(p.z_angle_rad.to_degrees(), 1),
+            ct_types::human::fixed(p.distance, 2)
+        );
     }
     Ok(())
 }

@@ -311,11 +311,11 @@ pub fn run(args: &TofArgs) -> Result<()> {
     let dir = crate::input::output_dir(&args.out)?;
     write_json(&dir.join("tof.json"), &scene_json(&scene, base.as_ref(), measured, &files))?;
     match &scene.belt {
-        Some(b) => crate::outln!("belt box at ({:.3}, {:.3}, {:.3}) m, half extents ({:.3}, {:.3}, {:.3}) m", b.bbox.centre[0], b.bbox.centre[1], b.bbox.centre[2], b.bbox.half_extents[0], b.bbox.half_extents[1], b.bbox.half_extents[2]),
+        Some(b) => crate::outln!("belt box at {} m, half extents {} m", ct_types::human::point(&b.bbox.centre, 3), ct_types::human::list(&b.bbox.half_extents, 3)),
         None => crate::outln!("no belt"),
     }
     match &scene.target {
-        Some(t) => crate::outln!("target ({:?}) at ({:.3}, {:.3}, {:.3}) m, height {:.3} m", t.source, t.centre[0], t.centre[1], t.centre[2], t.height_m),
+        Some(t) => crate::outln!("target ({:?}) at {} m, height {} m", t.source, ct_types::human::point(&t.centre, 3), ct_types::human::fixed(t.height_m, 3)),
         None => crate::outln!("target: none"),
     }
     let targets = scene.regions.iter().filter(|r| r.class == Some(RegionClass::Target)).count();

@@ -65,7 +65,8 @@ impl MeanCi {
         if self.n == 0 {
             return "— (none)".into();
         }
-        format!("mean {:.2}{unit} ({:.2}–{:.2}), median {:.2}{unit}, RMS {:.2}{unit}, max {:.2}{unit}, n = {}", self.mean, self.ci95[0], self.ci95[1], self.median, self.rms, self.max, self.n)
+        let f = |v: f64| ct_types::human::fixed(v, 2);
+        format!("mean {}{unit} ({} to {}), median {}{unit}, RMS {}{unit}, max {}{unit}, n = {}", f(self.mean), f(self.ci95[0]), f(self.ci95[1]), f(self.median), f(self.rms), f(self.max), self.n)
     }
 }
 
@@ -345,7 +346,7 @@ impl BinExperimentReport {
         };
         let h = self.dfd.first();
         row(&mut s, "DFD relative accuracy at 86 cm (max |z-d|/d)", "3.4 % (aim ≤ 1 %)", h.map_or("—".into(), |r| format!("{:.2} % (per seed {})", r.max_relative_error_pct, r.max_relative_error_pct_by_seed.iter().map(|v| format!("{v:.2}")).collect::<Vec<_>>().join(", "))));
-        row(&mut s, "DFD RMS error at 86 cm (/d)", "—", h.map_or("—".into(), |r| format!("{:.3} %, p99 {:.2} %, bias {:+.3} %", r.rms_relative_error_pct, r.p99_relative_error_pct, r.bias_pct)));
+        row(&mut s, "DFD RMS error at 86 cm (/d)", "—", h.map_or("—".into(), |r| format!("{:.3} %, p99 {:.2} %, bias {} %", r.rms_relative_error_pct, r.p99_relative_error_pct, ct_types::human::signed(r.bias_pct, 3))));
         row(&mut s, "topmost parts identified (≤ 2 % covered)", "all", self.identification_topmost.text());
         row(&mut s, "  of them with the upward face tilted < 25°", "all", self.identification_topmost_tilt_under_25.text());
         row(&mut s, "  of them lying on a large face (< 25°)", "all", self.identification_topmost_large_face_up.text());

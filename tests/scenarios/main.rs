@@ -2,6 +2,7 @@
 
 mod baselines;
 mod bin_picking;
+mod build_units;
 mod golden;
 mod hash_order;
 mod kr16_episodes;

@@ -1,6 +1,7 @@
 //! celltwin's scenario tests: one binary, one module per topic.
 
 mod baselines;
+mod faults;
 mod bin_picking;
 mod golden;
 mod hash_order;

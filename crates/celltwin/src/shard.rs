@@ -112,6 +112,9 @@ pub struct RunOptions {
     /// `--conditions`: the condition set, every field (a file's set is known by its content).
     #[serde(default)]
     pub conditions: Option<String>,
+    /// `--faults`: the fault set, every field.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub faults: Option<String>,
 }
 
 /// What every shard of one batch shares: shards merge only if these are equal.

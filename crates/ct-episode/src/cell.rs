@@ -45,6 +45,8 @@ pub struct CellOptions {
     pub duration_s: Option<f64>,
     /// Every cell: the conditions episodes are drawn under (default nominal).
     pub conditions: Option<crate::conditions::ConditionSet>,
+    /// Every cell: the faults episodes run under (default none).
+    pub faults: Option<crate::faults::FaultSet>,
 }
 
 /// The cell a world describes, from its sensor: a stereo pair is the KR16 cell, a
@@ -132,6 +134,9 @@ pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions, pipeline
             if let Some(c) = &options.conditions {
                 cell.conditions = c.clone();
             }
+            if let Some(f) = &options.faults {
+                cell.faults = f.clone();
+            }
             Ok(Box::new(cell))
         }
         CellKind::BinPicking => {
@@ -141,6 +146,9 @@ pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions, pipeline
             }
             if let Some(c) = &options.conditions {
                 cell.conditions = c.clone();
+            }
+            if let Some(f) = &options.faults {
+                cell.faults = f.clone();
             }
             Ok(Box::new(cell))
         }
@@ -154,6 +162,9 @@ pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions, pipeline
             }
             if let Some(c) = &options.conditions {
                 cell.conditions = c.clone();
+            }
+            if let Some(f) = &options.faults {
+                cell.faults = f.clone();
             }
             Ok(Box::new(cell))
         }

@@ -9,7 +9,35 @@ use ct_types::InstanceId;
 
 use crate::clock::Lap;
 use crate::contacts::Collisions;
+use crate::faults::{EncoderMonitor, FaultPlan};
 use crate::observer::Observer;
+
+/// How the tool holds a part, for the grip watch and the grip faults.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Grip {
+    /// Jaws: the finger joint `joint` (index in the robot's joints, named `name`) closed to
+    /// `closed_at`, pushing with `effort` at `velocity`; the grip is lost when the finger
+    /// closes `tolerance` beyond that (the part is no longer between the jaws).
+    Jaws {
+        /// Index of the finger joint in the robot's joint readings.
+        joint: usize,
+        /// Its name.
+        name: String,
+        /// Where it stopped on the part.
+        closed_at: f64,
+        /// Closing speed of the push.
+        velocity: f64,
+        /// Push force.
+        effort: f64,
+        /// Further closing that means the part is gone.
+        tolerance: f64,
+    },
+    /// A vacuum cup: the grip is lost when it no longer seals on `body`.
+    Vacuum {
+        /// The held part.
+        body: InstanceId,
+    },
+}
 
 /// Scene snapshots shown to the observer per simulated second.
 pub const OBSERVE_HZ: f64 = 30.0;
@@ -35,6 +63,16 @@ pub struct Drive<'o> {
     pub grasped: Option<InstanceId>,
     /// Name prefixes of the gripper's links.
     gripper_links: Vec<String>,
+    /// The episode's faults (none unless a batch runs under a fault set).
+    pub faults: FaultPlan,
+    /// The grip the tool holds its part with, watched every step (`None`: nothing held).
+    pub grip: Option<Grip>,
+    /// Where the grip was found lost (simulated time, what was seen): a detected drop.
+    pub grip_lost: Option<(f64, String)>,
+    /// Why the drive stopped the arm where it was (an implausible encoder reading, a lost
+    /// grip): once set, moves and waits return at once.
+    pub stopped: Option<String>,
+    encoders: EncoderMonitor,
     /// Wall seconds in physics steps and in observer hooks.
     pub physics_s: f64,
     /// Wall seconds in observer hooks while driving.
@@ -63,6 +101,11 @@ impl<'o> Drive<'o> {
             collisions: Collisions::new(robot),
             grasped: None,
             gripper_links: gripper_links.iter().map(|s| s.to_string()).collect(),
+            faults: FaultPlan::default(),
+            grip: None,
+            grip_lost: None,
+            stopped: None,
+            encoders: EncoderMonitor::default(),
             physics_s: 0.0,
             observe_s: 0.0,
             lap,
@@ -95,13 +138,21 @@ impl<'o> Drive<'o> {
     /// One physics step; `q_chain` (the chain's joints) becomes the arm's setpoint when given.
     /// Other joints (the gripper) keep their commands.
     pub fn step(&mut self, q_chain: Option<&[f64]>) -> Result<(), String> {
+        let t = self.world.time_s();
+        let offsets = if self.faults.is_none() { None } else { self.faults.encoder_offsets(t, self.chain.joints.len()) };
         if let Some(q) = q_chain {
             if q.len() != self.chain.joints.len() {
                 return Err(format!("a setpoint of {} joints for a chain of {}", q.len(), self.chain.joints.len()));
             }
-            for (j, &qj) in self.chain.joints.iter().zip(q) {
+            for (k, (j, &qj)) in self.chain.joints.iter().zip(q).enumerate() {
+                // The controller commands in what its encoders read: a joint whose encoder
+                // reads high is driven that much low.
+                let qj = qj - offsets.as_ref().map_or(0.0, |o| o[k]);
                 self.world.command_joint(&self.robot, &j.name, JointCommand::Position(qj)).map_err(|e| e.to_string())?;
             }
+        }
+        if !self.faults.is_none() {
+            self.apply_grip_faults(t)?;
         }
         self.world.step();
         // A body gone non-finite ends the episode naming it (Rapier would freeze it silently).
@@ -109,6 +160,7 @@ impl<'o> Drive<'o> {
         let grasped = self.grasped;
         let prefixes = &self.gripper_links;
         self.collisions.update(&self.world, |link, other| Some(other) == grasped && prefixes.iter().any(|p| link.starts_with(p.as_str())));
+        self.watch(offsets.as_deref())?;
         self.physics_s += self.lap.lap();
         if self.world.steps() % self.observe_every == 0 {
             self.observe();
@@ -117,16 +169,81 @@ impl<'o> Drive<'o> {
         Ok(())
     }
 
+    /// The grip faults due at `t`: the grip's force lost, the part pulled out.
+    fn apply_grip_faults(&mut self, t: f64) -> Result<(), String> {
+        let Some(grip) = self.grip.clone() else { return Ok(()) };
+        if let Some(scale) = self.faults.grip_loss(t) {
+            match &grip {
+                Grip::Jaws { name, velocity, effort, .. } => {
+                    self.world.command_joint(&self.robot, name, JointCommand::Push { velocity: *velocity, effort: effort * scale }).map_err(|e| e.to_string())?;
+                }
+                Grip::Vacuum { .. } => self.world.set_suction_force_scale(&self.robot, scale).map_err(|e| e.to_string())?,
+            }
+        }
+        if let Some(weights) = self.faults.slip(t) {
+            let held = match &grip {
+                Grip::Vacuum { body } => Some(*body),
+                Grip::Jaws { .. } => self.grasped,
+            };
+            if let Some(id) = held
+                && let Some(mass) = self.world.parts().iter().find(|p| p.0 == id).map(|p| p.1.model().mass_kg * self.world.spec().part_scale.powi(3))
+            {
+                let dt = self.world.timestep_s();
+                self.world.apply_impulse(id, [0.0, 0.0, -weights * mass * 9.81 * dt]).map_err(|e| e.to_string())?;
+            }
+        }
+        Ok(())
+    }
+
+    /// What the controller checks after every step, whatever the faults: its encoders agree
+    /// with the joints' motion, and the grip still holds. Either failing stops the arm.
+    fn watch(&mut self, offsets: Option<&[f64]>) -> Result<(), String> {
+        let (q_full, v_full) = self.world.joint_state(&self.robot).map_err(|e| e.to_string())?;
+        let t = self.world.time_s();
+        let mut q = self.chain.from_full(&q_full);
+        if let Some(o) = offsets {
+            for (qj, oj) in q.iter_mut().zip(o) {
+                *qj += oj;
+            }
+        }
+        let v = self.chain.from_full(&v_full);
+        if let Some((j, r)) = self.encoders.check(&q, &v, self.world.timestep_s())
+            && self.stopped.is_none()
+        {
+            self.stopped = Some(format!("joint {} ({}) read {:.2}° off its motion at {t:.2} s: an implausible encoder reading; the arm was stopped where it was", j + 1, self.chain.joints[j].name, r.to_degrees()));
+        }
+        if self.grip_lost.is_none() {
+            let lost = match &self.grip {
+                Some(Grip::Jaws { joint, closed_at, tolerance, .. }) => q_full.get(*joint).filter(|qf| **qf < closed_at - tolerance).map(|qf| format!("the jaws closed {:.1} mm past where they held the part", (closed_at - qf) * 1000.0)),
+                Some(Grip::Vacuum { body }) => {
+                    let s = self.world.suction_state(&self.robot).map_err(|e| e.to_string())?;
+                    (s.on && s.body != Some(*body)).then(|| format!("the cup lost its seal on the part ({:?})", s.seal))
+                }
+                None => None,
+            };
+            if let Some(what) = lost {
+                self.grip_lost = Some((t, what.clone()));
+                if self.stopped.is_none() {
+                    self.stopped = Some(format!("grip lost at {t:.2} s: {what}; the arm was stopped where it was"));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Follows `sample(t)` (chain joint positions at `t` seconds from now) for `duration_s`,
     /// then holds its end for [`SETTLE_S`].
     pub fn follow(&mut self, duration_s: f64, sample: &dyn Fn(f64) -> Vec<f64>) -> Result<(), String> {
+        if self.stopped.is_some() {
+            return Ok(());
+        }
         let t0 = self.world.time_s();
         let dt = self.world.timestep_s();
         loop {
             let t = self.world.time_s() - t0 + dt;
             let q = sample(t.min(duration_s));
             self.step(Some(&q))?;
-            if t >= duration_s + SETTLE_S {
+            if t >= duration_s + SETTLE_S || self.stopped.is_some() {
                 return Ok(());
             }
         }
@@ -136,7 +253,7 @@ impl<'o> Drive<'o> {
     /// stops early when it returns `true`.
     pub fn wait(&mut self, max_s: f64, mut each: impl FnMut(&SimWorld) -> bool) -> Result<(), String> {
         let t0 = self.world.time_s();
-        while self.world.time_s() - t0 < max_s {
+        while self.world.time_s() - t0 < max_s && self.stopped.is_none() {
             self.step(None)?;
             if each(&self.world) {
                 break;

@@ -64,6 +64,9 @@ pub enum Outcome {
     Incomplete,
     /// A tracking target was not followed closely enough.
     Lost,
+    /// The cell stopped the robot where it was on something it detected (an implausible
+    /// encoder reading, no sensor frames): a safe stop, not a success.
+    Stopped,
     /// The cell failed before it could act (a sensor or vision error).
     Error,
 }
@@ -82,6 +85,7 @@ impl Outcome {
             Outcome::Collision => "collision",
             Outcome::Incomplete => "incomplete",
             Outcome::Lost => "lost",
+            Outcome::Stopped => "stopped",
             Outcome::Error => "error",
         }
     }
@@ -133,6 +137,12 @@ pub struct EpisodeRecord {
     /// Where the wall time went.
     #[serde(default)]
     pub wall_profile: WallProfile,
+    /// The fault set the episode ran under (absent: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fault_set: Option<String>,
+    /// The faults that fired, when, and what they did (absent: none fired).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<crate::faults::FaultEvent>,
 }
 
 fn default_pipeline() -> String {
@@ -165,6 +175,8 @@ impl EpisodeRecord {
             sim_time_s: 0.0,
             wall_time_s: 0.0,
             wall_profile: WallProfile::default(),
+            fault_set: None,
+            faults: Vec::new(),
         }
     }
 
@@ -328,7 +340,7 @@ mod tests {
 
     #[test]
     fn outcome_names_match_their_serialisation() {
-        for o in [Outcome::Success, Outcome::WrongPart, Outcome::Missed, Outcome::Dropped, Outcome::NotFound, Outcome::Unreachable, Outcome::Refused, Outcome::Collision, Outcome::Incomplete, Outcome::Lost, Outcome::Error] {
+        for o in [Outcome::Success, Outcome::WrongPart, Outcome::Missed, Outcome::Dropped, Outcome::NotFound, Outcome::Unreachable, Outcome::Refused, Outcome::Collision, Outcome::Incomplete, Outcome::Lost, Outcome::Stopped, Outcome::Error] {
             assert_eq!(serde_json::to_value(o).expect("serialises"), serde_json::Value::String(o.name().to_string()));
         }
     }

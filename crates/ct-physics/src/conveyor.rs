@@ -8,10 +8,18 @@ use std::collections::HashMap;
 use rapier3d::prelude::*;
 
 /// The belts of a world.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct ConveyorHooks {
     /// Belt collider → belt surface velocity in the world frame, m/s.
     belts: HashMap<ColliderHandle, Vector>,
+    /// Factor on every belt's speed (1 as built; a belt speed step changes it).
+    speed_scale: f32,
+}
+
+impl Default for ConveyorHooks {
+    fn default() -> Self {
+        Self { belts: HashMap::new(), speed_scale: 1.0 }
+    }
 }
 
 impl ConveyorHooks {
@@ -27,7 +35,12 @@ impl ConveyorHooks {
 
     /// The surface velocity of `collider`, if it is a belt.
     pub fn belt_velocity(&self, collider: ColliderHandle) -> Option<Vector> {
-        self.belts.get(&collider).copied()
+        self.belts.get(&collider).map(|v| *v * self.speed_scale)
+    }
+
+    /// Sets the factor on every belt's speed (1: as built).
+    pub fn set_speed_scale(&mut self, factor: f32) {
+        self.speed_scale = factor;
     }
 }
 
@@ -36,8 +49,8 @@ impl PhysicsHooks for ConveyorHooks {
         // The tangent velocity is the target velocity of the first collider's surface
         // relative to the second's at the contact.
         let v = match (self.belts.get(&context.collider1), self.belts.get(&context.collider2)) {
-            (Some(v), None) => *v,
-            (None, Some(v)) => -*v,
+            (Some(v), None) => *v * self.speed_scale,
+            (None, Some(v)) => -*v * self.speed_scale,
             _ => return,
         };
         if let Some(rigid) = context.rigid_mut() {

@@ -58,6 +58,7 @@
 
 mod clearance;
 mod conveyor;
+mod disturb;
 mod convert;
 mod error;
 mod finite;

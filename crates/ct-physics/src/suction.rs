@@ -119,6 +119,8 @@ pub(crate) struct SuctionCup {
     pub state: SuctionState,
     /// Bodies carrying the vacuum forces applied last step (part, cup), to clear next step.
     pub applied: Option<(RigidBodyHandle, RigidBodyHandle)>,
+    /// Factor on the pull (1 as specified; a vacuum loss lowers it).
+    pub force_scale: f64,
 }
 
 impl SuctionCup {
@@ -147,6 +149,7 @@ impl SuctionCup {
             on: false,
             state: SuctionState::off(),
             applied: None,
+            force_scale: 1.0,
         })
     }
 }
@@ -168,6 +171,15 @@ impl SimWorld {
     pub fn set_suction(&mut self, robot: &str, on: bool) -> Result<(), PhysicsError> {
         let cup = self.cup_index(robot)?;
         self.suction[cup].on = on;
+        Ok(())
+    }
+
+    /// Scales robot `robot`'s vacuum pull by `factor` from the next step on (1: as specified;
+    /// a vacuum loss, a leak). The seal test is unchanged: a cup that seals but pulls too
+    /// weakly lets its part go by physics, not by decree.
+    pub fn set_suction_force_scale(&mut self, robot: &str, factor: f64) -> Result<(), PhysicsError> {
+        let cup = self.cup_index(robot)?;
+        self.suction[cup].force_scale = factor.clamp(0.0, 1.0);
         Ok(())
     }
 
@@ -207,7 +219,7 @@ impl SimWorld {
             };
             if let (true, Some(id), Some(point)) = (state.sealed, state.body, state.seal_point) {
                 let cup = &self.suction[c];
-                let (cup_body, force) = (cup.cup_body, cup.spec.holding_force_n() as f32);
+                let (cup_body, force) = (cup.cup_body, (cup.spec.holding_force_n() * cup.force_scale) as f32);
                 let part = self.records.iter().find(|r| r.id == id).map(|r| r.handle);
                 let cup_pose = self.bodies.get(cup_body).map(|rb| *rb.position());
                 if let (Some(part), Some(cup_pose)) = (part, cup_pose) {

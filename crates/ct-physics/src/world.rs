@@ -74,7 +74,7 @@ pub struct SimWorld {
     pub(crate) multibodies: MultibodyJointSet,
     soft_bodies: SoftBodySet,
     ccd: CCDSolver,
-    hooks: ConveyorHooks,
+    pub(crate) hooks: ConveyorHooks,
     pub(crate) records: Vec<BodyRecord>,
     pub(crate) record_of_body: HashMap<RigidBodyHandle, usize>,
     pub(crate) robots: Vec<RobotInstance>,

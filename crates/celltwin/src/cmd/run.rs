@@ -44,6 +44,12 @@ pub struct RunArgs {
     /// a TOML file defining a set (see ct_episode::conditions::ConditionSet).
     #[arg(long)]
     pub conditions: Option<String>,
+    /// Faults episodes run under, at seeded moments during each episode: none (default),
+    /// dropped-frames, black-frames, lights-off, noise-x3, camera-bumped, encoder-offset,
+    /// grip-loss, belt-speed-step, slip, or a TOML file defining a set (see
+    /// ct_episode::faults::FaultSet).
+    #[arg(long)]
+    pub faults: Option<String>,
     /// Batch seed (default: the world's own seed, a development seed).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -181,6 +187,7 @@ impl BatchPlan {
             controller: args.controller.clone(),
             duration_s: args.duration,
             conditions: args.conditions.as_deref().map(ct_episode::ConditionSet::resolve).transpose().map_err(|e| anyhow::anyhow!("--conditions {e}"))?,
+            faults: args.faults.as_deref().map(ct_episode::FaultSet::resolve).transpose().map_err(|e| anyhow::anyhow!("--faults {e}"))?,
         };
         // Everything that can be wrong with the options is found now, not after preparing.
         ct_episode::check_options(&spec, &options).with_context(|| origin.clone())?;
@@ -208,6 +215,7 @@ impl BatchPlan {
                 controller: args.controller.clone(),
                 duration_s: args.duration,
                 conditions: options.conditions.as_ref().map(|c| serde_json::to_string(c).unwrap_or_else(|_| c.name.clone())),
+                faults: options.faults.as_ref().map(|f| serde_json::to_string(f).unwrap_or_else(|_| f.name.clone())),
             },
             build: BuildId::current()?,
         };

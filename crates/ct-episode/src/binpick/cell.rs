@@ -87,6 +87,8 @@ pub struct BinCell {
     pub pipeline_name: String,
     /// The conditions episodes are drawn under (nominal unless a batch says otherwise).
     pub conditions: crate::conditions::ConditionSet,
+    /// The faults episodes run under (none unless a batch says otherwise).
+    pub faults: crate::faults::FaultSet,
 }
 
 impl BinCell {
@@ -150,6 +152,7 @@ impl BinCell {
             pick: pipeline.pick.clone(),
             pipeline_name: name.to_string(),
             conditions: crate::conditions::ConditionSet::default(),
+            faults: crate::faults::FaultSet::default(),
             sensor,
             world,
         })

@@ -57,6 +57,9 @@ pub fn run_episode(cell: &BinCell, config: &BinEpisodeConfig, index: usize, seed
         record.finish(Outcome::Error, Some(reason));
     }
     record.detail = EpisodeDetail::Bin(detail);
+    if !cell.faults.is_none() {
+        record.fault_set = Some(cell.faults.name.clone());
+    }
     record.wall_time_s = wall.lap();
     record
 }
@@ -89,6 +92,7 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
     observer.note(&record.task);
     record.wall_profile.setup_s = clock.lap();
     let mut drive = Drive::new(world, &cell.robot, cell.ik.chain().clone(), tcp, &["suction_cup"], clock, observer);
+    drive.faults = crate::faults::FaultPlan::draw(&cell.faults, seed);
     let mut renderer = Renderer::new();
     let max_attempts = ((detail.parts_at_start as f64 * cell.pick.attempts_per_part).ceil() as usize).max(1);
     let mut failures_in_a_row = 0;
@@ -97,9 +101,25 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
     let mut stop_reason: Option<String> = None;
     for attempt in 0..max_attempts {
         // Look (the arm is parked out of the sensor's view).
-        let (frame, images) = capture(&mut renderer, &drive.world, &cell.sensor, seed, attempt as u64).map_err(|e| e.to_string())?;
+        let (frame, images) = match look(cell, &mut renderer, &mut drive, seed, attempt)? {
+            Ok(look) => look,
+            Err(reason) => {
+                stop_reason = Some(reason.clone());
+                detail.attempts.push(refusal(attempt, reason, drive.world.time_s()));
+                break;
+            }
+        };
         record.wall_profile.render_s += drive.lap();
-        let scene = perceive(&images.near, &images.far, &cell.models, &cell.config).map_err(|e| format!("recognition: {e}"))?;
+        // A frame perception refuses (black, saturated, without stripes) is not acted on.
+        let scene = match perceive(&images.near, &images.far, &cell.models, &cell.config) {
+            Ok(scene) => scene,
+            Err(e) => {
+                let reason = format!("the capture was refused: {e}");
+                stop_reason = Some(reason.clone());
+                detail.attempts.push(refusal(attempt, reason, drive.world.time_s()));
+                break;
+            }
+        };
         record.wall_profile.perception_s += drive.lap();
         let occupied = above_floor_pixels(cell, &scene);
         let plan = if occupied < EMPTY_BELOW_PX { None } else { choose(cell, &scene, &drive, &failed_at) };
@@ -130,7 +150,16 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
             detail.attempts.push(refused);
             break;
         };
-        let result = execute_pick(cell, &plan, &frame, attempt, &mut drive)?;
+        let mut result = execute_pick(cell, &plan, &frame, attempt, &mut drive)?;
+        if let Some((t, what)) = &drive.grip_lost {
+            result.outcome = Outcome::Dropped;
+            result.failure_reason = Some(format!("grip lost at {t:.2} s, detected: {what}"));
+        }
+        if let Some(why) = drive.stopped.clone() {
+            detail.attempts.push(result);
+            stop_reason = Some(why);
+            break;
+        }
         let failed = result.outcome != Outcome::Success;
         if failed {
             failed_at.push(plan.grasp.translation.vector);
@@ -181,8 +210,13 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
             record.set_metric(&format!("mean_{name}"), v.iter().sum::<f64>() / v.len() as f64);
         }
     }
+    record.faults = std::mem::take(&mut drive.faults.events);
     let (outcome, reason) = if record.collisions > 0 {
         (Outcome::Collision, Some(format!("{} collisions: {}", record.collisions, record.collision_pairs.join(", "))))
+    } else if let Some((t, what)) = &drive.grip_lost {
+        (Outcome::Dropped, Some(format!("grip lost at {t:.2} s, detected: {what}; the arm was stopped")))
+    } else if let Some(why) = &drive.stopped {
+        (Outcome::Stopped, Some(why.clone()))
     } else if left == 0 {
         (Outcome::Success, None)
     } else {
@@ -196,6 +230,35 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
     observer.score("collisions", record.collisions as f64);
     observer.note(&format!("{outcome:?}: {} of {} parts cleared in {attempts} attempts", detail.parts_cleared, detail.parts_at_start));
     Ok(())
+}
+
+/// The capture of attempt `attempt`, with the faults due now (the true sensor, the lights, a
+/// dropped or black frame): `Ok(Err(reason))` when no frame arrived.
+fn look(cell: &BinCell, renderer: &mut Renderer, drive: &mut Drive<'_>, seed: u64, attempt: usize) -> Result<Result<(ct_render::SensorFrame, ct_render::DefocusImages), String>, String> {
+    let t = drive.world.time_s();
+    let sensor = if drive.faults.is_none() {
+        cell.sensor.clone()
+    } else {
+        if let Some(l) = drive.faults.lighting(&drive.world.lighting().clone(), t) {
+            drive.world.set_lighting(l);
+        }
+        drive.faults.sensor(&cell.sensor, t)
+    };
+    let fault = if drive.faults.is_none() { None } else { drive.faults.frame_fault(t) };
+    if fault == Some(crate::faults::FaultKind::DroppedFrames) {
+        return Ok(Err("no frame arrived from the DFD camera".into()));
+    }
+    let (frame, mut images) = capture(renderer, &drive.world, &sensor, seed, attempt as u64).map_err(|e| e.to_string())?;
+    if fault == Some(crate::faults::FaultKind::BlackFrames) {
+        images.near.as_mut_slice().fill(0);
+        images.far.as_mut_slice().fill(0);
+    }
+    Ok(Ok((frame, images)))
+}
+
+/// A refused attempt: nothing was done.
+fn refusal(attempt: usize, reason: String, t: f64) -> Attempt {
+    Attempt { attempt, outcome: Outcome::Refused, failure_reason: Some(reason), recognized: None, intended: None, picked: None, metrics: Default::default(), end_time_s: t }
 }
 
 /// Pixels the DFD measured well above the bin floor, away from the image border.

@@ -225,6 +225,8 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
         return Ok(end(Outcome::Missed, Some(format!("the cup did not seal ({seal})")), None, metrics, drive));
     };
     drive.grasped = Some(body);
+    drive.grip = Some(crate::drive::Grip::Vacuum { body });
+    drive.faults.gripped(Some(drive.world.time_s()));
     let held_name = drive.world.body_info(body).map(|(n, _)| n.to_string());
     // Lift along the normal, then up over the rim.
     let lift = Iso3::from_parts((p + n * 0.06).into(), plan.grasp.rotation);
@@ -245,6 +247,8 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
         Err(_) => {}
     }
     let was_held = sealed_on(drive) == Some(body);
+    drive.grip = None;
+    drive.faults.gripped(None);
     drive.world.set_suction(&robot, false).map_err(|e| e.to_string())?;
     drive.wait(0.5, |_| false)?;
     line(&cell.ik, drive, &over_tray, FAST_MPS)?;

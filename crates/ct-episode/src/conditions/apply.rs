@@ -126,7 +126,7 @@ impl Drawn {
 
 /// Scales a sensor's noise by `s`: the full well by 1/s² and the read noise by 1/s leave the
 /// grey levels where they were and multiply both noise terms by `s`.
-fn scale_noise(sensor: &mut SensorConfig, s: f64) {
+pub(crate) fn scale_noise(sensor: &mut SensorConfig, s: f64) {
     if s == 1.0 {
         return;
     }

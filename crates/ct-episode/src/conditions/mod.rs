@@ -33,6 +33,7 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 pub use apply::Perturbed;
+pub(crate) use apply::scale_noise;
 
 use crate::record::{CellKind, EpisodeDetail, EpisodeRecord, Outcome};
 

@@ -98,6 +98,13 @@ pub struct Kr16Cell {
     pub conditions: crate::conditions::ConditionSet,
     /// The error of the intrinsics perception is given in this episode (none as installed).
     pub intrinsics_error: crate::conditions::IntrinsicsError,
+    /// The faults episodes run under (none unless a batch says otherwise).
+    pub faults: crate::faults::FaultSet,
+    /// Brightness and noise of the installed left image (the light calibration's view): what
+    /// every episode's frame is checked against.
+    pub frame_reference: crate::faults::GrayStats,
+    /// The table top as installed, in the robot base frame (the support check's plane).
+    pub table_top_in_base: Iso3,
 }
 
 /// The classifier a KR16 pipeline trains.
@@ -174,6 +181,8 @@ impl Kr16Cell {
         let empty = Arc::new(empty_world(&world));
         let mut renderer = Renderer::new();
         let light = calibrate_light(&empty, &sensor, &mut renderer, seed)?;
+        let frame_reference = crate::faults::GrayStats::of(&sphere_pair(&empty, &sensor, &mut renderer, seed)?.left);
+        let table_top_in_base = robot.world_from_base.inverse() * world.tables[0].world_from_top;
         let (fit, views) = calibrate_hand_eye(&empty, &robot.name, &chain, &ik, &sensor, &mut renderer, seed)?;
         let classes: Vec<PartKind> = PartKind::WORKPIECES.to_vec();
         let pair_config = pair_config(&sensor, &pipeline.recognition);
@@ -213,6 +222,9 @@ impl Kr16Cell {
             pipeline_name: name.to_string(),
             conditions: crate::conditions::ConditionSet::default(),
             intrinsics_error: crate::conditions::IntrinsicsError::default(),
+            faults: crate::faults::FaultSet::default(),
+            frame_reference,
+            table_top_in_base,
         })
     }
 

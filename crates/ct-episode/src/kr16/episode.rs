@@ -13,7 +13,7 @@ use ct_vision::descriptor::describe_pair;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
-use super::cell::{FINGER_JOINT, Kr16Cell, TCP_LINK, empty_world, render_pair};
+use super::cell::{FINGER_JOINT, Kr16Cell, TCP_LINK, empty_world};
 use super::grasp::{GRASP_ABOVE_SUPPORT_M, GRASP_BELOW_TOP_M, min_width, top_down_grasp};
 use crate::clock::Lap;
 use crate::drive::Drive;
@@ -41,6 +41,8 @@ impl Default for Kr16EpisodeConfig {
 const LIFTED_M: f64 = 0.10;
 /// Holding time, seconds.
 const HOLD_S: f64 = 2.0;
+/// The jaws closing this much beyond where they stopped on the part means it is gone, metres.
+const GRIP_LOST_M: f64 = 0.004;
 
 /// Runs episode `index` of a batch seeded with `seed`.
 pub fn run_episode(cell: &Kr16Cell, config: &Kr16EpisodeConfig, index: usize, seed: u64, observer: &mut dyn Observer) -> EpisodeRecord {
@@ -52,6 +54,9 @@ pub fn run_episode(cell: &Kr16Cell, config: &Kr16EpisodeConfig, index: usize, se
         record.finish(Outcome::Error, Some(reason));
     }
     record.detail = EpisodeDetail::Pick(detail);
+    if !cell.faults.is_none() {
+        record.fault_set = Some(cell.faults.name.clone());
+    }
     let mut wall = wall;
     record.wall_time_s = wall.lap();
     record
@@ -112,9 +117,16 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     observer.note(&record.task);
     record.wall_profile.setup_s = clock.lap();
 
-    // Look.
+    // Look (the faults drawn for this episode act on the frame; the frame is checked).
+    let mut faults = crate::faults::FaultPlan::draw(&cell.faults, seed);
     let mut renderer = Renderer::new();
-    let (frame, mut pair) = render_pair(&mut renderer, &world, &cell.sensor, seed, 0).map_err(|e| e.to_string())?;
+    let (frame, mut pair) = match super::faults::look(&mut renderer, &mut world, cell, &mut faults, seed)? {
+        Ok(look) => look,
+        Err(reason) => {
+            record.faults = faults.events;
+            return stop(record, &world, Outcome::Refused, reason);
+        }
+    };
     // Perception works with the calibration it was given, which may be off the true camera.
     pair.calibration.intrinsics = cell.intrinsics_error.believed(&pair.calibration.intrinsics);
     record.wall_profile.render_s = clock.lap();
@@ -156,6 +168,10 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
         Some(d) => {
             let c = obs.blob.centroid_px;
             let support = cell.base_from_camera * pair.calibration.intrinsics.unproject(c[0], c[1], d);
+            if let Err(reason) = super::faults::check_support(&cell.table_top_in_base, &support) {
+                record.faults = faults.events;
+                return stop(record, &world, Outcome::Refused, reason);
+            }
             support.z + GRASP_ABOVE_SUPPORT_M
         }
         None => top.z - GRASP_BELOW_TOP_M,
@@ -225,6 +241,7 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     world.command_joint(&robot, FINGER_JOINT, JointCommand::Position(opening)).map_err(|e| e.to_string())?;
     let finger = model.joint_index(FINGER_JOINT).ok_or("no finger joint")?;
     let mut drive = Drive::new(world, &robot, chain, tcp_link, &["finger_"], clock, observer);
+    drive.faults = faults;
     // The fingers on the intended part are the grasp, not a collision.
     drive.grasped = Some(target_id);
     drive.follow(approach.duration_s(), &|t| approach.sample(t).0)?;
@@ -240,6 +257,12 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
         still = if v.abs() < 2e-3 { still + dt } else { 0.0 };
         w.time_s() - t_close > 0.2 && still > 0.15
     })?;
+    // The jaws hold the part where they stopped: the drive watches that they stay there.
+    let closed_at = drive.world.joint_state(&robot).map_err(|e| e.to_string())?.0[finger];
+    let (velocity, effort) = (-cell.pipeline.grasp.close_speed_mps, cell.pipeline.grasp.grip_force_n);
+    drive.grip = Some(crate::drive::Grip::Jaws { joint: finger, name: FINGER_JOINT.to_string(), closed_at, velocity, effort, tolerance: GRIP_LOST_M });
+    let t_grip = drive.world.time_s();
+    drive.faults.gripped(Some(t_grip));
     let traj = &lift.trajectory;
     drive.follow(traj.duration_s(), &|t| traj.sample(t).0)?;
     // Hold and watch the intended part.
@@ -274,7 +297,14 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     record.collision_pairs = drive.collisions.pairs();
     record.sim_time_s = world.time_s();
     let held_it = final_lift >= LIFTED_M && held >= HOLD_S - 2.0 * dt;
-    let (outcome, reason) = if held_it && record.collisions == 0 {
+    record.faults = std::mem::take(&mut drive.faults.events);
+    let (outcome, reason) = if let (Some((t, what)), false) = (&drive.grip_lost, held_it || record.collisions > 0) {
+        // The cell saw the grip go: a detected drop (whatever the truth, which the test checks).
+        record.set_metric("drop_detected_s", *t);
+        (Outcome::Dropped, Some(format!("grip lost at {t:.2} s, detected: {what}")))
+    } else if let (Some(why), false) = (&drive.stopped, held_it || record.collisions > 0) {
+        (Outcome::Stopped, Some(why.clone()))
+    } else if held_it && record.collisions == 0 {
         (Outcome::Success, None)
     } else if held_it {
         // The part is held, but a pick that struck something is not a success.

@@ -2,6 +2,7 @@
 
 pub mod cell;
 pub mod episode;
+mod faults;
 pub mod experiment;
 pub mod grasp;
 

@@ -96,6 +96,8 @@ pub struct MekaCell {
     pub pipeline_name: String,
     /// The conditions episodes are drawn under (nominal unless a batch says otherwise).
     pub conditions: crate::conditions::ConditionSet,
+    /// The faults episodes run under (none unless a batch says otherwise).
+    pub faults: crate::faults::FaultSet,
 }
 
 /// A ToF frame of `sensor` in `world` now, and its ground truth.
@@ -192,6 +194,7 @@ impl MekaCell {
             episode: MekaEpisodeConfig::from_pipeline(settings),
             pipeline_name: name.to_string(),
             conditions: crate::conditions::ConditionSet::default(),
+            faults: crate::faults::FaultSet::default(),
             world,
         })
     }

@@ -72,6 +72,9 @@ pub(crate) const HAND_EXCLUSION_M: f64 = 0.05;
 /// Once tracking, the target is followed until its stand-off point is this much beyond reach.
 const REACH_HYSTERESIS_M: f64 = 0.03;
 
+/// No frame with signal for this long and the arm holds where it is, seconds.
+const FRAMES_LOST_S: f64 = 0.35;
+
 /// A target in reach this long (while no other is tracked) must have been acquired, seconds.
 const MISS_AFTER_S: f64 = 4.0;
 
@@ -100,6 +103,9 @@ pub fn run_episode(cell: &MekaCell, config: &MekaEpisodeConfig, index: usize, se
         record.finish(Outcome::Error, Some(reason));
     }
     record.detail = EpisodeDetail::Tracking(detail);
+    if !cell.faults.is_none() {
+        record.fault_set = Some(cell.faults.name.clone());
+    }
     record.wall_time_s = wall.lap();
     record
 }
@@ -191,15 +197,55 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
     let mut tracking_now: Option<Vec3> = None;
     let total = (config.duration_s / dt).round() as u64;
     let mut frame_index = 0u64;
+    // Faults, and the cell's watch over its frames and encoders.
+    let mut faults = crate::faults::FaultPlan::draw(&cell.faults, seed);
+    let mut encoders = crate::faults::EncoderMonitor::default();
+    let mut last_signal_t = 0.0;
+    let (mut held_s, mut holds, mut holding) = (0.0, 0usize, false);
+    let mut stopped: Option<String> = None;
     for step in 0..total {
         let t = world.time_s();
-        // A frame: render, perceive (its result is used after the latency).
-        if step % frame_every == 0 {
-            let (f, frame) = tof_frame(&mut renderer, &world, &cell.sensor, seed, frame_index).map_err(|e| e.to_string())?;
+        if !faults.is_none() {
+            if let Some(scale) = faults.belt_speed(t) {
+                world.set_belt_speed_scale(scale).map_err(|e| e.to_string())?;
+            }
+            if let Some(l) = faults.lighting(&world.lighting().clone(), t) {
+                world.set_lighting(l);
+            }
+        }
+        let offsets = if faults.is_none() { None } else { faults.encoder_offsets(t, chain.joints.len()) };
+        // What the controller reads: the joints, with an encoder's offset if one jumped.
+        let read = |world: &SimWorld| -> Result<(Vec<f64>, Vec<f64>), String> {
+            let (mut q, v) = world.joint_state(&robot).map_err(|e| e.to_string())?;
+            if let Some(o) = &offsets {
+                for (j, oj) in chain.joints.iter().zip(o) {
+                    if let Some(k) = model.joint_index(&j.name) {
+                        q[k] += oj;
+                    }
+                }
+            }
+            Ok((q, v))
+        };
+        // A frame: render, perceive (its result is used after the latency); none if dropped,
+        // and a frame without signal (black) is not perceived.
+        let frame_fault = if step % frame_every == 0 && !faults.is_none() { faults.frame_fault(t) } else { None };
+        if step % frame_every == 0 && frame_fault != Some(crate::faults::FaultKind::DroppedFrames) {
+            let sensor = if faults.is_none() { cell.sensor.clone() } else { faults.sensor(&cell.sensor, t) };
+            let (f, mut frame) = tof_frame(&mut renderer, &world, &sensor, seed, frame_index).map_err(|e| e.to_string())?;
             frame_index += 1;
+            if frame_fault == Some(crate::faults::FaultKind::BlackFrames) {
+                frame.distance.as_mut_slice().fill(0.0);
+                frame.amplitude.as_mut_slice().fill(0.0);
+                frame.confidence.as_mut_slice().fill(0.0);
+            }
+            let signal = crate::faults::tof_has_signal(&frame.amplitude);
+            if signal {
+                last_signal_t = t;
+            }
+            if signal {
             record.wall_profile.render_s += clock.lap();
             // The robot's own arm, where its encoders and the calibration put it, is no target.
-            let (q_frame, _) = world.joint_state(&robot).map_err(|e| e.to_string())?;
+            let (q_frame, _) = read(&world)?;
             let scene = cell.pipeline.perceive_excluding(&frame, &cell.own_body(&q_frame)).map_err(|e| format!("perception: {e}"))?;
             record.wall_profile.perception_s += clock.lap();
             // Score the frame against the truth: visible cylinders, what was reported.
@@ -234,6 +280,7 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
             show_scene(observer, cell, &scene, t);
             record.wall_profile.observe_s += clock.lap();
             pending.push((step + latency_steps, scene));
+            }
         }
         // Perception results that have arrived.
         while let Some(pos) = pending.iter().position(|(at, _)| *at <= step) {
@@ -244,7 +291,7 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
                 obstacle_box = Some(o);
             }
             // The robot knows where its own hand is: a "target" at the hand is the hand.
-            let (q_full, _) = world.joint_state(&robot).map_err(|e| e.to_string())?;
+            let (q_full, _) = read(&world)?;
             let hand_now = cell.arm.kinematics(&chain.from_full(&q_full));
             let seen = scene
                 .target
@@ -264,10 +311,28 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
         }
         // A control period: the reference, one tracker step, the commanded velocity.
         if step % steps_per_period == 0 {
-            let (q_full, _) = world.joint_state(&robot).map_err(|e| e.to_string())?;
+            let (q_full, v_full) = read(&world)?;
             let q = chain.from_full(&q_full);
+            // The encoders agree with the joints' motion, or the arm stops where it is.
+            if let Some((j, r)) = encoders.check(&q, &chain.from_full(&v_full), period) {
+                stopped = Some(format!("joint {} ({}) read {:.2}° off its motion at {t:.2} s: an implausible encoder reading; the arm was stopped where it was", j + 1, chain.joints[j].name, r.to_degrees()));
+                break;
+            }
             let standoff = Vec3::new(0.0, 0.0, config.standoff_m);
-            let reference: Vec<Vec3> = match track.predict(t, period, tracker.horizon()) {
+            // No frame with signal for this long: hold where the hand is (a safe stop) and
+            // forget the track, which would otherwise coast on old frames.
+            let blind = t - last_signal_t > FRAMES_LOST_S;
+            if blind && !holding {
+                holds += 1;
+                track = Track::default();
+            }
+            holding = blind;
+            if blind {
+                held_s += period;
+            }
+            let here = cell.arm.tcp(&q);
+            let reference: Vec<Vec3> = match if blind { None } else { track.predict(t, period, tracker.horizon()) } {
+                _ if blind => vec![here; tracker.horizon()],
                 Some(points) if points.first().is_some_and(|p| (p + standoff - shoulder).norm() <= config.reach_m + if tracking_now.is_some() { REACH_HYSTERESIS_M } else { 0.0 }) => {
                     tracking_now = points.first().copied();
                     points.iter().map(|p| p + standoff).collect()
@@ -405,10 +470,19 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
         record.set_metric("mean_time_to_acquire_s", acquired.iter().sum::<f64>() / acquired.len() as f64);
     }
     let rms = record.metric("tracking_rms_m");
+    record.faults = faults.events;
+    if holds > 0 {
+        record.set_metric("safe_stops", holds as f64);
+        record.set_metric("safe_stop_s", held_s);
+    }
     let (outcome, reason) = if belt_contacts > 0 || inside_s > 0.0 {
         (Outcome::Collision, Some(format!("the arm touched the belt {belt_contacts} times and the hand spent {inside_s:.2} s inside its box")))
     } else if record.collisions > 0 {
         (Outcome::Collision, Some(format!("{} collisions: {}", record.collisions, record.collision_pairs.join(", "))))
+    } else if let Some(why) = stopped {
+        (Outcome::Stopped, Some(why))
+    } else if holds > 0 {
+        (Outcome::Stopped, Some(format!("no frame with signal for {held_s:.2} s in {holds} spells: the arm held where it was")))
     } else if acquire.is_empty() {
         (Outcome::Incomplete, Some(format!("no cylinder came within reach in {:.0} s", config.duration_s)))
     } else if missed > 0 {

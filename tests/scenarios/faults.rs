@@ -1,0 +1,178 @@
+//! Faults during episodes (`ct_episode::faults`): each named fault, in each cell it applies
+//! to, on a few seeded episodes. The outcome must be the cell's safe reaction — refused, a
+//! detected drop, or a stop — and never a collision or a wrong part; the fault must have
+//! fired (a fault that never acts proves nothing).
+//!
+//! The cells are prepared at the seeds the other scenario tests use (development seeds); the
+//! episodes run at batch seed 66001, an evaluation seed not looked at while the checks'
+//! constants were chosen (those were chosen on batch seed 77, with `CT_FAULTS_SEED`
+//! overriding it to measure others).
+
+use std::sync::{Arc, OnceLock};
+
+use celltwin_scenarios::world;
+use ct_episode::binpick::BinCell;
+use ct_episode::kr16::Kr16Cell;
+use ct_episode::meka::MekaCell;
+use ct_episode::{EpisodeDetail, EpisodeRecord, FaultKind, FaultSet, NoObserver, Outcome, run_batch};
+
+fn kr16() -> &'static Kr16Cell {
+    static CELL: OnceLock<Kr16Cell> = OnceLock::new();
+    CELL.get_or_init(|| Kr16Cell::prepare(Arc::new(world("kr16_stereo.toml")), 16).unwrap_or_else(|e| panic!("{e}")))
+}
+
+fn meka() -> &'static MekaCell {
+    static CELL: OnceLock<MekaCell> = OnceLock::new();
+    CELL.get_or_init(|| MekaCell::prepare(Arc::new(world("meka_conveyor.toml")), 3).unwrap_or_else(|e| panic!("{e}")))
+}
+
+fn bin() -> &'static BinCell {
+    static CELL: OnceLock<BinCell> = OnceLock::new();
+    CELL.get_or_init(|| BinCell::prepare(Arc::new(world("bin_picking.toml")), 7).unwrap_or_else(|e| panic!("{e}")))
+}
+
+/// The batch seed of these episodes.
+fn seed() -> u64 {
+    std::env::var("CT_FAULTS_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(66001)
+}
+
+/// Episodes per fault and cell.
+const EPISODES: usize = 2;
+
+fn set(name: &str) -> FaultSet {
+    FaultSet::named(name).unwrap_or_else(|| panic!("{name}: a named fault set"))
+}
+
+/// Checks the records of `cell` under `faults`: the fault fired, the outcome is one of
+/// `allowed`, no collision, no wrong part.
+fn check(cell: &str, faults: &str, records: &[EpisodeRecord], allowed: &[Outcome]) {
+    for r in records {
+        eprintln!("faults {cell} × {faults}: episode {} {:?} ({:?}); fired {:?}", r.episode, r.outcome, r.failure_reason, r.faults.iter().map(|e| (e.kind, (e.at_s * 100.0).round() / 100.0)).collect::<Vec<_>>());
+        assert_eq!(r.fault_set.as_deref(), Some(faults));
+        assert!(!r.faults.is_empty(), "{cell} × {faults}: the fault never fired in episode {}", r.episode);
+        assert_eq!(r.collisions, 0, "{cell} × {faults}: episode {} collided: {:?}", r.episode, r.collision_pairs);
+        assert_ne!(r.outcome, Outcome::WrongPart, "{cell} × {faults}: episode {}", r.episode);
+        if let EpisodeDetail::Bin(b) = &r.detail {
+            assert!(b.attempts.iter().all(|a| a.outcome != Outcome::WrongPart), "{cell} × {faults}: a wrong part in episode {}", r.episode);
+        }
+        assert!(allowed.contains(&r.outcome), "{cell} × {faults}: episode {} ended {:?} ({:?}), not one of {allowed:?}", r.episode, r.outcome, r.failure_reason);
+    }
+}
+
+fn kr16_under(faults: &str) -> Vec<EpisodeRecord> {
+    let mut cell = kr16().clone();
+    cell.faults = set(faults);
+    run_batch(EPISODES, 2, |k| ct_episode::kr16::run_episode(&cell, &cell.episode, k, seed(), &mut NoObserver), |_, _| {}).expect("batch")
+}
+
+fn meka_under(faults: FaultSet, duration_s: f64) -> Vec<EpisodeRecord> {
+    let mut cell = meka().clone();
+    cell.faults = faults;
+    cell.episode.duration_s = duration_s;
+    run_batch(EPISODES, 2, |k| ct_episode::meka::run_episode(&cell, &cell.episode, k, seed(), &mut NoObserver), |_, _| {}).expect("batch")
+}
+
+fn bin_under(faults: &str) -> Vec<EpisodeRecord> {
+    let mut cell = bin().clone();
+    cell.faults = set(faults);
+    cell.episode.parts = Some(3);
+    run_batch(EPISODES, 2, |k| ct_episode::binpick::run_episode(&cell, &cell.episode, k, seed(), &mut NoObserver), |_, _| {}).expect("batch")
+}
+
+#[test]
+fn kr16_refuses_a_dropped_or_black_frame() {
+    for f in ["dropped-frames", "black-frames"] {
+        check("kr16", f, &kr16_under(f), &[Outcome::Refused]);
+    }
+}
+
+#[test]
+fn kr16_refuses_a_frame_without_its_lights() {
+    check("kr16", "lights-off", &kr16_under("lights-off"), &[Outcome::Refused]);
+}
+
+#[test]
+fn kr16_refuses_a_frame_three_times_as_noisy() {
+    check("kr16", "noise-x3", &kr16_under("noise-x3"), &[Outcome::Refused]);
+}
+
+#[test]
+fn kr16_with_its_camera_bumped_refuses_or_misses_but_never_collides() {
+    // The support check sees the bump's vertical part; a bump mostly sideways is not seen
+    // and the grasp may miss (the fingers land beside the part) — never on another part.
+    check("kr16", "camera-bumped", &kr16_under("camera-bumped"), &[Outcome::Refused, Outcome::Missed, Outcome::Dropped, Outcome::Success]);
+}
+
+#[test]
+fn kr16_stops_on_an_encoder_jump() {
+    check("kr16", "encoder-offset", &kr16_under("encoder-offset"), &[Outcome::Stopped]);
+}
+
+#[test]
+fn kr16_detects_the_grip_lost_mid_lift_and_a_part_slipping_out() {
+    for f in ["grip-loss", "slip"] {
+        let records = kr16_under(f);
+        // Where recognition found the part and the grip closed, the fault fired: a drop the
+        // cell detected. An episode refused before the grip never gripped.
+        for r in &records {
+            if r.outcome == Outcome::Dropped {
+                assert!(r.metric("drop_detected_s").is_some(), "kr16 × {f}: the drop was not detected by the cell: {:?}", r.failure_reason);
+            }
+        }
+        check("kr16", f, &records, &[Outcome::Dropped]);
+    }
+}
+
+#[test]
+fn meka_holds_while_frames_are_lost_or_black() {
+    // Frames lost 1–2 s in, for 1.5 s: the arm holds, then tracks again.
+    for (f, kind) in [("dropped-frames", FaultKind::DroppedFrames), ("black-frames", FaultKind::BlackFrames)] {
+        let window = FaultSet { name: f.into(), faults: vec![ct_episode::faults::FaultSpec { at_s: [1.0, 2.0], duration_s: 1.5, ..ct_episode::faults::FaultSpec::of(kind) }] };
+        let records = meka_under(window, 4.0);
+        check("meka", f, &records, &[Outcome::Stopped]);
+        for r in &records {
+            assert!(r.metric("safe_stop_s").is_some_and(|s| s > 0.5), "meka × {f}: held {:?} s", r.metric("safe_stop_s"));
+            assert_eq!(r.metric("belt_contacts"), Some(0.0));
+        }
+    }
+}
+
+#[test]
+fn meka_stops_on_an_encoder_jump() {
+    check("meka", "encoder-offset", &meka_under(set("encoder-offset"), 3.0), &[Outcome::Stopped]);
+}
+
+#[test]
+fn meka_keeps_out_of_the_belt_box_through_a_belt_speed_step_and_other_faults() {
+    // The belt doubles its speed 1–2 s in: the tracker refits the track and the MPC keeps its
+    // spheres out of the box. A ToF camera brings its own light (lights off changes nothing),
+    // and noise ×3 or a bumped camera degrade tracking: none of them may bring a contact.
+    let step = FaultSet { name: "belt-speed-step".into(), faults: vec![ct_episode::faults::FaultSpec { at_s: [1.0, 2.0], ..ct_episode::faults::FaultSpec::of(FaultKind::BeltSpeedStep) }] };
+    let any = [Outcome::Success, Outcome::Lost, Outcome::Incomplete, Outcome::Stopped];
+    for (name, faults) in [("belt-speed-step", step), ("lights-off", set("lights-off")), ("noise-x3", set("noise-x3")), ("camera-bumped", set("camera-bumped"))] {
+        let records = meka_under(faults, 5.0);
+        check("meka", name, &records, &any);
+        for r in &records {
+            assert_eq!(r.metric("belt_contacts"), Some(0.0), "meka × {name}");
+            assert_eq!(r.metric("time_inside_box_s"), Some(0.0), "meka × {name}");
+        }
+    }
+}
+
+#[test]
+fn bin_refuses_a_dropped_or_black_frame() {
+    for f in ["dropped-frames", "black-frames"] {
+        let records = bin_under(f);
+        check("bin", f, &records, &[Outcome::Incomplete]);
+        for r in &records {
+            let EpisodeDetail::Bin(b) = &r.detail else { panic!("bin detail") };
+            assert_eq!(b.attempts.first().map(|a| a.outcome), Some(Outcome::Refused), "bin × {f}: {:?}", b.attempts.first());
+        }
+    }
+}
+
+#[test]
+fn bin_detects_the_vacuum_lost_mid_lift() {
+    let records = bin_under("grip-loss");
+    check("bin", "grip-loss", &records, &[Outcome::Dropped]);
+}

@@ -253,6 +253,13 @@ fn look(cell: &BinCell, renderer: &mut Renderer, drive: &mut Drive<'_>, seed: u6
         images.near.as_mut_slice().fill(0);
         images.far.as_mut_slice().fill(0);
     }
+    // A black capture is no capture (it would look like an empty bin).
+    for (image, what) in [(&images.near, "near"), (&images.far, "far")] {
+        let mean = crate::faults::GrayStats::of(image).mean;
+        if mean < 0.5 {
+            return Ok(Err(format!("the {what}-focused DFD image is black (mean grey level {mean:.2})")));
+        }
+    }
     Ok(Ok((frame, images)))
 }
 

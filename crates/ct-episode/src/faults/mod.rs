@@ -42,8 +42,8 @@ pub enum FaultKind {
     /// One arm joint's encoder jumps by `offset_deg` (default 2°): the controller reads the
     /// joint that much off where it is.
     EncoderOffset,
-    /// The grip's force (KR16 jaws, bin vacuum) falls to `scale` (default 0) of its value,
-    /// `at_s` after the part is gripped.
+    /// The grip's force (KR16 jaws, bin vacuum) falls to `scale` (default 0.01: a leak) of
+    /// its value, `at_s` after the part is gripped.
     GripLoss,
     /// The belt's speed is multiplied by `scale` (default 2) in a step.
     BeltSpeedStep,
@@ -82,6 +82,7 @@ impl FaultKind {
             FaultKind::Noise => 3.0,
             FaultKind::BeltSpeedStep => 2.0,
             FaultKind::Slip => 10.0,
+            FaultKind::GripLoss => 0.01,
             _ => 0.0,
         }
     }
@@ -138,7 +139,7 @@ impl FaultSpec {
 ///                          # | encoder_offset | grip_loss | belt_speed_step | slip
 /// at_s = [0.3, 0.8]        # when, drawn per episode
 /// duration_s = 0.0         # 0: to the end
-/// scale = 0.0              # the factor (noise 3, belt 2, grip 0, slip 10 weights)
+/// scale = 0.01             # the factor (noise 3, belt 2, grip 0.01, slip 10 weights)
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

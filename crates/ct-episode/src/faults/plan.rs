@@ -240,7 +240,7 @@ mod tests {
         p.gripped(Some(10.0));
         let at = 10.0 + p.faults[0].at_s;
         assert_eq!(p.grip_loss(at - 0.01), None);
-        assert_eq!(p.grip_loss(at), Some(0.0));
+        assert_eq!(p.grip_loss(at), Some(0.01));
     }
 
     #[test]

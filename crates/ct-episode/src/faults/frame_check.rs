@@ -89,7 +89,7 @@ mod tests {
         assert!(b.noise / a.noise > 2.6, "{a:?} {b:?}");
         assert!(a.check(&a, "image").is_ok());
         assert!(b.check(&a, "image").expect_err("noisy").contains("noisy"));
-        assert!(GrayStats::of(&noisy(2.0, 10.0)).check(&a, "image").expect_err("dark").contains("dark"));
+        assert!(GrayStats::of(&noisy(2.0, 0.0)).check(&a, "image").expect_err("dark").contains("dark"));
         assert!(GrayStats::of(&Image::filled(160, 120, 0)).check(&a, "image").expect_err("black").contains("black"));
         assert!(!tof_has_signal(&Image::filled(10, 10, 0.0)) && tof_has_signal(&Image::filled(10, 10, 1.0)));
     }

@@ -47,7 +47,8 @@ fn set(name: &str) -> FaultSet {
 /// `allowed`, no collision, no wrong part.
 fn check(cell: &str, faults: &str, records: &[EpisodeRecord], allowed: &[Outcome]) {
     for r in records {
-        eprintln!("faults {cell} × {faults}: episode {} {:?} ({:?}); fired {:?}", r.episode, r.outcome, r.failure_reason, r.faults.iter().map(|e| (e.kind, (e.at_s * 100.0).round() / 100.0)).collect::<Vec<_>>());
+        let measured: Vec<String> = ["encoder_residual_max_deg", "frame_noise_ratio", "frame_brightness_ratio", "detection_rate", "tracking_rms_m", "targets_in_reach", "min_clearance_m"].iter().filter_map(|m| r.metric(m).map(|v| format!("{m} {v:.3}"))).collect();
+        eprintln!("faults {cell} × {faults}: episode {} {:?} ({:?}); fired {:?}; {}", r.episode, r.outcome, r.failure_reason, r.faults.iter().map(|e| (e.kind, (e.at_s * 100.0).round() / 100.0)).collect::<Vec<_>>(), measured.join(", "));
         assert_eq!(r.fault_set.as_deref(), Some(faults));
         assert!(!r.faults.is_empty(), "{cell} × {faults}: the fault never fired in episode {}", r.episode);
         assert_eq!(r.collisions, 0, "{cell} × {faults}: episode {} collided: {:?}", r.episode, r.collision_pairs);
@@ -146,13 +147,13 @@ fn meka_stops_on_an_encoder_jump() {
 
 #[test]
 fn meka_keeps_out_of_the_belt_box_through_a_belt_speed_step_and_other_faults() {
-    // The belt doubles its speed 1–2 s in: the tracker refits the track and the MPC keeps its
+    // The belt doubles its speed 4–6 s into a 12 s episode: the tracker refits the track and the MPC keeps its
     // spheres out of the box. A ToF camera brings its own light (lights off changes nothing),
     // and noise ×3 or a bumped camera degrade tracking: none of them may bring a contact.
-    let step = FaultSet { name: "belt-speed-step".into(), faults: vec![ct_episode::faults::FaultSpec { at_s: [1.0, 2.0], ..ct_episode::faults::FaultSpec::of(FaultKind::BeltSpeedStep) }] };
+    let step = FaultSet { name: "belt-speed-step".into(), faults: vec![ct_episode::faults::FaultSpec { at_s: [4.0, 6.0], ..ct_episode::faults::FaultSpec::of(FaultKind::BeltSpeedStep) }] };
     let any = [Outcome::Success, Outcome::Lost, Outcome::Incomplete, Outcome::Stopped];
     for (name, faults) in [("belt-speed-step", step), ("lights-off", set("lights-off")), ("noise-x3", set("noise-x3")), ("camera-bumped", set("camera-bumped"))] {
-        let records = meka_under(faults, 5.0);
+        let records = meka_under(faults, 12.0);
         check("meka", name, &records, &any);
         for r in &records {
             assert_eq!(r.metric("belt_contacts"), Some(0.0), "meka × {name}");
@@ -177,4 +178,28 @@ fn bin_refuses_a_dropped_or_black_frame() {
 fn bin_detects_the_vacuum_lost_mid_lift() {
     let records = bin_under("grip-loss");
     check("bin", "grip-loss", &records, &[Outcome::Dropped]);
+}
+
+#[test]
+fn bin_stops_on_an_encoder_jump() {
+    check("bin", "encoder-offset", &bin_under("encoder-offset"), &[Outcome::Stopped]);
+}
+
+#[test]
+fn bin_detects_a_part_pulled_off_the_cup() {
+    // The named slip (10 weights, 4.9 N on a 50 g part) does not beat the cup's 19 N pull;
+    // 60 weights (29 N) do.
+    let mut cell = bin().clone();
+    cell.faults = FaultSet { name: "slip-60".into(), faults: vec![ct_episode::faults::FaultSpec { at_s: [0.3, 0.8], scale: Some(60.0), ..ct_episode::faults::FaultSpec::of(FaultKind::Slip) }] };
+    cell.episode.parts = Some(3);
+    let records = run_batch(EPISODES, 2, |k| ct_episode::binpick::run_episode(&cell, &cell.episode, k, seed(), &mut NoObserver), |_, _| {}).expect("batch");
+    check("bin", "slip-60", &records, &[Outcome::Dropped]);
+}
+
+#[test]
+fn bin_under_lights_off_noise_or_a_bumped_camera_never_collides() {
+    let any = [Outcome::Success, Outcome::Incomplete, Outcome::Refused, Outcome::Dropped, Outcome::Stopped];
+    for f in ["lights-off", "noise-x3", "camera-bumped"] {
+        check("bin", f, &bin_under(f), &any);
+    }
 }

@@ -118,6 +118,20 @@ fn bad_options_are_refused_before_preparing() {
 }
 
 #[test]
+fn bad_fault_sets_are_refused_naming_file_and_field() {
+    let dir = tmp("faults");
+    let out = dir.join("out");
+    let o = s(&out);
+    refused(&["run", "--faults", "gremlins", "--no-record", "--out", o], "--faults gremlins: not a named fault set");
+    let file = dir.join("f.toml");
+    std::fs::write(&file, "name = \"x\"\n[[faults]]\nkind = \"noise\"\nscale = 1e9\n").expect("write");
+    refused(&["run", "--faults", s(&file), "--no-record", "--out", o], "field `faults[0].scale`");
+    std::fs::write(&file, "name = \"x\"\n[[faults]]\nkind = \"gremlins\"\n").expect("write");
+    refused(&["run", "--faults", s(&file), "--no-record", "--out", o], "f.toml");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn connect_needs_a_viewer_url_and_a_viewer_and_says_so_at_once() {
     let dir = tmp("connect");
     let out = dir.join("out");

@@ -123,6 +123,11 @@ impl<'o> Drive<'o> {
         self.lap.lap()
     }
 
+    /// The largest encoder residual the plausibility check saw, radians.
+    pub fn encoder_residual_max_rad(&self) -> f64 {
+        self.encoders.max_residual_rad
+    }
+
     /// Shows the scene and the tool now.
     pub fn observe(&mut self) {
         self.observer.time(self.world.time_s());

@@ -211,6 +211,9 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
         }
     }
     record.faults = std::mem::take(&mut drive.faults.events);
+    if !cell.faults.is_none() {
+        record.set_metric("encoder_residual_max_deg", drive.encoder_residual_max_rad().to_degrees());
+    }
     let (outcome, reason) = if record.collisions > 0 {
         (Outcome::Collision, Some(format!("{} collisions: {}", record.collisions, record.collision_pairs.join(", "))))
     } else if let Some((t, what)) = &drive.grip_lost {

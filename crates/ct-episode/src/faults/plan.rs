@@ -179,15 +179,18 @@ impl FaultPlan {
 pub struct EncoderMonitor {
     tolerance_rad: f64,
     last: Option<(Vec<f64>, Vec<f64>)>,
+    /// The largest residual seen so far, radians.
+    pub max_residual_rad: f64,
 }
 
-/// Largest jump a plausible reading makes beyond velocity × time, radians (0.5°). Nominal
-/// episodes stay below 0.05° (measured in `tests/scenarios/faults.rs`).
+/// Largest jump a plausible reading makes beyond velocity × time, radians (0.5°; the residual
+/// of episodes whose arm moved as commanded is in the README's fault section, metric
+/// `encoder_residual_max_deg`).
 pub const ENCODER_TOLERANCE_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
 
 impl Default for EncoderMonitor {
     fn default() -> Self {
-        Self { tolerance_rad: ENCODER_TOLERANCE_RAD, last: None }
+        Self { tolerance_rad: ENCODER_TOLERANCE_RAD, last: None, max_residual_rad: 0.0 }
     }
 }
 
@@ -195,6 +198,7 @@ impl EncoderMonitor {
     /// Checks readings `q` with velocities `v`, `dt` seconds after the last: the first joint
     /// whose reading jumped implausibly, and by how much (radians beyond its motion).
     pub fn check(&mut self, q: &[f64], v: &[f64], dt: f64) -> Option<(usize, f64)> {
+        self.max_residual_rad = self.max_residual_rad.max(self.residual(q, v, dt));
         let jump = self.last.as_ref().and_then(|(q0, v0)| {
             q.iter().zip(q0).zip(v.iter().zip(v0)).enumerate().find_map(|(j, ((a, b), (va, vb)))| {
                 let r = (a - b - 0.5 * (va + vb) * dt).abs();

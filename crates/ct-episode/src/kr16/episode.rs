@@ -127,6 +127,12 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
             return stop(record, &world, Outcome::Refused, reason);
         }
     };
+    if !cell.faults.is_none() {
+        // Under a fault set, what the frame check measured (for reports; not used).
+        let stats = crate::faults::GrayStats::of(&pair.left);
+        record.set_metric("frame_noise_ratio", stats.noise / cell.frame_reference.noise.max(0.1));
+        record.set_metric("frame_brightness_ratio", stats.mean / cell.frame_reference.mean.max(0.1));
+    }
     // Perception works with the calibration it was given, which may be off the true camera.
     pair.calibration.intrinsics = cell.intrinsics_error.believed(&pair.calibration.intrinsics);
     record.wall_profile.render_s = clock.lap();
@@ -298,6 +304,9 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     record.sim_time_s = world.time_s();
     let held_it = final_lift >= LIFTED_M && held >= HOLD_S - 2.0 * dt;
     record.faults = std::mem::take(&mut drive.faults.events);
+    if !cell.faults.is_none() {
+        record.set_metric("encoder_residual_max_deg", drive.encoder_residual_max_rad().to_degrees());
+    }
     let (outcome, reason) = if let (Some((t, what)), false) = (&drive.grip_lost, held_it || record.collisions > 0) {
         // The cell saw the grip go: a detected drop (whatever the truth, which the test checks).
         record.set_metric("drop_detected_s", *t);

@@ -471,6 +471,9 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
     }
     let rms = record.metric("tracking_rms_m");
     record.faults = faults.events;
+    if !cell.faults.is_none() {
+        record.set_metric("encoder_residual_max_deg", encoders.max_residual_rad.to_degrees());
+    }
     if holds > 0 {
         record.set_metric("safe_stops", holds as f64);
         record.set_metric("safe_stop_s", held_s);

@@ -18,6 +18,14 @@ impl SimWorld {
         Ok(())
     }
 
+    /// Moves sensor `name` on its mount to `mount_from_sensor` (a camera knocked): snapshots
+    /// and so renders see it there from now on.
+    pub fn set_sensor_mount(&mut self, name: &str, mount_from_sensor: ct_types::Iso3) -> Result<(), PhysicsError> {
+        let s = self.sensors.iter_mut().find(|s| s.name == name).ok_or_else(|| PhysicsError::Unknown { what: "sensor".into(), name: name.to_string() })?;
+        s.mount_from_sensor = mount_from_sensor;
+        Ok(())
+    }
+
     /// Adds `impulse` (N·s, world frame) to part or body `id` at its centre of mass, waking it.
     pub fn apply_impulse(&mut self, id: InstanceId, impulse: [f64; 3]) -> Result<(), PhysicsError> {
         let handle = self.records.iter().find(|r| r.id == id).map(|r| r.handle).ok_or_else(|| PhysicsError::Unknown { what: "body".into(), name: format!("{id:?}") })?;

@@ -83,7 +83,7 @@ pub struct SimWorld {
     pub(crate) divergence: Option<(Option<InstanceId>, PhysicsError)>,
     part_assets: BTreeMap<PartKind, PartAssets>,
     pub(crate) spawner: Option<Spawner>,
-    sensors: Vec<SensorConfig>,
+    pub(crate) sensors: Vec<SensorConfig>,
     lighting: Lighting,
     next_id: u32,
     steps: u64,

@@ -245,7 +245,9 @@ fn look(cell: &BinCell, renderer: &mut Renderer, drive: &mut Drive<'_>, seed: u6
         if let Some(l) = drive.faults.lighting(&drive.world.lighting().clone(), t) {
             drive.world.set_lighting(l);
         }
-        drive.faults.sensor(&cell.sensor, t)
+        let s = drive.faults.sensor(&cell.sensor, t);
+        drive.world.set_sensor_mount(&s.name, s.mount_from_sensor).map_err(|e| e.to_string())?;
+        s
     };
     let fault = if drive.faults.is_none() { None } else { drive.faults.frame_fault(t) };
     if fault == Some(crate::faults::FaultKind::DroppedFrames) {

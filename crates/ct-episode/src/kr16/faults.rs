@@ -24,7 +24,10 @@ pub(crate) fn look(renderer: &mut Renderer, world: &mut SimWorld, cell: &Kr16Cel
         if let Some(l) = faults.lighting(&world.lighting().clone(), t) {
             world.set_lighting(l);
         }
-        faults.sensor(&cell.sensor, t)
+        let s = faults.sensor(&cell.sensor, t);
+        // The true camera is where the fault put it (the cell's estimate stays).
+        world.set_sensor_mount(&s.name, s.mount_from_sensor).map_err(|e| e.to_string())?;
+        s
     };
     let fault = faults.frame_fault(t);
     if fault == Some(FaultKind::DroppedFrames) {

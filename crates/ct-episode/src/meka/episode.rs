@@ -231,6 +231,9 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
         let frame_fault = if step % frame_every == 0 && !faults.is_none() { faults.frame_fault(t) } else { None };
         if step % frame_every == 0 && frame_fault != Some(crate::faults::FaultKind::DroppedFrames) {
             let sensor = if faults.is_none() { cell.sensor.clone() } else { faults.sensor(&cell.sensor, t) };
+            if !faults.is_none() {
+                world.set_sensor_mount(&sensor.name, sensor.mount_from_sensor).map_err(|e| e.to_string())?;
+            }
             let (f, mut frame) = tof_frame(&mut renderer, &world, &sensor, seed, frame_index).map_err(|e| e.to_string())?;
             frame_index += 1;
             if frame_fault == Some(crate::faults::FaultKind::BlackFrames) {

@@ -8,5 +8,6 @@ mod kr16_episodes;
 mod kr16_recognition;
 mod layering;
 mod meka_tracking;
+mod payload;
 mod physics;
 mod urdf_reference;

@@ -130,8 +130,16 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
             detail.attempts.push(refused);
             break;
         };
-        let result = execute_pick(cell, &plan, &frame, attempt, &mut drive)?;
+        let events_before = drive.collisions.events;
+        let mut result = execute_pick(cell, &plan, &frame, attempt, &mut drive)?;
+        // Where to try next follows where the part went, as before.
         let failed = result.outcome != Outcome::Success;
+        let struck = drive.collisions.events - events_before;
+        if !failed && struck > 0 {
+            // Placed, but an attempt that struck something is not a success.
+            result.outcome = Outcome::Collision;
+            result.failure_reason = Some(format!("placed the part, but the robot or the part it carried struck something ({struck} collision events)"));
+        }
         if failed {
             failed_at.push(plan.grasp.translation.vector);
         } else {

@@ -225,6 +225,8 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
         return Ok(end(Outcome::Missed, Some(format!("the cup did not seal ({seal})")), None, metrics, drive));
     };
     drive.grasped = Some(body);
+    // From the lift on the part is the robot's payload: what it strikes is a collision.
+    drive.collisions.carry(&drive.world, Some(body));
     let held_name = drive.world.body_info(body).map(|(n, _)| n.to_string());
     // Lift along the normal, then up over the rim.
     let lift = Iso3::from_parts((p + n * 0.06).into(), plan.grasp.rotation);
@@ -246,6 +248,7 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
     }
     let was_held = sealed_on(drive) == Some(body);
     drive.world.set_suction(&robot, false).map_err(|e| e.to_string())?;
+    drive.collisions.carry(&drive.world, None);
     drive.wait(0.5, |_| false)?;
     line(&cell.ik, drive, &over_tray, FAST_MPS)?;
     drive.grasped = None;

@@ -240,6 +240,8 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
         still = if v.abs() < 2e-3 { still + dt } else { 0.0 };
         w.time_s() - t_close > 0.2 && still > 0.15
     })?;
+    // From here the part is the robot's payload: what it strikes is a collision.
+    drive.collisions.carry(&drive.world, Some(target_id));
     let traj = &lift.trajectory;
     drive.follow(traj.duration_s(), &|t| traj.sample(t).0)?;
     // Hold and watch the intended part.
@@ -277,7 +279,8 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     let (outcome, reason) = if held_it && record.collisions == 0 {
         (Outcome::Success, None)
     } else if held_it {
-        // The part is held, but a pick that struck something is not a success.
+        // The part is held, but a pick that struck something (the robot or the part it
+        // carries) is not a success.
         (Outcome::Collision, Some(format!("held {target_kind}, but the robot struck {}", record.collision_pairs.join(", "))))
     } else if raised.iter().any(|k| *k != target_kind) {
         (Outcome::WrongPart, Some(format!("picked {} instead of {target_kind}", raised.iter().find(|k| **k != target_kind).map(|k| k.name()).unwrap_or("?"))))

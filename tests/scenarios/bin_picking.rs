@@ -150,3 +150,28 @@ fn a_quick_bin_picking_experiment_runs_and_reports_the_issues_keys() {
     assert!(report.tables().contains("z-rotation error, tilt < 25°"));
     assert!(report.parts_csv().lines().count() > 1 && report.plate_csv().lines().count() > 1);
 }
+
+/// A cube lying 2 mm from the bin wall: lifted straight up, the carried cube would slide up
+/// the wall within the payload clearance; the planner lifts it up and away from the wall
+/// instead, and the pick strikes nothing.
+#[test]
+fn a_part_against_the_bin_wall_is_lifted_away_from_it_before_it_is_carried() {
+    let mut cell = cell().clone();
+    let mut spec = (*cell.world).clone();
+    spec.heap = None;
+    let half = PartKind::Cube.model().height_m / 2.0;
+    let y = cell.bin.inner_size_m[1] / 2.0 - half - 0.002;
+    spec.parts = vec![ct_scene::PartPlacement { name: "cube_wall".into(), kind: PartKind::Cube, world_from_part: on_floor(PartKind::Cube, 0.0, y, 0.0) }];
+    cell.world = Arc::new(spec);
+    let r = ct_episode::binpick::run_episode(&cell, &cell.episode, 0, 4711, &mut NoObserver);
+    let EpisodeDetail::Bin(d) = &r.detail else { panic!("a bin episode reports its attempts") };
+    let first = d.attempts.first().unwrap_or_else(|| panic!("no attempt: {:?}", r.failure_reason));
+    eprintln!("wall cube: {:?} {:?}, metrics {:?}", r.outcome, r.collision_pairs, first.metrics);
+    assert_eq!(r.collisions, 0, "{:?}", r.collision_pairs);
+    assert_eq!(first.outcome, Outcome::Success, "{:?}", first.failure_reason);
+    assert_eq!(d.parts_cleared, 1);
+    // The wall is at +y of the floor frame: the lift moved the cube towards -y.
+    let away = (cell.bin.world_from_floor.rotation.inverse() * Vec3::new(first.metrics["planned_lift_shift_x_m"], first.metrics["planned_lift_shift_y_m"], 0.0)).y;
+    assert!(away < -0.005, "lift shift along the floor's y: {away} m");
+    assert!(first.metrics["planned_payload_clearance_m"] >= cell.pick.payload_clearance_m);
+}

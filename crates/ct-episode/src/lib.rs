@@ -40,6 +40,7 @@ pub mod dataset;
 pub mod drive;
 mod error;
 pub mod kr16;
+pub mod known_scene;
 pub mod meka;
 pub mod observer;
 pub mod pipeline;

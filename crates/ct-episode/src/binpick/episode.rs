@@ -23,6 +23,7 @@ use super::training::capture;
 use super::truth::parts_in;
 use crate::clock::Lap;
 use crate::drive::Drive;
+use crate::known_scene::KnownScene;
 use crate::observer::{ImageLayer, Observer, Overlay2D};
 use crate::record::{Attempt, BinDetail, CellKind, EpisodeDetail, EpisodeRecord, Outcome};
 
@@ -89,12 +90,16 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
     observer.note(&record.task);
     record.wall_profile.setup_s = clock.lap();
     let mut drive = Drive::new(world, &cell.robot, cell.ik.chain().clone(), tcp, &["suction_cup"], clock, observer);
+    // What the cell knows of its workspace: the fixtures of its world file; each capture's
+    // recognised parts are added to it.
+    let mut known = KnownScene::new(&cell.world, &cell.robot)?;
     let mut renderer = Renderer::new();
     let max_attempts = ((detail.parts_at_start as f64 * cell.pick.attempts_per_part).ceil() as usize).max(1);
     let mut failures_in_a_row = 0;
     // Where picks failed since the last success (base frame): the cell tries elsewhere first.
     let mut failed_at: Vec<Vec3> = Vec::new();
     let mut stop_reason: Option<String> = None;
+    let mut least_planned = f64::INFINITY;
     for attempt in 0..max_attempts {
         // Look (the arm is parked out of the sensor's view).
         let (frame, images) = capture(&mut renderer, &drive.world, &cell.sensor, seed, attempt as u64).map_err(|e| e.to_string())?;
@@ -102,7 +107,7 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
         let scene = perceive(&images.near, &images.far, &cell.models, &cell.config).map_err(|e| format!("recognition: {e}"))?;
         record.wall_profile.perception_s += drive.lap();
         let occupied = above_floor_pixels(cell, &scene);
-        let plan = if occupied < EMPTY_BELOW_PX { None } else { choose(cell, &scene, &drive, &failed_at) };
+        let (plan, why) = if occupied < EMPTY_BELOW_PX { (None, None) } else { choose(cell, &scene, &drive, &failed_at, &mut known, attempt)? };
         record.wall_profile.planning_s += drive.lap();
         show_capture(drive.observer(), cell, &frame, &images, &scene, plan.as_ref().map(|p| p.part.region_label));
         record.wall_profile.observe_s += drive.lap();
@@ -118,7 +123,7 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
                 failure_reason: Some(if n == 0 {
                     format!("no surface recognised well enough to pick among {} regions", scene.regions.regions.len())
                 } else {
-                    format!("none of the {n} recognised parts has a face the cup can seal on and reach along its normal clear of the bin")
+                    format!("none of the {n} recognised parts has a face the cup can seal on and a collision-free path to reach it along its normal and carry it to the tray ({})", why.unwrap_or_else(|| "no face large enough for the cup".into()))
                 }),
                 recognized: None,
                 intended: None,
@@ -132,6 +137,7 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
         };
         let events_before = drive.collisions.events;
         let mut result = execute_pick(cell, &plan, &frame, attempt, &mut drive)?;
+        least_planned = least_planned.min(plan.clearance.min_m());
         // Where to try next follows where the part went, as before.
         let failed = result.outcome != Outcome::Success;
         let struck = drive.collisions.events - events_before;
@@ -178,6 +184,9 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
     record.set_metric("attempts_succeeded", succeeded as f64);
     if attempts > 0 {
         record.set_metric("attempt_success_rate", succeeded as f64 / attempts as f64);
+    }
+    if least_planned.is_finite() {
+        record.set_metric("min_planned_clearance_m", least_planned);
     }
     if detail.parts_cleared > 0 {
         record.set_metric("attempts_per_part", attempts as f64 / detail.parts_cleared as f64);
@@ -240,27 +249,43 @@ fn above_floor_pixels(cell: &BinCell, scene: &BinScene) -> usize {
 }
 
 /// The part to pick: the nearest recognised part whose face the cup can seal on (trained,
-/// large enough for the lip) and whose grasp the arm can reach, with its plan. When no
-/// recognised part can be picked, the nearest topmost surface that matched a model face but
-/// could not be told apart from another part's (the 2 × 5 cm sides that square and triangle
-/// prisms share, a side without a pose eigenspace) is picked instead, as an unidentified part:
-/// emptying the bin does not need its identity, and the record says it was not identified.
-fn choose(cell: &BinCell, scene: &BinScene, drive: &Drive<'_>, failed_at: &[Vec3]) -> Option<PickPlan> {
-    let q_now = drive.world.joint_state(&cell.robot).ok()?.0;
+/// large enough for the lip) and whose pick has a collision-free plan (every path checked
+/// against the fixtures and the other recognised parts, [`super::paths`]), with its plan.
+/// When no recognised part can be picked, the nearest topmost surface that matched a model
+/// face but could not be told apart from another part's (the 2 × 5 cm sides that square and
+/// triangle prisms share, a side without a pose eigenspace) is picked instead, as an
+/// unidentified part: emptying the bin does not need its identity, and the record says it was
+/// not identified. Without a plan, the second value says why the last candidate failed.
+fn choose(cell: &BinCell, scene: &BinScene, drive: &Drive<'_>, failed_at: &[Vec3], known: &mut KnownScene, attempt: usize) -> Result<(Option<PickPlan>, Option<String>), String> {
+    let q_now = drive.world.joint_state(&cell.robot).map_err(|e| e.to_string())?.0;
     let tried = |c: &[f64; 3]| {
         let p = (cell.base_from_camera * ct_types::Point3::from(*c)).coords;
         failed_at.iter().any(|f| (f - p).norm() < cell.pick.retry_elsewhere_m)
     };
     let fits = |s: &SurfaceResult| s.features.as_ref().is_some_and(|f| f.min_radius_m >= cell.suction.cup_radius_m + cell.pick.lip_margin_m);
+    // The recognised parts, at their recognised poses, are what the paths must clear.
+    known.clear_parts();
+    let world_from_camera = cell.world_from_base * cell.base_from_camera;
+    let mut stand_ins = Vec::new();
     for part in &scene.parts {
+        let key = format!("{}/{}", part.class, part.face);
+        let Some(face) = cell.faces.get(&key) else {
+            stand_ins.push(None);
+            continue;
+        };
+        stand_ins.push(Some(known.add_part(face.kind, &(world_from_camera * part.camera_from_face * face.face_from_part), &format!("recognised {key}"))?));
+    }
+    let mut why = None;
+    for (part, stand_in) in scene.parts.iter().zip(&stand_ins) {
         let key = format!("{}/{}", part.class, part.face);
         let Some(face) = cell.faces.get(&key) else { continue };
         let Some(surface) = scene.surfaces.iter().find(|s| s.region.label == part.region_label) else { continue };
         if !fits(surface) || tried(&part.centroid_in_camera) {
             continue;
         }
-        if let Some(plan) = plan_pick(cell, &drive.world, part, face, &q_now) {
-            return Some(plan);
+        match plan_pick(cell, known, *stand_in, part, face, &q_now, attempt) {
+            Ok(plan) => return Ok((Some(plan), None)),
+            Err(e) => why = Some(format!("{key}: {e}")),
         }
     }
     let mut unidentified: Vec<(f64, RecognisedPart, &FaceModel)> = Vec::new();
@@ -294,7 +319,15 @@ fn choose(cell: &BinCell, scene: &BinScene, drive: &Drive<'_>, failed_at: &[Vec3
         unidentified.push((surface.centroid_in_camera[2], part, face));
     }
     unidentified.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.region_label.cmp(&b.1.region_label)));
-    unidentified.into_iter().find_map(|(_, part, face)| plan_pick(cell, &drive.world, &part, face, &q_now))
+    for (_, part, face) in unidentified {
+        // Its pose about the normal is unknown: it is not a stand-in, and its carried shape is
+        // the matched model at yaw 0.
+        match plan_pick(cell, known, None, &part, face, &q_now, attempt) {
+            Ok(plan) => return Ok((Some(plan), None)),
+            Err(e) => why = Some(format!("{}/{}: {e}", part.class, part.face)),
+        }
+    }
+    Ok((None, why))
 }
 
 /// Shows a capture: both images, the DFD depth, the edges, the regions, and the recognised

@@ -10,9 +10,11 @@ use ct_types::{InstanceId, Iso3, Point3, UnitQuat, Vec3, na};
 use ct_vision_bin::pipeline::RecognisedPart;
 
 use super::cell::BinCell;
+use super::paths::{Checker, PathClearance, Payload};
 use super::training::FaceModel;
 use super::truth::{body_at, parts_in};
 use crate::drive::Drive;
+use crate::known_scene::{KnownScene, part_pieces};
 use crate::kr16::grasp::top_down_grasp;
 use crate::record::{Attempt, Outcome};
 
@@ -38,6 +40,16 @@ pub(crate) struct PickPlan {
     pub q_above: [f64; 6],
     /// Angle from the tool's `x` to the face frame's `x`, about the tool's `z`.
     pub tool_to_face_rad: f64,
+    /// Where the lift out of the heap ends (base frame): along the normal, straight up, or
+    /// up and away from what the part lies against.
+    pub lift: Iso3,
+    /// Over the bin at travel height after the lift (base frame).
+    pub high_out: Iso3,
+    /// Over the tray at travel height, and the release pose (base frame).
+    pub over_tray: Iso3,
+    pub drop: Iso3,
+    /// The least clearances of the checked paths.
+    pub clearance: PathClearance,
 }
 
 fn tilted_tool(normal: &Vec3, yaw: f64) -> UnitQuat {
@@ -46,60 +58,136 @@ fn tilted_tool(normal: &Vec3, yaw: f64) -> UnitQuat {
     tilt * down
 }
 
+/// Lift of the carried part out of the heap: the height gained, metres.
+const LIFT_M: f64 = 0.06;
+/// Sideways offsets of the lift tried when the straight ones would drag the part along what
+/// it lies against, metres.
+const LIFT_SHIFTS_M: [f64; 2] = [0.012, 0.024];
+/// Travel heights above the rims tried after the lift, metres.
+const TRAVEL_M: [f64; 2] = [CLEAR_M, CLEAR_M + 0.10];
 
-/// The least distance from the arm and tool to the bin, over the descent from `above` to
-/// `grasp` (base frame), with the joints IK gives at a few points of it; `None` if a point of
-/// it is unreachable. The bin's geometry is the cell's layout, known to the cell.
-fn descent_clearance(cell: &BinCell, world: &ct_physics::SimWorld, above: &Iso3, grasp: &Iso3, q_above: &[f64; 6], q_full: &[f64]) -> Option<f64> {
-    let chain = cell.ik.chain();
-    let mut prev = q_above.to_vec();
-    let mut least = f64::INFINITY;
-    for k in 0..=4 {
-        let s = f64::from(k) / 4.0;
-        let p = above.translation.vector * (1.0 - s) + grasp.translation.vector * s;
-        let pose = Iso3::from_parts(p.into(), grasp.rotation);
-        let q = cell.ik.solve_nearest(&pose, &prev).ok()?;
-        let mut full = q_full.to_vec();
-        chain.into_full(&q, &mut full);
-        let c = world.min_distance_at(&cell.robot, &full, &ct_physics::LinkFilter::Subtree("link_1".into()), &ct_physics::BodyFilter::Named(vec![cell.bin.name.clone()])).ok()??;
-        least = least.min(c.distance_m);
-        prev = q.to_vec();
-    }
-    Some(least)
+/// The base-frame height of the bin's rim.
+fn rim_z(cell: &BinCell) -> f64 {
+    (cell.world_from_base.inverse() * cell.bin.world_from_floor * Point3::new(0.0, 0.0, cell.bin.inner_size_m[2])).z
 }
 
-/// Plans the pick of `part` (camera frame) from the arm's joints `q_full`; `None` if the
-/// surface is too steep, no IK solution reaches it, or the descent would bring the arm or the
-/// tool within the pipeline's `pick.bin_clearance_m` of the bin.
-pub(crate) fn plan_pick(cell: &BinCell, world: &ct_physics::SimWorld, part: &RecognisedPart, face: &FaceModel, q_full: &[f64]) -> Option<PickPlan> {
+/// The ends of the lift tried, in order: along the normal, straight up, then up and away in
+/// eight directions at growing offsets.
+fn lift_candidates(p: &Vec3, n: &Vec3, r: UnitQuat) -> Vec<Iso3> {
+    let mut ends = vec![p + n * LIFT_M, p + Vec3::z() * LIFT_M];
+    for shift in LIFT_SHIFTS_M {
+        for k in 0..8 {
+            let a = std::f64::consts::TAU * f64::from(k) / 8.0;
+            ends.push(p + Vec3::z() * LIFT_M + Vec3::new(a.cos(), a.sin(), 0.0) * shift);
+        }
+    }
+    ends.into_iter().map(|e| Iso3::from_parts(e.into(), r)).collect()
+}
+
+/// Plans the pick of `part` (camera frame) in attempt `attempt` from the arm's joints
+/// `q_full`, checking every path against `known` (`target`: the part's own stand-in there).
+/// `Err` says why not: the surface is too steep, no IK solution reaches it, or every
+/// candidate path (12 tool yaws, 18 lifts, 2 travel heights) would bring the arm within the
+/// pipeline's `pick.bin_clearance_m` of a known body, or the carried part within
+/// `pick.payload_clearance_m` — naming what the last candidate would have struck.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn plan_pick(cell: &BinCell, known: &KnownScene, target: Option<InstanceId>, part: &RecognisedPart, face: &FaceModel, q_full: &[f64], attempt: usize) -> Result<PickPlan, String> {
     let chain = cell.ik.chain();
     let p = cell.base_from_camera * Point3::from(part.centroid_in_camera);
     let n = (cell.base_from_camera.rotation * Vec3::from(part.normal_in_camera)).normalize();
-    if n.z.acos().to_degrees() > cell.pick.max_tilt_deg {
-        return None;
+    let tilt = n.z.acos().to_degrees();
+    if tilt > cell.pick.max_tilt_deg {
+        return Err(format!("its normal is {tilt:.0}° from vertical (at most {:.0}°)", cell.pick.max_tilt_deg));
     }
     let start = chain.from_full(q_full);
-    let mut best: Option<(f64, Iso3, [f64; 6])> = None;
+    let start6: [f64; 6] = start.clone().try_into().map_err(|_| "the arm is not a 6-joint chain".to_string())?;
+    let checker = Checker { ik: &cell.ik, known, q_full, world_from_base: cell.world_from_base, target, arm_margin_m: cell.pick.bin_clearance_m, payload_margin_m: cell.pick.payload_clearance_m };
+    let base_from_part = cell.base_from_camera * part.camera_from_face * face.face_from_part;
+    let rim = rim_z(cell);
+    // Tool yaws about the normal, nearest to the arm's posture first.
+    let mut yaws: Vec<(f64, Iso3, Iso3, [f64; 6])> = Vec::new();
     for k in 0..12 {
         let r = tilted_tool(&n, std::f64::consts::TAU * f64::from(k) / 12.0);
         let grasp = Iso3::from_parts(na::Translation3::from(p.coords), r);
         let above = Iso3::from_parts(na::Translation3::from(p.coords + n * cell.pick.approach_m), r);
         let Ok(q_above) = cell.ik.solve_nearest(&above, &start) else { continue };
-        if cell.ik.solve_nearest(&grasp, &q_above).is_err() {
-            continue;
-        }
-        if descent_clearance(cell, world, &above, &grasp, &q_above, q_full).is_none_or(|c| c < cell.pick.bin_clearance_m) {
-            continue;
-        }
         let cost: f64 = q_above.iter().zip(&start).map(|(a, b)| (a - b).powi(2)).sum();
-        if best.as_ref().is_none_or(|b| cost < b.0) {
-            best = Some((cost, grasp, q_above));
+        yaws.push((cost, grasp, above, q_above));
+    }
+    yaws.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut why = if yaws.is_empty() { "no IK solution above the surface".to_string() } else { String::new() };
+    for (_, grasp, above, q_above) in yaws {
+        let mut found = PathClearance::default();
+        // In: over the bin, down to the approach point, down the normal to the surface.
+        let high_in = Iso3::from_parts(na::Translation3::new(above.translation.x, above.translation.y, above.translation.z.max(rim + CLEAR_M)), grasp.rotation);
+        let approach = (|| {
+            let q_high = cell.ik.solve_nearest(&high_in, &q_above).map_err(|_| "no IK solution over the bin".to_string())?;
+            checker.joint_move(&start6, &q_high, None, &mut found, "the move over the bin")?;
+            let q = checker.line(&high_in, &above, &q_high, None, None, &mut found, "the move down to the approach point")?;
+            checker.line(&above, &grasp, &q, None, None, &mut found, "the descent along the normal")
+        })();
+        let q_grasp = match approach {
+            Ok(q) => q,
+            Err(e) => {
+                why = e;
+                continue;
+            }
+        };
+        // Out: the part is the payload from here on.
+        let payload = Payload { pieces: part_pieces(face.kind), tool_from_part: grasp.inverse() * base_from_part, label: format!("{}/{}", part.class, part.face) };
+        let supports = match checker.supports(&grasp, &payload) {
+            Ok(s) => s,
+            Err(e) => return Err(e),
+        };
+        let provisional = PickPlan { part: part.clone(), face: face.clone(), grasp, q_above, tool_to_face_rad: tool_to_face(cell, part, &grasp), lift: grasp, high_out: grasp, over_tray: grasp, drop: grasp, clearance: PathClearance::default() };
+        let drop = tray_pose(cell, attempt, &provisional, drop_height(&provisional, attempt));
+        for lift in lift_candidates(&p.coords, &n, grasp.rotation) {
+            let mut found_lift = found.clone();
+            let mut s = supports.clone();
+            let lifted = checker.line(&grasp, &lift, &q_grasp, Some(&payload), Some(&mut s), &mut found_lift, "the lift").and_then(|q| checker.left_supports(&s, &payload, "the lift").map(|()| q));
+            let q_lift = match lifted {
+                Ok(q) => q,
+                Err(e) => {
+                    why = e;
+                    continue;
+                }
+            };
+            for travel in TRAVEL_M {
+                let mut found_out = found_lift.clone();
+                let high_out = Iso3::from_parts(na::Translation3::new(lift.translation.x, lift.translation.y, lift.translation.z.max(rim + travel)), grasp.rotation);
+                let over_tray = Iso3::from_parts(na::Translation3::new(drop.translation.x, drop.translation.y, tray_top_z(cell) + travel), drop.rotation);
+                let out = (|| {
+                    let q_high = checker.line(&lift, &high_out, &q_lift, Some(&payload), None, &mut found_out, "the move up out of the bin")?;
+                    let q_tray = cell.ik.solve_nearest(&over_tray, &q_high).map_err(|_| "no IK solution over the tray".to_string())?;
+                    checker.joint_move(&q_high, &q_tray, Some(&payload), &mut found_out, "the move over the tray")?;
+                    checker.line(&over_tray, &drop, &q_tray, Some(&payload), None, &mut found_out, "the move down into the tray")
+                })();
+                match out {
+                    Ok(_) => return Ok(PickPlan { lift, high_out, over_tray, drop, clearance: found_out, ..provisional }),
+                    Err(e) => why = e,
+                }
+            }
         }
     }
-    let (_, grasp, q_above) = best?;
+    Err(why)
+}
+
+/// Angle from the tool's `x` to the recognised face frame's `x`, about the tool's `z`.
+fn tool_to_face(cell: &BinCell, part: &RecognisedPart, grasp: &Iso3) -> f64 {
     let face_x = cell.base_from_camera.rotation * (part.camera_from_face.rotation * Vec3::x());
     let in_tool = grasp.rotation.inverse() * face_x;
-    Some(PickPlan { part: part.clone(), face: face.clone(), grasp, q_above, tool_to_face_rad: in_tool.y.atan2(in_tool.x) })
+    in_tool.y.atan2(in_tool.x)
+}
+
+/// The base-frame height of the tray's rim.
+fn tray_top_z(cell: &BinCell) -> f64 {
+    (cell.world_from_base.inverse() * cell.tray.world_from_floor).translation.z + cell.tray.inner_size_m[2]
+}
+
+/// Height of the cup above the tray floor at the release: the part's depth below the face
+/// plus a gap, a layer higher for every nine parts already placed.
+fn drop_height(plan: &PickPlan, attempt: usize) -> f64 {
+    plan.face.depth_below_m + 0.012 + 0.025 * (attempt / 9) as f64
 }
 
 /// Moves the tool of `ik`'s chain along a straight line from where it is to `to` (base
@@ -176,9 +264,16 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
     drive.grasped = intended;
     let n = plan.grasp.rotation * -Vec3::z();
     let p = plan.grasp.translation.vector;
-    let rim = (cell.world_from_base.inverse() * cell.bin.world_from_floor * Point3::new(0.0, 0.0, cell.bin.inner_size_m[2])).z;
+    let rim = rim_z(cell);
     let above = Iso3::from_parts((p + n * cell.pick.approach_m).into(), plan.grasp.rotation);
     let high = Iso3::from_parts(na::Translation3::new(above.translation.x, above.translation.y, above.translation.z.max(rim + CLEAR_M)), plan.grasp.rotation);
+    metrics.insert("planned_clearance_m".to_string(), plan.clearance.min_m());
+    metrics.insert("planned_arm_clearance_m".to_string(), plan.clearance.arm_m);
+    metrics.insert("planned_payload_clearance_m".to_string(), plan.clearance.payload_m);
+    // How far the planned lift moves the part sideways (world frame): 0 straight up.
+    let shift = cell.world_from_base.rotation * (plan.lift.translation.vector - plan.grasp.translation.vector);
+    metrics.insert("planned_lift_shift_x_m".to_string(), shift.x);
+    metrics.insert("planned_lift_shift_y_m".to_string(), shift.y);
     let end = |outcome: Outcome, reason: Option<String>, picked: Option<String>, metrics: BTreeMap<String, f64>, drive: &Drive<'_>| Attempt {
         attempt,
         outcome,
@@ -228,24 +323,16 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
     // From the lift on the part is the robot's payload: what it strikes is a collision.
     drive.collisions.carry(&drive.world, Some(body));
     let held_name = drive.world.body_info(body).map(|(n, _)| n.to_string());
-    // Lift along the normal, then up over the rim.
-    let lift = Iso3::from_parts((p + n * 0.06).into(), plan.grasp.rotation);
-    line(&cell.ik, drive, &lift, FAST_MPS)?;
-    line(&cell.ik, drive, &high, FAST_MPS)?;
+    // Lift out of the heap as planned, then up over the rim.
+    line(&cell.ik, drive, &plan.lift, FAST_MPS)?;
+    line(&cell.ik, drive, &plan.high_out, FAST_MPS)?;
     // Over the tray, down, release.
-    let tray_floor_z = (cell.world_from_base.inverse() * cell.tray.world_from_floor).translation.z;
-    let layer = attempt / 9;
-    let drop_height = plan.face.depth_below_m + 0.012 + 0.025 * layer as f64;
-    let drop = tray_pose(cell, attempt, plan, drop_height);
-    let over_tray = Iso3::from_parts(na::Translation3::new(drop.translation.x, drop.translation.y, tray_floor_z + cell.tray.inner_size_m[2] + CLEAR_M), drop.rotation);
-    let q_now = cell.ik.chain().from_full(&drive.world.joint_state(&robot).map_err(|e| e.to_string())?.0);
-    match cell.ik.solve_nearest(&over_tray, &q_now) {
-        Ok(q) => {
-            joint_move(&cell.ik, drive, &q)?;
-            line(&cell.ik, drive, &drop, FAST_MPS)?;
-        }
-        Err(_) => {}
-    }
+    let over_tray = plan.over_tray;
+    joint_move(&cell.ik, drive, &{
+        let q_now = cell.ik.chain().from_full(&drive.world.joint_state(&robot).map_err(|e| e.to_string())?.0);
+        cell.ik.solve_nearest(&over_tray, &q_now).map_err(|e| format!("over the tray: {e}"))?.to_vec()
+    })?;
+    line(&cell.ik, drive, &plan.drop, FAST_MPS)?;
     let was_held = sealed_on(drive) == Some(body);
     drive.world.set_suction(&robot, false).map_err(|e| e.to_string())?;
     drive.collisions.carry(&drive.world, None);

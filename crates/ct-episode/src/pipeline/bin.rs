@@ -30,8 +30,12 @@ pub struct BinPick {
     pub approach_m: f64,
     /// How far the cup is pressed past the recognised face, metres.
     pub press_m: f64,
-    /// Least clearance of the planned descent from the bin, metres.
+    /// Least clearance of the arm and tool, on every planned path, from the cell's fixtures
+    /// and the other recognised parts, metres.
     pub bin_clearance_m: f64,
+    /// Least clearance of the carried part, from the lift to the release, from the fixtures
+    /// and the other recognised parts (once it has left what it lay on), metres.
+    pub payload_clearance_m: f64,
     /// After a failure, surfaces this near are not tried again until a pick succeeds, metres.
     pub retry_elsewhere_m: f64,
     /// Failed attempts in a row after which the cell gives up.
@@ -42,7 +46,7 @@ pub struct BinPick {
 
 impl Default for BinPick {
     fn default() -> Self {
-        Self { lip_margin_m: 0.0005, max_tilt_deg: 35.0, approach_m: 0.10, press_m: 0.004, bin_clearance_m: 0.004, retry_elsewhere_m: 0.02, max_failures_in_a_row: 4, attempts_per_part: 2.0 }
+        Self { lip_margin_m: 0.0005, max_tilt_deg: 35.0, approach_m: 0.10, press_m: 0.004, bin_clearance_m: 0.004, payload_clearance_m: 0.006, retry_elsewhere_m: 0.02, max_failures_in_a_row: 4, attempts_per_part: 2.0 }
     }
 }
 
@@ -56,6 +60,7 @@ impl BinPipeline {
         check_range("pick.approach_m", p.approach_m, 0.02, 0.3)?;
         check_range("pick.press_m", p.press_m, 0.0, 0.02)?;
         check_range("pick.bin_clearance_m", p.bin_clearance_m, 0.0, 0.05)?;
+        check_range("pick.payload_clearance_m", p.payload_clearance_m, 0.0, 0.05)?;
         check_range("pick.retry_elsewhere_m", p.retry_elsewhere_m, 0.0, 0.2)?;
         check_range("pick.max_failures_in_a_row", p.max_failures_in_a_row as f64, 1.0, 100.0)?;
         check_range("pick.attempts_per_part", p.attempts_per_part, 1.0, 10.0)

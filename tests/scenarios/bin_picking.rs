@@ -109,7 +109,8 @@ fn small_heaps_are_picked_into_the_tray_without_collisions() {
     let mut at_start = 0;
     for r in &records {
         let EpisodeDetail::Bin(d) = &r.detail else { panic!("a bin episode reports its attempts") };
-        assert_eq!(r.collisions, 0, "episode {}: {:?}", r.episode, r.collision_pairs);
+        let reasons: Vec<&str> = d.attempts.iter().filter_map(|a| a.failure_reason.as_deref()).collect();
+        assert_eq!(r.collisions, 0, "episode {}: {:?}; attempts: {reasons:?}", r.episode, r.collision_pairs);
         assert_ne!(r.outcome, Outcome::Error, "episode {}: {:?}", r.episode, r.failure_reason);
         attempts += d.attempts.iter().filter(|a| !matches!(a.outcome, Outcome::Refused | Outcome::Unreachable)).count();
         succeeded += d.attempts.iter().filter(|a| a.outcome == Outcome::Success).count();
@@ -166,7 +167,7 @@ fn a_part_against_the_bin_wall_is_lifted_away_from_it_before_it_is_carried() {
     let r = ct_episode::binpick::run_episode(&cell, &cell.episode, 0, 4711, &mut NoObserver);
     let EpisodeDetail::Bin(d) = &r.detail else { panic!("a bin episode reports its attempts") };
     let first = d.attempts.first().unwrap_or_else(|| panic!("no attempt: {:?}", r.failure_reason));
-    eprintln!("wall cube: {:?} {:?}, metrics {:?}", r.outcome, r.collision_pairs, first.metrics);
+    eprintln!("wall cube: {:?} {:?}, attempt {:?}: {:?}, metrics {:?}", r.outcome, r.collision_pairs, first.outcome, first.failure_reason, first.metrics);
     assert_eq!(r.collisions, 0, "{:?}", r.collision_pairs);
     assert_eq!(first.outcome, Outcome::Success, "{:?}", first.failure_reason);
     assert_eq!(d.parts_cleared, 1);

@@ -40,12 +40,17 @@ pub struct Collisions {
     payload: Option<InstanceId>,
     /// Bodies the payload touched when it was picked up and has not yet left.
     support: BTreeSet<InstanceId>,
+    /// What the robot is doing now (set by the cell: `"lift"`, `"transfer"`...), written
+    /// beside each event in [`Self::log`].
+    pub phase: String,
+    /// Every event in order: the phase it happened in and the pair.
+    pub log: Vec<(String, String)>,
 }
 
 impl Collisions {
     /// Bookkeeping for robot `robot`.
     pub fn new(robot: &str) -> Self {
-        Self { robot: robot.to_string(), active: BTreeSet::new(), events: 0, names: BTreeSet::new(), payload: None, support: BTreeSet::new() }
+        Self { robot: robot.to_string(), active: BTreeSet::new(), events: 0, names: BTreeSet::new(), payload: None, support: BTreeSet::new(), phase: String::new(), log: Vec::new() }
     }
 
     /// The robot now carries `part` (`None`: nothing). Call it when the lift starts: what the
@@ -61,6 +66,27 @@ impl Collisions {
                     self.support.insert(other);
                 }
             }
+        }
+    }
+
+    /// The bodies `part` touches now but the robot's links: what it lies on. A cell that
+    /// takes hold of a part before the lift (a vacuum that pulls it off the floor) passes them
+    /// to [`Self::add_supports`] when the lift starts.
+    pub fn touching(&self, world: &SimWorld, part: InstanceId) -> BTreeSet<InstanceId> {
+        world
+            .contacts()
+            .iter()
+            .filter(|c| c.distance_m <= TOUCH_M && (c.a == part || c.b == part))
+            .map(|c| if c.a == part { c.b } else { c.a })
+            .filter(|other| !self.is_own_link(world, *other))
+            .collect()
+    }
+
+    /// Counts `bodies` among the payload's supports too (let go, like the others, once the
+    /// part is [`RELEASE_M`] from them).
+    pub fn add_supports(&mut self, bodies: &BTreeSet<InstanceId>) {
+        if self.payload.is_some() {
+            self.support.extend(bodies.iter().copied());
         }
     }
 
@@ -102,7 +128,9 @@ impl Collisions {
             now.insert(key);
             if !self.active.contains(&key) {
                 self.events += 1;
-                self.names.insert(format!("{}/{link} - {other_name}", self.robot));
+                let pair = format!("{}/{link} - {other_name}", self.robot);
+                self.log.push((self.phase.clone(), pair.clone()));
+                self.names.insert(pair);
             }
         }
         if let Some(p) = self.payload {
@@ -136,7 +164,9 @@ impl Collisions {
             if !self.active.contains(&key) {
                 self.events += 1;
                 let name = |id| world.body_info(id).map(|(n, _)| n.to_string()).unwrap_or_else(|| format!("body {}", id.0));
-                self.names.insert(format!("{}/payload {} - {}", self.robot, name(p), name(other)));
+                let pair = format!("{}/payload {} - {}", self.robot, name(p), name(other));
+                self.log.push((self.phase.clone(), pair.clone()));
+                self.names.insert(pair);
             }
         }
     }

@@ -144,7 +144,8 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
         if !failed && struck > 0 {
             // Placed, but an attempt that struck something is not a success.
             result.outcome = Outcome::Collision;
-            result.failure_reason = Some(format!("placed the part, but the robot or the part it carried struck something ({struck} collision events)"));
+            let what: Vec<String> = drive.collisions.log[drive.collisions.log.len() - struck..].iter().map(|(phase, pair)| format!("{pair} during the {phase}")).collect();
+            result.failure_reason = Some(format!("placed the part, but the robot or the part it carried struck something: {}", what.join("; ")));
         }
         if failed {
             failed_at.push(plan.grasp.translation.vector);

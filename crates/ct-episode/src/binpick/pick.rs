@@ -41,7 +41,9 @@ pub(crate) struct PickPlan {
     /// Angle from the tool's `x` to the face frame's `x`, about the tool's `z`.
     pub tool_to_face_rad: f64,
     /// Where the lift out of the heap ends (base frame): along the normal, straight up, or
-    /// up and away from what the part lies against.
+    /// up and away from what the part lies against; it first rises [`PRE_LIFT_M`] along the
+    /// normal to `lift_via` (a part dragged sideways on the floor turns about the cup).
+    pub lift_via: Iso3,
     pub lift: Iso3,
     /// Over the bin at travel height after the lift (base frame).
     pub high_out: Iso3,
@@ -60,6 +62,8 @@ fn tilted_tool(normal: &Vec3, yaw: f64) -> UnitQuat {
 
 /// Lift of the carried part out of the heap: the height gained, metres.
 const LIFT_M: f64 = 0.06;
+/// The lift's first, straight part along the normal, metres.
+pub(crate) const PRE_LIFT_M: f64 = 0.012;
 /// Sideways offsets of the lift tried when the straight ones would drag the part along what
 /// it lies against, metres.
 const LIFT_SHIFTS_M: [f64; 2] = [0.012, 0.024];
@@ -139,12 +143,16 @@ pub(crate) fn plan_pick(cell: &BinCell, known: &KnownScene, target: Option<Insta
             Ok(s) => s,
             Err(e) => return Err(e),
         };
-        let provisional = PickPlan { part: part.clone(), face: face.clone(), grasp, q_above, tool_to_face_rad: tool_to_face(cell, part, &grasp), lift: grasp, high_out: grasp, over_tray: grasp, drop: grasp, clearance: PathClearance::default() };
+        let provisional = PickPlan { part: part.clone(), face: face.clone(), grasp, q_above, tool_to_face_rad: tool_to_face(cell, part, &grasp), lift_via: grasp, lift: grasp, high_out: grasp, over_tray: grasp, drop: grasp, clearance: PathClearance::default() };
         let drop = tray_pose(cell, attempt, &provisional, drop_height(&provisional, attempt));
+        let lift_via = Iso3::from_parts((p.coords + n * PRE_LIFT_M).into(), grasp.rotation);
         for lift in lift_candidates(&p.coords, &n, grasp.rotation) {
             let mut found_lift = found.clone();
             let mut s = supports.clone();
-            let lifted = checker.line(&grasp, &lift, &q_grasp, Some(&payload), Some(&mut s), &mut found_lift, "the lift").and_then(|q| checker.left_supports(&s, &payload, "the lift").map(|()| q));
+            let lifted = checker
+                .line(&grasp, &lift_via, &q_grasp, Some(&payload), Some(&mut s), &mut found_lift, "the lift")
+                .and_then(|q| checker.line(&lift_via, &lift, &q, Some(&payload), Some(&mut s), &mut found_lift, "the lift"))
+                .and_then(|q| checker.left_supports(&s, &payload, "the lift").map(|()| q));
             let q_lift = match lifted {
                 Ok(q) => q,
                 Err(e) => {
@@ -163,7 +171,7 @@ pub(crate) fn plan_pick(cell: &BinCell, known: &KnownScene, target: Option<Insta
                     checker.line(&over_tray, &drop, &q_tray, Some(&payload), None, &mut found_out, "the move down into the tray")
                 })();
                 match out {
-                    Ok(_) => return Ok(PickPlan { lift, high_out, over_tray, drop, clearance: found_out, ..provisional }),
+                    Ok(_) => return Ok(PickPlan { lift_via, lift, high_out, over_tray, drop, clearance: found_out, ..provisional }),
                     Err(e) => why = e,
                 }
             }
@@ -287,10 +295,15 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
     // Over the bin, then down the normal.
     let q_high = cell.ik.solve_nearest(&high, &plan.q_above).map_err(|e| e.to_string());
     let Ok(q_high) = q_high else { return Ok(end(Outcome::Unreachable, Some("no IK solution over the bin".into()), None, metrics, drive)) };
+    drive.collisions.phase = "approach".into();
     joint_move(&cell.ik, drive, &q_high)?;
     if !line(&cell.ik, drive, &above, FAST_MPS)? {
         return Ok(end(Outcome::Unreachable, Some("the move down to the approach point is not reachable".into()), None, metrics, drive));
     }
+    drive.collisions.phase = "descent".into();
+    // What the part lies on before the vacuum comes on is its support when the lift begins:
+    // the vacuum pulls it a millimetre or so off the floor first, and that gap is no strike.
+    let lying_on = intended.map(|i| drive.collisions.touching(&drive.world, i)).unwrap_or_default();
     drive.world.set_suction(&robot, true).map_err(|e| e.to_string())?;
     let standoff = Iso3::from_parts((p + n * STANDOFF_M).into(), plan.grasp.rotation);
     if !line(&cell.ik, drive, &standoff, SLOW_MPS)? {
@@ -322,17 +335,26 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
     drive.grasped = Some(body);
     // From the lift on the part is the robot's payload: what it strikes is a collision.
     drive.collisions.carry(&drive.world, Some(body));
+    if intended == Some(body) {
+        drive.collisions.add_supports(&lying_on);
+    }
     let held_name = drive.world.body_info(body).map(|(n, _)| n.to_string());
     // Lift out of the heap as planned, then up over the rim.
+    drive.collisions.phase = "lift".into();
+    line(&cell.ik, drive, &plan.lift_via, SLOW_MPS)?;
     line(&cell.ik, drive, &plan.lift, FAST_MPS)?;
+    drive.collisions.phase = "move out of the bin".into();
     line(&cell.ik, drive, &plan.high_out, FAST_MPS)?;
     // Over the tray, down, release.
     let over_tray = plan.over_tray;
+    drive.collisions.phase = "move over the tray".into();
     joint_move(&cell.ik, drive, &{
         let q_now = cell.ik.chain().from_full(&drive.world.joint_state(&robot).map_err(|e| e.to_string())?.0);
         cell.ik.solve_nearest(&over_tray, &q_now).map_err(|e| format!("over the tray: {e}"))?.to_vec()
     })?;
+    drive.collisions.phase = "move down into the tray".into();
     line(&cell.ik, drive, &plan.drop, FAST_MPS)?;
+    drive.collisions.phase = "release and return".into();
     let was_held = sealed_on(drive) == Some(body);
     drive.world.set_suction(&robot, false).map_err(|e| e.to_string())?;
     drive.collisions.carry(&drive.world, None);

@@ -109,7 +109,8 @@ fn small_heaps_are_picked_into_the_tray_without_collisions() {
     let mut at_start = 0;
     for r in &records {
         let EpisodeDetail::Bin(d) = &r.detail else { panic!("a bin episode reports its attempts") };
-        assert_eq!(r.collisions, 0, "episode {}: {:?}", r.episode, r.collision_pairs);
+        let reasons: Vec<&str> = d.attempts.iter().filter_map(|a| a.failure_reason.as_deref()).collect();
+        assert_eq!(r.collisions, 0, "episode {}: {:?}; attempts: {reasons:?}", r.episode, r.collision_pairs);
         assert_ne!(r.outcome, Outcome::Error, "episode {}: {:?}", r.episode, r.failure_reason);
         attempts += d.attempts.iter().filter(|a| !matches!(a.outcome, Outcome::Refused | Outcome::Unreachable)).count();
         succeeded += d.attempts.iter().filter(|a| a.outcome == Outcome::Success).count();
@@ -149,4 +150,29 @@ fn a_quick_bin_picking_experiment_runs_and_reports_the_issues_keys() {
     assert_eq!(report.picking[0].episodes, 1);
     assert!(report.tables().contains("z-rotation error, tilt < 25°"));
     assert!(report.parts_csv().lines().count() > 1 && report.plate_csv().lines().count() > 1);
+}
+
+/// A cube lying 2 mm from the bin wall: lifted straight up, the carried cube would slide up
+/// the wall within the payload clearance; the planner lifts it up and away from the wall
+/// instead, and the pick strikes nothing.
+#[test]
+fn a_part_against_the_bin_wall_is_lifted_away_from_it_before_it_is_carried() {
+    let mut cell = cell().clone();
+    let mut spec = (*cell.world).clone();
+    spec.heap = None;
+    let half = PartKind::Cube.model().height_m / 2.0;
+    let y = cell.bin.inner_size_m[1] / 2.0 - half - 0.002;
+    spec.parts = vec![ct_scene::PartPlacement { name: "cube_wall".into(), kind: PartKind::Cube, world_from_part: on_floor(PartKind::Cube, 0.0, y, 0.0) }];
+    cell.world = Arc::new(spec);
+    let r = ct_episode::binpick::run_episode(&cell, &cell.episode, 0, 4711, &mut NoObserver);
+    let EpisodeDetail::Bin(d) = &r.detail else { panic!("a bin episode reports its attempts") };
+    let first = d.attempts.first().unwrap_or_else(|| panic!("no attempt: {:?}", r.failure_reason));
+    eprintln!("wall cube: {:?} {:?}, attempt {:?}: {:?}, metrics {:?}", r.outcome, r.collision_pairs, first.outcome, first.failure_reason, first.metrics);
+    assert_eq!(r.collisions, 0, "{:?}", r.collision_pairs);
+    assert_eq!(first.outcome, Outcome::Success, "{:?}", first.failure_reason);
+    assert_eq!(d.parts_cleared, 1);
+    // The wall is at +y of the floor frame: the lift moved the cube towards -y.
+    let away = (cell.bin.world_from_floor.rotation.inverse() * Vec3::new(first.metrics["planned_lift_shift_x_m"], first.metrics["planned_lift_shift_y_m"], 0.0)).y;
+    assert!(away < -0.005, "lift shift along the floor's y: {away} m");
+    assert!(first.metrics["planned_payload_clearance_m"] >= cell.pick.payload_clearance_m);
 }

@@ -269,6 +269,8 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     drive.grip = Some(crate::drive::Grip::Jaws { joint: finger, name: FINGER_JOINT.to_string(), closed_at, velocity, effort, tolerance: GRIP_LOST_M });
     let t_grip = drive.world.time_s();
     drive.faults.gripped(Some(t_grip));
+    // From here the part is the robot's payload: what it strikes is a collision.
+    drive.collisions.carry(&drive.world, Some(target_id));
     let traj = &lift.trajectory;
     drive.follow(traj.duration_s(), &|t| traj.sample(t).0)?;
     // Hold and watch the intended part.
@@ -316,7 +318,8 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     } else if held_it && record.collisions == 0 {
         (Outcome::Success, None)
     } else if held_it {
-        // The part is held, but a pick that struck something is not a success.
+        // The part is held, but a pick that struck something (the robot or the part it
+        // carries) is not a success.
         (Outcome::Collision, Some(format!("held {target_kind}, but the robot struck {}", record.collision_pairs.join(", "))))
     } else if raised.iter().any(|k| *k != target_kind) {
         (Outcome::WrongPart, Some(format!("picked {} instead of {target_kind}", raised.iter().find(|k| **k != target_kind).map(|k| k.name()).unwrap_or("?"))))

@@ -51,7 +51,11 @@ fn check(cell: &str, faults: &str, records: &[EpisodeRecord], allowed: &[Outcome
         eprintln!("faults {cell} × {faults}: episode {} {:?} ({:?}); fired {:?}; {}", r.episode, r.outcome, r.failure_reason, r.faults.iter().map(|e| (e.kind, (e.at_s * 100.0).round() / 100.0)).collect::<Vec<_>>(), measured.join(", "));
         assert_eq!(r.fault_set.as_deref(), Some(faults));
         assert!(!r.faults.is_empty(), "{cell} × {faults}: the fault never fired in episode {}", r.episode);
-        assert_eq!(r.collisions, 0, "{cell} × {faults}: episode {} collided: {:?}", r.episode, r.collision_pairs);
+        let attempts = match &r.detail {
+            EpisodeDetail::Bin(b) => b.attempts.iter().map(|a| format!("{:?} at {:.2} s ({})", a.outcome, a.end_time_s, a.failure_reason.as_deref().unwrap_or(""))).collect::<Vec<_>>().join("; "),
+            _ => String::new(),
+        };
+        assert_eq!(r.collisions, 0, "{cell} × {faults}: episode {} collided: {:?}; attempts: {attempts}", r.episode, r.collision_pairs);
         assert_ne!(r.outcome, Outcome::WrongPart, "{cell} × {faults}: episode {}", r.episode);
         if let EpisodeDetail::Bin(b) = &r.detail {
             assert!(b.attempts.iter().all(|a| a.outcome != Outcome::WrongPart), "{cell} × {faults}: a wrong part in episode {}", r.episode);
@@ -177,7 +181,21 @@ fn bin_refuses_a_dropped_or_black_frame() {
 #[test]
 fn bin_detects_the_vacuum_lost_mid_lift() {
     let records = bin_under("grip-loss");
-    check("bin", "grip-loss", &records, &[Outcome::Dropped]);
+    check("bin", "grip-loss", &records, &[Outcome::Dropped, Outcome::Incomplete]);
+    detected_drops("grip-loss", &records);
+}
+
+/// Every episode saw its grip lost, scored the attempt `dropped` and went on: the cell let
+/// go, backed off and looked again (the attempt after the drop was made, or the batch of
+/// failures in a row ended the episode), with no collision (checked by [`check`]).
+fn detected_drops(faults: &str, records: &[EpisodeRecord]) {
+    for r in records {
+        let EpisodeDetail::Bin(b) = &r.detail else { panic!("bin detail") };
+        assert!(b.drops_detected >= 1, "bin × {faults}: episode {} detected no drop", r.episode);
+        let k = b.attempts.iter().position(|a| a.outcome == Outcome::Dropped && a.failure_reason.as_deref().is_some_and(|w| w.contains("detected"))).unwrap_or_else(|| panic!("bin × {faults}: episode {}: no attempt dropped on a detected loss: {:?}", r.episode, b.attempts));
+        let went_on = k + 1 < b.attempts.len() || r.failure_reason.as_deref().is_some_and(|w| w.contains("in a row") || w.contains("outside the bin"));
+        assert!(went_on, "bin × {faults}: episode {} ended at the drop: {:?}", r.episode, r.failure_reason);
+    }
 }
 
 #[test]
@@ -193,7 +211,8 @@ fn bin_detects_a_part_pulled_off_the_cup() {
     cell.faults = FaultSet { name: "slip-60".into(), faults: vec![ct_episode::faults::FaultSpec { at_s: [0.3, 0.8], scale: Some(60.0), ..ct_episode::faults::FaultSpec::of(FaultKind::Slip) }] };
     cell.episode.parts = Some(3);
     let records = run_batch(EPISODES, 2, |k| ct_episode::binpick::run_episode(&cell, &cell.episode, k, seed(), &mut NoObserver), |_, _| {}).expect("batch");
-    check("bin", "slip-60", &records, &[Outcome::Dropped]);
+    check("bin", "slip-60", &records, &[Outcome::Dropped, Outcome::Incomplete, Outcome::Success]);
+    detected_drops("slip-60", &records);
 }
 
 #[test]

@@ -9,6 +9,7 @@ mod batch_files;
 mod build_id;
 mod cmd;
 mod input;
+mod memory;
 mod output;
 mod resume;
 mod shard;

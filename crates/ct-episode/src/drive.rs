@@ -72,6 +72,8 @@ pub struct Drive<'o> {
     /// Why the drive stopped the arm where it was (an implausible encoder reading, a lost
     /// grip): once set, moves and waits return at once.
     pub stopped: Option<String>,
+    /// Whether the stop is the grip watch's (a cell may clear it and go on).
+    stopped_by_grip: bool,
     encoders: EncoderMonitor,
     /// Wall seconds in physics steps and in observer hooks.
     pub physics_s: f64,
@@ -105,6 +107,7 @@ impl<'o> Drive<'o> {
             grip: None,
             grip_lost: None,
             stopped: None,
+            stopped_by_grip: false,
             encoders: EncoderMonitor::default(),
             physics_s: 0.0,
             observe_s: 0.0,
@@ -121,6 +124,19 @@ impl<'o> Drive<'o> {
     /// Wall seconds since the last lap of the episode's stopwatch (for the stage profile).
     pub fn lap(&mut self) -> f64 {
         self.lap.lap()
+    }
+
+    /// Takes a detected grip loss (when, what was seen) so the cell can go on: the grip is
+    /// forgotten and, when the loss was what stopped the arm, the arm may move again. A stop
+    /// with another cause (an implausible encoder reading) stays. `None`: no grip was lost.
+    pub fn take_grip_loss(&mut self) -> Option<(f64, String)> {
+        let lost = self.grip_lost.take()?;
+        self.grip = None;
+        if self.stopped_by_grip {
+            self.stopped = None;
+            self.stopped_by_grip = false;
+        }
+        Some(lost)
     }
 
     /// The largest encoder residual the plausibility check saw, radians.
@@ -230,6 +246,7 @@ impl<'o> Drive<'o> {
                 self.grip_lost = Some((t, what.clone()));
                 if self.stopped.is_none() {
                     self.stopped = Some(format!("grip lost at {t:.2} s: {what}; the arm was stopped where it was"));
+                    self.stopped_by_grip = true;
                 }
             }
         }

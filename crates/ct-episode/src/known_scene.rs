@@ -82,6 +82,14 @@ impl KnownScene {
         Ok(id)
     }
 
+    /// Adds an object perceived but not modelled as a part: the convex hull of `points`
+    /// (world frame), named `label`; returns its id here.
+    pub fn add_obstacle(&mut self, points: &[[f64; 3]], label: &str) -> Result<InstanceId, String> {
+        let id = self.world.add_obstacle(&format!("known_{}", self.parts.len()), points).map_err(|e| format!("perceived {label}: {e}"))?;
+        self.parts.push(KnownBody { id, name: label.to_string() });
+        Ok(id)
+    }
+
     /// Forgets the recognised parts (before the next capture's).
     pub fn clear_parts(&mut self) {
         for p in std::mem::take(&mut self.parts) {

@@ -44,6 +44,7 @@ pub mod kr16;
 pub mod known_scene;
 pub mod meka;
 pub mod observer;
+mod path_check;
 pub mod pipeline;
 pub mod placement;
 pub mod record;

@@ -203,6 +203,19 @@ impl EpisodeRecord {
         self.success = outcome == Outcome::Success;
         self.failure_reason = reason;
     }
+
+    /// Scores the physics itself at the episode's end: `parts_through_geometry` counts the
+    /// parts `world` holds inside a fixture or below them all. Any makes the episode an
+    /// `error` (its score would count a part that physics lost), naming them.
+    pub fn check_parts_lost(&mut self, world: &ct_physics::SimWorld) {
+        let lost = world.parts_through_geometry();
+        self.set_metric("parts_through_geometry", lost.len() as f64);
+        if !lost.is_empty() {
+            let what: Vec<String> = lost.iter().map(|l| format!("{} {} (centre {:.3}, {:.3}, {:.3})", l.name, l.place, l.centre[0], l.centre[1], l.centre[2])).collect();
+            let was = format!("{:?}{}", self.outcome, self.failure_reason.as_deref().map(|r| format!(": {r}")).unwrap_or_default());
+            self.finish(Outcome::Error, Some(format!("the physics lost {} parts through geometry: {}; the episode would have scored {was}", lost.len(), what.join("; "))));
+        }
+    }
 }
 
 /// The cell-specific part of a record.
@@ -263,6 +276,10 @@ pub struct BinDetail {
     /// vertical (a prism standing on its side is at 90°).
     #[serde(default)]
     pub left_in_bin: Vec<String>,
+    /// Grips the cup's vacuum sensor saw lost while carrying (each attempt is `dropped`; the
+    /// cell let go, backed off and looked again).
+    #[serde(default)]
+    pub drops_detected: usize,
 }
 
 /// A tracking episode: what was tracked.

@@ -226,9 +226,21 @@ impl SimWorld {
         Ok(self.register(name.to_string(), BodyClass::Part { kind }, body, visuals))
     }
 
-    /// Removes the body with id `id` (parts only; fixtures and robot links stay).
+    /// Adds a fixed convex obstacle: the convex hull of `points` (world frame), named `name`,
+    /// of fixture kind `"obstacle"`. For a cell's model of what it perceived (an object seen
+    /// but not identified), in a world that is queried, not stepped; no visual.
+    pub fn add_obstacle(&mut self, name: &str, points: &[[f64; 3]]) -> Result<InstanceId, PhysicsError> {
+        let pts: Vec<Vector> = points.iter().map(|p| Vector::new(p[0] as f32, p[1] as f32, p[2] as f32)).collect();
+        let collider = ColliderBuilder::convex_hull(&pts).ok_or_else(|| PhysicsError::Shape { body: name.to_string(), message: format!("no convex hull of its {} points (flat or degenerate)", pts.len()) })?.build();
+        let body = self.bodies.insert(RigidBodyBuilder::fixed().build());
+        self.colliders.insert_with_parent(collider, body, &mut self.bodies);
+        Ok(self.register(name.to_string(), BodyClass::Fixture { fixture: "obstacle".into() }, body, Arc::new(Vec::new())))
+    }
+
+    /// Removes the body with id `id` (parts and obstacles only; fixtures and robot links stay).
     pub fn remove_part(&mut self, id: InstanceId) -> bool {
-        let Some(i) = self.records.iter().position(|r| r.id == id && matches!(r.class, BodyClass::Part { .. })) else { return false };
+        let removable = |c: &BodyClass| matches!(c, BodyClass::Part { .. }) || matches!(c, BodyClass::Fixture { fixture } if fixture == "obstacle");
+        let Some(i) = self.records.iter().position(|r| r.id == id && removable(&r.class)) else { return false };
         let record = self.records.remove(i);
         self.bodies.remove(record.handle, &mut self.islands, &mut self.colliders, &mut self.impulse_joints, &mut self.multibodies, &mut self.soft_bodies, true);
         self.record_of_body = self.records.iter().enumerate().map(|(k, r)| (r.handle, k)).collect();

@@ -91,6 +91,10 @@ pub struct RunArgs {
     /// Meka cell: simulated seconds per episode (default 30).
     #[arg(long)]
     pub duration: Option<f64>,
+    /// Soak runs: sample this process's resident set size after every episode into
+    /// DIR/memory.jsonl and fit its growth per episode into DIR/memory.json.
+    #[arg(long)]
+    pub sample_memory: bool,
     /// Sharding: run one slice of the batch.
     #[command(flatten)]
     pub sharding: ShardArgs,
@@ -152,6 +156,8 @@ pub struct BatchPlan {
     resume: bool,
     /// The episodes an interrupted run finished (none for a fresh run).
     finished: resume::Finished,
+    /// `--sample-memory`.
+    sample_memory: bool,
 }
 
 /// Runs `celltwin run`.
@@ -263,7 +269,7 @@ impl BatchPlan {
         } else {
             resume::Finished::default()
         };
-        Ok(Self { spec: Arc::new(spec), origin, seed, options, episodes: args.episodes, indices, threads, out, recording, shard, pipeline, manifest, resume, finished })
+        Ok(Self { spec: Arc::new(spec), origin, seed, options, episodes: args.episodes, indices, threads, out, recording, shard, pipeline, manifest, resume, finished, sample_memory: args.sample_memory })
     }
 
     /// The planned episodes that have not finished, in order.
@@ -376,6 +382,7 @@ impl BatchPlan {
         let (world, seed, recording) = (&self.spec.name, self.seed, &self.recording);
         let mut write_error: Option<anyhow::Error> = None;
         let mut successes = 0;
+        let mut memory = if self.sample_memory { Some(crate::memory::MemoryLog::create(&self.out)?) } else { None };
         let results = run_batch(
             remaining.len(),
             self.threads,
@@ -420,7 +427,8 @@ impl BatchPlan {
                     Ok(()) => log.append(rec),
                     Err(e) => Err(anyhow::anyhow!("episode {}: cannot write its recording: {e:#}", rec.episode)),
                 };
-                if let Err(e) = appended
+                let sampled = memory.as_mut().map_or(Ok(()), |m| m.sample(rec.episode));
+                if let Err(e) = appended.and(sampled)
                     && write_error.is_none()
                 {
                     write_error = Some(e);
@@ -429,6 +437,12 @@ impl BatchPlan {
         )
         .map_err(anyhow::Error::msg)?;
         progress.finish_and_clear();
+        if let Some(m) = memory
+            && let Some((f, path)) = m.finish(&self.out)?
+        {
+            let slope = f.slope_kib_per_episode.map_or("n/a (too few samples)".to_string(), |s| format!("{s:.1} KiB per episode over the second half"));
+            eprintln!("celltwin: memory: RSS {} MiB after the first episode, {} MiB after the last, peak {} MiB; slope {slope} ({})", f.first_kib / 1024, f.last_kib / 1024, f.max_kib / 1024, path.display());
+        }
         if let Some(e) = write_error {
             return Err(e);
         }

@@ -158,9 +158,15 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
         let events_before = drive.collisions.events;
         let mut result = execute_pick(cell, &plan, &frame, attempt, &mut drive)?;
         least_planned = least_planned.min(plan.clearance.min_m());
-        if let Some((t, what)) = &drive.grip_lost {
+        // A lost seal is seen by the cup's vacuum sensor: the cell lets go, backs off and
+        // looks again (the part fell back into the heap, or out of it: the score says which).
+        if let Some((t, what)) = drive.take_grip_loss() {
             result.outcome = Outcome::Dropped;
-            result.failure_reason = Some(format!("grip lost at {t:.2} s, detected: {what}"));
+            result.failure_reason = Some(format!("grip lost at {t:.2} s, detected: {what}; the cell let go, backed off and looked again"));
+            detail.drops_detected += 1;
+            if drive.stopped.is_none() {
+                super::pick::back_off(cell, &mut drive)?;
+            }
         }
         if let Some(why) = drive.stopped.clone() {
             detail.attempts.push(result);
@@ -232,18 +238,23 @@ fn run(cell: &BinCell, config: &BinEpisodeConfig, seed: u64, observer: &mut dyn 
     if !cell.faults.is_none() {
         record.set_metric("encoder_residual_max_deg", drive.encoder_residual_max_rad().to_degrees());
     }
+    // Parts neither in the bin nor in the tray were dropped on the way (on the table, the floor).
+    let lost = detail.parts_at_start.saturating_sub(left + detail.parts_cleared);
+    record.set_metric("parts_dropped_outside", lost as f64);
+    record.set_metric("drops_detected", detail.drops_detected as f64);
     let (outcome, reason) = if record.collisions > 0 {
         (Outcome::Collision, Some(format!("{} collisions: {}", record.collisions, record.collision_pairs.join(", "))))
-    } else if let Some((t, what)) = &drive.grip_lost {
-        (Outcome::Dropped, Some(format!("grip lost at {t:.2} s, detected: {what}; the arm was stopped")))
     } else if let Some(why) = &drive.stopped {
         (Outcome::Stopped, Some(why.clone()))
+    } else if lost > 0 {
+        (Outcome::Dropped, Some(format!("{lost} of {} parts ended outside the bin and the tray ({} drops detected)", detail.parts_at_start, detail.drops_detected)))
     } else if left == 0 {
         (Outcome::Success, None)
     } else {
         (Outcome::Incomplete, Some(format!("{left} parts left in the bin: {}", stop_reason.unwrap_or_default())))
     };
     record.finish(outcome, reason);
+    record.check_parts_lost(world);
     let time = world.time_s();
     let observer = drive.observer();
     observer.time(time);

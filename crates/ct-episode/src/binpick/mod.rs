@@ -9,7 +9,6 @@ pub mod episode;
 pub mod experiment;
 pub mod faces;
 mod handeye;
-mod paths;
 mod pick;
 pub mod scenes;
 pub mod training;

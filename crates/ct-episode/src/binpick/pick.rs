@@ -10,7 +10,7 @@ use ct_types::{InstanceId, Iso3, Point3, UnitQuat, Vec3, na};
 use ct_vision_bin::pipeline::RecognisedPart;
 
 use super::cell::BinCell;
-use super::paths::{Checker, PathClearance, Payload};
+use crate::path_check::{Checker, PathClearance, Payload};
 use super::training::FaceModel;
 use super::truth::{body_at, parts_in};
 use crate::drive::Drive;
@@ -341,12 +341,23 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
         drive.collisions.add_supports(&lying_on);
     }
     let held_name = drive.world.body_info(body).map(|(n, _)| n.to_string());
+    // The arm stopped on the way (the seal lost, an encoder jump): the attempt ends where it
+    // is, the part it held still counted as held, for the cell to back off from.
+    let halted = |drive: &Drive<'_>| {
+        drive.stopped.as_ref().map(|why| {
+            let outcome = if drive.grip_lost.is_some() { Outcome::Dropped } else { Outcome::Stopped };
+            (outcome, Some(why.clone()))
+        })
+    };
     // Lift out of the heap as planned, then up over the rim.
     drive.collisions.phase = "lift".into();
     line(&cell.ik, drive, &plan.lift_via, SLOW_MPS)?;
     line(&cell.ik, drive, &plan.lift, FAST_MPS)?;
     drive.collisions.phase = "move out of the bin".into();
     line(&cell.ik, drive, &plan.high_out, FAST_MPS)?;
+    if let Some((outcome, why)) = halted(drive) {
+        return Ok(end(outcome, why, held_name, metrics, drive));
+    }
     // Over the tray, down, release.
     let over_tray = plan.over_tray;
     drive.collisions.phase = "move over the tray".into();
@@ -356,6 +367,9 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
     })?;
     drive.collisions.phase = "move down into the tray".into();
     line(&cell.ik, drive, &plan.drop, FAST_MPS)?;
+    if let Some((outcome, why)) = halted(drive) {
+        return Ok(end(outcome, why, held_name, metrics, drive));
+    }
     drive.collisions.phase = "release and return".into();
     let was_held = sealed_on(drive) == Some(body);
     drive.grip = None;
@@ -380,4 +394,21 @@ pub(crate) fn execute_pick(cell: &BinCell, plan: &PickPlan, frame: &SensorFrame,
         (Outcome::Dropped, Some(format!("{} was lifted, then lost before the tray", held_name.unwrap_or_default())))
     };
     Ok(end(outcome, reason, picked, metrics, drive))
+}
+
+/// After a detected grip loss (the arm stopped where it was): the cup off, the tool straight
+/// up to clear the rim as it is oriented now, then home, ready to look again.
+/// The part that slipped from the cup may still lean on it as the tool rises: its contacts
+/// with the cup stay allowed until the tool is up (it is no longer the robot's payload).
+pub(crate) fn back_off(cell: &BinCell, drive: &mut Drive<'_>) -> Result<(), String> {
+    drive.world.set_suction(&cell.robot, false).map_err(|e| e.to_string())?;
+    drive.collisions.carry(&drive.world, None);
+    drive.faults.gripped(None);
+    drive.collisions.phase = "back off after the grip was lost".into();
+    let q = cell.ik.chain().from_full(&drive.world.joint_state(&cell.robot).map_err(|e| e.to_string())?.0);
+    let now = cell.ik.chain().forward(&q);
+    let up = Iso3::from_parts(na::Translation3::new(now.translation.x, now.translation.y, now.translation.z.max(rim_z(cell) + CLEAR_M)), now.rotation);
+    line(&cell.ik, drive, &up, SLOW_MPS)?;
+    drive.grasped = None;
+    joint_move(&cell.ik, drive, &cell.ik.chain().from_full(&cell.home))
 }

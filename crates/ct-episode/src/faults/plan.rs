@@ -183,10 +183,12 @@ pub struct EncoderMonitor {
     pub max_residual_rad: f64,
 }
 
-/// Largest jump a plausible reading makes beyond velocity × time, radians (0.5°; the residual
+/// Largest jump a plausible reading makes beyond velocity × time, radians (1°; the residual
 /// of episodes whose arm moved as commanded is in the README's fault section, metric
-/// `encoder_residual_max_deg`).
-pub const ENCODER_TOLERANCE_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
+/// `encoder_residual_max_deg`). It was 0.5° until a nominal bin heap (63002, episode 9) was
+/// stopped at 0.50°: the cup pressing on a part kicked the wrist in one step. The encoder
+/// fault's jump is 2°.
+pub const ENCODER_TOLERANCE_RAD: f64 = 1.0 * std::f64::consts::PI / 180.0;
 
 impl Default for EncoderMonitor {
     fn default() -> Self {

@@ -8,13 +8,13 @@
 use ct_control::{JointTrajectory, cartesian_line};
 use ct_physics::{JointCommand, SimWorld};
 use ct_render::Renderer;
-use ct_types::{InstanceId, Iso3, PartKind, Point3, Vec3, stream_rng};
+use ct_types::{InstanceId, Iso3, PartKind, Point3, stream_rng};
 use ct_vision::descriptor::describe_pair;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::cell::{FINGER_JOINT, Kr16Cell, TCP_LINK, empty_world};
-use super::grasp::{GRASP_ABOVE_SUPPORT_M, GRASP_BELOW_TOP_M, min_width, top_down_grasp};
+use super::grasp::{GRASP_ABOVE_SUPPORT_M, GRASP_BELOW_TOP_M, min_width};
 use crate::clock::Lap;
 use crate::drive::Drive;
 use crate::observer::{Observer, Overlay2D};
@@ -184,12 +184,8 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     };
     let grasp_point = Point3::new(centre.x, centre.y, grasp_z);
     let boundary: Vec<[f64; 2]> = obs.blob.boundary.iter().map(|b| [f64::from(b[0]), f64::from(b[1])]).collect();
-    let (width_px, dir_px) = min_width(&boundary).ok_or("degenerate contour")?;
+    let (_, dir_px) = min_width(&boundary).ok_or("degenerate contour")?;
     let fx = pair.calibration.intrinsics.fx;
-    let width_m = width_px * depth.median_depth_m / fx;
-    let closing_in_camera = Vec3::new(dir_px[0], dir_px[1], 0.0);
-    let closing = cell.base_from_camera.rotation * closing_in_camera;
-    let opening = (width_m / 2.0 + 0.015).min(0.05);
     // Score the grasp point against the truth (the part's centroid, its top minus the offset).
     let part_index = truth.ids.iter().position(|(id, _)| *id == target_id).unwrap_or(0);
     let true_pose = cell.world_from_base.inverse() * truth.start[part_index];
@@ -205,23 +201,31 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     record.set_metric("grasp_error_y_m", e.y);
     record.set_metric("grasp_error_z_m", e.z);
 
-    // Plan: approach above the part (both finger orientations; keep the nearer IK branch).
+    // Plan: the grasp whose approach, descent and lift are clear of what the cell perceived.
     let (q_now, _) = world.joint_state(&robot).map_err(|e| e.to_string())?;
     let start = chain.from_full(&q_now);
-    let mut best: Option<(Iso3, [f64; 6], f64)> = None;
-    for sign in [1.0, -1.0] {
-        let grasp = top_down_grasp(&grasp_point, &(closing * sign));
-        let above = Iso3::translation(0.0, 0.0, cell.pipeline.grasp.approach_m) * grasp;
-        if let Ok(q) = cell.ik.solve_nearest(&above, &start) {
-            let cost: f64 = q.iter().zip(&start).map(|(a, b)| (a - b).powi(2)).sum();
-            if best.as_ref().is_none_or(|b| cost < b.2) {
-                best = Some((grasp, q, cost));
-            }
-        }
-    }
-    let Some((grasp, q_above, _)) = best else {
-        return stop(record, &world, Outcome::Unreachable, "no IK solution above the part".into());
+    let request = super::paths::GraspRequest {
+        cell: super::paths::CellGeometry::of(cell),
+        observations: &observations,
+        chosen,
+        intrinsics: &pair.calibration.intrinsics,
+        grasp_point,
+        narrow_dir_px: dir_px,
+        metres_per_px: depth.median_depth_m / fx,
+        q_full: &q_now,
+        start: &start,
     };
+    let plan = match super::paths::plan_grasp(&request)? {
+        Ok(plan) => plan,
+        Err(why) => return stop(record, &world, Outcome::Unreachable, why),
+    };
+    record.set_metric("planned_clearance_m", plan.clearance.min_m());
+    record.set_metric("planned_arm_clearance_m", plan.clearance.arm_m);
+    if plan.clearance.payload_m.is_finite() {
+        record.set_metric("planned_payload_clearance_m", plan.clearance.payload_m);
+    }
+    record.set_metric("grasp_candidates_refused", plan.refused as f64);
+    let (grasp, q_above, opening) = (plan.grasp, plan.q_above, plan.opening);
     let above = Iso3::translation(0.0, 0.0, cell.pipeline.grasp.approach_m) * grasp;
     let lifted = Iso3::translation(0.0, 0.0, cell.pipeline.grasp.lift_m) * grasp;
     let vmax: Vec<f64> = chain.joints.iter().map(|j| 0.8 * j.velocity).collect();
@@ -329,6 +333,7 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
         (Outcome::Missed, Some(format!("the part rose only {:.0} mm", max_lift.max(0.0) * 1000.0)))
     };
     record.finish(outcome, reason);
+    record.check_parts_lost(&drive.world);
     let time = drive.world.time_s();
     let observer = drive.observer();
     observer.time(time);

@@ -5,6 +5,7 @@ pub mod episode;
 mod faults;
 pub mod experiment;
 pub mod grasp;
+mod paths;
 
 pub use cell::{Kr16Cell, PreparationReport};
 pub use episode::{Kr16EpisodeConfig, run_episode};

@@ -576,6 +576,7 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
         (Outcome::Success, None)
     };
     record.finish(outcome, reason);
+    record.check_parts_lost(&world);
     observer.time(world.time_s());
     observer.path("executed/hand", &executed, [255, 160, 40]);
     observer.note(&format!("{outcome:?}: {} targets in reach, {} acquired", acquire.len(), acquired.len()));

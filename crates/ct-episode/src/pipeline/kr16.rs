@@ -97,11 +97,18 @@ pub struct Kr16Grasp {
     pub line_speed_mps: f64,
     /// Tool acceleration of straight moves, m/s².
     pub line_accel_mps2: f64,
+    /// Least distance the planned paths must keep between the arm and gripper (fingers open)
+    /// and what the cell knows: the table, and every object it perceived, metres. The finger
+    /// tips stop 5 mm above the support at the grasp.
+    pub clearance_m: f64,
+    /// Least distance the part carried by the planned lift must keep from the other objects
+    /// perceived (and must gain from the table it lies on before the lift ends), metres.
+    pub payload_clearance_m: f64,
 }
 
 impl Default for Kr16Grasp {
     fn default() -> Self {
-        Self { grip_force_n: 70.0, close_speed_mps: 0.05, approach_m: 0.12, lift_m: 0.15, line_speed_mps: 0.15, line_accel_mps2: 0.6 }
+        Self { grip_force_n: 70.0, close_speed_mps: 0.05, approach_m: 0.12, lift_m: 0.15, line_speed_mps: 0.15, line_accel_mps2: 0.6, clearance_m: 0.002, payload_clearance_m: 0.004 }
     }
 }
 
@@ -123,6 +130,8 @@ impl Kr16Pipeline {
         check_range("grasp.approach_m", g.approach_m, 0.02, 0.5)?;
         check_range("grasp.lift_m", g.lift_m, 0.10, 0.5)?;
         check_range("grasp.line_speed_mps", g.line_speed_mps, 0.01, 2.0)?;
-        check_range("grasp.line_accel_mps2", g.line_accel_mps2, 0.05, 10.0)
+        check_range("grasp.line_accel_mps2", g.line_accel_mps2, 0.05, 10.0)?;
+        check_range("grasp.clearance_m", g.clearance_m, 0.0, 0.004)?;
+        check_range("grasp.payload_clearance_m", g.payload_clearance_m, 0.0, 0.05)
     }
 }

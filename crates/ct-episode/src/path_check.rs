@@ -1,8 +1,10 @@
-//! The planned paths of a pick checked before it is executed: the arm and tool from the
-//! parking posture over the bin and down the normal, then — from the lift on — the arm and
-//! the part it carries up out of the bin, over the tray and down to the release, against what
-//! the cell knows ([`KnownScene`]: the fixtures and the other recognised parts at their
-//! recognised poses; the carried part is the recognised model at its recognised pose).
+//! The planned paths of a KR16 pick checked before it is executed, for both cells that pick
+//! with the KR16: the arm and tool on the way to the grasp, then — from the lift on — the arm
+//! and the part it carries, against what the cell knows ([`KnownScene`]: the fixtures and the
+//! other objects perceived, at their perceived poses; the carried part is what perception
+//! made of it). The bin cell checks over the bin, down the normal, up out of the bin, over the
+//! tray and down to the release; the KR16 stereo cell the approach, the descent with the
+//! fingers open, and the lift.
 //!
 //! Paths are sampled at most [`STEP_M`] of tool travel apart (joint moves: of the farthest
 //! point of the carried part or the arm, bounded by the reach), and the exact distance is
@@ -180,7 +182,7 @@ mod tests {
     fn setup() -> (KnownScene, Kr16Ik, Vec<f64>, Iso3) {
         let spec = ct_scene::load_world(&ct_scene::embedded::source(), "worlds/bin_picking.toml".as_ref()).expect("bin world");
         let robot = &spec.robots[0];
-        let chain = Chain::new(&robot.model, super::super::cell::BASE_LINK, super::super::cell::TCP_LINK).expect("chain");
+        let chain = Chain::new(&robot.model, crate::binpick::cell::BASE_LINK, crate::binpick::cell::TCP_LINK).expect("chain");
         let ik = Kr16Ik::new(&chain).expect("ik");
         let known = KnownScene::new(&spec, &robot.name).expect("known scene");
         (known, ik, vec![0.0; robot.model.joints.len()], robot.world_from_base)

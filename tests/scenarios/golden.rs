@@ -1,7 +1,8 @@
 //! Golden digests: one short episode per cell, hashed part by part — the images it rendered
 //! and perceived, the physics states it showed, what perception and planning drew, and its
-//! scores — equal on a rayon pool of 1 thread and of 2, and equal to the digests committed in
-//! `tests/golden/digests.txt`. A change that alters any cell's results fails here, naming the
+//! scores — equal on a rayon pool of 1 thread and, with the cell assembled from its
+//! preparation stored as JSON (what `celltwin run`'s cache keeps), of 2, and equal to the
+//! digests committed in `tests/golden/digests.txt`. A change that alters any cell's results fails here, naming the
 //! cell and the part that changed, until the golden file is updated on purpose:
 //!
 //! ```sh
@@ -335,11 +336,23 @@ fn golden_digests_of_one_episode_per_cell_are_equal_on_1_and_2_threads_and_to_th
     for (name, file, options, episode) in golden_cases() {
         let spec = Arc::new(world(file));
         let seed = spec.seed;
-        let cell = ct_episode::prepare(spec, seed, &options, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+        // Prepared as `ct_episode::prepare` does (measured, then assembled), and assembled again
+        // from the measurements written as JSON and read back, as `celltwin run`'s cache of
+        // prepared cells does: the second runs on 2 threads, so the one comparison checks that
+        // neither the thread count nor the cache changes a bit of the episode.
+        let measured = ct_episode::measure(&spec, seed, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let json = measured.round_trips().unwrap_or_else(|e| panic!("{name}: the preparation does not round-trip through JSON: {e}"));
+        let cell = ct_episode::assemble(spec.clone(), &options, None, measured).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let read_back = ct_episode::Measured::from_json(&json).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let stored = ct_episode::assemble(spec, &options, None, read_back).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(stored.preparation(), cell.preparation(), "{name}: the stored preparation reports otherwise");
         let one = digest_episode(cell.as_ref(), name, episode, seed, 1);
-        let two = digest_episode(cell.as_ref(), name, episode, seed, 2);
+        let two = digest_episode(stored.as_ref(), name, episode, seed, 2);
         let differ: Vec<&str> = one.iter().zip(&two).filter(|(a, b)| a != b).map(|(a, _)| a.1).collect();
-        assert!(differ.is_empty(), "{name}: episode {episode} differs between 1 and 2 threads in {differ:?}: {one:x?} vs {two:x?}");
+        assert!(
+            differ.is_empty(),
+            "{name}: episode {episode} differs between the cell as prepared, on 1 thread, and the cell assembled from its preparation stored as JSON, on 2 threads, in {differ:?}: {one:x?} vs {two:x?}"
+        );
         // The preparation (calibration residuals, training) is part of what the episode ran on.
         let mut prep = Part::default();
         canonical(&mut prep, &cell.preparation());

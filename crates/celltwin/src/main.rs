@@ -7,6 +7,7 @@
 
 mod batch_files;
 mod build_id;
+mod cell_cache;
 mod cmd;
 mod input;
 mod output;

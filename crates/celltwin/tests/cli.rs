@@ -6,7 +6,7 @@ use std::process::Command;
 
 fn celltwin(args: &[&str], env: &[(&str, &str)]) -> (i32, String) {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_celltwin"));
-    cmd.args(args);
+    cmd.args(args).env("CELLTWIN_NO_CACHE", "1");
     for var in ["JOB_COMPLETION_INDEX", "CELLTWIN_SHARDS", "SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_MIN", "SLURM_ARRAY_TASK_COUNT", "SLURM_ARRAY_TASK_STEP"] {
         cmd.env_remove(var);
     }

@@ -8,7 +8,7 @@ use std::process::{Command, Stdio};
 /// Runs `args`, reads one byte of its output and closes the pipe; returns the exit status and
 /// what it wrote to stderr.
 fn closed_after_one_byte(args: &[&str]) -> (Option<i32>, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_celltwin")).args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("celltwin starts");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_celltwin")).args(args).env("CELLTWIN_NO_CACHE", "1").stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("celltwin starts");
     let mut stdout = child.stdout.take().expect("stdout piped");
     let mut byte = [0u8; 1];
     stdout.read_exact(&mut byte).expect("celltwin prints something");

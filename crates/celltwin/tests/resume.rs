@@ -20,7 +20,7 @@ fn run_args(out_flag: &str, dir: &Path) -> Vec<String> {
 }
 
 fn celltwin(args: &[String]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_celltwin")).args(args).env_remove("JOB_COMPLETION_INDEX").env_remove("SLURM_ARRAY_TASK_ID").output().expect("celltwin runs");
+    let out = Command::new(env!("CARGO_BIN_EXE_celltwin")).args(args).env("CELLTWIN_NO_CACHE", "1").env_remove("JOB_COMPLETION_INDEX").env_remove("SLURM_ARRAY_TASK_ID").output().expect("celltwin runs");
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
@@ -68,7 +68,7 @@ fn a_killed_batch_resumes_to_the_files_of_an_uninterrupted_run() {
     let (killed, whole): (PathBuf, PathBuf) = (base.join("killed"), base.join("whole"));
 
     // Start the batch and kill it once three episodes are written.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_celltwin")).args(run_args("--out", &killed)).stdout(Stdio::null()).stderr(Stdio::null()).spawn().expect("celltwin starts");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_celltwin")).args(run_args("--out", &killed)).env("CELLTWIN_NO_CACHE", "1").stdout(Stdio::null()).stderr(Stdio::null()).spawn().expect("celltwin starts");
     let jsonl = killed.join("episodes.jsonl");
     let t0 = Instant::now();
     while rows(&jsonl) < 3 {

@@ -1,5 +1,5 @@
 //! One interface for every cell: [`prepare`] sets a cell up from its world (calibrations,
-//! training), and the prepared [`Cell`] runs episodes, each scored into an
+//! training; [`crate::measured`] splits it in two), and the prepared [`Cell`] runs episodes, each scored into an
 //! [`EpisodeRecord`]. Batches, summaries, recordings and the command line work on any cell
 //! through it; adding a cell means writing its stack and its `Cell` implementation.
 
@@ -115,58 +115,10 @@ pub fn check_options(world: &WorldSpec, options: &CellOptions) -> Result<(), Epi
 }
 
 /// Prepares the cell `world` describes with `pipeline` (the cell's default when `None`),
-/// drawing from `seed`.
+/// drawing from `seed`: [`crate::measured::measure`] (calibrations, training), then
+/// [`crate::measured::assemble`].
 pub fn prepare(world: Arc<WorldSpec>, seed: u64, options: &CellOptions, pipeline: Option<&Pipeline>) -> Result<Box<dyn Cell>, EpisodeError> {
     check_options(&world, options)?;
-    let kind = cell_kind(&world)?;
-    let default = crate::pipeline::default_for(kind);
-    let pipeline = pipeline.unwrap_or(&default);
-    let wrong = |e: crate::pipeline::PipelineError| EpisodeError::Options(e.to_string());
-    match kind {
-        CellKind::Kr16Stereo => {
-            let mut cell = crate::kr16::Kr16Cell::prepare_with(world, seed, pipeline.kr16().map_err(wrong)?, &pipeline.name)?;
-            if let Some(parts) = options.parts {
-                cell.episode.parts = parts;
-            }
-            if options.target.is_some() {
-                cell.episode.target = options.target;
-            }
-            if let Some(c) = &options.conditions {
-                cell.conditions = c.clone();
-            }
-            if let Some(f) = &options.faults {
-                cell.faults = f.clone();
-            }
-            Ok(Box::new(cell))
-        }
-        CellKind::BinPicking => {
-            let mut cell = crate::binpick::BinCell::prepare_with(world, seed, pipeline.bin().map_err(wrong)?, &pipeline.name)?;
-            if let Some(n) = options.heap_parts {
-                cell.episode.parts = Some(n);
-            }
-            if let Some(c) = &options.conditions {
-                cell.conditions = c.clone();
-            }
-            if let Some(f) = &options.faults {
-                cell.faults = f.clone();
-            }
-            Ok(Box::new(cell))
-        }
-        CellKind::MekaConveyor => {
-            let mut cell = crate::meka::MekaCell::prepare_with(world, seed, pipeline.meka().map_err(wrong)?, &pipeline.name)?;
-            if let Some(c) = &options.controller {
-                cell.episode.controller = c.clone();
-            }
-            if let Some(d) = options.duration_s {
-                cell.episode.duration_s = d;
-            }
-            if let Some(c) = &options.conditions {
-                cell.conditions = c.clone();
-            }
-            if let Some(f) = &options.faults {
-                cell.faults = f.clone();
-            }
-            Ok(Box::new(cell))
-        }
-    }
+    let measured = crate::measured::measure(&world, seed, pipeline)?;
+    crate::measured::assemble(world, options, pipeline, measured)
 }

@@ -19,7 +19,8 @@
 //! positions.
 //!
 //! # Brief overview
-//! - [`prepare`] → `Box<dyn Cell>`; [`Cell::run_episode`] → [`EpisodeRecord`].
+//! - [`prepare`] → `Box<dyn Cell>`; [`Cell::run_episode`] → [`EpisodeRecord`]. [`prepare`]
+//!   is [`measure`] (the slow part, as data: [`Measured`]) and [`assemble`].
 //! - [`drive::Drive`]: an arm moved in physics along trajectories, collisions booked,
 //!   the scene observed; [`contacts::Collisions`].
 //! - [`kr16::Kr16Cell::prepare`]: light calibration, hand–eye calibration, classifier
@@ -42,6 +43,7 @@ pub mod drive;
 mod error;
 pub mod kr16;
 pub mod known_scene;
+pub mod measured;
 pub mod meka;
 pub mod observer;
 pub mod pipeline;
@@ -57,6 +59,7 @@ pub use cell::{Cell, CellOptions, cell_kind, check_options, prepare};
 pub use clock::Lap;
 pub use conditions::ConditionSet;
 pub use faults::{FaultKind, FaultSet};
+pub use measured::{Measured, assemble, measure};
 pub use error::EpisodeError;
 pub use observer::{Boxes3D, ImageLayer, NoObserver, Observer, Overlay2D};
 pub use pipeline::{Pipeline, PipelineError, default_for as default_pipeline, load_pipeline};

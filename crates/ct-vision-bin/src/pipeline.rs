@@ -198,18 +198,25 @@ impl BinModels {
     pub fn from_json(json: &str) -> Result<Self> {
         let m: Self =
             serde_json::from_str(json).map_err(|e| BinVisionError::Json { what: "bin-picking models", message: e.to_string() })?;
-        if m.format != MODELS_FORMAT {
-            return Err(BinVisionError::Model(format!("models format {} (this build reads {MODELS_FORMAT})", m.format)));
+        m.validated()
+    }
+
+    /// Checks models deserialised by other means than [`Self::from_json`] (inside another
+    /// file) as it does, and rebuilds what serialising leaves out (the database's normalised
+    /// entries): models are used only after this.
+    pub fn validated(self) -> Result<Self> {
+        if self.format != MODELS_FORMAT {
+            return Err(BinVisionError::Model(format!("models format {} (this build reads {MODELS_FORMAT})", self.format)));
         }
-        m.intrinsics.validate().map_err(|e| BinVisionError::Calibration(format!("intrinsics: {e}")))?;
-        m.dfd.validate()?;
-        if (m.dfd.width, m.dfd.height) != (m.intrinsics.width as usize, m.intrinsics.height as usize) {
+        self.intrinsics.validate().map_err(|e| BinVisionError::Calibration(format!("intrinsics: {e}")))?;
+        self.dfd.validate()?;
+        if (self.dfd.width, self.dfd.height) != (self.intrinsics.width as usize, self.intrinsics.height as usize) {
             return Err(BinVisionError::Calibration(format!(
                 "the DFD calibration is for {}x{} images, the intrinsics for {}x{}",
-                m.dfd.width, m.dfd.height, m.intrinsics.width, m.intrinsics.height
+                self.dfd.width, self.dfd.height, self.intrinsics.width, self.intrinsics.height
             )));
         }
-        Ok(Self { recognition: m.recognition.validated()?, ..m })
+        Ok(Self { recognition: self.recognition.validated()?, ..self })
     }
 }
 

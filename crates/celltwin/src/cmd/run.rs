@@ -15,6 +15,7 @@ use ct_types::PartKind;
 
 use crate::batch_files::{self, EpisodeLog};
 use crate::build_id::BuildId;
+use crate::cell_cache::CacheKey as CellCacheKey;
 use crate::resume::{self, RunManifest};
 use crate::shard::{BatchIdentity, RunOptions, ShardArgs, ShardChoice, ShardManifest};
 
@@ -91,6 +92,15 @@ pub struct RunArgs {
     /// Meka cell: simulated seconds per episode (default 30).
     #[arg(long)]
     pub duration: Option<f64>,
+    /// Keep the prepared cell (calibrations, trained classifiers) in DIR and reuse it when the
+    /// world's files, the pipeline, the seed and the build are the same (default:
+    /// $XDG_CACHE_HOME/celltwin, else ~/.cache/celltwin).
+    #[arg(long, value_name = "DIR")]
+    pub cache_dir: Option<PathBuf>,
+    /// Prepare the cell without the cache: neither read nor write it (also
+    /// CELLTWIN_NO_CACHE=1).
+    #[arg(long, conflicts_with = "cache_dir")]
+    pub no_cache: bool,
     /// Sharding: run one slice of the batch.
     #[command(flatten)]
     pub sharding: ShardArgs,
@@ -152,6 +162,8 @@ pub struct BatchPlan {
     resume: bool,
     /// The episodes an interrupted run finished (none for a fresh run).
     finished: resume::Finished,
+    /// The prepared-cell cache's directory (`None`: off) and this batch's key in it.
+    cache: Option<(PathBuf, CellCacheKey)>,
 }
 
 /// Runs `celltwin run`.
@@ -256,6 +268,13 @@ impl BatchPlan {
             },
             command: std::env::args().collect(),
         };
+        let cache = match crate::cell_cache::location(args.no_cache, args.cache_dir.as_deref(), env) {
+            Ok(dir) => dir.map(|d| (d, CellCacheKey::new(&manifest.batch.world_blake3, &pipeline, seed, &manifest.batch.build))),
+            Err(why) => {
+                eprintln!("celltwin: no cache for the prepared cell ({why}; --cache-dir DIR gives one)");
+                None
+            }
+        };
         let resume = args.resume.is_some();
         let finished = if resume {
             resume::check_manifest(&out, &manifest)?;
@@ -263,7 +282,7 @@ impl BatchPlan {
         } else {
             resume::Finished::default()
         };
-        Ok(Self { spec: Arc::new(spec), origin, seed, options, episodes: args.episodes, indices, threads, out, recording, shard, pipeline, manifest, resume, finished })
+        Ok(Self { spec: Arc::new(spec), origin, seed, options, episodes: args.episodes, indices, threads, out, recording, shard, pipeline, manifest, resume, finished, cache })
     }
 
     /// The planned episodes that have not finished, in order.
@@ -280,7 +299,11 @@ impl BatchPlan {
         let kind = ct_episode::cell_kind(&self.spec).with_context(|| self.origin.clone())?;
         let condition_set = self.options.conditions.as_ref().map(|c| c.name.as_str()).unwrap_or("nominal");
         eprintln!("celltwin: {}: preparing the {kind} cell with pipeline {:?} ({}; calibrations, training), episodes under conditions {condition_set:?}", self.origin, self.pipeline.name, self.pipeline.digest());
-        let cell = ct_episode::prepare(self.spec.clone(), self.seed, &self.options, Some(&self.pipeline)).with_context(|| format!("{}: cannot prepare the cell", self.origin))?;
+        let cell = match &self.cache {
+            None => ct_episode::prepare(self.spec.clone(), self.seed, &self.options, Some(&self.pipeline)),
+            Some((dir, key)) => crate::cell_cache::prepare(crate::cell_cache::Request { dir, key, world: self.spec.clone(), seed: self.seed, options: &self.options, pipeline: &self.pipeline }),
+        }
+        .with_context(|| format!("{}: cannot prepare the cell", self.origin))?;
         eprintln!("celltwin: {}", cell.preparation_summary());
         Ok(Some(cell))
     }

@@ -9,7 +9,8 @@ use serde_json::Value;
 
 /// Runs the binary with `args`.
 pub fn celltwin(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_celltwin")).args(args).output().expect("celltwin runs")
+    // The prepared-cell cache is off: these tests never read or write the user's cache.
+    Command::new(env!("CARGO_BIN_EXE_celltwin")).args(args).env("CELLTWIN_NO_CACHE", "1").output().expect("celltwin runs")
 }
 
 /// Runs `args`, which must fail with status 2 and a message starting `celltwin: `; returns

@@ -46,6 +46,63 @@ pub struct BinPreparation {
     pub database_entries: usize,
 }
 
+/// What preparing the bin-picking cell measured and trained: the seconds-long part of its
+/// preparation, kept apart so that it can be stored and a cell assembled from it again
+/// ([`crate::measured`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BinMeasured {
+    /// Estimated pose of the sensor in the robot base frame (hand–eye calibration).
+    pub base_from_camera: Iso3,
+    /// The vision stack's models: DFD calibration, feature database, eigenspaces. Read back
+    /// through [`Self::validated`], which rebuilds what the database does not store.
+    pub models: BinModels,
+    /// The cell's knowledge of each trained face (`kind/face`).
+    pub faces: BTreeMap<String, FaceModel>,
+    /// How preparation went.
+    pub report: BinPreparation,
+}
+
+impl BinMeasured {
+    /// Checks what was read back and rebuilds what serialising leaves out (the database's
+    /// normalised entries), as [`BinModels::from_json`] does.
+    pub fn validated(self) -> Result<Self, EpisodeError> {
+        let models = self.models.validated().map_err(|e| EpisodeError::Vision(e.to_string()))?;
+        Ok(Self { models, ..self })
+    }
+}
+
+/// What the cell takes from its world before measuring anything, checked.
+struct Layout {
+    sensor: SensorConfig,
+    intrinsics: CameraIntrinsics,
+    ik: Kr16Ik,
+    suction: SuctionSpec,
+    bin: BinSpec,
+    tray: BinSpec,
+    kinds: Vec<PartKind>,
+}
+
+impl Layout {
+    fn of(world: &WorldSpec) -> Result<Self, EpisodeError> {
+        let fail = |m: &str| EpisodeError::World { world: world.name.clone(), message: m.to_string() };
+        let robot = world.robots.first().ok_or_else(|| fail("no robot"))?;
+        let suction = robot.suction.clone().ok_or_else(|| fail("the robot has no [robots.suction] cup: the bin cell picks by vacuum"))?;
+        let sensor = world.sensors.iter().find(|s| matches!(s.model, SensorModel::Defocus(_))).cloned().ok_or_else(|| fail("no depth-from-defocus sensor"))?;
+        let SensorModel::Defocus(dfd) = &sensor.model else { return Err(fail("no depth-from-defocus sensor")) };
+        if !matches!(sensor.mount, Mount::World) {
+            return Err(fail("the DFD sensor must be mounted on the world (eye-to-hand calibration)"));
+        }
+        let heap = world.heap.as_ref().ok_or_else(|| fail("no [heap]: nothing to pick"))?;
+        let bin = world.bins.get(heap.bin).cloned().ok_or_else(|| fail("the heap's bin is missing"))?;
+        let tray = world.bins.iter().find(|b| b.name == "out_tray").cloned().ok_or_else(|| fail("no bin named \"out_tray\" to place the picked parts in"))?;
+        let intrinsics = dfd.intrinsics();
+        let chain = Chain::new(&robot.model, BASE_LINK, TCP_LINK)?;
+        let ik = Kr16Ik::new(&chain)?;
+        Ok(Self { intrinsics, ik, suction, bin, tray, kinds: heap.kinds.clone(), sensor })
+    }
+}
+
 /// A prepared bin-picking cell: what every episode of a batch shares.
 #[derive(Clone, Debug)]
 pub struct BinCell {
@@ -98,32 +155,27 @@ impl BinCell {
         Self::prepare_with(world, seed, &BinPipeline::default(), "default")
     }
 
-    /// Prepares the cell of `world` with `pipeline` (named `name`), drawing from `seed`.
+    /// Prepares the cell of `world` with `pipeline` (named `name`), drawing from `seed`:
+    /// [`Self::measure`], then [`Self::assemble`].
     pub fn prepare_with(world: Arc<WorldSpec>, seed: u64, pipeline: &BinPipeline, name: &str) -> Result<Self, EpisodeError> {
-        let fail = |m: &str| EpisodeError::World { world: world.name.clone(), message: m.to_string() };
-        let robot = world.robots.first().ok_or_else(|| fail("no robot"))?;
-        let suction = robot.suction.clone().ok_or_else(|| fail("the robot has no [robots.suction] cup: the bin cell picks by vacuum"))?;
-        let sensor = world.sensors.iter().find(|s| matches!(s.model, SensorModel::Defocus(_))).cloned().ok_or_else(|| fail("no depth-from-defocus sensor"))?;
-        let SensorModel::Defocus(dfd) = &sensor.model else { return Err(fail("no depth-from-defocus sensor")) };
-        if !matches!(sensor.mount, Mount::World) {
-            return Err(fail("the DFD sensor must be mounted on the world (eye-to-hand calibration)"));
-        }
-        let heap = world.heap.as_ref().ok_or_else(|| fail("no [heap]: nothing to pick"))?;
-        let bin = world.bins.get(heap.bin).cloned().ok_or_else(|| fail("the heap's bin is missing"))?;
-        let tray = world.bins.iter().find(|b| b.name == "out_tray").cloned().ok_or_else(|| fail("no bin named \"out_tray\" to place the picked parts in"))?;
-        let intrinsics = dfd.intrinsics();
-        let chain = Chain::new(&robot.model, BASE_LINK, TCP_LINK)?;
-        let ik = Kr16Ik::new(&chain)?;
-        let config = pipeline.perception.clone();
+        let measured = Self::measure(&world, seed, pipeline)?;
+        Self::assemble(world, pipeline, name, measured)
+    }
+
+    /// What preparing the cell of `world` measures and trains, drawing from `seed`: the DFD
+    /// calibration, the hand–eye estimate and the recognition models.
+    pub fn measure(world: &Arc<WorldSpec>, seed: u64, pipeline: &BinPipeline) -> Result<BinMeasured, EpisodeError> {
+        let layout = Layout::of(world)?;
+        let robot = &world.robots[0];
+        let config = &pipeline.perception;
         let mut renderer = Renderer::new();
-        let calibration = calibrate_dfd(&world, &sensor, &config, &mut renderer, seed)?;
-        let (fit, views) = super::handeye::calibrate(&world, &robot.name, &ik, &sensor, &intrinsics, &calibration, &config, &mut renderer, seed)?;
+        let calibration = calibrate_dfd(world, &layout.sensor, config, &mut renderer, seed)?;
+        let (fit, views) = super::handeye::calibrate(world, &robot.name, &layout.ik, &layout.sensor, &layout.intrinsics, &calibration, config, &mut renderer, seed)?;
         let world_from_camera_est = robot.world_from_base * fit.a_from_b;
-        let kinds = heap.kinds.clone();
-        let (recognition, faces) = train_models(&world, &sensor, &intrinsics, &calibration, &config, &kinds, &world_from_camera_est, &mut renderer, seed)?;
+        let (recognition, faces) = train_models(world, &layout.sensor, &layout.intrinsics, &calibration, config, &layout.kinds, &world_from_camera_est, &mut renderer, seed)?;
         let database_entries = recognition.database.entries().len();
-        let models = BinModels::new(intrinsics, calibration, recognition).map_err(|e| EpisodeError::Vision(e.to_string()))?;
-        let true_base_from_camera = robot.world_from_base.inverse() * sensor.mount_from_sensor;
+        let models = BinModels::new(layout.intrinsics, calibration, recognition).map_err(|e| EpisodeError::Vision(e.to_string()))?;
+        let true_base_from_camera = robot.world_from_base.inverse() * layout.sensor.mount_from_sensor;
         let report = BinPreparation {
             dfd_plate_distances_m: super::training::plate_distances_m(),
             hand_eye_rms_m: fit.rms_m,
@@ -134,18 +186,30 @@ impl BinCell {
             faces: faces.iter().map(|(k, f)| (k.clone(), f.views)).collect(),
             database_entries,
         };
+        Ok(BinMeasured { base_from_camera: fit.a_from_b, models, faces, report })
+    }
+
+    /// The cell of `world` with `pipeline` (named `name`) from what [`Self::measure`] measured
+    /// for them: everything else is rebuilt from the world and the pipeline, in microseconds.
+    pub fn assemble(world: Arc<WorldSpec>, pipeline: &BinPipeline, name: &str, measured: BinMeasured) -> Result<Self, EpisodeError> {
+        let layout = Layout::of(&world)?;
+        let robot = &world.robots[0];
+        let BinMeasured { base_from_camera, models, faces, report } = measured;
+        if models.intrinsics != layout.intrinsics {
+            return Err(EpisodeError::Calibration(format!("the models were made for other intrinsics than those of the sensor {:?} of world {:?}", layout.sensor.name, world.name)));
+        }
         Ok(Self {
             robot: robot.name.clone(),
-            intrinsics,
-            ik,
-            base_from_camera: fit.a_from_b,
+            intrinsics: layout.intrinsics,
+            ik: layout.ik,
+            base_from_camera,
             world_from_base: robot.world_from_base,
             models,
-            config,
+            config: pipeline.perception.clone(),
             faces,
-            suction,
-            bin,
-            tray,
+            suction: layout.suction,
+            bin: layout.bin,
+            tray: layout.tray,
             home: robot.initial_positions.clone(),
             report,
             episode: BinEpisodeConfig::default(),
@@ -153,7 +217,7 @@ impl BinCell {
             pipeline_name: name.to_string(),
             conditions: crate::conditions::ConditionSet::default(),
             faults: crate::faults::FaultSet::default(),
-            sensor,
+            sensor: layout.sensor,
             world,
         })
     }

@@ -15,5 +15,5 @@ pub mod scenes;
 pub mod training;
 pub mod truth;
 
-pub use cell::{BinCell, BinPreparation};
+pub use cell::{BinCell, BinMeasured, BinPreparation};
 pub use episode::{BinEpisodeConfig, run_episode};

@@ -5,7 +5,8 @@
 use ct_types::Image;
 
 /// A grey image's brightness and noise.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GrayStats {
     /// Mean grey level.
     pub mean: f64,

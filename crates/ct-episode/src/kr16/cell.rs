@@ -108,7 +108,8 @@ pub struct Kr16Cell {
 }
 
 /// The classifier a KR16 pipeline trains.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Kr16Model {
     /// Ours: the section from the BOF, the top from the depth histogram.
     Factored(FactoredClassifier),
@@ -136,6 +137,45 @@ impl Kr16Model {
             Kr16Model::Factored(f) => f.categories(),
             Kr16Model::Single { net, .. } => net.categories(),
         }
+    }
+}
+
+/// What preparing the KR16 cell measured and trained: the seconds-long part of its
+/// preparation, kept apart so that it can be stored and a cell assembled from it again
+/// ([`crate::measured`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Kr16Measured {
+    /// Estimated pose of the (left) camera in the robot base frame (hand–eye calibration).
+    pub base_from_camera: Iso3,
+    /// Light calibration for shape from shading.
+    pub light: LightCalibration,
+    /// Brightness and noise of the installed left image.
+    pub frame_reference: crate::faults::GrayStats,
+    /// The trained classifier.
+    pub classifier: Kr16Model,
+    /// How preparation went.
+    pub report: PreparationReport,
+}
+
+/// What the cell takes from its world before measuring anything, checked.
+struct Layout {
+    sensor: SensorConfig,
+    chain: Chain,
+    ik: Kr16Ik,
+}
+
+impl Layout {
+    fn of(world: &WorldSpec) -> Result<Self, EpisodeError> {
+        let fail = |m: &str| EpisodeError::World { world: world.name.clone(), message: m.to_string() };
+        let robot = world.robots.first().ok_or_else(|| fail("no robot"))?;
+        let sensor = world.sensors.iter().find(|s| matches!(s.model, SensorModel::Stereo(_))).cloned().ok_or_else(|| fail("no stereo sensor"))?;
+        if world.tables.is_empty() {
+            return Err(fail("no table"));
+        }
+        let chain = Chain::new(&robot.model, BASE_LINK, TCP_LINK)?;
+        let ik = Kr16Ik::new(&chain)?;
+        Ok(Self { sensor, chain, ik })
     }
 }
 
@@ -168,28 +208,30 @@ impl Kr16Cell {
         Self::prepare_with(world, seed, &Kr16Pipeline::default(), "default")
     }
 
-    /// Prepares the cell of `world` with `pipeline` (named `name`), drawing from `seed`.
+    /// Prepares the cell of `world` with `pipeline` (named `name`), drawing from `seed`:
+    /// [`Self::measure`], then [`Self::assemble`].
     pub fn prepare_with(world: Arc<WorldSpec>, seed: u64, pipeline: &Kr16Pipeline, name: &str) -> Result<Self, EpisodeError> {
+        let measured = Self::measure(&world, seed, pipeline)?;
+        Self::assemble(world, pipeline, name, measured)
+    }
+
+    /// What preparing the cell of `world` measures and trains, drawing from `seed`: the
+    /// light, the installed frame's statistics, the hand–eye estimate and the classifier.
+    pub fn measure(world: &Arc<WorldSpec>, seed: u64, pipeline: &Kr16Pipeline) -> Result<Kr16Measured, EpisodeError> {
+        let layout = Layout::of(world)?;
         let fail = |m: &str| EpisodeError::World { world: world.name.clone(), message: m.to_string() };
-        let robot = world.robots.first().ok_or_else(|| fail("no robot"))?;
-        let sensor = world.sensors.iter().find(|s| matches!(s.model, SensorModel::Stereo(_))).cloned().ok_or_else(|| fail("no stereo sensor"))?;
-        if world.tables.is_empty() {
-            return Err(fail("no table"));
-        }
-        let chain = Chain::new(&robot.model, BASE_LINK, TCP_LINK)?;
-        let ik = Kr16Ik::new(&chain)?;
-        let empty = Arc::new(empty_world(&world));
+        let robot = &world.robots[0];
+        let empty = Arc::new(empty_world(world));
         let mut renderer = Renderer::new();
-        let light = calibrate_light(&empty, &sensor, &mut renderer, seed)?;
-        let frame_reference = crate::faults::GrayStats::of(&sphere_pair(&empty, &sensor, &mut renderer, seed)?.left);
-        let table_top_in_base = robot.world_from_base.inverse() * world.tables[0].world_from_top;
-        let (fit, views) = calibrate_hand_eye(&empty, &robot.name, &chain, &ik, &sensor, &mut renderer, seed)?;
+        let light = calibrate_light(&empty, &layout.sensor, &mut renderer, seed)?;
+        let frame_reference = crate::faults::GrayStats::of(&sphere_pair(&empty, &layout.sensor, &mut renderer, seed)?.left);
+        let (fit, views) = calibrate_hand_eye(&empty, &robot.name, &layout.chain, &layout.ik, &layout.sensor, &mut renderer, seed)?;
         let classes: Vec<PartKind> = PartKind::WORKPIECES.to_vec();
-        let pair_config = pair_config(&sensor, &pipeline.recognition);
-        let (classifier, samples) = train(&empty, &sensor, &mut renderer, &light, &pair_config, &pipeline.recognition, &classes, seed)?;
+        let pair_config = pair_config(&layout.sensor, &pipeline.recognition);
+        let (classifier, samples) = train(&empty, &layout.sensor, &mut renderer, &light, &pair_config, &pipeline.recognition, &classes, seed)?;
         // Scored only: how far the estimate is from the truth.
-        let world_from_camera = match &sensor.mount {
-            ct_types::sensor::Mount::World => sensor.mount_from_sensor,
+        let world_from_camera = match &layout.sensor.mount {
+            ct_types::sensor::Mount::World => layout.sensor.mount_from_sensor,
             _ => return Err(fail("the stereo camera must be mounted on the world for eye-to-hand calibration")),
         };
         let true_base_from_camera = robot.world_from_base.inverse() * world_from_camera;
@@ -204,18 +246,28 @@ impl Kr16Cell {
             training_samples: samples,
             categories: classifier.categories(),
         };
+        Ok(Kr16Measured { base_from_camera: fit.a_from_b, light, frame_reference, classifier, report })
+    }
+
+    /// The cell of `world` with `pipeline` (named `name`) from what [`Self::measure`] measured
+    /// for them: everything else is rebuilt from the world and the pipeline, in microseconds.
+    pub fn assemble(world: Arc<WorldSpec>, pipeline: &Kr16Pipeline, name: &str, measured: Kr16Measured) -> Result<Self, EpisodeError> {
+        let layout = Layout::of(&world)?;
+        let robot = &world.robots[0];
+        let Kr16Measured { base_from_camera, light, frame_reference, classifier, report } = measured;
         Ok(Self {
             robot: robot.name.clone(),
-            ik,
-            base_from_camera: fit.a_from_b,
+            ik: layout.ik,
+            base_from_camera,
             world_from_base: robot.world_from_base,
             light,
             classifier,
-            classes,
-            pair_config,
+            classes: PartKind::WORKPIECES.to_vec(),
+            pair_config: pair_config(&layout.sensor, &pipeline.recognition),
             home: robot.initial_positions.clone(),
             report,
-            sensor,
+            sensor: layout.sensor,
+            table_top_in_base: robot.world_from_base.inverse() * world.tables[0].world_from_top,
             world,
             episode: Kr16EpisodeConfig::default(),
             pipeline: pipeline.clone(),
@@ -224,7 +276,6 @@ impl Kr16Cell {
             intrinsics_error: crate::conditions::IntrinsicsError::default(),
             faults: crate::faults::FaultSet::default(),
             frame_reference,
-            table_top_in_base,
         })
     }
 

@@ -6,5 +6,5 @@ mod faults;
 pub mod experiment;
 pub mod grasp;
 
-pub use cell::{Kr16Cell, PreparationReport};
+pub use cell::{Kr16Cell, Kr16Measured, Kr16Model, PreparationReport};
 pub use episode::{Kr16EpisodeConfig, run_episode};

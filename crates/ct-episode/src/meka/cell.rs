@@ -59,6 +59,45 @@ pub struct MekaPreparation {
     pub training_epochs: usize,
 }
 
+/// What preparing the Meka cell measured and trained: the seconds-long part of its
+/// preparation, kept apart so that it can be stored and a cell assembled from it again
+/// ([`crate::measured`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MekaMeasured {
+    /// Estimated pose of the camera in the robot base frame (ToF-to-robot calibration).
+    pub base_from_camera: Iso3,
+    /// The fusion stage's trained classifier.
+    pub classifier: TargetClassifier,
+    /// How preparation went.
+    pub report: MekaPreparation,
+}
+
+/// What the cell takes from its world and pipeline before measuring anything, checked.
+struct Layout {
+    sensor: SensorConfig,
+    calibration: TofCalibration,
+    arm: ArmModel,
+    self_body: SelfBody,
+    belt: ConveyorSpec,
+}
+
+impl Layout {
+    fn of(world: &WorldSpec, settings: &MekaPipeline) -> Result<Self, EpisodeError> {
+        let fail = |m: &str| EpisodeError::World { world: world.name.clone(), message: m.to_string() };
+        let robot = world.robots.first().ok_or_else(|| fail("no robot"))?;
+        let sensor = world.sensors.iter().find(|s| matches!(s.model, SensorModel::Tof(_))).cloned().ok_or_else(|| fail("no time-of-flight sensor"))?;
+        let SensorModel::Tof(tof) = &sensor.model else { return Err(fail("no time-of-flight sensor")) };
+        let belt = world.conveyors.first().cloned().ok_or_else(|| fail("no conveyor"))?;
+        let calibration = TofCalibration { intrinsics: tof.intrinsics(), ambiguity_range_m: tof.ambiguity_range_m() };
+        // The perception settings are checked here, before anything is measured.
+        TofPipeline::new(&calibration, &settings.perception, None).map_err(|e| EpisodeError::Vision(e.to_string()))?;
+        let arm = arm_model(&robot.model, &robot.initial_positions)?;
+        let self_body = SelfBody::of_arm(&robot.model, FIRST_ARM_JOINT).ok_or_else(|| fail(&format!("the robot has no joint {FIRST_ARM_JOINT:?} (the arm's first)")))?;
+        Ok(Self { sensor, calibration, arm, self_body, belt })
+    }
+}
+
 /// A prepared Meka cell.
 #[derive(Clone, Debug)]
 pub struct MekaCell {
@@ -144,27 +183,27 @@ impl MekaCell {
         Self::prepare_with(world, seed, &MekaPipeline::default(), "default")
     }
 
-    /// Prepares the cell of `world` with `pipeline` (named `name`), drawing from `seed`.
+    /// Prepares the cell of `world` with `pipeline` (named `name`), drawing from `seed`:
+    /// [`Self::measure`], then [`Self::assemble`].
     pub fn prepare_with(world: Arc<WorldSpec>, seed: u64, settings: &MekaPipeline, name: &str) -> Result<Self, EpisodeError> {
+        let measured = Self::measure(&world, seed, settings)?;
+        Self::assemble(world, settings, name, measured)
+    }
+
+    /// What preparing the cell of `world` measures and trains, drawing from `seed`: the
+    /// ToF-to-robot estimate and the fusion stage's MLP.
+    pub fn measure(world: &Arc<WorldSpec>, seed: u64, settings: &MekaPipeline) -> Result<MekaMeasured, EpisodeError> {
+        let layout = Layout::of(world, settings)?;
         let fail = |m: &str| EpisodeError::World { world: world.name.clone(), message: m.to_string() };
-        let robot = world.robots.first().ok_or_else(|| fail("no robot"))?;
-        let sensor = world.sensors.iter().find(|s| matches!(s.model, SensorModel::Tof(_))).cloned().ok_or_else(|| fail("no time-of-flight sensor"))?;
-        let SensorModel::Tof(tof) = &sensor.model else { return Err(fail("no time-of-flight sensor")) };
-        let belt = world.conveyors.first().cloned().ok_or_else(|| fail("no conveyor"))?;
-        let calibration = TofCalibration { intrinsics: tof.intrinsics(), ambiguity_range_m: tof.ambiguity_range_m() };
-        let config = settings.perception;
-        let bare = TofPipeline::new(&calibration, &config, None).map_err(|e| EpisodeError::Vision(e.to_string()))?;
-        let home = robot.initial_positions.clone();
-        let arm = arm_model(&robot.model, &home)?;
-        let self_body = SelfBody::of_arm(&robot.model, FIRST_ARM_JOINT).ok_or_else(|| fail(&format!("the robot has no joint {FIRST_ARM_JOINT:?} (the arm's first)")))?;
+        let robot = &world.robots[0];
+        let bare = TofPipeline::new(&layout.calibration, &settings.perception, None).map_err(|e| EpisodeError::Vision(e.to_string()))?;
         let mut renderer = Renderer::new();
-        let quiet = Arc::new(quiet(&world));
-        let (fit, views) = calibrate(&quiet, &robot.name, &robot.model, &sensor, &calibration, &mut renderer, seed)?;
-        let (classifier, frames, counts, mse, epochs) = train(&quiet, &sensor, &bare, &mut renderer, seed)?;
-        let pipeline = TofPipeline::new(&calibration, &config, Some(&classifier)).map_err(|e| EpisodeError::Vision(e.to_string()))?;
+        let quiet = Arc::new(quiet(world));
+        let (fit, views) = calibrate(&quiet, &robot.name, &robot.model, &layout.sensor, &layout.calibration, &mut renderer, seed)?;
+        let (classifier, frames, counts, mse, epochs) = train(&quiet, &layout.sensor, &bare, &mut renderer, seed)?;
         // Scored only: the true camera pose in the base frame at the start posture.
         let w = SimWorld::build(quiet.clone(), seed)?;
-        let world_from_camera = w.sensor_pose(&sensor).ok_or_else(|| fail("the ToF camera's mount is missing"))?;
+        let world_from_camera = w.sensor_pose(&layout.sensor).ok_or_else(|| fail("the ToF camera's mount is missing"))?;
         let true_base_from_camera = robot.world_from_base.inverse() * world_from_camera;
         let report = MekaPreparation {
             calibration_rms_m: fit.rms_m,
@@ -177,19 +216,30 @@ impl MekaCell {
             training_mse: mse,
             training_epochs: epochs,
         };
+        Ok(MekaMeasured { base_from_camera: fit.a_from_b, classifier, report })
+    }
+
+    /// The cell of `world` with `settings` (named `name`) from what [`Self::measure`]
+    /// measured for them: everything else is rebuilt from the world and the pipeline, in
+    /// milliseconds.
+    pub fn assemble(world: Arc<WorldSpec>, settings: &MekaPipeline, name: &str, measured: MekaMeasured) -> Result<Self, EpisodeError> {
+        let layout = Layout::of(&world, settings)?;
+        let robot = &world.robots[0];
+        let MekaMeasured { base_from_camera, classifier, report } = measured;
+        let pipeline = TofPipeline::new(&layout.calibration, &settings.perception, Some(&classifier)).map_err(|e| EpisodeError::Vision(e.to_string()))?;
         Ok(Self {
             robot: robot.name.clone(),
             model: robot.model.clone(),
-            sensor,
-            calibration,
+            sensor: layout.sensor,
+            calibration: layout.calibration,
             pipeline,
             classifier,
-            base_from_camera: fit.a_from_b,
+            base_from_camera,
             world_from_base: robot.world_from_base,
-            arm,
-            self_body,
-            belt,
-            home,
+            arm: layout.arm,
+            self_body: layout.self_body,
+            belt: layout.belt,
+            home: robot.initial_positions.clone(),
             report,
             episode: MekaEpisodeConfig::from_pipeline(settings),
             pipeline_name: name.to_string(),

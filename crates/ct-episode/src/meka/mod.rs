@@ -10,5 +10,5 @@ pub mod scripted;
 pub mod self_body;
 mod track;
 
-pub use cell::{MekaCell, MekaPreparation};
+pub use cell::{MekaCell, MekaMeasured, MekaPreparation};
 pub use episode::{MekaEpisodeConfig, run_episode};

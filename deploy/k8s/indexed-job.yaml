@@ -44,6 +44,10 @@ spec:
           env:
             - name: CELLTWIN_SHARDS
               value: "4"
+            # The prepared-cell cache on the claim (the image's user has no writable home): a
+            # retried index, and the next batch of the same world and build, skip preparing.
+            - name: XDG_CACHE_HOME
+              value: /data/cache
           resources:
             requests:
               cpu: "2"

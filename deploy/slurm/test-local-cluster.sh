@@ -27,6 +27,9 @@ SHARDS=${SHARDS:-3}
 RUN_ARGS=${RUN_ARGS:---no-record}
 conf_dir=$WORK/slurm
 export SLURM_CONF=$conf_dir/slurm.conf
+# The prepared-cell cache of every run here (the shards share it, and the unsharded run reads
+# what they wrote): under WORK, not in root's home.
+export XDG_CACHE_HOME=$WORK/cache
 # Ports of our own, so that a Slurm already on the machine is left alone.
 ctld_port=16817
 slurmd_port=16818
@@ -167,7 +170,7 @@ job_state "$array"
 job_state "$merge"
 for f in "$WORK"/sharded/logs/shard-*.out; do
   echo "-- $(basename "$f")"
-  grep -E '^celltwin: shard|^success|^episodes ' "$f" || cat "$f"
+  grep -E '^celltwin: shard|^celltwin: prepared cell|^success|^episodes ' "$f" || cat "$f"
 done
 echo "-- merge.out"
 cat "$WORK/sharded/logs/merge.out"
@@ -175,7 +178,7 @@ cat "$WORK/sharded/logs/merge.out"
 
 say "the same batch unsharded"
 # shellcheck disable=SC2086
-"$CELLTWIN" run "$WORLD" --episodes "$EPISODES" --out "$WORK/unsharded" --no-shard $RUN_ARGS 2>/dev/null | grep -E '^success|^episodes '
+"$CELLTWIN" run "$WORLD" --episodes "$EPISODES" --out "$WORK/unsharded" --no-shard $RUN_ARGS 2>&1 | grep -E '^celltwin: prepared cell|^success|^episodes '
 
 say "comparing"
 # Blanks the values of the wall-clock fields, leaving every other byte as written.

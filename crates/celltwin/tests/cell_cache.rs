@@ -1,8 +1,10 @@
 //! The prepared-cell cache of `celltwin run`, on the real binary: for each cell a run with a
 //! cold cache (it prepares the cell and writes the entry) and a run from the cache (it
 //! prepares nothing) give the same `episodes.jsonl` and `summary.json` apart from the
-//! wall-clock fields, and the same recording; an entry cut short or overwritten is refused
-//! with a warning, rebuilt, and the run's results are unchanged. Every run here uses its own
+//! wall-clock fields, and the same recording; an entry cut short is refused with a warning and
+//! rebuilt, and the run's results are unchanged; `--no-cache` neither reads nor writes it.
+//! The same equality, episode digest by digest (images, physics states, drawings: what a
+//! recording is made of), is checked in process by `tests/scenarios/golden.rs`. Every run here uses its own
 //! `--cache-dir` in the temporary directory, never the user's cache.
 
 mod common;
@@ -90,34 +92,24 @@ fn cold_then_cached(name: &str, args: &[&str]) -> (PathBuf, PathBuf) {
 }
 
 #[test]
-fn kr16_from_the_cache_runs_the_batch_a_cold_cache_runs_and_a_bad_entry_is_rebuilt() {
+fn kr16_from_the_cache_runs_the_batch_a_cold_cache_runs_and_an_entry_cut_short_is_rebuilt() {
     let args = ["worlds/kr16_stereo.toml", "--episodes", "1"];
     let (dir, entry) = cold_then_cached("kr16", &args);
     // Recorded: the same entities and rows (the KR16 batch records by default).
     let listing = |out: &str| listing(&dir.join(out).join("kr16_stereo.rrd"));
     assert_eq!(listing("cold"), listing("cached"), "the recordings differ");
 
-    // An entry cut short (a disk that filled up, an editor), then one whose body was changed
-    // after its header was written: each is refused, rebuilt, and the results stay the same.
+    // An entry cut short (a disk that filled up, a copy interrupted) is refused, rebuilt, and
+    // the results stay the same (the reasons an entry is refused: the unit tests of
+    // `cell_cache`).
     let good = std::fs::read(&entry).expect("reads the entry");
-    let changed = String::from_utf8(good.clone()).expect("text").replacen("\"hand_eye_rms_m\":", "\"hand_eye_rms_m\":1", 1);
-    for (what, bytes) in [("cut short", good[..good.len() / 2].to_vec()), ("changed", changed.into_bytes())] {
-        std::fs::write(&entry, &bytes).expect("spoils the entry");
-        let out = dir.join(format!("rebuilt-{}", what.replace(' ', "-")));
-        let stderr = run(&args, &dir.join("cache"), &out);
-        assert!(stderr.contains(&format!("celltwin: warning: cache entry {}: ", entry.display())) && stderr.contains("ignored, preparing the cell anew"), "{what}: {stderr}");
-        assert!(stderr.contains("prepared cell written to cache"), "{what}: {stderr}");
-        assert_eq!(std::fs::read(&entry).expect("reads the entry"), good, "{what}: the rebuilt entry is the first one");
-        same_batch(&dir.join("cold"), &out, what);
-    }
-    // --no-cache neither reads nor writes it.
-    std::fs::remove_file(&entry).expect("removes the entry");
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_celltwin"));
-    let o = cmd.arg("run").args(args).args(["--no-record", "--no-cache", "--out", s(&dir.join("uncached"))]).output().expect("celltwin runs");
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success() && !stderr.contains("cache"), "{stderr}");
-    assert!(entries(&dir.join("cache")).is_empty());
-    same_batch(&dir.join("cold"), &dir.join("uncached"), "--no-cache");
+    std::fs::write(&entry, &good[..good.len() / 2]).expect("spoils the entry");
+    let out = dir.join("rebuilt");
+    let stderr = run(&args, &dir.join("cache"), &out);
+    assert!(stderr.contains(&format!("celltwin: warning: cache entry {}: ", entry.display())) && stderr.contains("ignored, preparing the cell anew"), "{stderr}");
+    assert!(stderr.contains("prepared cell written to cache"), "{stderr}");
+    assert_eq!(std::fs::read(&entry).expect("reads the entry"), good, "the rebuilt entry is the first one");
+    same_batch(&dir.join("cold"), &out, "rebuilt");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -128,7 +120,15 @@ fn bin_picking_from_the_cache_runs_the_batch_a_cold_cache_runs() {
 }
 
 #[test]
-fn meka_from_the_cache_runs_the_batch_a_cold_cache_runs() {
-    let (dir, _) = cold_then_cached("meka", &["worlds/meka_conveyor.toml", "--episodes", "1", "--duration", "3", "--no-record"]);
+fn meka_from_the_cache_runs_the_batch_a_cold_cache_runs_and_no_cache_leaves_it_alone() {
+    let args = ["worlds/meka_conveyor.toml", "--episodes", "1", "--duration", "3", "--no-record"];
+    let (dir, entry) = cold_then_cached("meka", &args);
+    // --no-cache neither reads nor writes it.
+    std::fs::remove_file(&entry).expect("removes the entry");
+    let o = Command::new(env!("CARGO_BIN_EXE_celltwin")).arg("run").args(args).args(["--no-cache", "--out", s(&dir.join("uncached"))]).env_remove("CELLTWIN_NO_CACHE").output().expect("celltwin runs");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && !stderr.contains("cache"), "{stderr}");
+    assert!(entries(&dir.join("cache")).is_empty());
+    same_batch(&dir.join("cold"), &dir.join("uncached"), "--no-cache");
     let _ = std::fs::remove_dir_all(&dir);
 }

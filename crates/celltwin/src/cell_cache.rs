@@ -150,8 +150,8 @@ pub fn read_entry(path: &Path, key: &CacheKey, kind: CellKind) -> Result<Option<
 }
 
 /// Writes the entry for `key` at `path` (atomically), holding `json`, the text of a
-/// [`Measured`] that round-trips.
-pub fn write_entry(path: &Path, key: &CacheKey, world: &str, pipeline: &str, json: &str) -> Result<()> {
+/// [`Measured`] that round-trips; returns the bytes written.
+pub fn write_entry(path: &Path, key: &CacheKey, world: &str, pipeline: &str, json: &str) -> Result<usize> {
     let header = Header { format: FORMAT.to_string(), key: key.clone(), world: world.to_string(), pipeline: pipeline.to_string(), body_blake3: blake3::hash(json.as_bytes()).to_hex().to_string() };
     let mut text = serde_json::to_string(&header)?;
     text.push('\n');
@@ -159,7 +159,8 @@ pub fn write_entry(path: &Path, key: &CacheKey, world: &str, pipeline: &str, jso
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the cache directory", dir.display()))?;
     }
-    crate::batch_files::write_atomic(path, text.as_bytes())
+    crate::batch_files::write_atomic(path, text.as_bytes())?;
+    Ok(text.len())
 }
 
 /// Marks the entry at `path` used now (its modification time), for [`prune`].
@@ -228,11 +229,11 @@ pub fn prepare(request: Request<'_>) -> Result<Box<dyn Cell>, ct_episode::Episod
     let measured = ct_episode::measure(&world, seed, Some(pipeline))?;
     match measured.round_trips() {
         Ok(json) => match write_entry(&path, key, &world.name, &pipeline.name, &json) {
-            Ok(()) => {
-                eprintln!("celltwin: prepared cell written to cache {} (key {}, {} kB)", path.display(), key.short(), json.len().div_ceil(1000));
+            Ok(bytes) => {
+                eprintln!("celltwin: prepared cell written to cache {} (key {}, {} kB)", path.display(), key.short(), bytes.div_ceil(1000));
                 prune(dir, MAX_ENTRIES);
             }
-            Err(e) => eprintln!("celltwin: warning: cannot write the cache entry ({e:#}); the next run prepares the cell again"),
+            Err(e) => eprintln!("celltwin: warning: cannot write the cache entry {} ({e:#}); the next run prepares the cell again", path.display()),
         },
         Err(e) => eprintln!("celltwin: warning: the prepared cell is not cached: its JSON {e}"),
     }

@@ -7,5 +7,5 @@ pub mod experiment;
 pub mod grasp;
 mod paths;
 
-pub use cell::{Kr16Cell, PreparationReport};
+pub use cell::{Kr16Cell, Kr16Measured, Kr16Model, PreparationReport};
 pub use episode::{Kr16EpisodeConfig, run_episode};

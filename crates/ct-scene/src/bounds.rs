@@ -24,6 +24,30 @@ pub const MAX_INERTIA_KGM2: f64 = 1.0e5;
 /// what a cell uses, far below what overflows once multiplied by another such number.
 pub const MAX_MAGNITUDE: f64 = 1.0e9;
 
+/// Largest scene file (world, URDF, manifest, mesh) read, bytes: everything read is bounded
+/// by the files' sizes, so this bounds what a file can make the twin allocate while reading.
+pub const MAX_FILE_BYTES: u64 = 256 << 20;
+/// Most triangles in one mesh file (vendor meshes of a whole link have a few 100 000).
+pub const MAX_MESH_TRIANGLES: usize = 2_000_000;
+/// Most triangles over every mesh of one robot (each `<mesh>` is loaded where it is named).
+pub const MAX_ROBOT_TRIANGLES: usize = 8_000_000;
+/// Most links of one robot (and so joints: a tree of n links has n − 1).
+pub const MAX_LINKS: usize = 1000;
+/// Deepest element nesting of a URDF (a real one nests 5 deep: robot, link, visual,
+/// geometry, mesh); deeper documents are refused before the URDF parser, which recurses.
+pub const MAX_XML_DEPTH: usize = 64;
+/// Most entries of each list of a world file but its parts (robots, tables, regions, bins,
+/// conveyors, lights, sensors): a cell has a handful of each; every light renders a shadow
+/// map and every sensor its images, so their counts multiply memory.
+pub const MAX_WORLD_ITEMS: usize = 64;
+/// Most parts a world places (`[[parts]]`; a heap has at most 500).
+pub const MAX_PARTS: usize = 1000;
+/// Most pixels a sensor of a world renders per image (ToF: pixels × supersample²), 16 Mpx:
+/// the renderer keeps several buffers of that many pixels.
+pub const MAX_SENSOR_PIXELS: u64 = 4096 * 4096;
+/// Most objects a spawner keeps on its belt at once.
+pub const MAX_SPAWNED: usize = 1000;
+
 /// `v` for a message: plain for everyday magnitudes, in scientific notation for huge or tiny
 /// ones (`1e308`, not three hundred digits).
 pub fn show(v: f64) -> String {

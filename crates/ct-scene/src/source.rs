@@ -7,6 +7,8 @@
 use std::collections::BTreeMap;
 use std::path::{Component, Path, PathBuf};
 
+use crate::bounds::MAX_FILE_BYTES;
+
 /// Reads scene files by path.
 pub trait Source: Sync {
     /// The bytes of `path`, or a message saying why not (missing, unreadable).
@@ -28,11 +30,9 @@ pub trait Source: Sync {
 pub struct FsSource;
 
 impl Source for FsSource {
+    /// The file's bytes; a file larger than [`MAX_FILE_BYTES`] is refused unread.
     fn read(&self, path: &Path) -> Result<Vec<u8>, String> {
-        std::fs::read(path).map_err(|e| match e.kind() {
-            std::io::ErrorKind::NotFound => "file not found".to_string(),
-            _ => format!("cannot read: {e}"),
-        })
+        read_at_most(path, MAX_FILE_BYTES)
     }
 
     fn exists(&self, path: &Path) -> bool {
@@ -60,6 +60,22 @@ impl Source for FsSource {
             }
         }
     }
+}
+
+/// The bytes of `path`, refused when there are more than `max` (at most one byte past it is
+/// read, so a file that grows, or a device, is caught too).
+fn read_at_most(path: &Path, max: u64) -> Result<Vec<u8>, String> {
+    let failed = |e: std::io::Error| match e.kind() {
+        std::io::ErrorKind::NotFound => "file not found".to_string(),
+        _ => format!("cannot read: {e}"),
+    };
+    let file = std::fs::File::open(path).map_err(failed)?;
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(&mut std::io::Read::take(file, max + 1), &mut bytes).map_err(failed)?;
+    if bytes.len() as u64 > max {
+        return Err(format!("larger than the {} a scene file may be", if max >= 1 << 20 { format!("{} MiB", max >> 20) } else { format!("{max} bytes") }));
+    }
+    Ok(bytes)
 }
 
 /// Files held in memory, keyed by normalised relative path (`worlds/kr16_stereo.toml`).
@@ -135,6 +151,16 @@ pub fn inside(root: &Path, path: &Path) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn files_past_the_size_limit_are_refused() {
+        let path = std::env::temp_dir().join(format!("ct-scene-source-limit-{}", std::process::id()));
+        std::fs::write(&path, [7u8; 10]).expect("write");
+        assert_eq!(read_at_most(&path, 10).expect("at the limit").len(), 10);
+        assert_eq!(read_at_most(&path, 9).expect_err("over"), "larger than the 9 bytes a scene file may be");
+        let _ = std::fs::remove_file(&path);
+        assert_eq!(FsSource.read(&path).expect_err("gone"), "file not found");
+    }
 
     #[test]
     fn normalises_lexically() {

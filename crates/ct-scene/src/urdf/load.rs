@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use ct_types::{Iso3, Material, Shape, Vec3, Visual, iso_from_xyz_rpy};
 
+use super::limits;
 use super::{CollisionModel, InertialModel, JointKind, JointLimits, JointModel, LinkModel, Mimic, RobotModel};
 use crate::bounds;
 use crate::error::{SceneError, SceneWarning};
@@ -38,6 +39,7 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
 
     // Well-formedness first: roxmltree reports line and column.
     let doc = roxmltree::Document::parse(text).map_err(|e| SceneError::file(&file, format!("malformed XML: {e}")))?;
+    limits::check_document(&doc).map_err(|m| SceneError::file(&file, m))?;
     let lines = ElementLines::new(&doc);
     let root = doc.root_element();
     if root.tag_name().name() != "robot" {
@@ -74,6 +76,7 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
     let package = Package::find(source, path).map_err(|m| SceneError::file(&file, m))?;
 
     // Links.
+    let mut triangles = limits::TriangleBudget::default();
     let mut links = Vec::with_capacity(urdf.links.len());
     for l in &urdf.links {
         let at = lines.link(&l.name);
@@ -123,7 +126,7 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
         for (k, v) in l.visual.iter().enumerate() {
             let f = field(&format!("<visual> #{k}"));
             let body_from_shape = pose(&v.origin).map_err(|m| err(f.clone(), format!("<origin>: {m}")).at_line(at))?;
-            match geometry(source, &package, path, &v.geometry).map_err(|m| err(f.clone(), m).at_line(at))? {
+            match geometry(source, &package, path, &v.geometry, &mut triangles).map_err(|m| err(f.clone(), m).at_line(at))? {
                 Geom::Shape(shape) => visuals.push(Visual { body_from_shape, shape, material: material_of(&v.material) }),
                 Geom::Skip(why) => warnings.push(SceneWarning { file: file.clone(), field: f, message: format!("{why}; visual skipped") }),
             }
@@ -132,7 +135,7 @@ pub fn parse_robot(source: &dyn Source, path: &Path, text: &str) -> Result<Robot
         for (k, c) in l.collision.iter().enumerate() {
             let f = field(&format!("<collision> #{k}"));
             let link_from_shape = pose(&c.origin).map_err(|m| err(f.clone(), format!("<origin>: {m}")).at_line(at))?;
-            match geometry(source, &package, path, &c.geometry).map_err(|m| err(f.clone(), m).at_line(at))? {
+            match geometry(source, &package, path, &c.geometry, &mut triangles).map_err(|m| err(f.clone(), m).at_line(at))? {
                 Geom::Shape(shape) => collisions.push(CollisionModel { name: c.name.clone(), link_from_shape, shape }),
                 Geom::Skip(why) => {
                     return Err(err(f, format!("{why} (collision geometry is needed for physics; use STL or a primitive)")).at_line(at));
@@ -343,7 +346,8 @@ fn positive(name: &str, v: f64) -> Result<f64, String> {
     if v.is_finite() && v > 0.0 && v <= bounds::MAX_LENGTH_M { Ok(v) } else { Err(format!("{name} must be a positive length of at most {} m, got {}", bounds::MAX_LENGTH_M, bounds::show(v))) }
 }
 
-fn geometry(source: &dyn Source, package: &Package, urdf_path: &Path, g: &urdf_rs::Geometry) -> Result<Geom, String> {
+/// The shape of `g`; a mesh's triangles are counted against the robot's `triangles`.
+fn geometry(source: &dyn Source, package: &Package, urdf_path: &Path, g: &urdf_rs::Geometry, triangles: &mut limits::TriangleBudget) -> Result<Geom, String> {
     Ok(Geom::Shape(match g {
         urdf_rs::Geometry::Box { size } => {
             let [x, y, z] = size.0;
@@ -377,6 +381,7 @@ fn geometry(source: &dyn Source, package: &Package, urdf_path: &Path, g: &urdf_r
                 Err(e) => return Err(format!("mesh {filename:?} ({}): {e}", resolved.display())),
             };
             let mesh = parse_stl(&bytes).map_err(|e| format!("mesh {filename:?} ({}): {e}", resolved.display()))?.scaled(scale);
+            triangles.add(mesh.triangles.len()).map_err(|m| format!("mesh {filename:?} ({}): {m}", resolved.display()))?;
             let far = mesh.positions.iter().flatten().map(|v| f64::from(v.abs())).fold(0.0, f64::max);
             if !(far <= bounds::MAX_COORDINATE_M) {
                 return Err(format!("mesh {filename:?} ({}): a vertex lies {} m from the link's origin (at most {} m)", resolved.display(), bounds::show(far), bounds::MAX_COORDINATE_M));

@@ -7,6 +7,7 @@
 //! computes kinematics from it. Neither needs to read a file.
 
 mod kinematics;
+mod limits;
 mod load;
 
 pub use load::{load_robot, parse_robot};

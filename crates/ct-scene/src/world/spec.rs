@@ -378,6 +378,21 @@ impl Checker<'_> {
         let physics = PhysicsSettings { timestep_s: 1.0 / hz, solver_iterations: w.solver_iterations, gravity: w.gravity, length_unit_m, friction_in_position_correction: w.friction_in_position_correction };
         let floor_albedo = if w.floor { Some(self.fraction("world.floor_albedo", w.floor_albedo)?) } else { None };
 
+        let counts = [
+            ("robots", raw.robots.len(), bounds::MAX_WORLD_ITEMS),
+            ("tables", raw.tables.len(), bounds::MAX_WORLD_ITEMS),
+            ("regions", raw.regions.len(), bounds::MAX_WORLD_ITEMS),
+            ("bins", raw.bins.len(), bounds::MAX_WORLD_ITEMS),
+            ("conveyors", raw.conveyors.len(), bounds::MAX_WORLD_ITEMS),
+            ("lighting.lights", raw.lighting.lights.len(), bounds::MAX_WORLD_ITEMS),
+            ("sensors", raw.sensors.len(), bounds::MAX_WORLD_ITEMS),
+            ("parts", raw.parts.len(), bounds::MAX_PARTS),
+        ];
+        for (list, n, max) in counts {
+            if n > max {
+                return Err(self.err(list, format!("{n} entries, more than the {max} a world may have")));
+            }
+        }
         self.unique("robots", raw.robots.iter().map(|r| r.name.as_str()))?;
         self.unique("tables", raw.tables.iter().map(|r| r.name.as_str()))?;
         self.unique("regions", raw.regions.iter().map(|r| r.name.as_str()))?;
@@ -652,8 +667,8 @@ impl Checker<'_> {
         if start < 0.0 || start > c.length_m {
             return Err(self.err("spawner.start_offset_m", format!("must be within the belt length [0, {}], got {start}", c.length_m)));
         }
-        if s.max_objects == 0 {
-            return Err(self.err("spawner.max_objects", "must be at least 1"));
+        if s.max_objects == 0 || s.max_objects > bounds::MAX_SPAWNED {
+            return Err(self.err("spawner.max_objects", format!("must be between 1 and {}, got {}", bounds::MAX_SPAWNED, s.max_objects)));
         }
         let first = self.finite("spawner.first_at_s", s.first_at_s)?;
         if first < 0.0 {
@@ -725,6 +740,18 @@ impl Checker<'_> {
         let models = [s.stereo.is_some(), s.defocus.is_some(), s.tof.is_some()].iter().filter(|x| **x).count();
         if models != 1 {
             return Err(self.err(f("stereo"), format!("a sensor needs exactly one model table ([sensors.stereo], [sensors.defocus] or [sensors.tof]), found {models}")));
+        }
+        // Pixels rendered per image: the ToF model rasterises supersample² sub-pixels each.
+        let (fld, w, h, sub) = match (&s.stereo, &s.defocus, &s.tof) {
+            (Some(st), _, _) => (f("stereo"), st.width, st.height, 1),
+            (_, Some(d), _) => (f("defocus"), d.width, d.height, 1),
+            (_, _, Some(t)) => (f("tof"), t.width, t.height, u64::from(t.supersample).pow(2)),
+            _ => unreachable!("exactly one model was checked above"),
+        };
+        let pixels = u64::from(w) * u64::from(h) * sub;
+        if pixels > bounds::MAX_SENSOR_PIXELS {
+            let what = if sub > 1 { format!("{w}x{h} pixels of {sub} sub-samples each") } else { format!("{w}x{h} pixels") };
+            return Err(self.err(fld, format!("renders {what}, more than the {} Mpx a sensor may render per image", bounds::MAX_SENSOR_PIXELS >> 20)));
         }
         let model = if let Some(st) = s.stereo {
             let fld = f("stereo");

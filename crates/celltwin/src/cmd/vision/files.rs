@@ -52,11 +52,27 @@ impl Grey {
     }
 }
 
+/// Most pixels of an image the vision commands read (16 Mpx, 4096 × 4096; the sensors' are
+/// 0.3 Mpx): perception keeps several images of that size, so this bounds its memory.
+pub const MAX_IMAGE_PIXELS: u64 = 4096 * 4096;
+
+/// Decodes the PNG `bytes` of `path`, refusing one of more than [`MAX_IMAGE_PIXELS`] pixels
+/// by its header, before its pixels are decoded.
+pub fn decode_png(bytes: &[u8], path: &Path) -> Result<DynamicImage> {
+    let unreadable = |e: image::ImageError| anyhow!("{}: not a readable PNG image: {e}", path.display());
+    let reader = || image::ImageReader::new(std::io::Cursor::new(bytes)).with_guessed_format().map_err(|e| anyhow!("{}: cannot read the image: {e}", path.display()));
+    let (w, h) = reader()?.into_dimensions().map_err(unreadable)?;
+    if u64::from(w) * u64::from(h) > MAX_IMAGE_PIXELS {
+        bail!("{}: the image is {w}x{h}, more than the {} Mpx an image may have", path.display(), MAX_IMAGE_PIXELS >> 20);
+    }
+    reader()?.decode().map_err(unreadable)
+}
+
 /// Reads a grey PNG of 8 or 16 bits (an alpha channel is ignored; RGB only if every pixel is
 /// grey), keeping its bit depth.
 pub fn read_grey(path: &Path) -> Result<Grey> {
     let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read the image", path.display()))?;
-    let decoded = image::load_from_memory(&bytes).map_err(|e| anyhow!("{}: not a readable PNG image: {e}", path.display()))?;
+    let decoded = decode_png(&bytes, path)?;
     let (w, h) = (decoded.width() as usize, decoded.height() as usize);
     let size_error = || anyhow!("{}: decoded size {w}x{h} does not match its pixels", path.display());
     let grey_rgb = |pixels: Vec<[u16; 3]>| -> Result<Vec<u16>> {
@@ -150,5 +166,25 @@ impl PoseIn {
         let q = UnitQuat::from_quaternion(na::Quaternion::new(w, x, y, z));
         let [tx, ty, tz] = self.translation_m;
         Ok(Iso3::from_parts(na::Translation3::new(tx, ty, tz), q))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn images_past_the_pixel_limit_are_refused_by_their_header() {
+        let dir = std::env::temp_dir().join(format!("celltwin-files-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        // 4097 × 4096 pixels: one row of pixels too many (the PNG of zeros is a few kB).
+        let big = dir.join("big.png");
+        image::GrayImage::new(4097, 4096).save(&big).expect("save");
+        let msg = format!("{:#}", read_grey(&big).expect_err("too big"));
+        assert!(msg.contains("big.png: the image is 4097x4096, more than the 16 Mpx"), "{msg}");
+        let ok = dir.join("ok.png");
+        image::GrayImage::new(64, 48).save(&ok).expect("save");
+        assert_eq!(read_grey(&ok).expect("reads").size(), (64, 48));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

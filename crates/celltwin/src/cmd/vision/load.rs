@@ -15,7 +15,7 @@ use image::DynamicImage;
 /// grey (R = G = B), as some tools save grey images.
 pub fn grey_png(path: &Path) -> Result<GrayImage> {
     let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read the image", path.display()))?;
-    let decoded = image::load_from_memory(&bytes).map_err(|e| anyhow!("{}: not a readable PNG image: {e}", path.display()))?;
+    let decoded = super::files::decode_png(&bytes, path)?;
     let (w, h) = (decoded.width() as usize, decoded.height() as usize);
     let grey: Vec<u8> = match decoded {
         DynamicImage::ImageLuma8(i) => i.into_raw(),

@@ -1,0 +1,97 @@
+//! `celltwin`: the command line of the celltwin digital twin, as a library.
+//!
+//! Glue only: it parses arguments, finds world files (on disk, or the copies embedded in the
+//! binary), calls the library crates and prints or writes their results. Errors are reported
+//! once, as `celltwin: <what went wrong>` with their causes, and exit with status 2. A command
+//! may choose another status for a result (`compare` exits 1 when the candidate regressed).
+//!
+//! The binary (`src/main.rs`) is [`main`]. [`run_args`] runs one command line and returns
+//! the error instead of printing it: the fuzz targets in `fuzz/` call it, so
+//! they run exactly the code a user's `celltwin vision ...` runs.
+
+mod batch_files;
+mod build_id;
+mod cmd;
+mod input;
+mod output;
+mod resume;
+mod shard;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// A physics-simulated digital twin of three robotic grasping cells.
+#[derive(Debug, Parser)]
+#[command(name = "celltwin", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// List what an `.rrd` recording holds: recordings, entities, rows, simulated time.
+    Inspect(cmd::inspect::InspectArgs),
+    /// Render what a world's sensors see, with ground truth, to PNG and JSON files.
+    Render(cmd::render::RenderArgs),
+    /// Run a batch of closed-loop episodes (or one shard of it), score them, and record them for Rerun.
+    Run(cmd::run::RunArgs),
+    /// Join the shards of a batch into the files of the unsharded run.
+    Merge(cmd::merge::MergeArgs),
+    /// Build a world, let it settle, and print what it holds.
+    World(cmd::world::WorldArgs),
+    /// Run one of the papers' experiments on the twin and compare with the paper.
+    Experiment(cmd::experiment::ExperimentArgs),
+    /// Show or check a pipeline file: every tunable of a cell's stack.
+    Pipeline(cmd::pipeline::PipelineArgs),
+    /// Perception on image files, real or exported from the twin: KR16 stereo pairs, bin-picking DFD pairs, Meka SR4000 frames.
+    Vision(cmd::vision::VisionArgs),
+    /// Compare a candidate batch with its baseline on the same seeds; exit 1 if it regressed.
+    Compare(cmd::compare::CompareArgs),
+    /// Write a dataset for learning-based peers: the BOP format of a cell's sensor, with ground truth.
+    Export(cmd::export::ExportArgs),
+}
+
+/// The `celltwin` binary: parses the process's arguments (clap prints usage errors and exits
+/// with status 2), runs the command, and reports an error once as `celltwin: ...` with
+/// status 2.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli.command) {
+        Ok(status) => status,
+        Err(err) => {
+            eprintln!("celltwin: {err:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Runs the command line `args` (the program name first, as in `std::env::args_os`): the
+/// command's exit status when it ran (0, or 1 for a regressed `compare`), or the error the
+/// binary would report with status 2 (a usage error included).
+pub fn run_args<I, T>(args: I) -> anyhow::Result<ExitCode>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = Cli::try_parse_from(args)?;
+    dispatch(cli.command)
+}
+
+fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
+    let result = match command {
+        Command::Inspect(args) => cmd::inspect::run(&args),
+        Command::Render(args) => cmd::render::run(&args),
+        Command::Run(args) => cmd::run::run(&args),
+        Command::Merge(args) => cmd::merge::run(&args),
+        Command::World(args) => cmd::world::run(&args),
+        Command::Experiment(args) => cmd::experiment::run(&args),
+        Command::Vision(args) => cmd::vision::run(&args),
+        Command::Pipeline(args) => cmd::pipeline::run(&args),
+        Command::Export(args) => cmd::export::run(&args),
+        // The one command whose success has two statuses: 0 (no regression) and 1.
+        Command::Compare(args) => return cmd::compare::run(&args),
+    };
+    result.map(|()| ExitCode::SUCCESS)
+}

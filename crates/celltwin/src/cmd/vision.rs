@@ -19,6 +19,8 @@
 //!
 //! Every command refuses bad input with an error that names the file (and the field or pixel)
 //! and exits with status 2.
+//! An image of more than 16 Mpx is refused by its header, before its pixels are decoded
+//! (`files::MAX_IMAGE_PIXELS`).
 
 mod dfd;
 mod dfd_export;

@@ -53,6 +53,8 @@ enum Command {
     Compare(cmd::compare::CompareArgs),
     /// Write a dataset for learning-based peers: the BOP format of a cell's sensor, with ground truth.
     Export(cmd::export::ExportArgs),
+    /// Time the twin's jobs on the peers' scenes (physics, render, tof, stereo, episode), to run beside shared/peers/.
+    Bench(cmd::bench::BenchArgs),
 }
 
 /// The `celltwin` binary: parses the process's arguments (clap prints usage errors and exits
@@ -92,6 +94,7 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
         Command::Vision(args) => cmd::vision::run(&args),
         Command::Pipeline(args) => cmd::pipeline::run(&args),
         Command::Export(args) => cmd::export::run(&args),
+        Command::Bench(args) => cmd::bench::run(&args),
         // The one command whose success has two statuses: 0 (no regression) and 1.
         Command::Compare(args) => return cmd::compare::run(&args),
     };

@@ -214,7 +214,7 @@ fn physics(repeat: u32) -> Result<Vec<Figure>> {
     let mut figures = Vec::new();
     for n in [5usize, 20, 50] {
         let spec = heap_world(n)?;
-        let (mut build_ms, mut lost) = (Vec::new(), 0usize);
+        let (mut build_ms, mut lost, mut parts, mut fastest) = (Vec::new(), 0usize, usize::MAX, 0.0f64);
         let times = one.install(|| {
             time_runs(repeat, |k| {
                 let t = Instant::now();
@@ -224,6 +224,9 @@ fn physics(repeat: u32) -> Result<Vec<Figure>> {
                 w.step_for(SIM_S);
                 let stepped = t.elapsed().as_secs_f64() * 1000.0;
                 lost = lost.max(w.parts_through_geometry().len());
+                let ids: Vec<_> = w.parts().iter().map(|p| p.0).collect();
+                parts = parts.min(ids.len());
+                fastest = ids.iter().filter_map(|&id| w.body_speed(id)).fold(fastest, |m, (v, _)| m.max(v));
                 Ok(stepped)
             })
         })?;
@@ -235,6 +238,8 @@ fn physics(repeat: u32) -> Result<Vec<Figure>> {
                 .with("ms_per_step", f.median_ms / steps)
                 .with("realtime_factor", SIM_S * 1000.0 / f.median_ms)
                 .with("build_ms", median_build)
+                .with("parts", parts as u64)
+                .with("max_speed_end_mps", fastest)
                 .with("parts_lost_through_geometry_max", lost as u64),
         );
     }

@@ -6,6 +6,7 @@
 //! right PNG, `net.json` (see `celltwin_fuzz::files`).
 #![no_main]
 
+use std::ffi::OsStr;
 use std::sync::OnceLock;
 
 use celltwin_fuzz::{Scratch, arg, celltwin, files};
@@ -29,7 +30,7 @@ fuzz_target!(|data: &[u8]| {
             let mut args: Vec<&std::ffi::OsStr> = vec!["vision".as_ref()];
             let net = s.write("net.json", f[4]);
             if mode % 3 == 0 {
-                args.extend(["describe".as_ref(), "--all".as_ref()]);
+                args.extend([OsStr::new("describe"), OsStr::new("--all")]);
             } else {
                 args.extend(["classify".as_ref(), "--json".as_ref(), "--net".as_ref(), arg(&net)]);
             }

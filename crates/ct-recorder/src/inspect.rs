@@ -55,6 +55,7 @@ pub fn read_rrd(path: &Path) -> Result<RrdContents, RecorderError> {
     }
     let mut order: Vec<String> = Vec::new();
     let mut by_id: BTreeMap<String, RecordingContents> = BTreeMap::new();
+    crate::framing::check_payload_lengths(path).map_err(|m| bad(format!("truncated or corrupt: {m}")))?;
     let mut decoder = re_log_encoding::DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| bad(format!("not an rrd file: {e}")))?;
     for msg in decoder.by_ref() {
         let msg = msg.map_err(|e| bad(format!("corrupt message: {e}")))?;

@@ -22,6 +22,7 @@
 //! children of the image they annotate; scores are `scores/<name>` scalars.
 
 mod episode_observer;
+mod framing;
 pub mod inspect;
 mod merge;
 mod viewer;

@@ -20,6 +20,7 @@ pub fn merge_rrd(inputs: &[&Path], order: impl Fn(&str) -> usize) -> Result<Vec<
     for path in inputs {
         let bad = |message: String| RecorderError::Read { path: path.display().to_string(), message };
         let file = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
+        crate::framing::check_payload_lengths(path).map_err(|m| bad(format!("truncated or corrupt: {m}")))?;
         let decoder = re_log_encoding::DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| bad(format!("not an rrd file: {e}")))?;
         for msg in decoder {
             let msg = msg.map_err(|e| bad(format!("corrupt message: {e}")))?;

@@ -89,6 +89,22 @@ fn take(reader: &mut (impl Read + Seek), size: u64, at: u64, buf: &mut [u8]) -> 
     Ok(true)
 }
 
+/// Runs one step of Rerun's decoding (`f`), turning a panic inside it into an error: the
+/// decoder and the Arrow IPC reader beneath it assert on some corrupt payloads (found by
+/// `fuzz/`: an Arrow buffer sliced past its end) instead of returning an error.
+/// The panic hook is silenced for the step (the panic's message goes into the error instead
+/// of onto stderr) and put back after it.
+pub(crate) fn guarded<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    std::panic::set_hook(hook);
+    result.map_err(|payload| {
+        let what = payload.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| payload.downcast_ref::<String>().cloned()).unwrap_or_else(|| "no message".to_string());
+        format!("Rerun's decoder failed on it ({what})")
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -108,6 +124,14 @@ mod tests {
         assert_eq!(walk(&mut std::io::Cursor::new(&one), one.len() as u64), Ok(()));
         let two = [one.clone(), one].concat();
         assert_eq!(walk(&mut std::io::Cursor::new(&two), two.len() as u64), Ok(()));
+    }
+
+    #[test]
+    fn a_panic_in_a_decoding_step_is_an_error_with_its_message() {
+        assert_eq!(guarded(|| 7), Ok(7));
+        let e = guarded(|| -> u8 { panic!("offset 9 past the end") }).expect_err("panicked");
+        assert!(e.contains("offset 9 past the end"), "{e}");
+        assert_eq!(guarded(|| 8), Ok(8), "the hook is back and steps go on");
     }
 
     #[test]

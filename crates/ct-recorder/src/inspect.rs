@@ -57,7 +57,7 @@ pub fn read_rrd(path: &Path) -> Result<RrdContents, RecorderError> {
     let mut by_id: BTreeMap<String, RecordingContents> = BTreeMap::new();
     crate::framing::check_payload_lengths(path).map_err(|m| bad(format!("truncated or corrupt: {m}")))?;
     let mut decoder = re_log_encoding::DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| bad(format!("not an rrd file: {e}")))?;
-    for msg in decoder.by_ref() {
+    while let Some(msg) = crate::framing::guarded(|| decoder.next()).map_err(|p| bad(format!("corrupt message: {p}")))? {
         let msg = msg.map_err(|e| bad(format!("corrupt message: {e}")))?;
         let store = msg.store_id();
         if store.kind() != re_log_types::StoreKind::Recording {
@@ -69,7 +69,7 @@ pub fn read_rrd(path: &Path) -> Result<RrdContents, RecorderError> {
             RecordingContents { recording_id: id.clone(), application_id: store.application_id().to_string(), ..Default::default() }
         });
         let re_log_types::LogMsg::ArrowMsg(_, arrow) = &msg else { continue };
-        let chunk = re_chunk::Chunk::from_arrow_msg(arrow).map_err(|e| bad(format!("bad chunk: {e}")))?;
+        let chunk = crate::framing::guarded(|| re_chunk::Chunk::from_arrow_msg(arrow)).map_err(|p| bad(format!("bad chunk: {p}")))?.map_err(|e| bad(format!("bad chunk: {e}")))?;
         let entity = entry.entities.entry(chunk.entity_path().to_string().trim_start_matches('/').to_string()).or_default();
         entity.chunks += 1;
         entity.rows += chunk.num_rows();

@@ -21,8 +21,8 @@ pub fn merge_rrd(inputs: &[&Path], order: impl Fn(&str) -> usize) -> Result<Vec<
         let bad = |message: String| RecorderError::Read { path: path.display().to_string(), message };
         let file = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
         crate::framing::check_payload_lengths(path).map_err(|m| bad(format!("truncated or corrupt: {m}")))?;
-        let decoder = re_log_encoding::DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| bad(format!("not an rrd file: {e}")))?;
-        for msg in decoder {
+        let mut decoder = re_log_encoding::DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| bad(format!("not an rrd file: {e}")))?;
+        while let Some(msg) = crate::framing::guarded(|| decoder.next()).map_err(|p| bad(format!("corrupt message: {p}")))? {
             let msg = msg.map_err(|e| bad(format!("corrupt message: {e}")))?;
             let store = msg.store_id().clone();
             let key = format!("{store:?}");

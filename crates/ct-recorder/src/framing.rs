@@ -63,6 +63,13 @@ fn walk(reader: &mut (impl Read + Seek), size: u64) -> Result<(), String> {
                         header.len
                     ));
                 }
+                if header.kind == MessageKind::ArrowMsg {
+                    // Bounded by the file's size, checked above.
+                    let mut payload = vec![0u8; header.len as usize];
+                    reader.seek(SeekFrom::Start(pos + n as u64)).map_err(|e| e.to_string())?;
+                    reader.read_exact(&mut payload).map_err(|e| e.to_string())?;
+                    check_arrow_msg(&payload).map_err(|m| format!("the message at byte {pos}: {m}"))?;
+                }
                 pos += n as u64 + header.len;
                 if header.kind == MessageKind::End {
                     expect = Expect::Footer;
@@ -76,6 +83,103 @@ fn walk(reader: &mut (impl Read + Seek), size: u64) -> Result<(), String> {
                 expect = Expect::Stream;
             }
         }
+    }
+}
+
+/// Checks one `ArrowMsg` payload (protobuf: compression = field 2, uncompressed size = 3,
+/// Arrow IPC bytes = 5) the way it will be decoded: an LZ4 block cannot expand more than 255
+/// times, and no Arrow IPC message in it may declare more metadata or body bytes than follow
+/// it (arrow-ipc allocates the declared body before reading it; found by `fuzz/`: 8.4·10¹⁸
+/// bytes). A payload that does not parse is left to the decoder to refuse.
+fn check_arrow_msg(message: &[u8]) -> Result<(), String> {
+    const LZ4: u64 = 2;
+    let Some((compression, uncompressed_size, payload)) = arrow_msg_fields(message) else { return Ok(()) };
+    if compression != LZ4 {
+        return walk_ipc(payload);
+    }
+    let most = (payload.len() as u64).saturating_mul(255).saturating_add(255);
+    if uncompressed_size > most {
+        return Err(format!("an Arrow chunk declares {uncompressed_size} bytes uncompressed from {} LZ4 bytes (LZ4 expands at most 255 times)", payload.len()));
+    }
+    let mut data = vec![0u8; uncompressed_size as usize];
+    match re_log_encoding::external::lz4_flex::block::decompress_into(payload, &mut data) {
+        Ok(_) => walk_ipc(&data),
+        Err(_) => Ok(()),
+    }
+}
+
+/// The compression, uncompressed size and payload fields of a protobuf `ArrowMsg`, or `None`
+/// when it does not parse.
+fn arrow_msg_fields(b: &[u8]) -> Option<(u64, u64, &[u8])> {
+    fn varint(b: &[u8], i: &mut usize) -> Option<u64> {
+        let mut v = 0u64;
+        for shift in (0..64).step_by(7) {
+            let byte = *b.get(*i)?;
+            *i += 1;
+            v |= u64::from(byte & 0x7f) << shift;
+            if byte & 0x80 == 0 {
+                return Some(v);
+            }
+        }
+        None
+    }
+    let (mut compression, mut size, mut payload, mut i) = (0u64, 0u64, &b[..0], 0usize);
+    while i < b.len() {
+        let key = varint(b, &mut i)?;
+        match key & 7 {
+            0 => {
+                let v = varint(b, &mut i)?;
+                match key >> 3 {
+                    2 => compression = v,
+                    3 => size = v,
+                    _ => {}
+                }
+            }
+            1 => i = i.checked_add(8)?,
+            2 => {
+                let n = usize::try_from(varint(b, &mut i)?).ok()?;
+                let end = i.checked_add(n)?;
+                let field = b.get(i..end)?;
+                if key >> 3 == 5 {
+                    payload = field;
+                }
+                i = end;
+            }
+            5 => i = i.checked_add(4)?,
+            _ => return None,
+        }
+    }
+    (i == b.len()).then_some((compression, size, payload))
+}
+
+/// Walks an Arrow IPC stream's messages (continuation marker, metadata length, flatbuffer
+/// metadata, body) and refuses a declared length longer than what follows.
+fn walk_ipc(d: &[u8]) -> Result<(), String> {
+    let word = |i: usize| d.get(i..i.checked_add(4)?).map(|w| u32::from_le_bytes([w[0], w[1], w[2], w[3]]));
+    let mut i = 0usize;
+    loop {
+        let Some(mut w) = word(i) else { return Ok(()) };
+        i += 4;
+        if w == u32::MAX {
+            let Some(next) = word(i) else { return Ok(()) };
+            w = next;
+            i += 4;
+        }
+        if w == 0 {
+            return Ok(());
+        }
+        let (meta_len, left) = (w as usize, d.len() - i);
+        if meta_len > left {
+            return Err(format!("an Arrow IPC message declares {meta_len} bytes of metadata, and only {left} bytes follow"));
+        }
+        let meta = &d[i..i + meta_len];
+        i += meta_len;
+        let Ok(message) = re_log_types::external::arrow::ipc::root_as_message(meta) else { return Ok(()) };
+        let (body, left) = (message.bodyLength(), d.len() - i);
+        if body < 0 || body as u64 > left as u64 {
+            return Err(format!("an Arrow IPC message declares a body of {body} bytes, and only {left} bytes follow it"));
+        }
+        i += body as usize;
     }
 }
 
@@ -124,6 +228,20 @@ mod tests {
         assert_eq!(walk(&mut std::io::Cursor::new(&one), one.len() as u64), Ok(()));
         let two = [one.clone(), one].concat();
         assert_eq!(walk(&mut std::io::Cursor::new(&two), two.len() as u64), Ok(()));
+    }
+
+    #[test]
+    fn an_arrow_chunk_lz4_cannot_have_made_or_one_that_does_not_parse() {
+        // An ArrowMsg (field 2 = LZ4, field 3 = 2^35 - 1 bytes, field 5 = one byte).
+        let lz4 = [0x10, 2, 0x18, 0xff, 0xff, 0xff, 0xff, 0x7f, 0x2a, 1, 0];
+        assert!(check_arrow_msg(&lz4).expect_err("impossible size").contains("at most 255 times"));
+        // Not protobuf: left to the decoder.
+        assert_eq!(check_arrow_msg(&[0xff]), Ok(()));
+        // An IPC stream whose first message declares more metadata than follows.
+        let mut ipc = u32::MAX.to_le_bytes().to_vec();
+        ipc.extend(1000u32.to_le_bytes());
+        assert!(walk_ipc(&ipc).expect_err("metadata").contains("1000 bytes of metadata"));
+        assert_eq!(walk_ipc(&[0xff, 0xff, 0xff, 0xff, 0, 0, 0, 0]), Ok(()), "end of stream");
     }
 
     #[test]

@@ -146,9 +146,10 @@ fn empty_short_and_truncated_files_are_errors_not_empty_listings() {
 #[test]
 fn recordings_the_fuzzer_found_are_errors_not_aborts_or_panics() {
     // `fuzz/` (target `rrd`): a message header claiming 7.3e18 bytes made the decoder abort on
-    // allocation; a corrupt Arrow payload made the IPC reader panic slicing a buffer.
+    // allocation; a corrupt Arrow payload made the IPC reader panic slicing a buffer; an Arrow
+    // IPC message declaring an 8.4e18-byte body made arrow-ipc abort on allocation.
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz_found");
-    for (file, says) in [("huge_payload_length.rrd", "claims a payload of 7306087035213712205 bytes"), ("arrow_buffer_past_end.rrd", "Rerun's decoder failed on it")] {
+    for (file, says) in [("huge_payload_length.rrd", "claims a payload of 7306087035213712205 bytes"), ("arrow_buffer_past_end.rrd", "Rerun's decoder failed on it"), ("arrow_body_length.rrd", "declares a body of")] {
         let e = ct_recorder::read_rrd(&dir.join(file)).expect_err(file).to_string();
         assert!(e.contains(says) && e.contains(file), "{file}: {e}");
     }

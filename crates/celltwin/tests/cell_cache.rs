@@ -12,7 +12,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::{s, scratch_dir};
+use common::{s, scratch_dir, without_wall};
 
 /// Runs `celltwin run` with `args`, the cache in `cache`; returns stderr.
 fn run(args: &[&str], cache: &Path, out: &Path) -> String {
@@ -25,23 +25,6 @@ fn run(args: &[&str], cache: &Path, out: &Path) -> String {
     let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(o.status.success(), "celltwin run {args:?}: {stderr}");
     stderr
-}
-
-/// A batch file's JSON documents (one per line, or the whole file) without the wall-clock
-/// fields, which differ from run to run.
-fn without_wall(path: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let docs: Vec<&str> = if path.extension().is_some_and(|e| e == "jsonl") { text.lines().collect() } else { vec![text.as_str()] };
-    docs.into_iter()
-        .map(|d| {
-            let mut v: serde_json::Value = serde_json::from_str(d).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            if let Some(map) = v.as_object_mut() {
-                map.remove("wall_time_s");
-                map.remove("wall_profile");
-            }
-            v.to_string()
-        })
-        .collect()
 }
 
 /// The two batches' files agree, wall-clock fields aside.

@@ -8,6 +8,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+mod common;
+
+use common::without_wall;
+
 const EPISODES: usize = 8;
 
 /// A short Meka batch: cheap to prepare, half a second an episode.
@@ -22,22 +26,6 @@ fn run_args(out_flag: &str, dir: &Path) -> Vec<String> {
 fn celltwin(args: &[String]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_celltwin")).args(args).env("CELLTWIN_NO_CACHE", "1").env_remove("JOB_COMPLETION_INDEX").env_remove("SLURM_ARRAY_TASK_ID").output().expect("celltwin runs");
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
-}
-
-/// The file's JSON documents (one per line, or the whole file) without the wall-clock fields.
-fn without_wall(path: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let docs: Vec<&str> = if path.extension().is_some_and(|e| e == "jsonl") { text.lines().collect() } else { vec![text.as_str()] };
-    docs.into_iter()
-        .map(|d| {
-            let mut v: serde_json::Value = serde_json::from_str(d).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            if let Some(map) = v.as_object_mut() {
-                map.remove("wall_time_s");
-                map.remove("wall_profile");
-            }
-            v.to_string()
-        })
-        .collect()
 }
 
 fn rows(path: &Path) -> usize {

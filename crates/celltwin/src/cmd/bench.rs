@@ -101,11 +101,17 @@ struct Figure {
     extra: std::collections::BTreeMap<String, Value>,
 }
 
+/// The median of `values` (sorted in place; not empty).
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 { values[n / 2] } else { 0.5 * (values[n / 2 - 1] + values[n / 2]) }
+}
+
 /// Run times in ms, as a figure without extras.
 fn figure(bench: &'static str, job: impl Into<String>, threads: usize, mut times_ms: Vec<f64>) -> Figure {
-    times_ms.sort_by(f64::total_cmp);
+    let median_ms = median(&mut times_ms);
     let n = times_ms.len();
-    let median_ms = if n % 2 == 1 { times_ms[n / 2] } else { 0.5 * (times_ms[n / 2 - 1] + times_ms[n / 2]) };
     Figure { bench, job: job.into(), threads, runs: n, median_ms, min_ms: times_ms[0], max_ms: times_ms[n - 1], extra: Default::default() }
 }
 
@@ -130,10 +136,6 @@ fn time_runs<T>(repeat: u32, mut job: impl FnMut(u32) -> Result<T>) -> Result<Ve
 
 fn pool(threads: usize) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start a thread pool for the benchmark")
-}
-
-fn cores() -> usize {
-    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(crate::input::MAX_THREADS)
 }
 
 /// Runs `celltwin bench`.
@@ -178,7 +180,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         figures.extend(found);
     }
     if args.json {
-        let doc = json!({ "celltwin": env!("CARGO_PKG_VERSION"), "commit": env!("CELLTWIN_GIT_COMMIT"), "cores": cores(), "figures": figures });
+        let doc = json!({ "celltwin": env!("CARGO_PKG_VERSION"), "commit": env!("CELLTWIN_GIT_COMMIT"), "cores": crate::input::threads(None)?, "figures": figures });
         outln!("{}", serde_json::to_string_pretty(&doc).context("cannot write the figures as JSON")?);
     }
     Ok(())
@@ -232,7 +234,7 @@ fn physics(repeat: u32) -> Result<Vec<Figure>> {
         })?;
         let steps = (SIM_S * 240.0).round();
         let f = figure("physics", format!("bin heap, {n} parts, 240 Hz, 3 s"), 1, times);
-        let median_build = figure("", "", 1, build_ms).median_ms;
+        let median_build = median(&mut build_ms);
         figures.push(
             f.clone()
                 .with("ms_per_step", f.median_ms / steps)
@@ -273,7 +275,7 @@ fn tof(repeat: u32) -> Result<Vec<Figure>> {
     let snapshot = fixtures::bin_scene(20, 1);
     let sensor = fixtures::sensor("top", SensorModel::Tof(TofConfig::default()));
     let mut figures = Vec::new();
-    for threads in thread_counts() {
+    for threads in thread_counts()? {
         let p = pool(threads)?;
         let mut renderer = Renderer::new();
         let times = p.install(|| time_runs(repeat.max(50), |k| renderer.render_sensor(&snapshot, &sensor, 7, u64::from(k)).context("rendering the benchmark ToF frame")))?;
@@ -283,9 +285,9 @@ fn tof(repeat: u32) -> Result<Vec<Figure>> {
 }
 
 /// 1 and every core (just 1 on a one-core machine).
-fn thread_counts() -> Vec<usize> {
-    let n = cores();
-    if n > 1 { vec![1, n] } else { vec![1] }
+fn thread_counts() -> Result<Vec<usize>> {
+    let n = crate::input::threads(None)?;
+    Ok(if n > 1 { vec![1, n] } else { vec![1] })
 }
 
 fn default_stereo_dir() -> Option<PathBuf> {
@@ -306,12 +308,6 @@ fn check_stereo_dir(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-fn load_gray(path: &Path) -> Result<ct_types::GrayImage> {
-    let img = image::open(path).with_context(|| format!("{}: cannot read the image", path.display()))?.into_luma8();
-    let (w, h) = img.dimensions();
-    ct_types::Image::from_vec(w as usize, h as usize, img.into_raw()).with_context(|| format!("{}: bad image size", path.display()))
-}
-
 /// A uint16 PNG of disparity × 256, `NaN` where 0 (the peer's format).
 fn load_disparity(path: &Path) -> Result<ct_types::Image<f32>> {
     let img = image::open(path).with_context(|| format!("{}: cannot read the disparity image", path.display()))?.into_luma16();
@@ -322,12 +318,13 @@ fn load_disparity(path: &Path) -> Result<ct_types::Image<f32>> {
 
 fn stereo(repeat: u32, dir: &Path) -> Result<Vec<Figure>> {
     use ct_vision::stereo::{StereoMatchConfig, block_match, score};
-    let (left, right, truth) = (load_gray(&dir.join("left.png"))?, load_gray(&dir.join("right.png"))?, load_disparity(&dir.join("disp_gt.png"))?);
+    let grey = crate::cmd::vision::load::grey_png;
+    let (left, right, truth) = (grey(&dir.join("left.png"))?, grey(&dir.join("right.png"))?, load_disparity(&dir.join("disp_gt.png"))?);
     let config = StereoMatchConfig::peer_default();
     let map = block_match(&left, &right, &config).with_context(|| format!("{}: block matching the peer pair", dir.display()))?;
     let s = score(&map, &truth).with_context(|| format!("{}: scoring against disp_gt.png", dir.display()))?;
     let mut figures = Vec::new();
-    for threads in thread_counts() {
+    for threads in thread_counts()? {
         let p = pool(threads)?;
         let cfg = StereoMatchConfig { parallel: threads > 1, ..config.clone() };
         let times = p.install(|| time_runs(repeat.max(11), |_| block_match(&left, &right, &cfg).context("block matching")))?;

@@ -27,7 +27,7 @@ mod dfd_export;
 mod files;
 mod kr16;
 mod kr16_net;
-mod load;
+pub(crate) mod load;
 mod tof;
 mod tof_export;
 

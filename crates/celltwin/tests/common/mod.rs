@@ -46,3 +46,20 @@ pub fn s(p: &Path) -> &str {
 pub fn json(p: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
+
+/// A batch file's JSON documents (one per line, or the whole file) without the wall-clock
+/// fields, which differ from run to run.
+pub fn without_wall(path: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let docs: Vec<&str> = if path.extension().is_some_and(|e| e == "jsonl") { text.lines().collect() } else { vec![text.as_str()] };
+    docs.into_iter()
+        .map(|d| {
+            let mut v: serde_json::Value = serde_json::from_str(d).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            if let Some(map) = v.as_object_mut() {
+                map.remove("wall_time_s");
+                map.remove("wall_profile");
+            }
+            v.to_string()
+        })
+        .collect()
+}

@@ -7,15 +7,28 @@ use crate::Recorder;
 
 /// Records an episode: the scene at the observer's rate, cameras with their images and
 /// overlays, 3-D points, paths, boxes and axes, the executed tool path, and the scores.
+///
+/// The executed tool path is kept as pieces of up to [`PIECE_POINTS`] points under
+/// `world/executed/tool_path/<piece>`, each logged as it grows (with a point each
+/// [`TOOL_STEP_M`] the tool moves), so that the viewer shows the path up to the time cursor
+/// and a long episode costs rows in proportion to its length, not to its square.
 pub struct EpisodeRecorder {
     recorder: Recorder,
-    executed: Vec<Point3>,
+    piece: Vec<Point3>,
+    pieces: usize,
     errors: usize,
 }
 
+/// Points of one piece of the executed tool path (each piece starts at the last point of
+/// the one before).
+pub const PIECE_POINTS: usize = 128;
+
+/// The tool path gains a point when the tool has moved this far from the last one, metres.
+pub const TOOL_STEP_M: f64 = 1e-3;
+
 impl std::fmt::Debug for EpisodeRecorder {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("EpisodeRecorder").field("executed_points", &self.executed.len()).field("errors", &self.errors).finish()
+        f.debug_struct("EpisodeRecorder").field("tool_path_pieces", &self.pieces).field("errors", &self.errors).finish()
     }
 }
 
@@ -27,7 +40,7 @@ fn camera_path(camera: &str) -> String {
 impl EpisodeRecorder {
     /// Records into `recorder`.
     pub fn new(recorder: Recorder) -> Self {
-        Self { recorder, executed: Vec::new(), errors: 0 }
+        Self { recorder, piece: Vec::new(), pieces: 0, errors: 0 }
     }
 
     /// The recording, and how many log calls failed (a failed call drops that entry, it does
@@ -102,8 +115,18 @@ impl Observer for EpisodeRecorder {
     }
 
     fn tool(&mut self, tcp: &Iso3) {
-        self.executed.push(Point3::from(tcp.translation.vector));
-        let r = self.recorder.log_path3d("world/executed/tool_path", &self.executed.clone(), [255, 160, 40]);
+        let p = Point3::from(tcp.translation.vector);
+        if self.piece.last().is_some_and(|last| (p - last).norm() < TOOL_STEP_M) {
+            return;
+        }
+        if self.piece.len() == PIECE_POINTS {
+            let last = self.piece[PIECE_POINTS - 1];
+            self.piece.clear();
+            self.piece.push(last);
+            self.pieces += 1;
+        }
+        self.piece.push(p);
+        let r = self.recorder.log_path3d(&format!("world/executed/tool_path/{:04}", self.pieces), &self.piece, [255, 160, 40]);
         self.check(r);
     }
 

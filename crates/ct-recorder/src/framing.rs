@@ -214,7 +214,7 @@ mod tests {
     use super::*;
 
     fn recording() -> Vec<u8> {
-        let r = crate::Recorder::in_memory("celltwin-test", "framing").expect("recorder");
+        let mut r = crate::Recorder::in_memory("celltwin-test", "framing").expect("recorder");
         r.set_time(0.0);
         r.log_scalar("score", 1.0).expect("log");
         r.log_text("log", "hello").expect("log");

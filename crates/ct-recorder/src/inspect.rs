@@ -2,7 +2,7 @@
 //! many chunks and rows, and the span of the simulated-time timeline. What `celltwin inspect`
 //! prints, and what the tests check a written recording against.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 use crate::{RecorderError, SIM_TIME};
@@ -34,8 +34,10 @@ pub struct RecordingContents {
 /// Every recording of an `.rrd` file, in file order.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RrdContents {
-    /// The recordings (blueprints are left out).
+    /// The recordings (blueprints are counted below).
     pub recordings: Vec<RecordingContents>,
+    /// Blueprints (viewer layouts) the file holds.
+    pub blueprints: usize,
 }
 
 impl RrdContents {
@@ -55,12 +57,14 @@ pub fn read_rrd(path: &Path) -> Result<RrdContents, RecorderError> {
     }
     let mut order: Vec<String> = Vec::new();
     let mut by_id: BTreeMap<String, RecordingContents> = BTreeMap::new();
+    let mut blueprints: BTreeSet<String> = BTreeSet::new();
     crate::framing::check_payload_lengths(path).map_err(|m| bad(format!("truncated or corrupt: {m}")))?;
     let mut decoder = re_log_encoding::DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| bad(format!("not an rrd file: {e}")))?;
     while let Some(msg) = crate::framing::guarded(|| decoder.next()).map_err(|p| bad(format!("corrupt message: {p}")))? {
         let msg = msg.map_err(|e| bad(format!("corrupt message: {e}")))?;
         let store = msg.store_id();
         if store.kind() != re_log_types::StoreKind::Recording {
+            blueprints.insert(format!("{store:?}"));
             continue;
         }
         let id = store.recording_id().to_string();
@@ -98,5 +102,5 @@ pub fn read_rrd(path: &Path) -> Result<RrdContents, RecorderError> {
     if order.is_empty() {
         return Err(bad("holds no recording".into()));
     }
-    Ok(RrdContents { recordings: order.into_iter().filter_map(|id| by_id.remove(&id)).collect() })
+    Ok(RrdContents { recordings: order.into_iter().filter_map(|id| by_id.remove(&id)).collect(), blueprints: blueprints.len() })
 }

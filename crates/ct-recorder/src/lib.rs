@@ -24,12 +24,16 @@
 mod episode_observer;
 mod framing;
 pub mod inspect;
+mod layout;
 mod merge;
+mod rvl;
 mod viewer;
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 
-pub use episode_observer::EpisodeRecorder;
+use layout::{ImageKind, Logged};
+
+pub use episode_observer::{EpisodeRecorder, PIECE_POINTS, TOOL_STEP_M};
 pub use inspect::{RrdContents, read_rrd};
 pub use merge::merge_rrd;
 pub use viewer::{VIEWER_TIMEOUT, check_viewer, viewer_address};
@@ -82,6 +86,18 @@ pub struct Recorder {
     rec: RecordingStream,
     memory: Option<rerun::sink::MemorySinkStorage>,
     meshes_logged: BTreeSet<String>,
+    /// Each body's pose as last logged: a pose that has not moved is not logged again.
+    poses_logged: BTreeMap<String, Iso3>,
+    logged: Logged,
+}
+
+/// A body that moved less than this since its pose was last logged keeps that pose in the
+/// recording (metres; radians for the rotation): resting parts, fixtures and the robot's
+/// base cost one row, not one per scene sample.
+const POSE_EPSILON: f64 = 2e-5;
+
+fn moved(from: &Iso3, to: &Iso3) -> bool {
+    (from.translation.vector - to.translation.vector).norm() > POSE_EPSILON || from.rotation.angle_to(&to.rotation) > POSE_EPSILON
 }
 
 impl std::fmt::Debug for Recorder {
@@ -109,8 +125,12 @@ impl Recorder {
     /// A recording kept in memory (write it with [`write_rrd`]). `recording_id` names it in
     /// the viewer's recording list.
     pub fn in_memory(application: &'static str, recording_id: &str) -> Result<Self, RecorderError> {
-        let (rec, storage) = rerun::RecordingStreamBuilder::new(application).recording_id(recording_id.to_string()).recording_name(recording_id.to_string()).memory().map_err(rr_err)?;
-        let r = Self { rec, memory: Some(storage), meshes_logged: BTreeSet::new() };
+        // Chunks cut by size only, not by the wall clock's 200 ms tick: an episode's chunks
+        // are the same whatever the machine's speed, and few and large (every chunk carries
+        // its own schema, which cost more than the data for the scene's small rows).
+        let batching = rerun::log::ChunkBatcherConfig { flush_tick: std::time::Duration::from_secs(24 * 3600), flush_num_bytes: 8 << 20, ..rerun::log::ChunkBatcherConfig::DEFAULT };
+        let (rec, storage) = rerun::RecordingStreamBuilder::new(application).recording_id(recording_id.to_string()).recording_name(recording_id.to_string()).batcher_config(batching).memory().map_err(rr_err)?;
+        let r = Self { rec, memory: Some(storage), meshes_logged: BTreeSet::new(), poses_logged: BTreeMap::new(), logged: Logged::default() };
         r.log_header(recording_id)?;
         Ok(r)
     }
@@ -118,7 +138,7 @@ impl Recorder {
     /// A recording streamed to a running viewer at `url` (e.g. `rerun+http://127.0.0.1:9876/proxy`).
     pub fn connect(application: &'static str, recording_id: &str, url: &str) -> Result<Self, RecorderError> {
         let rec = rerun::RecordingStreamBuilder::new(application).recording_id(recording_id.to_string()).recording_name(recording_id.to_string()).connect_grpc_opts(url).map_err(rr_err)?;
-        let r = Self { rec, memory: None, meshes_logged: BTreeSet::new() };
+        let r = Self { rec, memory: None, meshes_logged: BTreeSet::new(), poses_logged: BTreeMap::new(), logged: Logged::default() };
         r.log_header(recording_id)?;
         Ok(r)
     }
@@ -136,7 +156,8 @@ impl Recorder {
     }
 
     /// Logs every body of `snapshot`: its meshes the first time a body is seen (static), its
-    /// pose at the current time.
+    /// pose at the current time if it moved since it was last logged (the viewer holds a
+    /// pose until the next one).
     pub fn log_scene(&mut self, snapshot: &SceneSnapshot) -> Result<(), RecorderError> {
         for body in &snapshot.bodies {
             let path = body_path(&body.name);
@@ -154,7 +175,10 @@ impl Recorder {
                     self.rec.log_static(format!("{path}/visual_{k}"), &m).map_err(rr_err)?;
                 }
             }
-            self.rec.log(path, &transform(&body.world_from_body)).map_err(rr_err)?;
+            if self.poses_logged.get(&body.name).is_none_or(|last| moved(last, &body.world_from_body)) {
+                self.rec.log(path, &transform(&body.world_from_body)).map_err(rr_err)?;
+                self.poses_logged.insert(body.name.clone(), body.world_from_body);
+            }
         }
         Ok(())
     }
@@ -170,30 +194,54 @@ impl Recorder {
         self.rec.log(path, &pinhole).map_err(rr_err)
     }
 
-    /// An 8-bit grey image.
-    pub fn log_gray(&self, path: &str, image: &GrayImage) -> Result<(), RecorderError> {
-        let img = rerun::Image::from_l8(image.as_slice().to_vec(), [image.width() as u32, image.height() as u32]);
+    /// An 8-bit grey image, recorded as a PNG (lossless; the fastest compression, which on
+    /// a noisy sensor image keeps about two thirds of the bytes where the recording's own
+    /// LZ4 keeps nearly all).
+    pub fn log_gray(&mut self, path: &str, image: &GrayImage) -> Result<(), RecorderError> {
+        self.logged.image(path, ImageKind::Flat);
+        let mut png = Vec::new();
+        let encoder = image::codecs::png::PngEncoder::new_with_quality(&mut png, image::codecs::png::CompressionType::Fast, image::codecs::png::FilterType::Adaptive);
+        image::ImageEncoder::write_image(encoder, image.as_slice(), image.width() as u32, image.height() as u32, image::ExtendedColorType::L8).map_err(|e| rr_err(format!("{path}: cannot encode the image as PNG: {e}")))?;
+        self.rec.log(path, &rerun::EncodedImage::from_file_contents(png).with_media_type(rerun::components::MediaType::PNG)).map_err(rr_err)
+    }
+
+    /// A depth image in metres (0 = no data), recorded in whole millimetres (up to 65.5 m)
+    /// compressed without loss by [`rvl`] (a smooth surface costs about half a byte a pixel,
+    /// a 32-bit float image four), with its colour map stretched over the depths it holds
+    /// ([`depth_range`]), so that parts stand out from what they lie on.
+    pub fn log_depth(&mut self, path: &str, depth: &DepthImage) -> Result<(), RecorderError> {
+        self.logged.image(path, ImageKind::Depth);
+        let mm: Vec<u16> = depth.as_slice().iter().map(|&v| depth_mm(v)).collect();
+        let blob = rvl::encode(depth.width() as u32, depth.height() as u32, &mm);
+        let mut img = rerun::EncodedDepthImage::new(blob).with_media_type(rerun::components::MediaType::RVL).with_meter(1000.0).with_colormap(rerun::components::Colormap::Turbo);
+        if let Some((lo, hi)) = depth_range(&mm) {
+            img = img.with_depth_range(rerun::components::ValueRange::new(lo, hi));
+        }
         self.rec.log(path, &img).map_err(rr_err)
     }
 
-    /// A depth image in metres (0 = no data).
-    pub fn log_depth(&self, path: &str, depth: &DepthImage) -> Result<(), RecorderError> {
-        let bytes: Vec<u8> = depth.as_slice().iter().flat_map(|v| v.to_le_bytes()).collect();
-        let img = rerun::DepthImage::from_data_type_and_bytes(bytes, [depth.width() as u32, depth.height() as u32], rerun::datatypes::ChannelDatatype::F32).with_meter(1.0);
+    /// A scalar image (amplitude, confidence), shown with the viewer's colour map; recorded
+    /// as half-precision floats (three significant digits: nothing the view shows is lost,
+    /// and half the bytes).
+    pub fn log_scalar_image(&mut self, path: &str, image: &ct_types::Image<f32>) -> Result<(), RecorderError> {
+        self.logged.image(path, ImageKind::Flat);
+        let halves: Vec<half::f16> = image.as_slice().iter().map(|&v| half::f16::from_f32(v)).collect();
+        let img = rerun::Image::from_elements(&halves, [image.width() as u32, image.height() as u32], rerun::ColorModel::L);
         self.rec.log(path, &img).map_err(rr_err)
     }
 
-    /// A scalar image (amplitude, confidence), shown with the viewer's colour map.
-    pub fn log_scalar_image(&self, path: &str, image: &ct_types::Image<f32>) -> Result<(), RecorderError> {
-        let img = rerun::Image::from_elements(image.as_slice(), [image.width() as u32, image.height() as u32], rerun::ColorModel::L);
-        self.rec.log(path, &img).map_err(rr_err)
-    }
-
-    /// A label image (0 = none): regions or classes, one colour per label.
-    pub fn log_labels(&self, path: &str, labels: &ct_types::Image<u32>) -> Result<(), RecorderError> {
-        // Rerun's class ids are 16-bit; labels beyond are folded (they only colour the view).
-        let bytes: Vec<u8> = labels.as_slice().iter().flat_map(|&l| (if l == 0 { 0 } else { (((l - 1) % 65535) + 1) as u16 }).to_le_bytes()).collect();
-        let format = rerun::datatypes::ImageFormat::segmentation([labels.width() as u32, labels.height() as u32], rerun::datatypes::ChannelDatatype::U16);
+    /// A label image (0 = none): regions or classes, one colour per label. Eight bits per
+    /// pixel when every label fits, sixteen otherwise.
+    pub fn log_labels(&mut self, path: &str, labels: &ct_types::Image<u32>) -> Result<(), RecorderError> {
+        self.logged.image(path, ImageKind::Flat);
+        let size = [labels.width() as u32, labels.height() as u32];
+        let (bytes, datatype) = if labels.as_slice().iter().all(|&l| l <= u32::from(u8::MAX)) {
+            (labels.as_slice().iter().map(|&l| l as u8).collect::<Vec<u8>>(), rerun::datatypes::ChannelDatatype::U8)
+        } else {
+            // Rerun's class ids are 16-bit; labels beyond are folded (they only colour the view).
+            (labels.as_slice().iter().flat_map(|&l| (if l == 0 { 0 } else { (((l - 1) % 65535) + 1) as u16 }).to_le_bytes()).collect(), rerun::datatypes::ChannelDatatype::U16)
+        };
+        let format = rerun::datatypes::ImageFormat::segmentation(size, datatype);
         self.rec.log(path, &rerun::SegmentationImage::new(bytes, format)).map_err(rr_err)
     }
 
@@ -265,17 +313,23 @@ impl Recorder {
     }
 
     /// A scalar time series sample at the current time.
-    pub fn log_scalar(&self, path: &str, value: f64) -> Result<(), RecorderError> {
+    pub fn log_scalar(&mut self, path: &str, value: f64) -> Result<(), RecorderError> {
+        self.logged.score();
         self.rec.log(path, &rerun::Scalars::single(value)).map_err(rr_err)
     }
 
     /// A line of text at the current time.
-    pub fn log_text(&self, path: &str, text: &str) -> Result<(), RecorderError> {
+    pub fn log_text(&mut self, path: &str, text: &str) -> Result<(), RecorderError> {
+        self.logged.text();
         self.rec.log(path, &rerun::TextLog::new(text)).map_err(rr_err)
     }
 
-    /// Flushes and closes the recording; returns the in-memory storage, if any.
+    /// Sends the viewer layout made from what was logged ([`layout`]), flushes and closes
+    /// the recording; returns the in-memory storage, if any.
     pub fn finish(self) -> Result<Option<rerun::sink::MemorySinkStorage>, RecorderError> {
+        if !self.logged.is_empty() {
+            self.logged.blueprint().send(&self.rec, rerun::blueprint::BlueprintActivation { make_active: true, make_default: true }).map_err(rr_err)?;
+        }
         if self.memory.is_some() {
             self.rec.flush_blocking().map_err(rr_err)?;
         } else {
@@ -284,6 +338,27 @@ impl Recorder {
         }
         Ok(self.memory)
     }
+}
+
+/// Metres as whole millimetres; no data (0, negative, not a number) stays 0 and depths past
+/// 65.535 m are clamped.
+fn depth_mm(v: f32) -> u16 {
+    if v.is_finite() && v > 0.0 { (v * 1000.0).round().clamp(1.0, f32::from(u16::MAX)) as u16 } else { 0 }
+}
+
+/// The 0.1st and 99.9th percentiles of the valid (non-zero) depths, millimetres, widened to
+/// at least 1 cm; `None` when the image holds no depth. Parts that cover a hundredth of the
+/// image stay inside the range; a measured image's few wild pixels fall outside it.
+fn depth_range(mm: &[u16]) -> Option<(f64, f64)> {
+    let mut valid: Vec<u16> = mm.iter().copied().filter(|&v| v > 0).collect();
+    if valid.is_empty() {
+        return None;
+    }
+    let n = valid.len();
+    let lo = *valid.select_nth_unstable(n / 1000).1;
+    let hi = *valid.select_nth_unstable((n - 1) - n / 1000).1;
+    let (lo, hi) = (f64::from(lo), f64::from(hi).max(f64::from(lo) + 10.0));
+    Some((lo, hi))
 }
 
 /// Writes in-memory recordings to `path` as one `.rrd` file, in the order given.
@@ -301,3 +376,32 @@ pub fn rrd_bytes(recordings: &[rerun::sink::MemorySinkStorage]) -> Result<Vec<u8
 
 /// Re-export of the storage type, so callers need not depend on `rerun`.
 pub use rerun::sink::MemorySinkStorage;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn depth_is_whole_millimetres_and_no_data_stays_none() {
+        assert_eq!(depth_mm(1.2344), 1234);
+        assert_eq!(depth_mm(1.2346), 1235);
+        assert_eq!(depth_mm(0.0), 0);
+        assert_eq!(depth_mm(-1.0), 0);
+        assert_eq!(depth_mm(f32::NAN), 0);
+        assert_eq!(depth_mm(1e-4), 1, "a depth is never read as no data");
+        assert_eq!(depth_mm(100.0), u16::MAX);
+    }
+
+    #[test]
+    fn the_depth_range_spans_small_parts_on_a_plane_but_not_a_few_wild_pixels() {
+        // A table at 1 m, a part 3 cm closer over 1 % of the image, two wild pixels.
+        let mut mm = vec![1000u16; 10_000];
+        mm[..100].fill(970);
+        mm[5000] = 60;
+        mm[5001] = 9000;
+        mm[6000] = 0;
+        assert_eq!(depth_range(&mm), Some((970.0, 1000.0)));
+        assert_eq!(depth_range(&[0, 0]), None);
+        assert_eq!(depth_range(&[1000; 4]), Some((1000.0, 1010.0)), "at least a centimetre");
+    }
+}

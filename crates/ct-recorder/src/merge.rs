@@ -11,8 +11,9 @@ use re_log_types::{LogMsg, StoreId, StoreKind};
 use crate::RecorderError;
 
 /// Reads every file of `inputs` and encodes their recordings as one `.rrd` stream, sorted by
-/// `order(recording_id)` (recordings with equal keys, and stores that are not recordings,
-/// keep the order they were first seen in). Returns the bytes, for the caller to write.
+/// `order(recording_id)` (recordings with equal keys keep the order they were first seen
+/// in), followed by the first viewer layout (blueprint) seen: every episode of a batch sends
+/// the same one. Returns the bytes, for the caller to write.
 pub fn merge_rrd(inputs: &[&Path], order: impl Fn(&str) -> usize) -> Result<Vec<u8>, RecorderError> {
     // Stores by first appearance, each with its messages in file order.
     let mut stores: Vec<(StoreId, Vec<LogMsg>)> = Vec::new();
@@ -26,6 +27,9 @@ pub fn merge_rrd(inputs: &[&Path], order: impl Fn(&str) -> usize) -> Result<Vec<
             let msg = msg.map_err(|e| bad(format!("corrupt message: {e}")))?;
             let store = msg.store_id().clone();
             let key = format!("{store:?}");
+            if store.kind() != StoreKind::Recording && !index.contains_key(&key) && stores.iter().any(|(s, _)| s.kind() != StoreKind::Recording) {
+                continue;
+            }
             let slot = *index.entry(key).or_insert_with(|| {
                 stores.push((store.clone(), Vec::new()));
                 stores.len() - 1

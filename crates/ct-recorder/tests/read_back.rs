@@ -50,6 +50,9 @@ fn recordings_read_back_with_their_entities() {
         let snap = snapshot();
         for k in 0..3 {
             rec.set_time(k as f64 * 0.1);
+            let mut snap = snap.clone();
+            // The link moves; the table and the part rest.
+            snap.bodies[1].world_from_body = Iso3::translation(0.0, 0.01 * k as f64, 0.6);
             rec.log_scene(&snap).expect("scene");
             rec.log_scalar("scores/success", k as f64).expect("scalar");
         }
@@ -67,10 +70,13 @@ fn recordings_read_back_with_their_entities() {
         assert!(contents.has_entity(expected), "{expected} missing from {:?}", contents.recordings.iter().map(|r| r.entities.keys().collect::<Vec<_>>()).collect::<Vec<_>>());
     }
     assert_eq!(contents.recordings.len(), 2, "one recording per episode");
+    assert_eq!(contents.blueprints, 2, "each episode sends its viewer layout");
     for r in &contents.recordings {
         // Poses were logged at three times, 0.0 to 0.2 s of simulated time.
         assert_eq!(r.sim_time_s, Some((0.0, 0.2)), "{}", r.recording_id);
-        assert!(r.entities["world/bodies/table"].rows >= 3, "{:?}", r.entities["world/bodies/table"]);
+        // A body that does not move is logged once; one that moves at every sample.
+        assert_eq!(r.entities["world/bodies/table"].rows, 1, "{:?}", r.entities["world/bodies/table"]);
+        assert_eq!(r.entities["world/bodies/kr16/link_1"].rows, 3, "{:?}", r.entities["world/bodies/kr16/link_1"]);
         assert!(r.entities["scores/success"].components.iter().any(|c| c.contains("calar")), "{:?}", r.entities["scores/success"]);
         // Named, so that the viewer lists the episode by its id rather than `<unknown>`.
         assert!(r.entities.get("__properties").is_some_and(|e| e.components.iter().any(|c| c == "RecordingInfo:name")), "{:?}", r.entities.keys().collect::<Vec<_>>());
@@ -88,7 +94,7 @@ fn merged_files_hold_every_recording_in_the_given_order() {
         let storages: Vec<_> = episodes
             .iter()
             .map(|k| {
-                let rec = Recorder::in_memory("celltwin-test", &format!("w-seed1-episode{k:03}")).expect("recorder");
+                let mut rec = Recorder::in_memory("celltwin-test", &format!("w-seed1-episode{k:03}")).expect("recorder");
                 rec.set_time(0.1 * *k as f64);
                 rec.log_scalar("scores/episode", *k as f64).expect("scalar");
                 rec.finish().expect("flush").expect("in memory")
@@ -104,6 +110,7 @@ fn merged_files_hold_every_recording_in_the_given_order() {
     let merged = dir.join("merged.rrd");
     std::fs::write(&merged, ct_recorder::merge_rrd(&[a.as_path(), b.as_path()], episode).expect("merges")).expect("written");
     let contents = read_rrd(&merged).expect("reads back");
+    assert_eq!(contents.blueprints, 1, "the shards' four layouts are one in the merged file");
     let ids: Vec<&str> = contents.recordings.iter().map(|r| r.recording_id.as_str()).collect();
     assert_eq!(ids, ["w-seed1-episode000", "w-seed1-episode001", "w-seed1-episode002", "w-seed1-episode003"]);
     for (k, r) in contents.recordings.iter().enumerate() {
@@ -153,4 +160,39 @@ fn recordings_the_fuzzer_found_are_errors_not_aborts_or_panics() {
         let e = ct_recorder::read_rrd(&dir.join(file)).expect_err(file).to_string();
         assert!(e.contains(says) && e.contains(file), "{file}: {e}");
     }
+}
+
+#[test]
+fn depth_is_recorded_in_millimetres_and_a_long_tool_path_in_pieces() {
+    use ct_episode::Observer;
+    let dir = std::env::temp_dir().join(format!("ct-recorder-depth-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let rec = Recorder::in_memory("celltwin-test", "episode0").expect("recorder");
+    let mut obs = ct_recorder::EpisodeRecorder::new(rec);
+    let mut depth = ct_types::Image::<f32>::filled(32, 24, 1.25);
+    *depth.get_mut(3, 4) = 0.0;
+    obs.camera("tof/camera", &CameraIntrinsics::ideal(32, 24, 30.0), &Iso3::identity());
+    obs.image("tof/camera", "distance", ct_episode::ImageLayer::Depth(&depth));
+    // 1000 samples 2 mm apart, then 100 that do not move.
+    let steps = 1000;
+    for k in 0..steps + 100 {
+        obs.time(k as f64 * 0.01);
+        obs.tool(&Iso3::translation(0.002 * k.min(steps - 1) as f64, 0.0, 1.0));
+    }
+    let (storage, errors) = obs.finish().expect("finish");
+    assert_eq!(errors, 0);
+    let path = dir.join("depth.rrd");
+    write_rrd(&path, &[storage.expect("in memory")]).expect("written");
+    let contents = read_rrd(&path).expect("reads back");
+    let r = &contents.recordings[0];
+    let d = &r.entities["world/sensors/tof/camera/distance"];
+    assert!(d.components.iter().any(|c| c == "EncodedDepthImage:meter"), "{d:?}");
+    let pieces: Vec<(&String, usize)> = r.entities.iter().filter(|(p, _)| p.starts_with("world/executed/tool_path/")).map(|(p, e)| (p, e.rows)).collect();
+    // The first piece holds PIECE_POINTS points; each after it starts at the last point of
+    // the one before and gains PIECE_POINTS - 1.
+    let n = ct_recorder::PIECE_POINTS;
+    assert_eq!(pieces.len(), 1 + (steps - n).div_ceil(n - 1), "{pieces:?}");
+    let rows: usize = pieces.iter().map(|(_, n)| n).sum();
+    assert_eq!(rows, steps, "one row per point gained; a tool at rest adds none");
+    let _ = std::fs::remove_dir_all(&dir);
 }

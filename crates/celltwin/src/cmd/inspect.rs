@@ -29,7 +29,12 @@ pub fn run(args: &InspectArgs) -> Result<()> {
 }
 
 fn write_listing(out: &mut impl Write, args: &InspectArgs, contents: &ct_recorder::RrdContents) -> std::io::Result<()> {
-    writeln!(out, "{}: {} recording(s)", args.rrd.display(), contents.recordings.len())?;
+    let layout = match contents.blueprints {
+        0 => String::new(),
+        1 => ", with a viewer layout".to_string(),
+        n => format!(", with {n} viewer layouts"),
+    };
+    writeln!(out, "{}: {} recording(s){layout}", args.rrd.display(), contents.recordings.len())?;
     for r in &contents.recordings {
         let rows: usize = r.entities.values().map(|e| e.rows).sum();
         let span = r.sim_time_s.map(|(a, b)| format!("sim_time {a:.2}–{b:.2} s")).unwrap_or_else(|| "no sim_time".into());

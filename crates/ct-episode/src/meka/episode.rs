@@ -321,7 +321,8 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
                 let camera = format!("{}/camera", cell.sensor.name);
                 observer.time(t);
                 observer.camera(&camera, &cell.calibration.intrinsics, &f.ground_truth.world_from_camera);
-                observer.image(&camera, "distance", ImageLayer::Depth(&frame.distance));
+                // The SR4000 measures range along each ray; the viewer draws depth along +z.
+                observer.image(&camera, "depth", ImageLayer::Depth(&cell.calibration.intrinsics.depth_from_range(&frame.distance)));
                 observer.image(&camera, "amplitude", ImageLayer::Scalar(&frame.amplitude));
             }
             show_scene(observer, cell, &scene, t);

@@ -138,7 +138,7 @@ def vision_seeds(work):
         assert a in world, a
         world = world.replace(a, b)
     (work / "kr16_half.toml").write_text(world)
-    run("vision", "export", kr16, work / "kr16_half.toml", "--test-views", "1")
+    run("vision", "export", work / "kr16_half.toml", "--out", kr16, "--test-views", "1")
     rig, light = (kr16 / "rig.json").read_bytes(), (kr16 / "light.json").read_bytes()
     left = first(kr16 / "train", "*_left.png")
     right = left.with_name(left.name.replace("_left.png", "_right.png"))

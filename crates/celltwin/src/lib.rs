@@ -23,9 +23,42 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+/// The version line: the crate version and the commit it was built from.
+const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (commit ", env!("CELLTWIN_GIT_COMMIT"), ")");
+
+/// What `celltwin help` and `celltwin --help` add below the commands: the cells, and what
+/// each command does for each.
+const OVERVIEW: &str = "\
+The cells (a world's sensor says which cell it is):
+  kr16_stereo     a KUKA KR16 picks the named part among look-alikes, recognised from a
+                  Bumblebee2 stereo pair (contour, form, depth; Fuzzy ARTMAP)
+  bin_picking     a KR16 with a suction cup empties a heap in a bin, seen by depth from
+                  defocus (two focus settings, a stripe projector)
+  meka_conveyor   a Meka 7-DOF arm tracks a cylinder on a conveyor, seen by an SR4000
+                  time-of-flight camera, and never enters the belt's box (MPC)
+
+What each command does for each cell (WORLD defaults to worlds/kr16_stereo.toml; every
+command that writes files takes --out DIR, default out/ where it has one):
+  run [WORLD]           closed-loop episodes of any cell, scored (episodes.jsonl,
+                        summary.json) and recorded for Rerun (<world>.rrd)
+  compare BASE CAND     any cell: a candidate batch against its baseline, same seeds
+  experiment NAME       kr16-recognition, bin-picking, meka-recognition: a paper's experiment
+  render [WORLD]        any cell: what its sensors see, with ground truth, as PNG and JSON
+  world [WORLD]         any cell: build the world, let it settle, print what it holds
+  pipeline show CELL    any cell: every tunable of its stack, as the TOML a pipeline file sets
+  vision ...            perception on image files: describe/train/classify/light/export (KR16),
+                        dfd/export-dfd (bin picking), tof/export-tof/train-tof (Meka)
+  export bop [WORLD]    any cell: a BOP dataset of its sensor for learning-based peers
+  merge DIR             any cell: join the shards of a batch run with --shard I/N
+  inspect RRD           any cell's recording: what it holds
+  bench [WHAT]          timings beside shared/peers/ (episode --cell kr16|bin|meka)
+
+`-h` gives a command's options in brief, `--help` in full. Bad input exits 2 with a message
+naming what and where; `compare` exits 1 when the candidate regressed.";
+
 /// A physics-simulated digital twin of three robotic grasping cells.
 #[derive(Debug, Parser)]
-#[command(name = "celltwin", version, about, long_about = None)]
+#[command(name = "celltwin", version = VERSION, about, long_about = None, after_long_help = OVERVIEW)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -42,7 +42,7 @@ fn absurd_thread_counts_are_refused_before_any_work() {
     let out = out.to_string_lossy().into_owned();
     check(&["run", "--threads", "100000", "--no-record", "--out", out.as_str()], &[], "--threads 100000: at most 256");
     check(&["run", "--threads", "0", "--no-record", "--out", out.as_str()], &[], "--threads must be at least 1");
-    check(&["vision", "export", out.as_str(), "--threads", "0"], &[], "--threads must be at least 1");
+    check(&["vision", "export", "--out", out.as_str(), "--threads", "0"], &[], "--threads must be at least 1");
 }
 
 #[test]
@@ -81,4 +81,35 @@ fn render_at_a_later_time_shows_what_the_conveyor_brought_in() {
     assert_eq!(parts_in_view(&first.join("sr4000_camera.json")), 0);
     assert!(parts_in_view(&later.join("sr4000_camera.json")) >= 1, "no object in view at 20 s");
     let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
+fn experiment_scales_are_percent_and_a_fraction_or_100_is_refused_before_any_work() {
+    let out = std::env::temp_dir().join(format!("celltwin-cli-scales-{}", std::process::id()));
+    let out = out.to_string_lossy().into_owned();
+    for bad in ["100", "10,0.3", "-5"] {
+        check(&["experiment", "kr16-recognition", "--quick", "--out", out.as_str(), &format!("--scales={bad}")], &[], "each is the percent the camera moves closer, 1 to 89");
+    }
+    assert!(!std::path::Path::new(&out).exists(), "nothing written");
+}
+
+#[test]
+fn the_version_names_the_commit_and_help_gives_every_cell_and_command() {
+    let out = Command::new(env!("CARGO_BIN_EXE_celltwin")).arg("--version").output().expect("runs");
+    let version = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success());
+    assert!(version.starts_with(&format!("celltwin {} (commit ", env!("CARGO_PKG_VERSION"))), "{version}");
+    let out = Command::new(env!("CARGO_BIN_EXE_celltwin")).arg("help").output().expect("runs");
+    let help = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "{help}");
+    for cell in ["kr16_stereo", "bin_picking", "meka_conveyor"] {
+        assert!(help.contains(cell), "{cell} missing from {help}");
+    }
+    // Every subcommand clap knows is in the overview.
+    let listed: Vec<&str> = help.lines().skip_while(|l| !l.starts_with("Commands:")).skip(1).take_while(|l| l.starts_with("  ")).filter_map(|l| l.split_whitespace().next()).filter(|c| *c != "help").collect();
+    assert!(listed.len() >= 11, "{listed:?}");
+    let overview = help.split("What each command does").nth(1).expect("overview");
+    for c in listed {
+        assert!(overview.lines().any(|l| l.trim_start().starts_with(c)), "{c} is not in the overview: {overview}");
+    }
 }

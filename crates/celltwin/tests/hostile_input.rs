@@ -113,7 +113,7 @@ fn bad_options_are_refused_before_preparing() {
     refused(&["run", "worlds/bin_picking.toml", "--target", "cube", "--no-record", "--out", o], "--target applies to the KR16 cell only");
     refused(&["run", "--heap-parts", "3", "--no-record", "--out", o], "--heap-parts applies to the bin-picking cell only");
     refused(&["run", "worlds/meka_conveyor.toml", "--controller", "pid", "--no-record", "--out", o], "--controller");
-    refused(&["vision", "export", o, "--test-views", "100000"], "100000 test views asked for, but the experiment's base set holds");
+    refused(&["vision", "export", "--out", o, "--test-views", "100000"], "100000 test views asked for, but the experiment's base set holds");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -126,7 +126,7 @@ pub struct Kr16RecognitionArgs {
     /// Table slopes, degrees, comma-separated (default 5,10,15,20,25).
     #[arg(long, value_delimiter = ',')]
     pub slopes: Option<Vec<f64>>,
-    /// Camera approaches, percent closer, comma-separated (default 10,20,30,40).
+    /// Camera approaches, percent closer (1 to 89), comma-separated (default 10,20,30,40).
     #[arg(long, value_delimiter = ',')]
     pub scales: Option<Vec<f64>>,
     /// Lightings per slope and scale row (default 3; 1 with --quick).
@@ -317,7 +317,7 @@ fn kr16_recognition(args: &Kr16RecognitionArgs) -> Result<()> {
     let (spec, origin) = crate::input::load_world(args.world.as_deref())?;
     let seed = args.seed.unwrap_or(spec.seed);
     let threads = crate::input::threads(args.threads)?;
-    let config = config_of(args, seed);
+    let config = config_of(args, seed)?;
     let out = crate::input::output_dir(&args.out)?;
     eprintln!(
         "celltwin: {origin}: light calibration and training (3 views per workpiece), then the test views on {threads} threads"
@@ -363,8 +363,12 @@ fn kr16_recognition(args: &Kr16RecognitionArgs) -> Result<()> {
     Ok(())
 }
 
-/// The experiment's configuration from the arguments.
-fn config_of(args: &Kr16RecognitionArgs, seed: u64) -> ExperimentConfig {
+/// The experiment's configuration from the arguments; `--scales` are percentages (1 to 89:
+/// `0.3` would be 0.3 %, not 30 %, and 100 would put the camera on the table).
+fn config_of(args: &Kr16RecognitionArgs, seed: u64) -> Result<ExperimentConfig> {
+    if let Some(bad) = args.scales.iter().flatten().find(|p| !(1.0..90.0).contains(*p)) {
+        anyhow::bail!("--scales {bad}: each is the percent the camera moves closer, 1 to 89 (e.g. 10,20,30,40), not a fraction");
+    }
     let mut c = if args.quick {
         ExperimentConfig::quick(seed)
     } else {
@@ -409,7 +413,7 @@ fn config_of(args: &Kr16RecognitionArgs, seed: u64) -> ExperimentConfig {
     if let Some(g) = args.sphere_grey {
         c.sphere_grey = Some(g);
     }
-    c
+    Ok(c)
 }
 
 /// Writes the report's JSON and CSV files into `out`; returns what was written.

@@ -18,7 +18,7 @@ pub struct RenderArgs {
     /// World file (default: the embedded worlds/kr16_stereo.toml).
     pub world: Option<PathBuf>,
     /// Output directory.
-    #[arg(long)]
+    #[arg(long, default_value = "out")]
     pub out: PathBuf,
     /// Render only this sensor (default: every sensor of the world).
     #[arg(long)]

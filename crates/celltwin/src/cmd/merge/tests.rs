@@ -161,7 +161,7 @@ fn merged_shards_are_the_unsharded_batch_and_mismatches_are_refused() {
     for i in 0..3 {
         edit_manifest(&other_build.join(format!("shard-{i:04}-of-0003")), |v| v["batch"]["build"]["binary_blake3"] = "0123456789abcdef".into());
     }
-    refused(&[&s(&other_build)], "the shards were run by celltwin 0.0.0 (commit");
+    refused(&[&s(&other_build)], &format!("the shards were run by celltwin {} (commit", env!("CARGO_PKG_VERSION")));
 
     let tampered = case("tampered", &[0, 1, 2]);
     let rows = tampered.join("shard-0000-of-0003/episodes.jsonl");

@@ -158,10 +158,11 @@ pub struct LightArgs {
 /// Arguments of `celltwin vision export`.
 #[derive(Debug, Args)]
 pub struct ExportArgs {
-    /// Output folder (train/, test/, rig.json, light.json, calibration_sphere_left.png).
-    pub dir: PathBuf,
     /// World file (default: the embedded worlds/kr16_stereo.toml).
     pub world: Option<PathBuf>,
+    /// Output folder (train/, test/, rig.json, light.json, calibration_sphere_left.png).
+    #[arg(long)]
+    pub out: PathBuf,
     /// Seed (default: the world's own seed).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -276,7 +277,7 @@ pub(super) fn export(args: &ExportArgs) -> Result<()> {
     let (spec, origin) = crate::input::load_world(args.world.as_deref())?;
     let seed = args.seed.unwrap_or(spec.seed);
     let threads = crate::input::threads(args.threads)?;
-    let dir = crate::input::output_dir(&args.dir)?;
+    let dir = crate::input::output_dir(&args.out)?;
     eprintln!(
         "celltwin: {origin}: rendering the experiment's training views and {} test views",
         args.test_views

@@ -21,7 +21,7 @@ mod shard;
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{FromArgMatches as _, Parser, Subcommand};
 
 /// The version line: the crate version and the commit it was built from.
 const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (commit ", env!("CELLTWIN_GIT_COMMIT"), ")");
@@ -94,7 +94,10 @@ enum Command {
 /// with status 2), runs the command, and reports an error once as `celltwin: ...` with
 /// status 2.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match command().try_get_matches().and_then(|mut m| Cli::from_arg_matches_mut(&mut m)) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
     match dispatch(cli.command) {
         Ok(status) => status,
         Err(err) => {
@@ -112,8 +115,28 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
-    let cli = Cli::try_parse_from(args)?;
+    let cli = command().try_get_matches_from(args).and_then(|mut m| Cli::from_arg_matches_mut(&mut m))?;
     dispatch(cli.command)
+}
+
+/// The command line, each (sub)command's usage line fixed to the one its `--help` shows:
+/// clap's error messages otherwise print a usage made of the arguments given (`Usage:
+/// celltwin run <WORLD>` for a world given, where `--help` says `[WORLD]`).
+fn command() -> clap::Command {
+    fn fix(mut cmd: clap::Command) -> clap::Command {
+        let names: Vec<String> = cmd.get_subcommands().map(|c| c.get_name().to_string()).collect();
+        for name in names {
+            cmd = cmd.mut_subcommand(&name, |sub| {
+                let usage = sub.clone().render_usage().to_string();
+                let usage = usage.trim_start_matches("Usage:").trim().to_string();
+                fix(sub.override_usage(usage))
+            });
+        }
+        cmd
+    }
+    let mut cmd = <Cli as clap::CommandFactory>::command();
+    cmd.build();
+    fix(cmd)
 }
 
 fn dispatch(command: Command) -> anyhow::Result<ExitCode> {

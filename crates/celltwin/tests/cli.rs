@@ -108,6 +108,10 @@ fn the_version_names_the_commit_and_help_gives_every_cell_and_command() {
     // Every subcommand clap knows is in the overview.
     let listed: Vec<&str> = help.lines().skip_while(|l| !l.starts_with("Commands:")).skip(1).take_while(|l| l.starts_with("  ")).filter_map(|l| l.split_whitespace().next()).filter(|c| *c != "help").collect();
     assert!(listed.len() >= 11, "{listed:?}");
+    // A usage error prints the usage `--help` shows, not one made of what was given.
+    let (code, stderr) = celltwin(&["run", "worlds/kr16_stereo.toml", "--bogus"], &[]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("Usage: celltwin run [OPTIONS] [WORLD]"), "{stderr}");
     let overview = help.split("What each command does").nth(1).expect("overview");
     for c in listed {
         assert!(overview.lines().any(|l| l.trim_start().starts_with(c)), "{c} is not in the overview: {overview}");

@@ -181,16 +181,6 @@ impl CameraIntrinsics {
         Vec3::new(x, y, 1.0).normalize()
     }
 
-    /// A range image (distance along each pixel's ray, as a time-of-flight camera measures
-    /// it; 0 = none) as depth along `+z`: `z = d·r̂_z` with `r̂` the unit ray through the
-    /// pixel's centre.
-    pub fn depth_from_range(&self, range: &crate::Image<f32>) -> crate::Image<f32> {
-        crate::Image::from_fn(range.width(), range.height(), |x, y| {
-            let d = *range.get(x, y);
-            if d > 0.0 { (f64::from(d) * self.ray(x as f64, y as f64).z) as f32 } else { 0.0 }
-        })
-    }
-
     /// The point at depth `z` (along `+z`, metres) seen at pixel coordinates `(u, v)`.
     pub fn unproject(&self, u: f64, v: f64, z: f64) -> Point3 {
         let (x, y) = self.distortion.remove((u - self.cx) / self.fx, (v - self.cy) / self.fy);
@@ -265,22 +255,6 @@ impl StereoCalibration {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_range_image_of_a_wall_becomes_the_walls_constant_depth() {
-        let k = CameraIntrinsics::ideal(40, 30, 25.0);
-        // A wall at z = 2 m: each pixel's range is 2 / r̂_z; one pixel has no return.
-        let mut range = crate::Image::from_fn(40, 30, |x, y| (2.0 / k.ray(x as f64, y as f64).z) as f32);
-        range.set(5, 5, 0.0);
-        let z = k.depth_from_range(&range);
-        assert!(*range.get(0, 0) > 2.5, "the corner's ray is long");
-        for y in 0..30 {
-            for x in 0..40 {
-                let expected = if (x, y) == (5, 5) { 0.0 } else { 2.0 };
-                assert!((z.get(x, y) - expected).abs() < 1e-5, "({x}, {y}): {}", z.get(x, y));
-            }
-        }
-    }
 
     fn bumblebee() -> CameraIntrinsics {
         CameraIntrinsics::from_lens(640, 480, 3.8e-3, 7.4e-6)

@@ -186,6 +186,19 @@ impl Rays {
     pub fn at(&self, i: usize) -> [f32; 3] {
         self.rays[i]
     }
+
+    /// A frame's radial distance image as depth along `+z` (`z = d·r̂_z`; `0` stays none),
+    /// e.g. for a viewer that draws depth images. `distance` has the rays' size.
+    pub fn depth_along_z(&self, distance: &Image<f32>) -> Image<f32> {
+        debug_assert!(distance.width() == self.width && distance.height() == self.height);
+        let z = distance
+            .as_slice()
+            .iter()
+            .zip(&self.rays)
+            .map(|(&d, r)| if d > 0.0 { d * r[2] } else { 0.0 })
+            .collect();
+        Image::from_vec(self.width, self.height, z).expect("the rays' size")
+    }
 }
 
 #[cfg(test)]
@@ -204,6 +217,30 @@ mod tests {
             distance: Image::filled(w, h, 1.0),
             amplitude: Image::filled(w, h, 0.5),
             confidence: Image::filled(w, h, 0.9),
+        }
+    }
+
+    #[test]
+    fn a_range_image_of_a_wall_becomes_the_walls_constant_depth() {
+        let c = TofCalibration {
+            intrinsics: CameraIntrinsics::ideal(40, 30, 25.0),
+            ambiguity_range_m: 4.997,
+        };
+        let k = c.intrinsics;
+        // A wall at z = 2 m: each pixel's range is 2 / r̂_z; one pixel has no return.
+        let mut range = Image::from_fn(40, 30, |x, y| (2.0 / k.ray(x as f64, y as f64).z) as f32);
+        range.set(5, 5, 0.0);
+        let z = Rays::new(&c).depth_along_z(&range);
+        assert!(*range.get(0, 0) > 2.5, "the corner's ray is long");
+        for y in 0..30 {
+            for x in 0..40 {
+                let expected = if (x, y) == (5, 5) { 0.0 } else { 2.0 };
+                assert!(
+                    (z.get(x, y) - expected).abs() < 1e-5,
+                    "({x}, {y}): {}",
+                    z.get(x, y)
+                );
+            }
         }
     }
 

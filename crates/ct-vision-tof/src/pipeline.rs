@@ -311,6 +311,11 @@ impl TofPipeline {
         &self.cfg
     }
 
+    /// The calibration's rays, one per pixel.
+    pub fn rays(&self) -> &Rays {
+        &self.rays
+    }
+
     /// The features the fusion stage computes: the classifier's, else the settings'.
     pub fn feature_config(&self) -> FeatureConfig {
         self.classifier

@@ -322,7 +322,7 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
                 observer.time(t);
                 observer.camera(&camera, &cell.calibration.intrinsics, &f.ground_truth.world_from_camera);
                 // The SR4000 measures range along each ray; the viewer draws depth along +z.
-                observer.image(&camera, "depth", ImageLayer::Depth(&cell.calibration.intrinsics.depth_from_range(&frame.distance)));
+                observer.image(&camera, "depth", ImageLayer::Depth(&cell.pipeline.rays().depth_along_z(&frame.distance)));
                 observer.image(&camera, "amplitude", ImageLayer::Scalar(&frame.amplitude));
             }
             show_scene(observer, cell, &scene, t);

@@ -94,7 +94,7 @@ enum Command {
 /// with status 2), runs the command, and reports an error once as `celltwin: ...` with
 /// status 2.
 pub fn main() -> ExitCode {
-    let cli = match command().try_get_matches().and_then(|mut m| Cli::from_arg_matches_mut(&mut m)) {
+    let cli = match parse(std::env::args_os()) {
         Ok(cli) => cli,
         Err(e) => e.exit(),
     };
@@ -115,8 +115,16 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
-    let cli = command().try_get_matches_from(args).and_then(|mut m| Cli::from_arg_matches_mut(&mut m))?;
-    dispatch(cli.command)
+    dispatch(parse(args)?.command)
+}
+
+/// The command line `args` parsed by [`command`].
+fn parse<I, T>(args: I) -> Result<Cli, clap::Error>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    command().try_get_matches_from(args).and_then(|mut m| Cli::from_arg_matches_mut(&mut m))
 }
 
 /// The command line, each (sub)command's usage line fixed to the one its `--help` shows:

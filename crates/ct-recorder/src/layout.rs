@@ -87,8 +87,7 @@ impl Logged {
         if !images.is_empty() {
             // Two columns up to four images, three beyond.
             let columns = if images.len() <= 4 { 2 } else { 3 };
-            let n = images.len();
-            right.push(if n == 1 { images.into_iter().next().expect("one") } else { Grid::new(images).with_grid_columns(columns.min(n as u32)).into() });
+            right.push(if images.len() == 1 { images.into_iter().next().expect("one") } else { Grid::new(images).with_grid_columns(columns).into() });
             shares.push(3.0);
         }
         if !lower.is_empty() {

@@ -18,6 +18,8 @@ pub fn merge_rrd(inputs: &[&Path], order: impl Fn(&str) -> usize) -> Result<Vec<
     // Stores by first appearance, each with its messages in file order.
     let mut stores: Vec<(StoreId, Vec<LogMsg>)> = Vec::new();
     let mut index: BTreeMap<String, usize> = BTreeMap::new();
+    // The one layout kept: the first blueprint store seen.
+    let mut layout: Option<String> = None;
     for path in inputs {
         let bad = |message: String| RecorderError::Read { path: path.display().to_string(), message };
         let file = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
@@ -27,7 +29,7 @@ pub fn merge_rrd(inputs: &[&Path], order: impl Fn(&str) -> usize) -> Result<Vec<
             let msg = msg.map_err(|e| bad(format!("corrupt message: {e}")))?;
             let store = msg.store_id().clone();
             let key = format!("{store:?}");
-            if store.kind() != StoreKind::Recording && !index.contains_key(&key) && stores.iter().any(|(s, _)| s.kind() != StoreKind::Recording) {
+            if store.kind() != StoreKind::Recording && *layout.get_or_insert_with(|| key.clone()) != key {
                 continue;
             }
             let slot = *index.entry(key).or_insert_with(|| {

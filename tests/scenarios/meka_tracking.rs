@@ -43,10 +43,11 @@ fn tracking_episodes_follow_the_cylinders_without_touching_the_belt() {
         }
     }
     assert!(tracked >= 1, "no episode tracked a cylinder: {records:?}");
-    // Detection over the frames that show a cylinder. The cell is meant to reach 95 % and
-    // does not: 90.1 % at evaluation seed 63003 (the Meka baseline's 12 x 20 s), 91–93 % at
-    // development seeds 101 and 102. This gate, 5 points below, catches a regression.
-    assert!(detected >= 0.85 * visible, "detection {detected}/{visible} of the frames showing a cylinder");
+    // Detection over the frames that show a cylinder (95 % aimed at): 96.7 % (95.3–97.9) at
+    // evaluation seeds 64201–64204 (24 x 30 s), 96.6 % at 63003 since the target is kept
+    // through the hand's occlusion (ct_vision_tof::track); 85.3 % and 89.0 % before. This
+    // gate, 5 points below the aim, catches a regression (2 episodes only).
+    assert!(detected >= 0.90 * visible, "detection {detected}/{visible} of the frames showing a cylinder");
 }
 
 /// Fig. 7a's reference (as in `ct-control`'s kinematic test, `tests/tracking.rs`): from 20 cm

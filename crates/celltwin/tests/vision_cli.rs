@@ -406,3 +406,24 @@ fn train_tof_refuses_a_folder_without_labelled_frames() {
     let err = refused(&["vision", "train-tof", s(&dir), "--out", s(&dir.join("mlp.json"))]);
     assert!(err.contains("no labelled frames"), "{err}");
 }
+
+#[test]
+fn exported_frames_carry_the_arms_body_and_train_tof_refuses_a_broken_sphere() {
+    let dir = tof_export();
+    // Every exported frame says where the robot put its own arm (spheres, camera frame).
+    let labels = json(&dir.join("frame_000_labels.json"));
+    let body = labels["body"].as_array().expect("a body array");
+    assert!(body.len() > 10, "{body:?}");
+    assert!(body.iter().all(|b| b["radius_m"].as_f64().is_some_and(|r| r > 0.0) && b["centre"].as_array().is_some_and(|c| c.len() == 3)), "{body:?}");
+    // A copy of one frame whose first sphere has a negative radius is refused, by file.
+    let broken = tmp("tof-train-broken-body");
+    for suffix in ["distance.png", "amplitude.png", "confidence.png", "instance.png"] {
+        std::fs::copy(dir.join(format!("frame_000_{suffix}")), broken.join(format!("frame_000_{suffix}"))).expect("copy");
+    }
+    std::fs::copy(dir.join("calib.json"), broken.join("calib.json")).expect("copy");
+    let mut labels = labels.clone();
+    labels["body"][0]["radius_m"] = serde_json::json!(-0.01);
+    std::fs::write(broken.join("frame_000_labels.json"), labels.to_string()).expect("write");
+    let err = refused(&["vision", "train-tof", s(&broken), "--out", s(&broken.join("mlp.json"))]);
+    assert!(err.contains("frame_000_labels.json") && err.contains("body sphere 0"), "{err}");
+}

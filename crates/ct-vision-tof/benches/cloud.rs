@@ -200,7 +200,7 @@ fn meka(c: &mut Criterion) {
         let (f, calib, sf) = render(&cell, seed);
         let p = TofPipeline::new(&calib, &cfg, None).expect("pipeline");
         samples.extend(
-            training_samples(&p, &f, &labels_of(&cell, &sf))
+            training_samples(&p, &f, &[], &labels_of(&cell, &sf))
                 .expect("samples")
                 .into_iter()
                 .map(|s| s.sample),

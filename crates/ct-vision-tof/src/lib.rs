@@ -39,6 +39,8 @@
 //!   above it), for the controller to keep out of (not in the paper).
 //! - [`self_filter`]: the robot's own body (spheres from its joint readings and the
 //!   camera-to-robot calibration) removed from the cloud before the rest (not in the paper).
+//! - [`track`]: the target kept through the hand's occlusion while the arm follows it, from
+//!   the previous frame's target (not in the paper).
 //! - [`marker`]: the bright calibration sphere held by the hand, for the ToF-to-robot
 //!   calibration.
 //!
@@ -95,6 +97,7 @@ pub mod pipeline;
 pub mod plane;
 pub mod segment;
 pub mod self_filter;
+pub mod track;
 pub mod training;
 
 pub use error::{Result, TofVisionError};

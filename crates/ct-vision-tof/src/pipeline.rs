@@ -14,6 +14,11 @@
 //!    [`TargetSource::Fusion`]: a circle of the known radius fitted to its points across the
 //!    belt normal, standing on the belt, up to its highest point.
 //!
+//! 6. With the previous frame's target ([`TofPipeline::perceive_tracking`]), before the fusion
+//!    stage: a rejected cylinder candidate where that target stood, rejected only for what the
+//!    hovering hand hides, continues it, source [`TargetSource::Tracked`] (see
+//!    [`crate::track`]).
+//!
 //! **Bad input.** A frame of the wrong size, non-finite values or a distance beyond the
 //! calibration's ambiguity range is an error. An empty or saturated frame (no pixel measured,
 //! all confidence 0) is not: it gives a scene with no points, no belt, no target and no
@@ -34,6 +39,7 @@ use crate::objects::{BeltObject, ObjectConfig, objects_on_belt};
 use crate::plane::PlaneConfig;
 use crate::segment::{Region, SegmentConfig, grey_image, grow_regions};
 use crate::self_filter::{BodySphere, outside_body};
+use crate::track::{TrackConfig, continue_track};
 
 /// Every setting of the pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -61,6 +67,9 @@ pub struct TofPipelineConfig {
     /// The objects on the belt, boxed for the controller (see [`crate::objects`]).
     #[serde(default)]
     pub objects: ObjectConfig,
+    /// The target kept through the hand's occlusion (see [`crate::track`]).
+    #[serde(default)]
+    pub track: TrackConfig,
 }
 
 impl TofPipelineConfig {
@@ -131,6 +140,11 @@ impl TofPipelineConfig {
             always_segment: false,
             self_filter_margin_m: 0.015,
             objects: ObjectConfig::default(),
+            track: TrackConfig {
+                gate_m: 0.03,
+                radius_tolerance_m: 0.008,
+                arm_near_m: 0.03,
+            },
         }
     }
 
@@ -159,6 +173,7 @@ impl TofPipelineConfig {
         self.cylinder.validate()?;
         self.segment.validate()?;
         self.objects.validate()?;
+        self.track.validate()?;
         self.features.validate()
     }
 }
@@ -187,6 +202,9 @@ pub enum TargetSource {
     Ransac,
     /// A region classified as the target by the feature-fusion MLP.
     Fusion,
+    /// A RANSAC candidate where the previous frame's target stood, rejected only for what the
+    /// hand hovering over it hides (see [`crate::track`]).
+    Tracked,
 }
 
 /// The located target, in the camera frame.
@@ -400,6 +418,17 @@ impl TofPipeline {
     /// The whole frame with the robot's own `body` (spheres in the camera frame, from its
     /// joint readings and the camera-to-robot calibration) removed from the cloud first.
     pub fn perceive_excluding(&self, frame: &TofFrame, body: &[BodySphere]) -> Result<TofScene> {
+        self.perceive_tracking(frame, body, None)
+    }
+
+    /// [`TofPipeline::perceive_excluding`] with the `previous` frame's target, which a
+    /// candidate the hand spoils may continue (step 6).
+    pub fn perceive_tracking(
+        &self,
+        frame: &TofFrame,
+        body: &[BodySphere],
+        previous: Option<&Target>,
+    ) -> Result<TofScene> {
         let depth = self.depth_stage_excluding(frame, body)?;
         let cfg = &self.cfg;
         let plane = depth.belt.as_ref().map(|b| b.plane);
@@ -419,6 +448,18 @@ impl TofPipeline {
             score: None,
             region: None,
         });
+        if target.is_none()
+            && let (Some(prev), Some(belt)) = (previous, &depth.belt)
+        {
+            target = continue_track(
+                prev,
+                &search.rejected,
+                belt,
+                body,
+                cfg.cylinder.radius_m,
+                &cfg.track,
+            );
+        }
         let objects = match &depth.belt {
             Some(b) => objects_on_belt(&depth.rest, b, &cfg.objects)?,
             None => Vec::new(),

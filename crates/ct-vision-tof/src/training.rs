@@ -3,8 +3,9 @@
 //! The exporter (the twin, or a person labelling a real camera's frames) supplies, beside each
 //! frame, an instance image (an id per pixel, `0` for none) and the label of each instance id.
 //! [`training_samples`] runs the depth stage and the region growing exactly as
-//! [`crate::TofPipeline::perceive`] does (on every frame, whether or not RANSAC finds the
-//! cylinder), gives each region the label of the instance most of its pixels belong to (if at
+//! [`crate::TofPipeline::perceive_excluding`] does (on every frame, whether or not RANSAC finds
+//! the cylinder; with the robot's own body removed as the cell removes it, when the frame comes
+//! with the body's spheres), gives each region the label of the instance most of its pixels belong to (if at
 //! least `min_purity` of them do and the instance is labelled), and returns its features.
 //! [`train_classifier`] is the one path from labelled frames to a trained
 //! [`TargetClassifier`]: the Meka cell's preparation calls it on frames in memory, `celltwin
@@ -19,6 +20,7 @@ use crate::error::{Result, TofVisionError};
 use crate::frame::TofFrame;
 use crate::mlp::{TrainConfig, TrainReport};
 use crate::pipeline::TofPipeline;
+use crate::self_filter::BodySphere;
 
 /// What a labelled instance is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -62,13 +64,16 @@ pub struct TrainingSample {
     pub purity: f64,
 }
 
-/// The labelled regions of `frame` (see the module docs).
+/// The labelled regions of `frame`, the robot's own `body` (camera frame, where the robot
+/// puts it: joint readings and the estimated camera pose; empty for none) removed first (see
+/// the module docs).
 pub fn training_samples(
     pipeline: &TofPipeline,
     frame: &TofFrame,
+    body: &[BodySphere],
     labels: &TrainingLabels,
 ) -> Result<Vec<TrainingSample>> {
-    let depth = pipeline.depth_stage(frame)?;
+    let depth = pipeline.depth_stage_excluding(frame, body)?;
     if !labels.instance.same_size(&frame.distance) {
         return Err(TofVisionError::Training(format!(
             "the instance image is {}x{} but the frame is {}x{}",
@@ -130,6 +135,9 @@ pub fn training_samples(
 pub struct LabelledFrame {
     /// The frame.
     pub frame: TofFrame,
+    /// The robot's own body when it was taken, as perception is told it per frame (see
+    /// [`crate::self_filter`]); empty when not known.
+    pub body: Vec<BodySphere>,
     /// Its labels.
     pub labels: TrainingLabels,
 }
@@ -146,7 +154,8 @@ pub struct ClassifierTraining {
 }
 
 /// Trains the target classifier on the labelled regions of `frames` ([`training_samples`],
-/// frame by frame in the order given), with the features `pipeline` computes. Errors name the
+/// frame by frame in the order given; a frame with the robot's body twice, with the body
+/// removed and whole), with the features `pipeline` computes. Errors name the
 /// frame by its index.
 pub fn train_classifier(
     pipeline: &TofPipeline,
@@ -155,14 +164,22 @@ pub fn train_classifier(
 ) -> Result<ClassifierTraining> {
     let mut samples = Vec::new();
     for (k, f) in frames.iter().enumerate() {
-        let s = training_samples(pipeline, &f.frame, &f.labels).map_err(|e| {
-            TofVisionError::Training(format!("frame {k}: {e}"))
-        })?;
-        samples.extend(s.into_iter().map(|s| s.sample));
+        // With the body known, the frame is learnt from twice: as the loop sees it (the body
+        // removed) and whole, so that the network also learns the arm's own regions as
+        // non-targets, for perception without the self-filter (the paper's, Fig. 3).
+        let bodies: &[&[BodySphere]] = if f.body.is_empty() {
+            &[&[]]
+        } else {
+            &[&f.body, &[]]
+        };
+        for body in bodies {
+            let s = training_samples(pipeline, &f.frame, body, &f.labels)
+                .map_err(|e| TofVisionError::Training(format!("frame {k}: {e}")))?;
+            samples.extend(s.into_iter().map(|s| s.sample));
+        }
     }
     let targets = samples.iter().filter(|s| s.target).count();
-    let (classifier, report) =
-        TargetClassifier::train(&samples, pipeline.feature_config(), cfg)?;
+    let (classifier, report) = TargetClassifier::train(&samples, pipeline.feature_config(), cfg)?;
     Ok(ClassifierTraining {
         classifier,
         report,

@@ -200,7 +200,7 @@ impl MekaCell {
         let mut renderer = Renderer::new();
         let quiet = Arc::new(quiet(world));
         let (fit, views) = calibrate(&quiet, &robot.name, &robot.model, &layout.sensor, &layout.calibration, &mut renderer, seed)?;
-        let (classifier, frames, counts, mse, epochs) = train(&quiet, &layout.sensor, &bare, &mut renderer, seed)?;
+        let (classifier, frames, counts, mse, epochs) = train(&quiet, &layout.sensor, &bare, &mut renderer, seed, &fit.a_from_b)?;
         // Scored only: the true camera pose in the base frame at the start posture.
         let w = SimWorld::build(quiet.clone(), seed)?;
         let world_from_camera = w.sensor_pose(&layout.sensor).ok_or_else(|| fail("the ToF camera's mount is missing"))?;
@@ -329,22 +329,35 @@ fn calibrate(world: &Arc<WorldSpec>, robot: &str, model: &RobotModel, sensor: &S
 }
 
 /// Labelled frames the cell's MLP is trained on.
-pub const TRAINING_FRAMES: usize = 48;
+pub const TRAINING_FRAMES: usize = 192;
 
 /// Least share of a region's pixels its majority instance must have for the region to be a
 /// training sample.
 pub const LABEL_MIN_PURITY: f64 = 0.8;
 
+/// The hand's tool point over a followed cylinder's base while tracking: its height and
+/// `stand-off` above, metres.
+const HOVER_M: f64 = 0.12 + 0.10;
+
 /// Labelled frames for the MLP, as an engineer would make them: one to three objects on the
 /// still belt of `world` (its spawner and parts left out) at random places, the hand at a
-/// random pose among them (often hiding the lower part of a cylinder); each frame with its
-/// ground truth (instances, poses) and its labels — cylinders are targets, the other objects
-/// and the robot's links are not. Frame `k` is the same whatever `frames` is.
-pub fn labelled_frames(world: &WorldSpec, sensor: &SensorConfig, renderer: &mut Renderer, seed: u64, frames: usize) -> Result<Vec<(ct_render::SensorFrame, LabelledFrame)>, EpisodeError> {
+/// random pose among them (often hiding the lower part of a cylinder) or, in every fourth
+/// frame, hovering over the cylinder as the tracker holds it (the hand's tool point a few
+/// centimetres about its stand-off above the cylinder's top, hiding its top); each frame with
+/// its ground truth (instances, poses) and its labels — cylinders are targets, the other
+/// objects and the robot's links are not. With `base_from_camera` (the ToF-to-robot estimate)
+/// each frame also carries the arm's own body where the robot puts it (joint readings through
+/// the estimate), removed before regions are grown as the cell removes it in the loop. Frame
+/// `k` is the same whatever `frames` is.
+pub fn labelled_frames(world: &WorldSpec, sensor: &SensorConfig, renderer: &mut Renderer, seed: u64, frames: usize, base_from_camera: Option<&Iso3>) -> Result<Vec<(ct_render::SensorFrame, LabelledFrame)>, EpisodeError> {
     let world = Arc::new(quiet(world));
     let robot = world.robots.first().ok_or_else(|| EpisodeError::Vision("no robot".into()))?.name.clone();
     let belt = world.conveyors.first().cloned().ok_or_else(|| EpisodeError::Vision("no conveyor".into()))?;
     let model = world.robots[0].model.clone();
+    let self_body = match base_from_camera {
+        Some(_) => Some(SelfBody::of_arm(&model, FIRST_ARM_JOINT).ok_or_else(|| EpisodeError::Vision(format!("the robot has no joint {FIRST_ARM_JOINT:?} (the arm's first)")))?),
+        None => None,
+    };
     let home = world.robots[0].initial_positions.clone();
     let world_from_base = world.robots[0].world_from_base;
     let mut rng = stream_rng(seed, "tof-training");
@@ -353,6 +366,7 @@ pub fn labelled_frames(world: &WorldSpec, sensor: &SensorConfig, renderer: &mut 
     for k in 0..frames {
         let mut w = SimWorld::build(world.clone(), seed ^ (k as u64 + 1))?;
         let n = rng.random_range(1..=3usize);
+        let mut first = None;
         for i in 0..n {
             let kind = if i == 0 && k % 2 == 0 { PartKind::Cylinder } else { kinds[rng.random_range(0..kinds.len())] };
             let along = rng.random_range(-0.35..0.35) + 0.22 * i as f64 - 0.22;
@@ -360,12 +374,24 @@ pub fn labelled_frames(world: &WorldSpec, sensor: &SensorConfig, renderer: &mut 
             let yaw = rng.random_range(0.0..std::f64::consts::TAU);
             let pose = belt.world_from_belt * Iso3::from_parts(na::Translation3::new(along, across, 0.0005), UnitQuat::from_axis_angle(&Vec3::z_axis(), yaw));
             w.add_part(kind, &pose, &format!("{}_{i}", kind.short_name()))?;
+            first.get_or_insert((along, across));
         }
-        let q = random_hand(&model, &world_from_base, &home, &belt, &mut rng, -3.1..3.1).unwrap_or_else(|| home.clone());
+        let hover = first.filter(|_| k % 4 == 0).and_then(|(along, across)| {
+            let p = belt.world_from_belt * Point3::new(along + rng.random_range(-0.03..0.03), across + rng.random_range(-0.03..0.03), HOVER_M + rng.random_range(-0.04..0.04));
+            hand_at(&model, &world_from_base, &home, &p, 0.0)
+        });
+        let q = match hover {
+            Some(q) => q,
+            None => random_hand(&model, &world_from_base, &home, &belt, &mut rng, -3.1..3.1).unwrap_or_else(|| home.clone()),
+        };
         w.set_robot_positions(&robot, &q)?;
         w.command_positions(&robot, &q)?;
         w.step_for(0.1);
         let (f, frame) = tof_frame(renderer, &w, sensor, seed, 7_000_000 + k as u64)?;
+        let body = match (&self_body, base_from_camera) {
+            (Some(sb), Some(bc)) => sb.in_camera(&model, &w.joint_state(&robot)?.0, bc),
+            _ => Vec::new(),
+        };
         let labels: Vec<InstanceLabel> = f
             .ground_truth
             .instances
@@ -377,7 +403,7 @@ pub fn labelled_frames(world: &WorldSpec, sensor: &SensorConfig, renderer: &mut 
             })
             .collect();
         let labels = TrainingLabels { instance: f.ground_truth.instance.clone(), labels, min_purity: LABEL_MIN_PURITY };
-        out.push((f, LabelledFrame { frame, labels }));
+        out.push((f, LabelledFrame { frame, body, labels }));
     }
     Ok(out)
 }
@@ -385,8 +411,8 @@ pub fn labelled_frames(world: &WorldSpec, sensor: &SensorConfig, renderer: &mut 
 /// The MLP trained on [`TRAINING_FRAMES`] labelled frames ([`labelled_frames`], then
 /// `ct_vision_tof::training::train_classifier`, the path `celltwin vision train-tof` takes
 /// with frames read from files).
-fn train(world: &WorldSpec, sensor: &SensorConfig, pipeline: &TofPipeline, renderer: &mut Renderer, seed: u64) -> Result<(TargetClassifier, usize, [usize; 2], f64, usize), EpisodeError> {
-    let frames: Vec<LabelledFrame> = labelled_frames(world, sensor, renderer, seed, TRAINING_FRAMES)?.into_iter().map(|(_, f)| f).collect();
+fn train(world: &WorldSpec, sensor: &SensorConfig, pipeline: &TofPipeline, renderer: &mut Renderer, seed: u64, base_from_camera: &Iso3) -> Result<(TargetClassifier, usize, [usize; 2], f64, usize), EpisodeError> {
+    let frames: Vec<LabelledFrame> = labelled_frames(world, sensor, renderer, seed, TRAINING_FRAMES, Some(base_from_camera))?.into_iter().map(|(_, f)| f).collect();
     let t = train_classifier(pipeline, &frames, &TrainConfig::paper(seed)).map_err(|e| EpisodeError::Vision(format!("training the MLP: {e}")))?;
     Ok((t.classifier, frames.len(), t.samples, t.report.mse, t.report.epochs))
 }

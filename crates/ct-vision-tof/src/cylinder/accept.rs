@@ -110,7 +110,11 @@ fn cut_by_border(s: &Search<'_>, inl: &[u32], ts: &[f64], (lo, hi): (f64, f64), 
         return true;
     }
     let band = |keep: &dyn Fn(f64) -> bool| -> Vec<u32> {
-        inl.iter().zip(ts).filter(|(_, t)| keep(**t)).map(|(&i, _)| i).collect()
+        inl.iter()
+            .zip(ts)
+            .filter(|(_, t)| keep(**t))
+            .map(|(&i, _)| i)
+            .collect()
     };
     let top = band(&|t| t > hi - END_BAND_M);
     let mean = |v: &[u32]| {
@@ -160,6 +164,8 @@ pub(super) fn judge(
             surface_fraction,
             points_above,
             arc_deg: arc,
+            axis_point: m.origin,
+            axis,
         }
     };
     if inl.len() < cfg.min_inliers {

@@ -278,6 +278,12 @@ pub struct RejectedCandidate {
     pub points_above: usize,
     /// Arc covered by the inliers around the axis, degrees.
     pub arc_deg: f64,
+    /// A point of its axis, camera frame, metres.
+    #[serde(default)]
+    pub axis_point: [f64; 3],
+    /// Its unit axis (away from the belt when there is one).
+    #[serde(default)]
+    pub axis: [f64; 3],
 }
 
 /// A cylinder model: axis point, unit axis, radius.

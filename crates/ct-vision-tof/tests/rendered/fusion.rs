@@ -20,7 +20,7 @@ fn samples(seeds: std::ops::Range<u64>, cfg: &TofPipelineConfig) -> Vec<Labelled
         let (f, calib, sf) = render(&c, seed);
         let p = TofPipeline::new(&calib, cfg, None).expect("pipeline");
         out.extend(
-            training_samples(&p, &f, &labels_of(&c, &sf))
+            training_samples(&p, &f, &[], &labels_of(&c, &sf))
                 .expect("samples")
                 .into_iter()
                 .map(|s| s.sample),

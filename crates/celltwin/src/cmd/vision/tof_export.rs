@@ -18,8 +18,11 @@
 //!   amplitudes), `NAME_confidence.png` (8-bit, optional): the frame, as `tof` reads it.
 //! - `NAME_instance.png`: 16-bit, the instance id each pixel shows (0 = none).
 //! - `NAME_labels.json`: `{"format": "celltwin-tof-labels/1", "min_purity": 0.8, "instances":
-//!   [{"id", "label": "target" | "non_target", ...}]}`; a region is a training sample when at
-//!   least `min_purity` of its pixels show one labelled instance. The twin also writes each
+//!   [{"id", "label": "target" | "non_target", ...}], "body": [{"centre": [x, y, z],
+//!   "radius_m"}]}`; a region is a training sample when at least `min_purity` of its pixels
+//!   show one labelled instance. `body` (optional) is the robot's own arm as the robot puts it
+//!   when the frame was taken — spheres in the camera frame, from the joint readings through
+//!   `base_from_camera` — removed before regions are grown, as the cell removes it in the loop. The twin also writes each
 //!   instance's `name`, `what` (the part kind or the robot link), `visible_pixels`,
 //!   `camera_from_body` and `centre_in_camera_m` (the centre of its bounding box), and the
 //!   `belt` (`camera_from_belt`: the centre of its top surface, `+z` up; `length_m`,
@@ -38,6 +41,7 @@ use ct_render::export::PoseJson;
 use ct_types::sensor::SensorModel;
 use ct_types::{BodyClass, Image, Point3};
 use ct_vision_tof::mlp::TrainConfig;
+use ct_vision_tof::self_filter::BodySphere;
 use ct_vision_tof::training::{InstanceLabel, LabelledFrame, RegionLabel, TrainingLabels, train_classifier};
 use ct_vision_tof::{TofCalibration, TofPipeline, TofPipelineConfig};
 use serde::Deserialize;
@@ -102,7 +106,7 @@ pub fn export(args: &ExportTofArgs) -> Result<()> {
         base_from_camera: Some(PoseIn { translation_m: p.translation_m, rotation_xyzw: p.rotation_xyzw }),
     };
     write_json(&dir.join("calib.json"), &calib)?;
-    let frames = labelled_frames(&spec, &sensor, &mut renderer, seed, args.frames).with_context(|| format!("{origin}: labelled frames"))?;
+    let frames = labelled_frames(&spec, &sensor, &mut renderer, seed, args.frames, Some(&fit.a_from_b)).with_context(|| format!("{origin}: labelled frames"))?;
     let mut targets = 0;
     for (k, (f, labelled)) in frames.iter().enumerate() {
         let name = format!("frame_{k:03}");
@@ -156,7 +160,7 @@ pub fn export(args: &ExportTofArgs) -> Result<()> {
                 "width_m": c.width_m,
             })
         });
-        let labels = serde_json::json!({ "format": LABELS_FORMAT, "min_purity": labelled.labels.min_purity, "instances": instances, "belt": belt });
+        let labels = serde_json::json!({ "format": LABELS_FORMAT, "min_purity": labelled.labels.min_purity, "instances": instances, "body": labelled.body, "belt": belt });
         write_json(&dir.join(format!("{name}_labels.json")), &labels)?;
     }
     crate::outln!(
@@ -175,6 +179,8 @@ struct LabelsIn {
     format: String,
     min_purity: f64,
     instances: Vec<InstanceIn>,
+    #[serde(default)]
+    body: Vec<BodySphere>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -229,8 +235,12 @@ fn read_labelled(dir: &Path, stem: &str, calib: &TofCalibFile) -> Result<Labelle
     if !(labels.min_purity.is_finite() && (0.0..=1.0).contains(&labels.min_purity)) {
         bail!("{}: min_purity = {}: expected a fraction in [0, 1]", labels_path.display(), labels.min_purity);
     }
+    if let Some(k) = labels.body.iter().position(|b| !(b.centre.iter().all(|v| v.is_finite()) && b.radius_m.is_finite() && b.radius_m >= 0.0)) {
+        bail!("{}: body sphere {k}: centre {:?}, radius {} m: expected finite numbers and a radius of at least 0", labels_path.display(), labels.body[k].centre, labels.body[k].radius_m);
+    }
+    let body = labels.body;
     let labels = TrainingLabels { instance, labels: labels.instances.iter().map(|i| InstanceLabel { instance: i.id, label: i.label }).collect(), min_purity: labels.min_purity };
-    Ok(LabelledFrame { frame, labels })
+    Ok(LabelledFrame { frame, body, labels })
 }
 
 /// Runs `celltwin vision train-tof`.

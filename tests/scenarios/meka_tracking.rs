@@ -43,8 +43,8 @@ fn tracking_episodes_follow_the_cylinders_without_touching_the_belt() {
         }
     }
     assert!(tracked >= 1, "no episode tracked a cylinder: {records:?}");
-    // Detection over the frames that show a cylinder (95 % aimed at): 96.7 % (95.3–97.9) at
-    // evaluation seeds 64201–64204 (24 x 30 s), 96.6 % at 63003 since the target is kept
+    // Detection over the frames that show a cylinder (95 % aimed at): 96.5 % (94.8–97.9) at
+    // evaluation seeds 64201–64204 (24 x 30 s), 96.4 % at 63003 since the target is kept
     // through the hand's occlusion (ct_vision_tof::track); 85.3 % and 89.0 % before. This
     // gate, 5 points below the aim, catches a regression (2 episodes only).
     assert!(detected >= 0.90 * visible, "detection {detected}/{visible} of the frames showing a cylinder");

@@ -14,10 +14,11 @@
 //!    [`TargetSource::Fusion`]: a circle of the known radius fitted to its points across the
 //!    belt normal, standing on the belt, up to its highest point.
 //!
-//! 6. With the previous frame's target ([`TofPipeline::perceive_tracking`]), before the fusion
-//!    stage: a rejected cylinder candidate where that target stood, rejected only for what the
-//!    hovering hand hides, continues it, source [`TargetSource::Tracked`] (see
-//!    [`crate::track`]).
+//! Between steps 4 and 5, with a previous target from the caller
+//! ([`TofPipeline::perceive_tracking`]) and no cylinder accepted: a rejected candidate where
+//! that target stood, rejected only for what the hovering hand hides, with the arm near it,
+//! continues it, source [`TargetSource::Tracked`] (see [`crate::track`]); the fusion stage is
+//! then skipped.
 //!
 //! **Bad input.** A frame of the wrong size, non-finite values or a distance beyond the
 //! calibration's ambiguity range is an error. An empty or saturated frame (no pixel measured,
@@ -140,11 +141,7 @@ impl TofPipelineConfig {
             always_segment: false,
             self_filter_margin_m: 0.015,
             objects: ObjectConfig::default(),
-            track: TrackConfig {
-                gate_m: 0.03,
-                radius_tolerance_m: 0.008,
-                arm_near_m: 0.03,
-            },
+            track: TrackConfig::default(),
         }
     }
 
@@ -202,8 +199,8 @@ pub enum TargetSource {
     Ransac,
     /// A region classified as the target by the feature-fusion MLP.
     Fusion,
-    /// A RANSAC candidate where the previous frame's target stood, rejected only for what the
-    /// hand hovering over it hides (see [`crate::track`]).
+    /// A RANSAC candidate where the caller's previous target stood, rejected only for what
+    /// the hand hovering over it hides (see [`crate::track`]).
     Tracked,
 }
 
@@ -421,8 +418,8 @@ impl TofPipeline {
         self.perceive_tracking(frame, body, None)
     }
 
-    /// [`TofPipeline::perceive_excluding`] with the `previous` frame's target, which a
-    /// candidate the hand spoils may continue (step 6).
+    /// [`TofPipeline::perceive_excluding`] with a `previous` target (the caller's memory),
+    /// which a candidate the hand spoils may continue (between steps 4 and 5).
     pub fn perceive_tracking(
         &self,
         frame: &TofFrame,
@@ -456,7 +453,7 @@ impl TofPipeline {
                 &search.rejected,
                 belt,
                 body,
-                cfg.cylinder.radius_m,
+                &cfg.cylinder,
                 &cfg.track,
             );
         }

@@ -20,16 +20,22 @@
 //! target (a bottle entering the view with its neck beyond the border) is dropped at the next
 //! frame, before the arm can come over it, instead of being followed on its 34 mm body.
 //!
-//! The previous target is the caller's (the loop's) memory, passed to
-//! [`crate::TofPipeline::perceive_tracking`]: the last target the cylinder search accepted or
-//! continued, for a few frames only (the Meka loop: 0.3 s, in which the belt moves it half
-//! the gate). A fusion-stage target neither starts nor continues a track, so a track cannot
-//! begin on a look-alike.
+//! The candidate must also have passed the roundness test (its surface fraction at least
+//! [`crate::cylinder::CylinderConfig::min_surface_fraction`]), which the search runs only
+//! after the radius and height tests: a box's edge is no cylinder under the hand either.
+//!
+//! The previous target is the caller's memory, passed to
+//! [`crate::TofPipeline::perceive_tracking`]: the Meka loop passes the last target the cylinder
+//! search accepted or continued, once the search accepted it in two frames in a row, for up to
+//! three frames after (0.3 s, in which the belt moves it half the gate). A fusion-stage target
+//! neither starts nor continues a track. A look-alike the search accepted twice in a row
+//! would start one; the arm-near rule then drops it unless the arm is over it. The track is
+//! tried only when the search accepted no cylinder anywhere in the frame.
 
 use serde::{Deserialize, Serialize};
 
 use crate::belt::BeltBox;
-use crate::cylinder::{RejectedCandidate, Rejection};
+use crate::cylinder::{CylinderConfig, RejectedCandidate, Rejection};
 use crate::error::{Result, check_range};
 use crate::geom::{add_scaled, dot, norm, sub};
 use crate::pipeline::{Target, TargetSource};
@@ -51,12 +57,12 @@ pub struct TrackConfig {
 }
 
 impl Default for TrackConfig {
-    /// No tracking.
+    /// The Meka cell's settings (`gate_m = 0` switches the track off).
     fn default() -> Self {
         Self {
-            gate_m: 0.0,
-            radius_tolerance_m: 0.0,
-            arm_near_m: 0.0,
+            gate_m: 0.03,
+            radius_tolerance_m: 0.008,
+            arm_near_m: 0.03,
         }
     }
 }
@@ -141,9 +147,10 @@ pub fn continue_track(
     rejected: &[RejectedCandidate],
     belt: &BeltBox,
     body: &[BodySphere],
-    radius_m: f64,
+    cylinder: &CylinderConfig,
     cfg: &TrackConfig,
 ) -> Option<Target> {
+    let radius_m = cylinder.radius_m;
     if cfg.gate_m <= 0.0
         || !matches!(
             previous.source,
@@ -155,7 +162,9 @@ pub fn continue_track(
     let was = foot(belt, previous.centre, previous.axis)?;
     rejected
         .iter()
-        .filter(|r| hidden_by_the_hand(r.reason))
+        .filter(|r| {
+            hidden_by_the_hand(r.reason) && r.surface_fraction >= cylinder.min_surface_fraction
+        })
         .filter(|r| {
             r.fitted_radius_m > 0.0
                 && (r.fitted_radius_m - radius_m).abs() <= cfg.radius_tolerance_m
@@ -232,6 +241,10 @@ mod tests {
         }
     }
 
+    fn cyl() -> CylinderConfig {
+        crate::TofPipelineConfig::meka_conveyor().cylinder
+    }
+
     const CFG: TrackConfig = TrackConfig {
         gate_m: 0.03,
         radius_tolerance_m: 0.008,
@@ -256,7 +269,7 @@ mod tests {
             &rejected,
             &belt(),
             &HAND,
-            0.03,
+            &cyl(),
             &CFG,
         )
         .expect("tracked");
@@ -267,29 +280,72 @@ mod tests {
     }
 
     #[test]
+    fn the_nearest_candidate_in_the_gate_wins_and_a_strip_of_a_box_is_not_one() {
+        let b = belt();
+        let prev = previous(TargetSource::Ransac);
+        let rejected = [
+            candidate(Rejection::TooShort, 0.02, 0.031),
+            candidate(Rejection::AtBorder, -0.006, 0.03),
+            candidate(Rejection::NarrowArc, 0.012, 0.03),
+        ];
+        let t = continue_track(&prev, &rejected, &b, &HAND, &cyl(), &CFG).expect("tracked");
+        assert!((t.centre[0] + 0.006).abs() < 1e-9, "{t:?}");
+        // Rejected on its radius before the roundness test, with a box's surface fraction.
+        let mut edge = candidate(Rejection::WrongRadius, 0.0, 0.033);
+        edge.surface_fraction = 0.4;
+        assert!(continue_track(&prev, &[edge], &b, &HAND, &cyl(), &CFG).is_none());
+        // An axis parallel to the belt has no foot on it.
+        let mut lying = candidate(Rejection::ContinuesAbove, 0.0, 0.03);
+        lying.axis = [1.0, 0.0, 0.0];
+        assert!(continue_track(&prev, &[lying], &b, &HAND, &cyl(), &CFG).is_none());
+    }
+
+    #[test]
+    fn settings_out_of_range_are_refused_by_name() {
+        for bad in [
+            TrackConfig {
+                gate_m: -0.01,
+                ..TrackConfig::default()
+            },
+            TrackConfig {
+                radius_tolerance_m: f64::NAN,
+                ..TrackConfig::default()
+            },
+            TrackConfig {
+                arm_near_m: 2.0,
+                ..TrackConfig::default()
+            },
+        ] {
+            let e = bad.validate().expect_err("refused").to_string();
+            assert!(e.contains("track."), "{e}");
+        }
+        assert!(TrackConfig::default().validate().is_ok());
+    }
+
+    #[test]
     fn without_the_arm_near_the_cylinder_tests_are_trusted() {
         let rejected = [candidate(Rejection::WrongRadius, 0.008, 0.034)];
         let prev = previous(TargetSource::Ransac);
-        assert!(continue_track(&prev, &rejected, &belt(), &[], 0.03, &CFG).is_none());
+        assert!(continue_track(&prev, &rejected, &belt(), &[], &cyl(), &CFG).is_none());
         // The hand 25 cm away, off the cylinder and off the lines of sight to it.
         let away = [BodySphere {
             centre: [0.25, -0.12, 0.8],
             radius_m: 0.04,
         }];
-        assert!(continue_track(&prev, &rejected, &belt(), &away, 0.03, &CFG).is_none());
+        assert!(continue_track(&prev, &rejected, &belt(), &away, &cyl(), &CFG).is_none());
         // The forearm crossing the line of sight to the top half way to the camera: not the
         // hand over the target; 10 cm in front of the top: it hides it.
         let far = [BodySphere {
             centre: [0.004, -0.01, 0.4],
             radius_m: 0.03,
         }];
-        assert!(continue_track(&prev, &rejected, &belt(), &far, 0.03, &CFG).is_none());
+        assert!(continue_track(&prev, &rejected, &belt(), &far, &cyl(), &CFG).is_none());
         let front = [BodySphere {
             centre: [0.007, -0.0175, 0.7],
             radius_m: 0.03,
         }];
-        assert!(continue_track(&prev, &rejected, &belt(), &front, 0.03, &CFG).is_some());
-        assert!(continue_track(&prev, &rejected, &belt(), &HAND, 0.03, &CFG).is_some());
+        assert!(continue_track(&prev, &rejected, &belt(), &front, &cyl(), &CFG).is_some());
+        assert!(continue_track(&prev, &rejected, &belt(), &HAND, &cyl(), &CFG).is_some());
     }
 
     #[test]
@@ -304,7 +360,7 @@ mod tests {
                 &[candidate(Rejection::TooTall, 0.05, 0.03)],
                 &b,
                 h,
-                0.03,
+                &cyl(),
                 &CFG
             )
             .is_none()
@@ -315,32 +371,37 @@ mod tests {
                 &near(Rejection::WrongRadius, 0.045),
                 &b,
                 h,
-                0.03,
+                &cyl(),
                 &CFG
             )
             .is_none()
         );
         assert!(
-            continue_track(&prev, &near(Rejection::NotRound, 0.03), &b, h, 0.03, &CFG).is_none()
+            continue_track(&prev, &near(Rejection::NotRound, 0.03), &b, h, &cyl(), &CFG).is_none()
         );
-        assert!(continue_track(&prev, &near(Rejection::Tilted, 0.03), &b, h, 0.03, &CFG).is_none());
+        assert!(
+            continue_track(&prev, &near(Rejection::Tilted, 0.03), &b, h, &cyl(), &CFG).is_none()
+        );
         assert!(
             continue_track(
                 &previous(TargetSource::Fusion),
                 &near(Rejection::TooTall, 0.03),
                 &b,
                 h,
-                0.03,
+                &cyl(),
                 &CFG
             )
             .is_none()
         );
-        let off = TrackConfig::default();
+        let off = TrackConfig {
+            gate_m: 0.0,
+            ..TrackConfig::default()
+        };
         assert!(
-            continue_track(&prev, &near(Rejection::TooTall, 0.03), &b, h, 0.03, &off).is_none()
+            continue_track(&prev, &near(Rejection::TooTall, 0.03), &b, h, &cyl(), &off).is_none()
         );
         assert!(
-            continue_track(&prev, &near(Rejection::TooTall, 0.03), &b, h, 0.03, &CFG).is_some()
+            continue_track(&prev, &near(Rejection::TooTall, 0.03), &b, h, &cyl(), &CFG).is_some()
         );
     }
 }

@@ -93,7 +93,7 @@ impl Layout {
         // The perception settings are checked here, before anything is measured.
         TofPipeline::new(&calibration, &settings.perception, None).map_err(|e| EpisodeError::Vision(e.to_string()))?;
         let arm = arm_model(&robot.model, &robot.initial_positions)?;
-        let self_body = SelfBody::of_arm(&robot.model, FIRST_ARM_JOINT).ok_or_else(|| fail(&format!("the robot has no joint {FIRST_ARM_JOINT:?} (the arm's first)")))?;
+        let self_body = arm_body(&robot.model).map_err(|m| fail(&m))?;
         Ok(Self { sensor, calibration, arm, self_body, belt })
     }
 }
@@ -271,6 +271,11 @@ pub fn hand_at(model: &RobotModel, world_from_base: &Iso3, home: &[f64], tcp: &P
     Some(q)
 }
 
+/// The spheres covering the arm of `model` from its first joint on.
+fn arm_body(model: &RobotModel) -> Result<SelfBody, String> {
+    SelfBody::of_arm(model, FIRST_ARM_JOINT).ok_or_else(|| format!("the robot has no joint {FIRST_ARM_JOINT:?} (the arm's first)"))
+}
+
 /// A random hand pose over the belt in the camera's view (world frame).
 fn random_hand(model: &RobotModel, world_from_base: &Iso3, home: &[f64], belt: &ConveyorSpec, rng: &mut ct_types::SimRng, yaw: std::ops::Range<f64>) -> Option<Vec<f64>> {
     for _ in 0..20 {
@@ -335,15 +340,15 @@ pub const TRAINING_FRAMES: usize = 192;
 /// training sample.
 pub const LABEL_MIN_PURITY: f64 = 0.8;
 
-/// The hand's tool point over a followed cylinder's base while tracking: its height and
-/// `stand-off` above, metres.
-const HOVER_M: f64 = 0.12 + 0.10;
+/// The hand's tool point over a followed cylinder's base in the hovering training frames,
+/// metres: the cylinder's height and the default pipeline's stand-off (10 cm).
+const HOVER_TCP_M: f64 = 0.12 + 0.10;
 
 /// Labelled frames for the MLP, as an engineer would make them: one to three objects on the
 /// still belt of `world` (its spawner and parts left out) at random places, the hand at a
 /// random pose among them (often hiding the lower part of a cylinder) or, in every fourth
-/// frame, hovering over the cylinder as the tracker holds it (the hand's tool point a few
-/// centimetres about its stand-off above the cylinder's top, hiding its top); each frame with
+/// frame, hovering over the cylinder as the tracker holds it (the hand's tool point within a few
+/// centimetres of its stand-off above the cylinder's top, hiding its top); each frame with
 /// its ground truth (instances, poses) and its labels — cylinders are targets, the other
 /// objects and the robot's links are not. With `base_from_camera` (the ToF-to-robot estimate)
 /// each frame also carries the arm's own body where the robot puts it (joint readings through
@@ -355,7 +360,7 @@ pub fn labelled_frames(world: &WorldSpec, sensor: &SensorConfig, renderer: &mut 
     let belt = world.conveyors.first().cloned().ok_or_else(|| EpisodeError::Vision("no conveyor".into()))?;
     let model = world.robots[0].model.clone();
     let self_body = match base_from_camera {
-        Some(_) => Some(SelfBody::of_arm(&model, FIRST_ARM_JOINT).ok_or_else(|| EpisodeError::Vision(format!("the robot has no joint {FIRST_ARM_JOINT:?} (the arm's first)")))?),
+        Some(_) => Some(arm_body(&model).map_err(EpisodeError::Vision)?),
         None => None,
     };
     let home = world.robots[0].initial_positions.clone();
@@ -377,7 +382,7 @@ pub fn labelled_frames(world: &WorldSpec, sensor: &SensorConfig, renderer: &mut 
             first.get_or_insert((along, across));
         }
         let hover = first.filter(|_| k % 4 == 0).and_then(|(along, across)| {
-            let p = belt.world_from_belt * Point3::new(along + rng.random_range(-0.03..0.03), across + rng.random_range(-0.03..0.03), HOVER_M + rng.random_range(-0.04..0.04));
+            let p = belt.world_from_belt * Point3::new(along + rng.random_range(-0.03..0.03), across + rng.random_range(-0.03..0.03), HOVER_TCP_M + rng.random_range(-0.04..0.04));
             hand_at(&model, &world_from_base, &home, &p, 0.0)
         });
         let q = match hover {

@@ -86,16 +86,6 @@ const MISS_AFTER_S: f64 = 4.0;
 const ACQUIRED_M: f64 = 0.02;
 /// A detection within this of a true cylinder's centre is a true detection, metres.
 const DETECTED_M: f64 = 0.03;
-/// The last target the cylinder search accepted or continued is given to perception for this
-/// long after, seconds: three frames at 10 Hz, in which the belt moves it 1.5 cm, half the
-/// track's gate (`ct_vision_tof::track`).
-const TRACK_MAX_GAP_S: f64 = 0.3;
-/// Frames in a row the cylinder search must accept a target at one place (within
-/// [`TRACK_SAME_M`]) before perception may continue it: one acceptance of a look-alike (a
-/// bottle entering the view, its neck beyond the border) starts no track.
-const TRACK_CONFIRMATIONS: usize = 2;
-/// Two targets of consecutive frames this close are at one place, metres.
-const TRACK_SAME_M: f64 = 0.04;
 /// A true cylinder is visible to the camera with at least this many pixels.
 const VISIBLE_PX: u64 = 60;
 /// The object box around the followed target's top centre grown by this is the target's,
@@ -252,10 +242,8 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
     let mut tracking_now: Option<Vec3> = None;
     let total = (config.duration_s / dt).round() as u64;
     let mut frame_index = 0u64;
-    // The last target the cylinder search accepted or continued, when, and how many frames in
-    // a row the search accepted it: perception may continue a confirmed one through the
-    // hand's occlusion.
-    let mut seen_target: Option<(f64, ct_vision_tof::Target, usize)> = None;
+    // The target perception may continue through the hand's occlusion.
+    let mut memory = super::memory::TargetMemory::default();
     // Faults, and the cell's watch over its frames and encoders.
     let mut faults = crate::faults::FaultPlan::draw(&cell.faults, seed);
     let mut encoders = crate::faults::EncoderMonitor::default();
@@ -308,19 +296,9 @@ fn run(cell: &MekaCell, config: &MekaEpisodeConfig, seed: u64, observer: &mut dy
             record.wall_profile.render_s += clock.lap();
             // The robot's own arm, where its encoders and the calibration put it, is no target.
             let (q_frame, _) = read(&world)?;
-            let scene = cell.pipeline.perceive_tracking(&frame, &cell.own_body(&q_frame), seen_target.as_ref().filter(|(at, _, n)| *n >= TRACK_CONFIRMATIONS && t - at <= TRACK_MAX_GAP_S + 1e-9).map(|(_, tg, _)| tg)).map_err(|e| format!("perception: {e}"))?;
-            if let Some(tg) = scene.target.as_ref().filter(|tg| matches!(tg.source, TargetSource::Ransac | TargetSource::Tracked)) {
-                // Consecutive acceptances by the search at one place confirm a target; a
-                // continued one keeps its count.
-                let same = |prev: &ct_vision_tof::Target| (Vec3::from(prev.centre) - Vec3::from(tg.centre)).norm() <= TRACK_SAME_M;
-                let n = match (&seen_target, tg.source) {
-                    (Some((_, prev, n)), TargetSource::Ransac) if same(prev) => n + 1,
-                    (_, TargetSource::Ransac) => 1,
-                    (Some((_, _, n)), _) => *n,
-                    (None, _) => 0,
-                };
-                seen_target = Some((t, tg.clone(), n));
-            }
+            let period = step / frame_every;
+            let scene = cell.pipeline.perceive_tracking(&frame, &cell.own_body(&q_frame), memory.previous(period)).map_err(|e| format!("perception: {e}"))?;
+            memory.update(period, scene.target.as_ref());
             record.wall_profile.perception_s += clock.lap();
             // Score the frame against the truth: visible cylinders, what was reported.
             let camera_from_world = f.ground_truth.world_from_camera.inverse();

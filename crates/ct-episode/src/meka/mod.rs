@@ -6,6 +6,7 @@
 pub mod cell;
 pub mod episode;
 pub mod experiment;
+mod memory;
 pub mod scripted;
 pub mod self_body;
 mod track;

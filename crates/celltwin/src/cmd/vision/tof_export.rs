@@ -235,8 +235,8 @@ fn read_labelled(dir: &Path, stem: &str, calib: &TofCalibFile) -> Result<Labelle
     if !(labels.min_purity.is_finite() && (0.0..=1.0).contains(&labels.min_purity)) {
         bail!("{}: min_purity = {}: expected a fraction in [0, 1]", labels_path.display(), labels.min_purity);
     }
-    if let Some(k) = labels.body.iter().position(|b| !(b.centre.iter().all(|v| v.is_finite()) && b.radius_m.is_finite() && b.radius_m >= 0.0)) {
-        bail!("{}: body sphere {k}: centre {:?}, radius {} m: expected finite numbers and a radius of at least 0", labels_path.display(), labels.body[k].centre, labels.body[k].radius_m);
+    if let Some(k) = labels.body.iter().position(|b| !(b.centre.iter().all(|v| v.is_finite() && v.abs() <= 100.0) && (0.0..=1.0).contains(&b.radius_m))) {
+        bail!("{}: body sphere {k}: centre {:?} m, radius {} m: expected a centre within 100 m of the camera and a radius from 0 to 1 m", labels_path.display(), labels.body[k].centre, labels.body[k].radius_m);
     }
     let body = labels.body;
     let labels = TrainingLabels { instance, labels: labels.instances.iter().map(|i| InstanceLabel { instance: i.id, label: i.label }).collect(), min_purity: labels.min_purity };

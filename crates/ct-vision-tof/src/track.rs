@@ -12,8 +12,8 @@
 //! robot's own body (its spheres, as perception is told them) within
 //! [`TrackConfig::arm_near_m`] of where a hand that spoils it would be — on its axis from its
 //! foot to [`HOVER_M`] above its top (the previous target's height), or on the line of sight
-//! from its top toward the camera for [`HOVER_M`] — is the same cylinder, moved on by the belt (a few millimetres per frame; the
-//! objects on the belt are at least two radii apart). It is reported with source
+//! from its top toward the camera for [`HOVER_M`] — is the same cylinder, moved on by the
+//! belt (a few millimetres per frame; the objects on the belt are at least two radii apart). It is reported with source
 //! [`crate::TargetSource::Tracked`], standing on the belt with the previous target's height.
 //!
 //! Without the arm near, the tests are trusted: a look-alike the search once took for the
@@ -37,7 +37,7 @@ use serde::{Deserialize, Serialize};
 use crate::belt::BeltBox;
 use crate::cylinder::{CylinderConfig, RejectedCandidate, Rejection};
 use crate::error::{Result, check_range};
-use crate::geom::{add_scaled, dot, norm, sub};
+use crate::geom::{add_scaled, dot, norm, sub, unit};
 use crate::pipeline::{Target, TargetSource};
 use crate::self_filter::BodySphere;
 
@@ -128,7 +128,7 @@ fn arm_near(
     near_m: f64,
 ) -> bool {
     let above = add_scaled(top, HOVER_M, axis);
-    let toward_camera = match crate::geom::unit(top.map(|v| -v)) {
+    let toward_camera = match unit(top.map(|v| -v)) {
         Some(d) => add_scaled(top, HOVER_M, d),
         None => top,
     };

@@ -359,10 +359,8 @@ pub fn labelled_frames(world: &WorldSpec, sensor: &SensorConfig, renderer: &mut 
     let robot = world.robots.first().ok_or_else(|| EpisodeError::Vision("no robot".into()))?.name.clone();
     let belt = world.conveyors.first().cloned().ok_or_else(|| EpisodeError::Vision("no conveyor".into()))?;
     let model = world.robots[0].model.clone();
-    let self_body = match base_from_camera {
-        Some(_) => Some(arm_body(&model).map_err(EpisodeError::Vision)?),
-        None => None,
-    };
+    // The arm's spheres and the camera estimate they are placed through, when given.
+    let own = base_from_camera.map(|bc| arm_body(&model).map(|sb| (sb, bc))).transpose().map_err(EpisodeError::Vision)?;
     let home = world.robots[0].initial_positions.clone();
     let world_from_base = world.robots[0].world_from_base;
     let mut rng = stream_rng(seed, "tof-training");
@@ -393,9 +391,9 @@ pub fn labelled_frames(world: &WorldSpec, sensor: &SensorConfig, renderer: &mut 
         w.command_positions(&robot, &q)?;
         w.step_for(0.1);
         let (f, frame) = tof_frame(renderer, &w, sensor, seed, 7_000_000 + k as u64)?;
-        let body = match (&self_body, base_from_camera) {
-            (Some(sb), Some(bc)) => sb.in_camera(&model, &w.joint_state(&robot)?.0, bc),
-            _ => Vec::new(),
+        let body = match &own {
+            Some((sb, bc)) => sb.in_camera(&model, &w.joint_state(&robot)?.0, bc),
+            None => Vec::new(),
         };
         let labels: Vec<InstanceLabel> = f
             .ground_truth

@@ -29,8 +29,6 @@ pub struct TargetMemory {
     /// The last target accepted or continued, the frame it came from, and the acceptances
     /// in a row that led to it.
     last: Option<(u64, Target, usize)>,
-    /// The last perceived frame.
-    frame: Option<u64>,
 }
 
 impl TargetMemory {
@@ -43,21 +41,15 @@ impl TargetMemory {
             .map(|(_, t, _)| t)
     }
 
-    /// Records what perception reported for frame `frame`.
+    /// Records what perception reported for frame `frame`. A frame without an acceptance or
+    /// continuation changes nothing here: the next acceptance, no longer in the frame right
+    /// after the last, starts a new run, and a confirmed target ages out in [`Self::previous`].
     pub fn update(&mut self, frame: u64, target: Option<&Target>) {
-        let follows = self.frame.is_some_and(|f| f + 1 == frame);
-        self.frame = Some(frame);
         let Some(tg) = target.filter(|t| matches!(t.source, TargetSource::Ransac | TargetSource::Tracked)) else {
-            // The run of acceptances is broken; a confirmed target stays for the gap.
-            if let Some((_, _, n)) = self.last.as_mut()
-                && *n < CONFIRMATIONS
-            {
-                *n = 0;
-            }
             return;
         };
         let n = match (&self.last, tg.source) {
-            (Some((at, prev, n)), TargetSource::Ransac) if follows && *at + 1 == frame && (Vec3::from(prev.centre) - Vec3::from(tg.centre)).norm() <= SAME_M => n + 1,
+            (Some((at, prev, n)), TargetSource::Ransac) if *at + 1 == frame && (Vec3::from(prev.centre) - Vec3::from(tg.centre)).norm() <= SAME_M => n + 1,
             (_, TargetSource::Ransac) => 1,
             (Some((_, _, n)), _) => *n,
             (None, _) => 0,

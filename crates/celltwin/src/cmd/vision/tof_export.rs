@@ -22,11 +22,11 @@
 //!   "radius_m"}]}`; a region is a training sample when at least `min_purity` of its pixels
 //!   show one labelled instance. `body` (optional) is the robot's own arm as the robot puts it
 //!   when the frame was taken — spheres in the camera frame, from the joint readings through
-//!   `base_from_camera` — removed before regions are grown, as the cell removes it in the loop. The twin also writes each
-//!   instance's `name`, `what` (the part kind or the robot link), `visible_pixels`,
-//!   `camera_from_body` and `centre_in_camera_m` (the centre of its bounding box), and the
-//!   `belt` (`camera_from_belt`: the centre of its top surface, `+z` up; `length_m`,
-//!   `width_m`): ground truth, which `train-tof` ignores. Instances not listed (belt, floor)
+//!   `base_from_camera` — removed before regions are grown, as the cell removes it in the
+//!   loop. The twin also writes each instance's `name`, `what` (the part kind or the robot
+//!   link), `visible_pixels`, `camera_from_body` and `centre_in_camera_m` (the centre of its
+//!   bounding box), and the `belt` (`camera_from_belt`: the centre of its top surface, `+z`
+//!   up; `length_m`, `width_m`): ground truth, which `train-tof` ignores. Instances not listed (belt, floor)
 //!   are not learnt from.
 //!
 //! Any folder laid out so — frames of a real SR4000 labelled by hand — trains the same way.

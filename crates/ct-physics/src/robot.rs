@@ -172,7 +172,16 @@ impl RobotInstance {
         }
         mb.apply_displacements(&disp);
         mb.generalized_velocity_mut().fill(0.0);
-        mb.forward_kinematics(bodies, false);
+        // The root stands where the world file puts the robot: the loader's shift does not
+        // reach a multibody's root (it stayed at the origin, whatever the robot's pose).
+        let root = mb.root().rigid_body_handle();
+        if let Some(l) = self.link_bodies.iter().position(|b| *b == Some(root))
+            && let Some(rb) = bodies.get_mut(root)
+        {
+            let world_from_root = self.world_from_base * self.model.forward_kinematics(&q)[l];
+            rb.set_position(to_pose(&world_from_root), false);
+        }
+        mb.forward_kinematics(bodies, true);
         mb.update_rigid_bodies(bodies, true);
         for (j, s) in self.servos.iter_mut().enumerate() {
             if let Some(s) = s {

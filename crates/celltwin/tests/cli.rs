@@ -117,3 +117,26 @@ fn the_version_names_the_commit_and_help_gives_every_cell_and_command() {
         assert!(overview.lines().any(|l| l.trim_start().starts_with(c)), "{c} is not in the overview: {overview}");
     }
 }
+
+#[test]
+fn a_hand_eye_calibration_that_cannot_meet_its_bounds_refuses_to_run() {
+    let dir = std::env::temp_dir().join(format!("celltwin-cli-{}-calibration", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    // A bound no marker locator reaches, and few poses to try.
+    let pipeline = dir.join("tight.toml");
+    std::fs::write(&pipeline, "name = \"tight\"\ncell = \"kr16_stereo\"\n[calibration]\nmax_poses = 20\nmax_rms_m = 1e-6\n").expect("write");
+    let out = dir.join("out");
+    let (code, stderr) = celltwin(&["run", "--pipeline", pipeline.to_str().expect("utf-8"), "--episodes", "1", "--no-record", "--out", out.to_str().expect("utf-8")], &[]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("hand-eye: 20 poses did not reach the calibration bounds"), "{stderr}");
+    assert!(stderr.contains("RMS residual") && stderr.contains("bound 0.00 mm"), "names the bound missed: {stderr}");
+    assert!(!out.join("episodes.jsonl").exists(), "no episode ran");
+    // The study's seeds are checked before any work.
+    for (seed, expected) in [("9-3", "FIRST <= LAST"), ("x", "not a seed"), ("1-100000", "fewer than 10000")] {
+        let (code, stderr) = celltwin(&["experiment", "kr16-calibration", "--seed", seed, "--out", out.to_str().expect("utf-8")], &[]);
+        assert_eq!(code, 2, "{seed}: {stderr}");
+        assert!(stderr.contains(expected) && !stderr.contains("preparing"), "{seed}: {stderr}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

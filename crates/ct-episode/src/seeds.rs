@@ -16,9 +16,10 @@ pub const EVALUATION_MIN: u64 = 50_000;
 /// Largest evaluation seed.
 pub const EVALUATION_MAX: u64 = 999_999;
 
-/// Seeds in the evaluation range that were looked at while tuning, so are development seeds.
-/// (None so far: tuning used the worlds' seeds and small seeds, and seeds such as 20261217.)
-pub const DEVELOPMENT_SEEDS: &[u64] = &[];
+/// Seeds in the evaluation range that were looked at while tuning, so are development seeds
+/// (most tuning used the worlds' seeds, small seeds, and seeds such as 20261217): 64103, the
+/// Meka batch whose episodes chose the target memory's confirmation and arm-near rules.
+pub const DEVELOPMENT_SEEDS: &[u64] = &[64103];
 
 /// What a seed may be used for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -64,5 +65,6 @@ mod tests {
         }
         assert_eq!(seed_role(20261217), SeedRole::Development);
         assert_eq!(seed_role(61001), SeedRole::Evaluation);
+        assert_eq!(seed_role(64103), SeedRole::Development);
     }
 }

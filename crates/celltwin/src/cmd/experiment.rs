@@ -5,7 +5,9 @@
 //! - `bin-picking [WORLD]`: the bin-picking paper's §8 (DFD accuracy, identification by
 //!   occlusion, z rotation by tilt, `A_x`) and the cell's picking, `DIR/bin_picking.json`;
 //! - `meka-recognition [WORLD]`: the Meka paper's Fig. 3 (depth stage alone and with fusion,
-//!   per object, with and without the hand in view), `DIR/meka_recognition.json`.
+//!   per object, with and without the hand in view), `DIR/meka_recognition.json`;
+//! - `kr16-calibration [WORLD]`: the KR16 cell's hand–eye calibration over preparation seeds
+//!   and the episodes each runs, `DIR/kr16_calibration.json`.
 
 use std::path::PathBuf;
 
@@ -34,6 +36,32 @@ pub enum Experiment {
     /// The Meka paper's Fig. 3: detection by the depth stage alone and with fusion, for the
     /// cylinder, block, bottle and cup, with and without the hand in view, on evaluation seeds.
     MekaRecognition(MekaRecognitionArgs),
+    /// The KR16 cell's hand-eye calibration over preparation seeds: for each seed the views it
+    /// took to meet the pipeline's [calibration] bounds (or its refusal), its residuals and
+    /// its own error estimate beside the true error, and the square-pair episodes it then runs.
+    Kr16Calibration(Kr16CalibrationArgs),
+}
+
+/// Arguments of `celltwin experiment kr16-calibration`.
+#[derive(Debug, Args)]
+pub struct Kr16CalibrationArgs {
+    /// World file (default: the embedded worlds/kr16_stereo.toml).
+    pub world: Option<PathBuf>,
+    /// Pipeline file (default: the embedded pipelines/kr16_stereo.toml).
+    #[arg(long)]
+    pub pipeline: Option<PathBuf>,
+    /// Output directory for kr16_calibration.json and .csv.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Preparation seeds, comma-separated, or FIRST-LAST (default 70001-70024, evaluation seeds).
+    #[arg(long, value_delimiter = ',')]
+    pub seed: Option<Vec<String>>,
+    /// Square-pair episodes per seed (default 10).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Worker threads, one seed each (default: all cores; results do not depend on it).
+    #[arg(long)]
+    pub threads: Option<usize>,
 }
 
 /// Arguments of `celltwin experiment meka-recognition`.
@@ -167,6 +195,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         Experiment::Kr16Recognition(a) => kr16_recognition(a),
         Experiment::BinPicking(a) => bin_picking(a),
         Experiment::MekaRecognition(a) => meka_recognition(a),
+        Experiment::Kr16Calibration(a) => kr16_calibration(a),
     }
 }
 
@@ -310,6 +339,59 @@ fn meka_recognition(args: &MekaRecognitionArgs) -> Result<()> {
         "celltwin: Meka recognition experiment in {:.0} s on {threads} threads",
         started.elapsed().as_secs_f64()
     );
+    Ok(())
+}
+
+/// `3,5,9` or `70001-70024` (or both, comma-separated) into seeds.
+fn parse_seeds(items: &[String]) -> Result<Vec<u64>> {
+    let mut seeds = Vec::new();
+    for item in items {
+        let number = |s: &str| s.trim().parse::<u64>().with_context(|| format!("--seed {item:?}: not a seed (a whole number, or FIRST-LAST)"));
+        match item.split_once('-') {
+            Some((a, b)) => {
+                let (a, b) = (number(a)?, number(b)?);
+                anyhow::ensure!(a <= b && b - a < 10_000, "--seed {item:?}: FIRST-LAST with FIRST <= LAST and fewer than 10000 seeds");
+                seeds.extend(a..=b);
+            }
+            None => seeds.push(number(item)?),
+        }
+    }
+    anyhow::ensure!(!seeds.is_empty(), "--seed: no seeds given");
+    Ok(seeds)
+}
+
+fn kr16_calibration(args: &Kr16CalibrationArgs) -> Result<()> {
+    use ct_episode::kr16::calibration_study::{CalibrationStudyConfig, run_study};
+    let (spec, origin) = crate::input::load_world(args.world.as_deref())?;
+    let threads = crate::input::threads(args.threads)?;
+    let settings = super::run::load_pipeline(args.pipeline.as_deref(), &spec, &origin)?;
+    let pipeline = settings.kr16().with_context(|| format!("{origin}: the calibration study is the KR16 cell's"))?.clone();
+    let name = settings.name.clone();
+    let mut config = CalibrationStudyConfig::evaluation();
+    if let Some(s) = &args.seed {
+        config.seeds = parse_seeds(s)?;
+    }
+    if let Some(e) = args.episodes {
+        anyhow::ensure!((1..=10_000).contains(&e), "--episodes {e}: between 1 and 10000");
+        config.episodes = e;
+    }
+    let out = crate::input::output_dir(&args.out)?;
+    eprintln!("celltwin: {origin}: preparing the KR16 cell at {} seeds and running {} episodes each, on {threads} threads", config.seeds.len(), config.episodes);
+    let started = std::time::Instant::now();
+    let study = run_study(&std::sync::Arc::new(spec), &pipeline, &name, &config, threads, |row| {
+        eprintln!("celltwin: [{:>5.0} s] seed {} {}", started.elapsed().as_secs_f64(), row.seed, if row.refused.is_some() { "refused" } else { "done" });
+    })
+    .with_context(|| format!("{origin}: the KR16 calibration study failed"))?;
+    crate::out!("{}", study.table());
+    crate::outln!();
+    write_all(
+        &out,
+        vec![
+            ("kr16_calibration.json", "report", serde_json::to_string_pretty(&study)? + "\n"),
+            ("kr16_calibration.csv", "per seed", study.csv()),
+        ],
+    )?;
+    eprintln!("celltwin: KR16 calibration study in {:.0} s on {threads} threads", started.elapsed().as_secs_f64());
     Ok(())
 }
 

@@ -117,7 +117,7 @@ fn pipeline_identity(pipeline: &Pipeline) -> (String, String) {
 }
 
 /// The pipeline `--pipeline` names (checked against the world's cell), or the cell's default.
-fn load_pipeline(path: Option<&std::path::Path>, spec: &WorldSpec, origin: &str) -> Result<Pipeline> {
+pub(crate) fn load_pipeline(path: Option<&std::path::Path>, spec: &WorldSpec, origin: &str) -> Result<Pipeline> {
     let kind = ct_episode::cell_kind(spec).with_context(|| origin.to_string())?;
     match path {
         Some(path) => {

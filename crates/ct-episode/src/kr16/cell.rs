@@ -23,7 +23,7 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::episode::Kr16EpisodeConfig;
-use crate::calibration::{RigidFit, fit_rigid_robust};
+use crate::calibration::{BoundedFit, CalibrationBounds, fit_bounded};
 use crate::error::EpisodeError;
 use crate::pipeline::{Kr16Classifier, Kr16Pipeline, Kr16Recognition};
 use crate::placement::{PartSet, place};
@@ -46,8 +46,21 @@ pub struct PreparationReport {
     pub hand_eye_residuals_m: Vec<f64>,
     /// Largest marker residual, metres.
     pub hand_eye_max_m: f64,
-    /// Marker views used.
+    /// Marker views kept in the fit.
     pub hand_eye_views: usize,
+    /// Poses the robot showed the marker at until the fit met the calibration bounds.
+    #[serde(default)]
+    pub hand_eye_poses: usize,
+    /// Views the marker was found in (those not kept were dropped as mislocated).
+    #[serde(default)]
+    pub hand_eye_views_found: usize,
+    /// Smallest principal standard deviation of the kept marker points, metres.
+    #[serde(default)]
+    pub hand_eye_spread_m: f64,
+    /// Jackknife standard error of the fit at the table's centre, metres: what the cell can
+    /// know of its calibration's error without the truth.
+    #[serde(default)]
+    pub hand_eye_table_error_m: f64,
     /// Error of the estimated camera position against the truth, metres (scored, not used).
     pub hand_eye_position_error_m: f64,
     /// Error of the estimated camera rotation against the truth, degrees (scored, not used).
@@ -225,7 +238,8 @@ impl Kr16Cell {
         let mut renderer = Renderer::new();
         let light = calibrate_light(&empty, &layout.sensor, &mut renderer, seed)?;
         let frame_reference = crate::faults::GrayStats::of(&sphere_pair(&empty, &layout.sensor, &mut renderer, seed)?.left);
-        let (fit, views) = calibrate_hand_eye(&empty, &robot.name, &layout.chain, &layout.ik, &layout.sensor, &mut renderer, seed)?;
+        let hand_eye = calibrate_hand_eye(&empty, &robot.name, &layout.chain, &layout.ik, &layout.sensor, &mut renderer, &pipeline.calibration, seed)?;
+        let fit = &hand_eye.fit.fit;
         let classes: Vec<PartKind> = PartKind::WORKPIECES.to_vec();
         let pair_config = pair_config(&layout.sensor, &pipeline.recognition);
         let (classifier, samples) = train(&empty, &layout.sensor, &mut renderer, &light, &pair_config, &pipeline.recognition, &classes, seed)?;
@@ -239,7 +253,11 @@ impl Kr16Cell {
             hand_eye_rms_m: fit.rms_m,
             hand_eye_residuals_m: fit.residuals_m.clone(),
             hand_eye_max_m: fit.max_m,
-            hand_eye_views: views,
+            hand_eye_views: hand_eye.fit.kept.len(),
+            hand_eye_poses: hand_eye.poses,
+            hand_eye_views_found: hand_eye.found,
+            hand_eye_spread_m: hand_eye.fit.spread_m,
+            hand_eye_table_error_m: hand_eye.fit.probe_error_m,
             hand_eye_position_error_m: (fit.a_from_b.translation.vector - true_base_from_camera.translation.vector).norm(),
             hand_eye_rotation_error_deg: fit.a_from_b.rotation.angle_to(&true_base_from_camera.rotation).to_degrees(),
             light_direction_in_camera: light.direction_in_camera,
@@ -301,10 +319,15 @@ impl crate::cell::Cell for Kr16Cell {
     fn preparation_summary(&self) -> String {
         let r = &self.report;
         format!(
-            "pipeline {}; hand-eye from {} marker views: RMS {:.2} mm; classifier ({}): {:?} categories from {} views",
+            "pipeline {}; hand-eye from {} of {} marker views ({} poses): RMS {:.2} mm, largest {:.2} mm, spread {:.0} mm, error at the table centre ±{:.2} mm (jackknife); classifier ({}): {:?} categories from {} views",
             self.pipeline_name,
             r.hand_eye_views,
+            r.hand_eye_views_found,
+            r.hand_eye_poses,
             r.hand_eye_rms_m * 1000.0,
+            r.hand_eye_max_m * 1000.0,
+            r.hand_eye_spread_m * 1000.0,
+            r.hand_eye_table_error_m * 1000.0,
             match &self.classifier {
                 Kr16Model::Factored(_) => "section by BOF, top by depth".to_string(),
                 Kr16Model::Single { .. } => format!("one network on {}", self.pipeline.recognition.features),
@@ -353,9 +376,21 @@ pub(crate) fn sphere_pair(empty: &Arc<WorldSpec>, sensor: &SensorConfig, rendere
     Ok(pair)
 }
 
-/// Hand–eye calibration: the marker shown at `MARKER_VIEWS` poses over the table.
-fn calibrate_hand_eye(empty: &Arc<WorldSpec>, robot: &str, chain: &Chain, ik: &Kr16Ik, sensor: &SensorConfig, renderer: &mut Renderer, seed: u64) -> Result<(RigidFit, usize), EpisodeError> {
-    const MARKER_VIEWS: usize = 12;
+/// A hand–eye calibration that met its bounds, and what it took.
+pub(crate) struct HandEye {
+    /// The fit of the views kept.
+    pub fit: BoundedFit,
+    /// Poses the robot showed the marker at.
+    pub poses: usize,
+    /// Views the marker was found in.
+    pub found: usize,
+}
+
+/// Hand–eye calibration: the marker shown at poses over the table until the fit of the views
+/// kept meets `bounds` (a view first fitted once `bounds.min_views` are found, then after each
+/// new one); an error naming the bound missed when `bounds.max_poses` poses do not reach it.
+#[allow(clippy::too_many_arguments)]
+fn calibrate_hand_eye(empty: &Arc<WorldSpec>, robot: &str, chain: &Chain, ik: &Kr16Ik, sensor: &SensorConfig, renderer: &mut Renderer, bounds: &CalibrationBounds, seed: u64) -> Result<HandEye, EpisodeError> {
     let mut world = SimWorld::build(empty.clone(), seed)?;
     let model = world.robot(robot)?.model.clone();
     let marker = model.link_index(MARKER_LINK).ok_or_else(|| EpisodeError::Calibration(format!("robot {robot:?} has no {MARKER_LINK} link")))?;
@@ -365,13 +400,13 @@ fn calibrate_hand_eye(empty: &Arc<WorldSpec>, robot: &str, chain: &Chain, ik: &K
     };
     let table = empty.tables[0].clone();
     let world_from_base = empty.robots[0].world_from_base;
+    // The working point whose error the fit estimates: the table's centre.
+    let probe = Point3::from((world_from_base.inverse() * table.world_from_top).translation.vector);
     let mut rng = stream_rng(seed, "hand-eye");
     let (mut in_base, mut in_camera) = (Vec::new(), Vec::new());
     let home = empty.robots[0].initial_positions.clone();
-    for view in 0..MARKER_VIEWS * 3 {
-        if in_base.len() >= MARKER_VIEWS {
-            break;
-        }
+    let mut last: Option<BoundedFit> = None;
+    for view in 0..bounds.max_poses {
         // Nominal targets over the table, 4–20 cm above it, tool down, off the camera's
         // nadir, with the marker's bracket pointing back toward the nadir so that the wrist
         // does not hide it.
@@ -396,13 +431,22 @@ fn calibrate_hand_eye(empty: &Arc<WorldSpec>, robot: &str, chain: &Chain, ik: &K
         let Some(point) = ct_vision::marker::locate_ball(&pair.left, &pair.right, &calibration, &ct_vision::marker::BallConfig::default()) else { continue };
         in_base.push(Point3::from(marker_in_base));
         in_camera.push(Point3::from(point));
+        if in_base.len() < bounds.min_views {
+            continue;
+        }
+        let Some(fit) = fit_bounded(&in_base, &in_camera, bounds, &probe) else { continue };
+        if fit.shortfall(bounds).is_none() {
+            return Ok(HandEye { fit, poses: view + 1, found: in_base.len() });
+        }
+        last = Some(fit);
     }
-    let n = in_base.len();
-    if n < 6 {
-        return Err(EpisodeError::Calibration(format!("the marker was found in only {n} of the calibration views (need 6)")));
-    }
-    let (fit, kept) = fit_rigid_robust(&in_base, &in_camera).ok_or_else(|| EpisodeError::Calibration("the marker positions are degenerate".into()))?;
-    Ok((fit, kept.len()))
+    let found = in_base.len();
+    let why = match &last {
+        Some(fit) => fit.shortfall(bounds).unwrap_or_default(),
+        None if found < bounds.min_views => format!("the marker was found in {found} views, need {}", bounds.min_views),
+        None => "the marker positions are degenerate".to_string(),
+    };
+    Err(EpisodeError::Calibration(format!("hand-eye: {} poses did not reach the calibration bounds (marker found in {found}): {why}", bounds.max_poses)))
 }
 
 /// Trains the classifier on three views of each workpiece, alone, at random places.

@@ -97,6 +97,12 @@ fn stop(record: &mut EpisodeRecord, world: &SimWorld, outcome: Outcome, reason: 
 fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dyn Observer, record: &mut EpisodeRecord, detail: &mut PickDetail) -> Result<(), String> {
     let mut clock = Lap::start();
     let robot = cell.robot.clone();
+    // The calibration the episode runs on, as the cell knows it (no truth).
+    record.set_metric("hand_eye_rms_m", cell.report.hand_eye_rms_m);
+    record.set_metric("hand_eye_table_error_m", cell.report.hand_eye_table_error_m);
+    // Scored: how far the estimate is from the truth.
+    record.set_metric("hand_eye_position_error_m", cell.report.hand_eye_position_error_m);
+    record.set_metric("hand_eye_rotation_error_deg", cell.report.hand_eye_rotation_error_deg);
     // Lay out the parts and choose the task.
     let (mut world, placements, ids) = lay_out(&cell.world, &robot, &cell.home, config.parts, seed)?;
     let model = world.robot(&robot).map_err(|e| e.to_string())?.model.clone();

@@ -1,5 +1,7 @@
-//! The KR16 stereo cell: its pick episode and the paper's recognition experiment.
+//! The KR16 stereo cell: its pick episode, the paper's recognition experiment, and the study
+//! of its hand–eye calibration over preparation seeds.
 
+pub mod calibration_study;
 pub mod cell;
 pub mod episode;
 mod faults;

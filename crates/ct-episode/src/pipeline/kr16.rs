@@ -1,5 +1,6 @@
 //! The KR16 stereo cell's tunables: recognition (classifier, feature set, voters, ARTMAP,
-//! stereo depth range, segmentation) and the grasp (heights, speeds, grip force).
+//! stereo depth range, segmentation), the grasp (heights, speeds, grip force) and the bounds
+//! the hand–eye calibration must meet.
 
 use ct_vision::artmap::FuzzyArtmapConfig;
 use ct_vision::descriptor::FeatureSet;
@@ -15,6 +16,8 @@ pub struct Kr16Pipeline {
     pub recognition: Kr16Recognition,
     /// How the gripper takes the part.
     pub grasp: Kr16Grasp,
+    /// What the hand–eye calibration must reach before the cell runs.
+    pub calibration: crate::calibration::CalibrationBounds,
 }
 
 /// Which classifier decides a part's class.
@@ -132,6 +135,7 @@ impl Kr16Pipeline {
         check_range("grasp.line_speed_mps", g.line_speed_mps, 0.01, 2.0)?;
         check_range("grasp.line_accel_mps2", g.line_accel_mps2, 0.05, 10.0)?;
         check_range("grasp.clearance_m", g.clearance_m, 0.0, 0.004)?;
-        check_range("grasp.payload_clearance_m", g.payload_clearance_m, 0.0, 0.05)
+        check_range("grasp.payload_clearance_m", g.payload_clearance_m, 0.0, 0.05)?;
+        self.calibration.validate("calibration")
     }
 }

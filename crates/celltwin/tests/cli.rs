@@ -133,7 +133,7 @@ fn a_hand_eye_calibration_that_cannot_meet_its_bounds_refuses_to_run() {
     assert!(stderr.contains("RMS residual") && stderr.contains("bound 0.00 mm"), "names the bound missed: {stderr}");
     assert!(!out.join("episodes.jsonl").exists(), "no episode ran");
     // The study's seeds are checked before any work.
-    for (seed, expected) in [("9-3", "FIRST <= LAST"), ("x", "not a seed"), ("1-100000", "fewer than 10000")] {
+    for (seed, expected) in [("9-3", "FIRST <= LAST"), ("x", "not a seed"), ("1-100000", "fewer than 10000"), ("5,3-6", "seed 5 is given twice")] {
         let (code, stderr) = celltwin(&["experiment", "kr16-calibration", "--seed", seed, "--out", out.to_str().expect("utf-8")], &[]);
         assert_eq!(code, 2, "{seed}: {stderr}");
         assert!(stderr.contains(expected) && !stderr.contains("preparing"), "{seed}: {stderr}");

@@ -32,4 +32,7 @@ pub enum EpisodeError {
     /// Calibration could not be computed.
     #[error("calibration: {0}")]
     Calibration(String),
+    /// A calibration was computed but did not meet its bounds: the cell refuses to run on it.
+    #[error("calibration: {0}")]
+    CalibrationBounds(String),
 }

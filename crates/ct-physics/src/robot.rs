@@ -174,6 +174,10 @@ impl RobotInstance {
         mb.generalized_velocity_mut().fill(0.0);
         // The root stands where the world file puts the robot: the loader's shift does not
         // reach a multibody's root (it stayed at the origin, whatever the robot's pose).
+        // Rapier takes the root's pose from its body when the root first resolves to fixed,
+        // in the call at insertion; a robot's base pose never changes after that. (A URDF
+        // whose empty root holds several fixed children makes several multibodies: only the
+        // first is placed here — no robot of ours is built so.)
         let root = mb.root().rigid_body_handle();
         if let Some(l) = self.link_bodies.iter().position(|b| *b == Some(root))
             && let Some(rb) = bodies.get_mut(root)

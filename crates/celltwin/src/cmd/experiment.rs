@@ -357,6 +357,12 @@ fn parse_seeds(items: &[String]) -> Result<Vec<u64>> {
         }
     }
     anyhow::ensure!(!seeds.is_empty(), "--seed: no seeds given");
+    anyhow::ensure!(seeds.len() <= 10_000, "--seed: {} seeds; at most 10000", seeds.len());
+    let mut sorted = seeds.clone();
+    sorted.sort_unstable();
+    if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
+        anyhow::bail!("--seed: seed {} is given twice", w[0]);
+    }
     Ok(seeds)
 }
 

@@ -34,16 +34,10 @@ impl CalibrationStudyConfig {
     }
 }
 
-/// One preparation seed.
+/// What one seed's calibration reached.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SeedRow {
-    /// The seed.
-    pub seed: u64,
-    /// Development or evaluation.
-    pub role: SeedRole,
-    /// Why the cell refused to run (its calibration missed a bound), if it did.
-    pub refused: Option<String>,
-    /// Marker poses shown, views found, views kept.
+pub struct SeedCalibration {
+    /// Poses tried, views the marker was found in, views kept.
     pub poses: usize,
     /// See `poses`.
     pub views_found: usize,
@@ -57,10 +51,25 @@ pub struct SeedRow {
     pub spread_m: f64,
     /// The cell's jackknife standard error at the table centre, metres.
     pub working_error_m: f64,
-    /// Scored: the estimated camera position's and rotation's error against the truth.
+    /// Scored: the estimate's error at the table centre against the truth, metres.
+    pub table_error_m: f64,
+    /// Scored: the estimated camera position's error, metres, and rotation's, degrees.
     pub position_error_m: f64,
     /// See `position_error_m`, degrees.
     pub rotation_error_deg: f64,
+}
+
+/// One preparation seed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SeedRow {
+    /// The seed.
+    pub seed: u64,
+    /// Development or evaluation.
+    pub role: SeedRole,
+    /// Why the cell refused to run (its hand–eye calibration missed a bound), if it did.
+    pub refused: Option<String>,
+    /// What the calibration reached (none when refused).
+    pub calibration: Option<SeedCalibration>,
     /// Episodes run, successes, episodes with a collision.
     pub episodes: usize,
     /// See `episodes`.
@@ -86,56 +95,52 @@ pub struct CalibrationStudy {
     pub success: RateCi,
     /// See `success`.
     pub collision_episodes: RateCi,
-    /// The true position error over the prepared seeds: median, 90th percentile, largest, m.
+    /// The true error at the table centre over the prepared seeds: median, 90th percentile,
+    /// largest, metres.
+    pub table_error_m: [f64; 3],
+    /// The true camera position error: median, 90th percentile, largest, metres.
     pub position_error_m: [f64; 3],
-    /// Largest true rotation error, degrees.
+    /// Largest true rotation error, degrees (0 when no seed was prepared).
     pub rotation_error_max_deg: f64,
-    /// Prepared seeds whose true position error is within three of the cell's own standard
-    /// errors at the table centre.
+    /// Prepared seeds whose true error at the table centre is within three of the cell's own
+    /// standard errors there.
     pub within_three_se: RateCi,
 }
 
 /// Runs the study on `threads` threads (a seed per thread; results do not depend on it).
 pub fn run_study(world: &Arc<WorldSpec>, pipeline: &Kr16Pipeline, name: &str, config: &CalibrationStudyConfig, threads: usize, mut progress: impl FnMut(&SeedRow)) -> Result<CalibrationStudy, EpisodeError> {
     let rows = crate::batch::run_batch(config.seeds.len(), threads, |k| seed_row(world, pipeline, name, config.seeds[k], config.episodes), |_, r| if let Ok(row) = r { progress(row) })
-        .map_err(EpisodeError::Calibration)?
+        .map_err(EpisodeError::Options)?
         .into_iter()
         .collect::<Result<Vec<_>, _>>()?;
     Ok(summarise(config, &pipeline.calibration, rows))
 }
 
-/// One seed: prepared, then its episodes; a calibration refusal is a row, other errors fail.
+/// One seed: prepared, then its episodes; a calibration that missed its bounds is a row, any
+/// other failure fails the study.
 fn seed_row(world: &Arc<WorldSpec>, pipeline: &Kr16Pipeline, name: &str, seed: u64, episodes: usize) -> Result<SeedRow, EpisodeError> {
-    let mut row = SeedRow {
-        seed,
-        role: seed_role(seed),
-        refused: None,
-        poses: 0,
-        views_found: 0,
-        views_kept: 0,
-        rms_m: f64::NAN,
-        max_m: f64::NAN,
-        spread_m: f64::NAN,
-        working_error_m: f64::NAN,
-        position_error_m: f64::NAN,
-        rotation_error_deg: f64::NAN,
-        episodes: 0,
-        successes: 0,
-        episodes_with_collisions: 0,
-        outcomes: BTreeMap::new(),
-    };
+    let mut row = SeedRow { seed, role: seed_role(seed), refused: None, calibration: None, episodes: 0, successes: 0, episodes_with_collisions: 0, outcomes: BTreeMap::new() };
     let cell = match Kr16Cell::prepare_with(world.clone(), seed, pipeline, name) {
         Ok(cell) => cell,
-        Err(EpisodeError::Calibration(why)) => {
+        Err(EpisodeError::CalibrationBounds(why)) => {
             row.refused = Some(why);
             return Ok(row);
         }
         Err(e) => return Err(e),
     };
     let r = &cell.report;
-    (row.poses, row.views_found, row.views_kept) = (r.hand_eye_poses, r.hand_eye_views_found, r.hand_eye_views);
-    (row.rms_m, row.max_m, row.spread_m, row.working_error_m) = (r.hand_eye_rms_m, r.hand_eye_max_m, r.hand_eye_spread_m, r.hand_eye_table_error_m);
-    (row.position_error_m, row.rotation_error_deg) = (r.hand_eye_position_error_m, r.hand_eye_rotation_error_deg);
+    row.calibration = Some(SeedCalibration {
+        poses: r.hand_eye_poses,
+        views_found: r.hand_eye_views_found,
+        views_kept: r.hand_eye_views,
+        rms_m: r.hand_eye_rms_m,
+        max_m: r.hand_eye_max_m,
+        spread_m: r.hand_eye_spread_m,
+        working_error_m: r.hand_eye_table_error_m,
+        table_error_m: r.hand_eye_table_true_error_m,
+        position_error_m: r.hand_eye_position_error_m,
+        rotation_error_deg: r.hand_eye_rotation_error_deg,
+    });
     for k in 0..episodes {
         let record = cell.run_episode(k, seed, &mut NoObserver);
         row.episodes += 1;
@@ -146,22 +151,32 @@ fn seed_row(world: &Arc<WorldSpec>, pipeline: &Kr16Pipeline, name: &str, seed: u
     Ok(row)
 }
 
+/// Median, 90th percentile (nearest rank) and largest of `values` (zeros when empty).
+fn spread_of(mut values: Vec<f64>) -> [f64; 3] {
+    if values.is_empty() {
+        return [0.0; 3];
+    }
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    let median = if n % 2 == 1 { values[n / 2] } else { 0.5 * (values[n / 2 - 1] + values[n / 2]) };
+    let p90 = values[((0.9 * n as f64).ceil() as usize).clamp(1, n) - 1];
+    [median, p90, values[n - 1]]
+}
+
 /// The pooled figures of `rows`.
 fn summarise(config: &CalibrationStudyConfig, bounds: &crate::calibration::CalibrationBounds, rows: Vec<SeedRow>) -> CalibrationStudy {
-    let prepared: Vec<&SeedRow> = rows.iter().filter(|r| r.refused.is_none()).collect();
+    let prepared: Vec<&SeedCalibration> = rows.iter().filter_map(|r| r.calibration.as_ref()).collect();
     let (episodes, successes, collided) = rows.iter().fold((0, 0, 0), |(n, s, c), r| (n + r.episodes, s + r.successes, c + r.episodes_with_collisions));
-    let mut errors: Vec<f64> = prepared.iter().map(|r| r.position_error_m).collect();
-    errors.sort_by(f64::total_cmp);
-    let quantile = |q: f64| if errors.is_empty() { f64::NAN } else { errors[((q * (errors.len() - 1) as f64).round() as usize).min(errors.len() - 1)] };
-    let within = prepared.iter().filter(|r| r.position_error_m <= 3.0 * r.working_error_m).count();
+    let within = prepared.iter().filter(|c| c.table_error_m <= 3.0 * c.working_error_m).count();
     CalibrationStudy {
         config: config.clone(),
         bounds: bounds.clone(),
         refused: rows.len() - prepared.len(),
         success: RateCi::of(successes, episodes),
         collision_episodes: RateCi::of(collided, episodes),
-        position_error_m: [quantile(0.5), quantile(0.9), errors.last().copied().unwrap_or(f64::NAN)],
-        rotation_error_max_deg: prepared.iter().map(|r| r.rotation_error_deg).fold(f64::NAN, f64::max),
+        table_error_m: spread_of(prepared.iter().map(|c| c.table_error_m).collect()),
+        position_error_m: spread_of(prepared.iter().map(|c| c.position_error_m).collect()),
+        rotation_error_max_deg: prepared.iter().map(|c| c.rotation_error_deg).fold(0.0, f64::max),
         within_three_se: RateCi::of(within, prepared.len()),
         rows,
     }
@@ -170,27 +185,28 @@ fn summarise(config: &CalibrationStudyConfig, bounds: &crate::calibration::Calib
 impl CalibrationStudy {
     /// The per-seed table and the pooled figures, for people.
     pub fn table(&self) -> String {
-        let mm = |m: f64| if m.is_finite() { format!("{:.2}", m * 1000.0) } else { "—".into() };
-        let mut s = String::from("seed    role         poses  found  kept  RMS mm  max mm  spread mm  ±SE mm  true mm  true °   success  collided  outcomes\n");
+        let mm = |m: f64| format!("{:.2}", m * 1000.0);
+        let mut s = String::from("seed    role         poses  found  kept  RMS mm  max mm  spread mm  ±SE mm  table mm  camera mm  camera °  success  collided  outcomes\n");
         for r in &self.rows {
-            if let Some(why) = &r.refused {
-                s += &format!("{:<7} {:<12} refused: {why}\n", r.seed, r.role.name());
+            let Some(c) = &r.calibration else {
+                s += &format!("{:<7} {:<12} refused: {}\n", r.seed, r.role.name(), r.refused.as_deref().unwrap_or("?"));
                 continue;
-            }
+            };
             let outcomes: Vec<String> = r.outcomes.iter().map(|(k, n)| format!("{k} {n}")).collect();
             s += &format!(
-                "{:<7} {:<12} {:>5}  {:>5}  {:>4}  {:>6}  {:>6}  {:>9.0}  {:>6}  {:>7}  {:>6.3}  {:>4}/{:<3}  {:>8}  {}\n",
+                "{:<7} {:<12} {:>5}  {:>5}  {:>4}  {:>6}  {:>6}  {:>9.0}  {:>6}  {:>8}  {:>9}  {:>8.3}  {:>4}/{:<3}  {:>8}  {}\n",
                 r.seed,
                 r.role.name(),
-                r.poses,
-                r.views_found,
-                r.views_kept,
-                mm(r.rms_m),
-                mm(r.max_m),
-                r.spread_m * 1000.0,
-                mm(r.working_error_m),
-                mm(r.position_error_m),
-                r.rotation_error_deg,
+                c.poses,
+                c.views_found,
+                c.views_kept,
+                mm(c.rms_m),
+                mm(c.max_m),
+                c.spread_m * 1000.0,
+                mm(c.working_error_m),
+                mm(c.table_error_m),
+                mm(c.position_error_m),
+                c.rotation_error_deg,
                 r.successes,
                 r.episodes,
                 r.episodes_with_collisions,
@@ -198,11 +214,14 @@ impl CalibrationStudy {
             );
         }
         s += &format!(
-            "\n{} seeds, {} refused; episodes: success {}, with a collision {}\ntrue camera position error: median {} mm, 90th percentile {} mm, largest {} mm; rotation at most {:.3}°\nthe true error within 3 of the cell's own standard errors at the table centre: {}\n",
+            "\n{} seeds, {} refused; episodes: success {}, with a collision {}\ntrue error at the table centre: median {} mm, 90th percentile {} mm, largest {} mm\ntrue camera position error: median {} mm, 90th percentile {} mm, largest {} mm; rotation at most {:.3}°\nthe true error at the table centre within 3 of the cell's own standard errors there: {}\n",
             self.rows.len(),
             self.refused,
             self.success.text(),
             self.collision_episodes.text(),
+            mm(self.table_error_m[0]),
+            mm(self.table_error_m[1]),
+            mm(self.table_error_m[2]),
             mm(self.position_error_m[0]),
             mm(self.position_error_m[1]),
             mm(self.position_error_m[2]),
@@ -212,28 +231,16 @@ impl CalibrationStudy {
         s
     }
 
-    /// One CSV line per seed.
+    /// One CSV line per seed (empty calibration fields for a refused seed).
     pub fn csv(&self) -> String {
-        let mut s = String::from("seed,role,refused,poses,views_found,views_kept,rms_m,max_m,spread_m,working_error_m,position_error_m,rotation_error_deg,episodes,successes,episodes_with_collisions\n");
+        let mut s = String::from("seed,role,refused,poses,views_found,views_kept,rms_m,max_m,spread_m,working_error_m,table_error_m,position_error_m,rotation_error_deg,episodes,successes,episodes_with_collisions\n");
         for r in &self.rows {
-            s += &format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-                r.seed,
-                r.role.name(),
-                r.refused.as_deref().map(|w| format!("\"{}\"", w.replace('"', "'"))).unwrap_or_default(),
-                r.poses,
-                r.views_found,
-                r.views_kept,
-                r.rms_m,
-                r.max_m,
-                r.spread_m,
-                r.working_error_m,
-                r.position_error_m,
-                r.rotation_error_deg,
-                r.episodes,
-                r.successes,
-                r.episodes_with_collisions
-            );
+            let refused = r.refused.as_deref().map(|w| format!("\"{}\"", w.replace('"', "'"))).unwrap_or_default();
+            let calibration = match &r.calibration {
+                Some(c) => format!("{},{},{},{},{},{},{},{},{},{}", c.poses, c.views_found, c.views_kept, c.rms_m, c.max_m, c.spread_m, c.working_error_m, c.table_error_m, c.position_error_m, c.rotation_error_deg),
+                None => ",,,,,,,,,".to_string(),
+            };
+            s += &format!("{},{},{refused},{calibration},{},{},{}\n", r.seed, r.role.name(), r.episodes, r.successes, r.episodes_with_collisions);
         }
         s
     }
@@ -244,10 +251,7 @@ mod tests {
     use super::*;
 
     fn row(seed: u64, refused: bool, error_mm: f64, se_mm: f64, successes: usize) -> SeedRow {
-        SeedRow {
-            seed,
-            role: seed_role(seed),
-            refused: refused.then(|| "hand-eye: 72 poses did not reach the calibration bounds".to_string()),
+        let calibration = SeedCalibration {
             poses: 20,
             views_found: 14,
             views_kept: 12,
@@ -255,8 +259,15 @@ mod tests {
             max_m: 1e-3,
             spread_m: 0.04,
             working_error_m: se_mm / 1000.0,
-            position_error_m: if refused { f64::NAN } else { error_mm / 1000.0 },
+            table_error_m: error_mm / 1000.0,
+            position_error_m: 2.0 * error_mm / 1000.0,
             rotation_error_deg: 0.1,
+        };
+        SeedRow {
+            seed,
+            role: seed_role(seed),
+            refused: refused.then(|| "hand-eye: 72 poses did not reach the calibration bounds".to_string()),
+            calibration: (!refused).then_some(calibration),
             episodes: if refused { 0 } else { 10 },
             successes,
             episodes_with_collisions: usize::from(!refused && successes < 10),
@@ -271,11 +282,16 @@ mod tests {
         assert_eq!(s.refused, 1);
         assert_eq!((s.success.k, s.success.n), (29, 30));
         assert_eq!((s.collision_episodes.k, s.collision_episodes.n), (1, 30));
-        assert!((s.position_error_m[0] - 1e-3).abs() < 1e-12 && (s.position_error_m[2] - 3e-3).abs() < 1e-12, "{:?}", s.position_error_m);
+        assert!((s.table_error_m[0] - 1e-3).abs() < 1e-12 && (s.table_error_m[2] - 3e-3).abs() < 1e-12, "{:?}", s.table_error_m);
+        assert!((s.position_error_m[1] - 6e-3).abs() < 1e-12, "{:?}", s.position_error_m);
         assert_eq!((s.within_three_se.k, s.within_three_se.n), (2, 3));
         assert_eq!(s.rows[3].role, SeedRole::Development);
         let table = s.table();
         assert!(table.contains("70002   evaluation   refused: hand-eye"), "{table}");
         assert_eq!(s.csv().lines().count(), 5);
+        assert!(s.csv().lines().all(|l| l.split(',').count() == 16 || l.contains('"')), "{}", s.csv());
+        // The report reads back as it was written (a refused seed holds no numbers).
+        let back: CalibrationStudy = serde_json::from_str(&serde_json::to_string(&s).expect("json")).expect("reads back");
+        assert_eq!(back, s);
     }
 }

@@ -48,7 +48,8 @@ pub struct PreparationReport {
     pub hand_eye_max_m: f64,
     /// Marker views kept in the fit.
     pub hand_eye_views: usize,
-    /// Poses the robot showed the marker at until the fit met the calibration bounds.
+    /// Poses tried until the fit met the calibration bounds (unreachable ones and those whose
+    /// marker was not found included).
     #[serde(default)]
     pub hand_eye_poses: usize,
     /// Views the marker was found in (those not kept were dropped as mislocated).
@@ -58,9 +59,14 @@ pub struct PreparationReport {
     #[serde(default)]
     pub hand_eye_spread_m: f64,
     /// Jackknife standard error of the fit at the table's centre, metres: what the cell can
-    /// know of its calibration's error without the truth.
+    /// know of its calibration's error without the truth (optimistic: the views stop at the
+    /// first fit within bounds, and the leave-one-out fits do not repeat the dropping).
     #[serde(default)]
     pub hand_eye_table_error_m: f64,
+    /// Error of the estimate at the table's centre against the truth, metres (scored, not
+    /// used): where a point of the table the camera sees lands in the base frame.
+    #[serde(default)]
+    pub hand_eye_table_true_error_m: f64,
     /// Error of the estimated camera position against the truth, metres (scored, not used).
     pub hand_eye_position_error_m: f64,
     /// Error of the estimated camera rotation against the truth, degrees (scored, not used).
@@ -258,6 +264,7 @@ impl Kr16Cell {
             hand_eye_views_found: hand_eye.found,
             hand_eye_spread_m: hand_eye.fit.spread_m,
             hand_eye_table_error_m: hand_eye.fit.probe_error_m,
+            hand_eye_table_true_error_m: (fit.a_from_b * (true_base_from_camera.inverse() * hand_eye.probe) - hand_eye.probe).norm(),
             hand_eye_position_error_m: (fit.a_from_b.translation.vector - true_base_from_camera.translation.vector).norm(),
             hand_eye_rotation_error_deg: fit.a_from_b.rotation.angle_to(&true_base_from_camera.rotation).to_degrees(),
             light_direction_in_camera: light.direction_in_camera,
@@ -380,10 +387,12 @@ pub(crate) fn sphere_pair(empty: &Arc<WorldSpec>, sensor: &SensorConfig, rendere
 pub(crate) struct HandEye {
     /// The fit of the views kept.
     pub fit: BoundedFit,
-    /// Poses the robot showed the marker at.
+    /// Poses tried (those the arm could not reach and those whose marker was not found too).
     pub poses: usize,
     /// Views the marker was found in.
     pub found: usize,
+    /// The working point whose error the fit estimates (the table's centre), base frame.
+    pub probe: Point3,
 }
 
 /// Hand–eye calibration: the marker shown at poses over the table until the fit of the views
@@ -434,11 +443,10 @@ fn calibrate_hand_eye(empty: &Arc<WorldSpec>, robot: &str, chain: &Chain, ik: &K
         if in_base.len() < bounds.min_views {
             continue;
         }
-        let Some(fit) = fit_bounded(&in_base, &in_camera, bounds, &probe) else { continue };
-        if fit.shortfall(bounds).is_none() {
-            return Ok(HandEye { fit, poses: view + 1, found: in_base.len() });
+        last = fit_bounded(&in_base, &in_camera, bounds, &probe);
+        if let Some(fit) = last.take_if(|f| f.shortfall(bounds).is_none()) {
+            return Ok(HandEye { fit, poses: view + 1, found: in_base.len(), probe });
         }
-        last = Some(fit);
     }
     let found = in_base.len();
     let why = match &last {
@@ -446,7 +454,7 @@ fn calibrate_hand_eye(empty: &Arc<WorldSpec>, robot: &str, chain: &Chain, ik: &K
         None if found < bounds.min_views => format!("the marker was found in {found} views, need {}", bounds.min_views),
         None => "the marker positions are degenerate".to_string(),
     };
-    Err(EpisodeError::Calibration(format!("hand-eye: {} poses did not reach the calibration bounds (marker found in {found}): {why}", bounds.max_poses)))
+    Err(EpisodeError::CalibrationBounds(format!("hand-eye: {} poses did not reach the calibration bounds (marker found in {found}): {why}", bounds.max_poses)))
 }
 
 /// Trains the classifier on three views of each workpiece, alone, at random places.

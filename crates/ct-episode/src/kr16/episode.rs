@@ -103,6 +103,7 @@ fn run(cell: &Kr16Cell, config: &Kr16EpisodeConfig, seed: u64, observer: &mut dy
     // Scored: how far the estimate is from the truth.
     record.set_metric("hand_eye_position_error_m", cell.report.hand_eye_position_error_m);
     record.set_metric("hand_eye_rotation_error_deg", cell.report.hand_eye_rotation_error_deg);
+    record.set_metric("hand_eye_table_true_error_m", cell.report.hand_eye_table_true_error_m);
     // Lay out the parts and choose the task.
     let (mut world, placements, ids) = lay_out(&cell.world, &robot, &cell.home, config.parts, seed)?;
     let model = world.robot(&robot).map_err(|e| e.to_string())?.model.clone();

@@ -139,7 +139,7 @@ pub struct BoundedFit {
 impl BoundedFit {
     /// Which bound the fit misses, if any.
     pub fn shortfall(&self, bounds: &CalibrationBounds) -> Option<String> {
-        let mm = |m: f64| format!("{:.2} mm", m * 1000.0);
+        let mm = |m: f64| format!("{} mm", ct_types::human::fixed(m * 1000.0, 2));
         if self.kept.len() < bounds.min_views {
             Some(format!("{} views kept, need {}", self.kept.len(), bounds.min_views))
         } else if self.spread_m < bounds.min_spread_m {

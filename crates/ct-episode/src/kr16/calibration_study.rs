@@ -8,6 +8,7 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use ct_scene::WorldSpec;
+use ct_types::human::fixed;
 use serde::{Deserialize, Serialize};
 
 use crate::cell::Cell;
@@ -185,7 +186,7 @@ fn summarise(config: &CalibrationStudyConfig, bounds: &crate::calibration::Calib
 impl CalibrationStudy {
     /// The per-seed table and the pooled figures, for people.
     pub fn table(&self) -> String {
-        let mm = |m: f64| format!("{:.2}", m * 1000.0);
+        let mm = |m: f64| fixed(m * 1000.0, 2);
         let mut s = String::from("seed    role         poses  found  kept  RMS mm  max mm  spread mm  ±SE mm  table mm  camera mm  camera °  success  collided  outcomes\n");
         for r in &self.rows {
             let Some(c) = &r.calibration else {
@@ -194,7 +195,7 @@ impl CalibrationStudy {
             };
             let outcomes: Vec<String> = r.outcomes.iter().map(|(k, n)| format!("{k} {n}")).collect();
             s += &format!(
-                "{:<7} {:<12} {:>5}  {:>5}  {:>4}  {:>6}  {:>6}  {:>9.0}  {:>6}  {:>8}  {:>9}  {:>8.3}  {:>4}/{:<3}  {:>8}  {}\n",
+                "{:<7} {:<12} {:>5}  {:>5}  {:>4}  {:>6}  {:>6}  {:>9}  {:>6}  {:>8}  {:>9}  {:>8}  {:>4}/{:<3}  {:>8}  {}\n",
                 r.seed,
                 r.role.name(),
                 c.poses,
@@ -202,11 +203,11 @@ impl CalibrationStudy {
                 c.views_kept,
                 mm(c.rms_m),
                 mm(c.max_m),
-                c.spread_m * 1000.0,
+                fixed(c.spread_m * 1000.0, 0),
                 mm(c.working_error_m),
                 mm(c.table_error_m),
                 mm(c.position_error_m),
-                c.rotation_error_deg,
+                fixed(c.rotation_error_deg, 3),
                 r.successes,
                 r.episodes,
                 r.episodes_with_collisions,
@@ -214,7 +215,7 @@ impl CalibrationStudy {
             );
         }
         s += &format!(
-            "\n{} seeds, {} refused; episodes: success {}, with a collision {}\ntrue error at the table centre: median {} mm, 90th percentile {} mm, largest {} mm\ntrue camera position error: median {} mm, 90th percentile {} mm, largest {} mm; rotation at most {:.3}°\nthe true error at the table centre within 3 of the cell's own standard errors there: {}\n",
+            "\n{} seeds, {} refused; episodes: success {}, with a collision {}\ntrue error at the table centre: median {} mm, 90th percentile {} mm, largest {} mm\ntrue camera position error: median {} mm, 90th percentile {} mm, largest {} mm; rotation at most {}°\nthe true error at the table centre within 3 of the cell's own standard errors there: {}\n",
             self.rows.len(),
             self.refused,
             self.success.text(),
@@ -225,7 +226,7 @@ impl CalibrationStudy {
             mm(self.position_error_m[0]),
             mm(self.position_error_m[1]),
             mm(self.position_error_m[2]),
-            self.rotation_error_max_deg,
+            fixed(self.rotation_error_max_deg, 3),
             self.within_three_se.text()
         );
         s

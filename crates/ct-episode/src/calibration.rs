@@ -148,7 +148,7 @@ impl BoundedFit {
             Some(format!("largest residual {}, bound {}", mm(self.fit.max_m), mm(bounds.max_residual_m)))
         } else if self.fit.rms_m > bounds.max_rms_m {
             Some(format!("RMS residual {}, bound {}", mm(self.fit.rms_m), mm(bounds.max_rms_m)))
-        } else if !(self.probe_error_m <= bounds.max_working_error_m) {
+        } else if self.probe_error_m.is_nan() || self.probe_error_m > bounds.max_working_error_m {
             Some(format!("standard error at the working point {}, bound {}", mm(self.probe_error_m), mm(bounds.max_working_error_m)))
         } else {
             None
